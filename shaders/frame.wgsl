@@ -1,0 +1,55 @@
+// Per-frame and per-material resources shared by every surface technique. The Rust mirrors
+// are `FrameUniforms` and `MaterialUniforms` in src/render/uniforms.rs: keep them in step.
+
+struct FrameUniforms {
+    view_proj: mat4x4<f32>,
+    model: mat4x4<f32>,
+    // Inverse transpose of the model matrix's upper 3×3, padded to a mat4 for alignment.
+    normal_matrix: mat4x4<f32>,
+    camera_pos: vec4<f32>,
+    // xyz: unit vector towards the light.
+    light_dir: vec4<f32>,
+    // rgb: light colour; a: ambient intensity.
+    light_color: vec4<f32>,
+    // x: specular power.
+    params: vec4<f32>,
+    // x: colour texture on, y: show normals, z: the target stores sRGB (so raw values such as
+    // normals are pre-linearised to come out unchanged).
+    flags: vec4<u32>,
+}
+
+struct MaterialUniforms {
+    // rgb: specular albedo, multiplied by the specular map.
+    specular_color: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> frame: FrameUniforms;
+@group(0) @binding(1) var material_sampler: sampler;
+
+@group(1) @binding(0) var<uniform> material: MaterialUniforms;
+@group(1) @binding(1) var color_map: texture_2d<f32>;
+@group(1) @binding(2) var normal_map: texture_2d<f32>;
+@group(1) @binding(3) var specular_map: texture_2d<f32>;
+@group(1) @binding(4) var height_map: texture_2d<f32>;
+
+fn color_texture_on() -> bool {
+    return frame.flags.x != 0u;
+}
+
+fn show_normals_on() -> bool {
+    return frame.flags.y != 0u;
+}
+
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((c + 0.055) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// A raw value (such as a normal mapped to 0..1) that must reach the image unchanged.
+fn raw_output(v: vec3<f32>) -> vec4<f32> {
+    if frame.flags.z != 0u {
+        return vec4<f32>(srgb_to_linear(v), 1.0);
+    }
+    return vec4<f32>(v, 1.0);
+}

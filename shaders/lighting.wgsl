@@ -1,0 +1,42 @@
+// Blinn-Phong as thesis 6.5 writes it: ambient = ambient intensity × albedo, diffuse =
+// max(N·L, 0) × albedo, specular = max(N·H, 0)^power × specular albedo × specular map.
+
+struct SurfacePoint {
+    world_pos: vec3<f32>,
+    // Unit shading normal, world space.
+    normal: vec3<f32>,
+    albedo: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+fn blinn_phong(p: SurfacePoint) -> vec3<f32> {
+    let l = normalize(frame.light_dir.xyz);
+    let v = normalize(frame.camera_pos.xyz - p.world_pos);
+    let h = normalize(l + v);
+    let n_dot_l = max(dot(p.normal, l), 0.0);
+    let ambient = frame.light_color.a * p.albedo;
+    let diffuse = n_dot_l * p.albedo;
+    // No highlight on faces turned from the light, where N·H can still be positive.
+    let spec = select(0.0, pow(max(dot(p.normal, h), 0.0), frame.params.x), n_dot_l > 0.0);
+    return ambient + frame.light_color.rgb * (diffuse + spec * p.specular);
+}
+
+// The albedo a technique shades with: the colour map, or white with the texture switched off.
+fn surface_albedo(uv: vec2<f32>) -> vec3<f32> {
+    if color_texture_on() {
+        return textureSample(color_map, material_sampler, uv).rgb;
+    }
+    return vec3<f32>(1.0);
+}
+
+fn surface_specular(uv: vec2<f32>) -> vec3<f32> {
+    return material.specular_color.rgb * textureSample(specular_map, material_sampler, uv).rgb;
+}
+
+// Shades a point, or shows its normal when that switch is on.
+fn shade(p: SurfacePoint) -> vec4<f32> {
+    if show_normals_on() {
+        return raw_output(p.normal * 0.5 + 0.5);
+    }
+    return vec4<f32>(blinn_phong(p), 1.0);
+}

@@ -1,0 +1,533 @@
+//! The viewer: a winit window, the egui panel and input. Drawing is the renderer's; this module
+//! only turns events into camera moves and settings, and hands frames to the renderer.
+
+pub mod input;
+pub mod ui;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+use crate::cli::{ViewArgs, refuse_overwrite};
+use crate::gpu::{GpuContext, read_texture_rgba8};
+use crate::headless::check_scene_fits;
+use crate::render::{Frame, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, RendererConfig, WireframeMode};
+use crate::scene::camera::Camera;
+use crate::scene::{ModelChoice, Scene, SceneSpec};
+use crate::settings::{RenderSettings, Technique};
+use input::FlyInput;
+use ui::{PanelAction, PanelInfo, PanelState};
+
+const SHADER_POLL: Duration = Duration::from_millis(500);
+
+pub fn run(args: ViewArgs) -> Result<()> {
+    if let Some(path) = &args.screenshot {
+        refuse_overwrite(path, args.force)?;
+    }
+    // Load the scene before opening a window, so bad input fails fast and without one.
+    let spec = args.scene.scene_spec();
+    let settings = args.scene.settings();
+    let scene = Scene::load(&spec)?;
+    check_scene_fits(&scene, &settings)?;
+    let event_loop =
+        EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
+    let mut app = App { args, pending: Some((scene, settings)), viewer: None, error: None };
+    event_loop.run_app(&mut app).map_err(|e| anyhow!("the event loop failed: {e}"))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+struct App {
+    args: ViewArgs,
+    pending: Option<(Scene, RenderSettings)>,
+    viewer: Option<Viewer>,
+    error: Option<anyhow::Error>,
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.viewer.is_some() {
+            return;
+        }
+        let Some((scene, settings)) = self.pending.take() else {
+            return;
+        };
+        match Viewer::new(event_loop, &self.args, scene, settings) {
+            Ok(v) => self.viewer = Some(v),
+            Err(e) => {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(viewer) = self.viewer.as_mut() else {
+            return;
+        };
+        match viewer.window_event(event) {
+            Ok(Flow::Continue) => {}
+            Ok(Flow::Exit) => event_loop.exit(),
+            Err(e) => {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(v) = &self.viewer {
+            v.window.request_redraw();
+        }
+    }
+}
+
+enum Flow {
+    Continue,
+    Exit,
+}
+
+struct Viewer {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    surface_config: wgpu::SurfaceConfiguration,
+    gpu: GpuContext,
+    renderer: Renderer,
+    scene: Scene,
+    gpu_scene: GpuScene,
+    targets: FrameTargets,
+    egui_ctx: egui::Context,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    panel: PanelState,
+    settings: RenderSettings,
+    camera: Camera,
+    input: FlyInput,
+    last_frame: Instant,
+    last_shader_poll: Instant,
+    last_stats: FrameStats,
+    frames: u64,
+    frame_limit: Option<u64>,
+    screenshot_at_exit: Option<PathBuf>,
+    screenshot_next: bool,
+    bundled_materials: Vec<String>,
+}
+
+impl Viewer {
+    fn new(event_loop: &ActiveEventLoop, args: &ViewArgs, scene: Scene, settings: RenderSettings) -> Result<Self> {
+        let attrs = Window::default_attributes()
+            .with_title("tessera")
+            .with_inner_size(winit::dpi::PhysicalSize::new(args.scene.width, args.scene.height));
+        let window = Arc::new(event_loop.create_window(attrs).context("cannot create the window")?);
+        let (gpu, surface) = match Self::gpu_for_window(&window, false) {
+            Err(_) if std::env::var_os("WGPU_BACKEND").is_none() => Self::gpu_for_window(&window, true)?,
+            r => r?,
+        };
+        let caps = surface.get_capabilities(&gpu.adapter);
+        // The scene is shaded in linear light and wants the hardware's sRGB encoding; egui
+        // blends in gamma space, as it is designed to. So the swapchain is a plain format seen
+        // through an sRGB view for the scene, where the adapter allows surface view formats.
+        let view_formats_ok =
+            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::SURFACE_VIEW_FORMATS);
+        let plain = caps.formats.iter().copied().find(|f| !f.is_srgb() && f.add_srgb_suffix() != *f);
+        let (format, scene_format) = match plain {
+            Some(f) if view_formats_ok => (f, f.add_srgb_suffix()),
+            _ => {
+                let f = caps
+                    .formats
+                    .iter()
+                    .copied()
+                    .find(wgpu::TextureFormat::is_srgb)
+                    .or_else(|| caps.formats.first().copied())
+                    .ok_or_else(|| anyhow!("the window surface supports no format on {}", gpu.adapter_name()))?;
+                (f, f)
+            }
+        };
+        let size = window.inner_size();
+        let surface_config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: if scene_format != format { vec![scene_format] } else { vec![] },
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&gpu.device, &surface_config);
+
+        let mut config = RendererConfig::new(scene_format);
+        config.msaa = args.scene.msaa;
+        config.shaders = args.scene.shader_source();
+        let renderer = Renderer::new(&gpu, config)?;
+        let gpu_scene = renderer.upload_scene(&gpu, &scene);
+        let targets = FrameTargets::new(&gpu.device, &renderer, surface_config.width, surface_config.height);
+
+        let egui_ctx = egui::Context::default();
+        egui_ctx.set_fonts(panel_fonts());
+        let egui_state = egui_winit::State::new(
+            egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        log::info!("viewer: {}×{} {:?}", surface_config.width, surface_config.height, format);
+        gpu.check_errors()?;
+        Ok(Self {
+            window,
+            surface,
+            surface_config,
+            gpu,
+            renderer,
+            scene,
+            gpu_scene,
+            targets,
+            egui_ctx,
+            egui_state,
+            egui_renderer,
+            panel: PanelState::new(!args.no_panel, input::DEFAULT_SPEED),
+            settings,
+            camera: Camera::default(),
+            input: FlyInput::default(),
+            last_frame: Instant::now(),
+            last_shader_poll: Instant::now(),
+            last_stats: FrameStats::default(),
+            frames: 0,
+            frame_limit: args.frames,
+            screenshot_at_exit: args.screenshot.clone(),
+            screenshot_next: false,
+            bundled_materials: crate::assets::bundled_material_names(),
+        })
+    }
+
+    fn gpu_for_window(window: &Arc<Window>, gl: bool) -> Result<(GpuContext, wgpu::Surface<'static>)> {
+        let instance = GpuContext::instance(gl);
+        let surface = instance.create_surface(window.clone()).context("cannot create a GPU surface for the window")?;
+        let gpu = GpuContext::with_instance(instance, Some(&surface))?;
+        Ok((gpu, surface))
+    }
+
+    fn window_event(&mut self, event: WindowEvent) -> Result<Flow> {
+        let egui_wants = self.egui_state.on_window_event(&self.window, &event).consumed;
+        match event {
+            WindowEvent::CloseRequested => {
+                log::info!("window closed");
+                return Ok(Flow::Exit);
+            }
+            WindowEvent::Resized(size) => self.resize(size.width, size.height),
+            WindowEvent::Focused(false) => self.input.clear(),
+            WindowEvent::KeyboardInput { event, .. } => {
+                if let PhysicalKey::Code(code) = event.physical_key {
+                    let pressed = event.state == ElementState::Pressed;
+                    if pressed
+                        && !event.repeat
+                        && !egui_wants
+                        && let Some(flow) = self.key_action(code)
+                    {
+                        return Ok(flow);
+                    }
+                    // Releases always count, so a key let go over the panel does not stick.
+                    if !pressed || !egui_wants {
+                        self.input.key(code, pressed);
+                    }
+                }
+            }
+            WindowEvent::MouseInput { state, button: MouseButton::Right, .. } => {
+                let on = state == ElementState::Pressed && !egui_wants;
+                if on != self.input.looking {
+                    self.input.set_looking(on);
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => self.input.cursor(&mut self.camera, position.x, position.y),
+            WindowEvent::MouseWheel { delta, .. } if !egui_wants => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                self.camera.zoom(steps);
+                log::info!("field of view: {:.1}°", self.camera.fov_y.to_degrees());
+            }
+            WindowEvent::RedrawRequested => return self.redraw(),
+            _ => {}
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// Keys that act once per press.
+    fn key_action(&mut self, code: KeyCode) -> Option<Flow> {
+        let technique = match code {
+            KeyCode::Digit1 => Some(Technique::BlinnPhong),
+            KeyCode::Digit2 => Some(Technique::NormalMap),
+            KeyCode::Digit3 => {
+                log::warn!("key 3: displacement mapping is not built yet");
+                None
+            }
+            _ => None,
+        };
+        if let Some(t) = technique {
+            if self.scene.mesh.has_uvs || !t.needs_uvs() {
+                self.settings.technique = t;
+                log::info!("technique: {}", t.name());
+            } else {
+                log::warn!("technique {} needs texture coordinates, which this model lacks", t.name());
+            }
+        }
+        match code {
+            KeyCode::Escape => {
+                log::info!("Esc: quit");
+                return Some(Flow::Exit);
+            }
+            KeyCode::F1 => {
+                self.panel.visible = !self.panel.visible;
+                log::info!("panel: {}", if self.panel.visible { "shown" } else { "hidden" });
+            }
+            KeyCode::F12 => self.screenshot_next = true,
+            _ => {}
+        }
+        None
+    }
+
+    fn resize(&mut self, width: u32, height: u32) {
+        // Minimised windows report 0×0; keep the old configuration until they come back.
+        if width == 0 || height == 0 {
+            return;
+        }
+        self.surface_config.width = width;
+        self.surface_config.height = height;
+        self.surface.configure(&self.gpu.device, &self.surface_config);
+        self.targets = FrameTargets::new(&self.gpu.device, &self.renderer, width, height);
+        log::info!("window resized to {width}×{height}");
+    }
+
+    fn apply(&mut self, action: PanelAction) {
+        let mut spec = self.scene.spec.clone();
+        match action {
+            PanelAction::ResetCamera => {
+                let fov = self.camera.fov_y;
+                self.camera = Camera { fov_y: fov, ..Camera::default() };
+                log::info!("camera reset");
+                return;
+            }
+            PanelAction::LoadModel(name) => spec.model = ModelChoice::parse(&name),
+            PanelAction::LoadMaterial(m) => spec.material = m,
+        }
+        self.load_scene(spec);
+    }
+
+    fn load_scene(&mut self, spec: SceneSpec) {
+        log::info!(
+            "loading model {} with material {}",
+            spec.model.label(),
+            spec.material.as_deref().unwrap_or("(from the MTL)")
+        );
+        match Scene::load(&spec) {
+            Ok(scene) => {
+                if !scene.mesh.has_uvs && self.settings.technique.needs_uvs() {
+                    self.settings.technique = Technique::BlinnPhong;
+                    log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
+                }
+                self.gpu_scene = self.renderer.upload_scene(&self.gpu, &scene);
+                self.scene = scene;
+                self.panel.error = None;
+            }
+            Err(e) => {
+                log::error!("{e:#}");
+                self.panel.error = Some(format!("{e:#}"));
+            }
+        }
+    }
+
+    fn redraw(&mut self) -> Result<Flow> {
+        let now = Instant::now();
+        let dt = (now - self.last_frame).as_secs_f32().min(0.25);
+        self.last_frame = now;
+        self.panel.push_frame_time(dt * 1000.0);
+        self.input.fly(&mut self.camera, self.panel.speed, dt);
+        if now - self.last_shader_poll > SHADER_POLL {
+            self.last_shader_poll = now;
+            self.renderer.reload_shaders_if_changed(&self.gpu);
+        }
+        if self.surface_config.width == 0 || self.window.is_minimized() == Some(true) {
+            return Ok(Flow::Continue);
+        }
+
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.gpu.device, &self.surface_config);
+                return Ok(Flow::Continue);
+            }
+            other => {
+                log::debug!("no frame this time: {other:?}");
+                return Ok(Flow::Continue);
+            }
+        };
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(self.renderer.color_format),
+            ..Default::default()
+        });
+        let ui_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
+
+        // The panel runs before the scene is drawn so that this frame already shows its edits.
+        let raw_input = self.egui_state.take_egui_input(&self.window);
+        let wireframe_by = match self.renderer.wireframe_mode {
+            WireframeMode::PolygonLine => "polygon mode",
+            WireframeMode::LineList => "line list",
+        };
+        let adapter = self.gpu.adapter_name();
+        let model = self.scene.spec.model.label();
+        let material = self.scene.spec.material.clone();
+        let notes: Vec<String> = self
+            .scene
+            .mesh
+            .warnings
+            .iter()
+            .cloned()
+            .chain(self.scene.materials.iter().flat_map(|m| m.notes.iter().map(move |n| format!("{}: {n}", m.name))))
+            .collect();
+        let info = PanelInfo {
+            adapter: &adapter,
+            triangles: self.last_stats.triangles,
+            msaa: self.renderer.samples,
+            wireframe_by,
+            model: &model,
+            material: material.as_deref(),
+            bundled_materials: &self.bundled_materials,
+            notes: &notes,
+        };
+        let mut actions = Vec::new();
+        let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);
+        let full = self.egui_ctx.run_ui(raw_input, |ui| {
+            if panel.visible {
+                actions = ui::panel(ui, panel, settings, camera, &info);
+            }
+        });
+        self.egui_state.handle_platform_output(&self.window, full.platform_output);
+        let paint_jobs = self.egui_ctx.tessellate(full.shapes, full.pixels_per_point);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.surface_config.width, self.surface_config.height],
+            pixels_per_point: full.pixels_per_point,
+        };
+        let mut textures = full.textures_delta;
+        for (id, deltas) in textures.set.drain() {
+            for delta in deltas {
+                self.egui_renderer.update_texture(&self.gpu.device, &self.gpu.queue, id, &delta);
+            }
+        }
+
+        let mut encoder =
+            self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer frame") });
+        let extra =
+            self.egui_renderer.update_buffers(&self.gpu.device, &self.gpu.queue, &mut encoder, &paint_jobs, &screen);
+        let frame_input = Frame { scene: &self.gpu_scene, camera: &self.camera, settings: &self.settings };
+        self.last_stats = self.renderer.render(&self.gpu, &mut encoder, &frame_input, &self.targets, &view);
+        self.draw_egui(&mut encoder, &ui_view, &paint_jobs, &screen);
+
+        let last = self.frame_limit.is_some_and(|n| self.frames + 1 >= n);
+        // A screenshot draws the same frame, panel included, a second time into a texture that
+        // can be read back: surface textures often cannot be copied from.
+        let capture = if self.screenshot_next || (last && self.screenshot_at_exit.is_some()) {
+            let off = Offscreen::new(&self.gpu, &self.renderer, self.surface_config.width, self.surface_config.height);
+            self.renderer.render(&self.gpu, &mut encoder, &frame_input, &off.targets, &off.view);
+            let off_ui = off.texture.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(self.surface_config.format),
+                ..Default::default()
+            });
+            self.draw_egui(&mut encoder, &off_ui, &paint_jobs, &screen);
+            Some(off)
+        } else {
+            None
+        };
+        self.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
+        self.window.pre_present_notify();
+        self.gpu.queue.present(frame);
+        for id in textures.free.drain() {
+            self.egui_renderer.free_texture(&id);
+        }
+        self.frames += 1;
+
+        if let Some(off) = capture {
+            let image = read_texture_rgba8(&self.gpu.device, &self.gpu.queue, &off.texture)?;
+            let path = match (last, &self.screenshot_at_exit) {
+                (true, Some(p)) => p.clone(),
+                _ => next_screenshot_path(Path::new(".")),
+            };
+            image
+                .to_image()
+                .save_with_format(&path, image::ImageFormat::Png)
+                .with_context(|| format!("{}: cannot write screenshot", path.display()))?;
+            log::info!("screenshot: {}", path.display());
+            self.screenshot_next = false;
+        }
+        for a in actions {
+            self.apply(a);
+        }
+        if last {
+            self.gpu.check_errors()?;
+            log::info!("{} frames done", self.frames);
+            return Ok(Flow::Exit);
+        }
+        Ok(Flow::Continue)
+    }
+
+    fn draw_egui(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        jobs: &[egui::ClippedPrimitive],
+        screen: &egui_wgpu::ScreenDescriptor,
+    ) {
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        self.egui_renderer.render(&mut pass, jobs, screen);
+    }
+}
+
+/// egui's usual fonts (Ubuntu Light for text, Hack for numbers), taken from the font crate
+/// directly because egui's own font feature does not resolve here.
+fn panel_fonts() -> egui::FontDefinitions {
+    let mut fonts = egui::FontDefinitions::empty();
+    for (name, data) in
+        [("Ubuntu-Light", epaint_default_fonts::UBUNTU_LIGHT), ("Hack", epaint_default_fonts::HACK_REGULAR)]
+    {
+        fonts.font_data.insert(name.to_string(), Arc::new(egui::FontData::from_static(data)));
+    }
+    fonts.families.insert(egui::FontFamily::Proportional, vec!["Ubuntu-Light".into()]);
+    fonts.families.insert(egui::FontFamily::Monospace, vec!["Hack".into(), "Ubuntu-Light".into()]);
+    fonts
+}
+
+/// `tessera-0001.png`, `tessera-0002.png`, ...: the first name not taken, so F12 never
+/// overwrites an earlier screenshot.
+pub fn next_screenshot_path(dir: &Path) -> PathBuf {
+    (1..)
+        .map(|i| dir.join(format!("tessera-{i:04}.png")))
+        .find(|p| !p.exists())
+        .expect("some screenshot number is free")
+}

@@ -1,0 +1,221 @@
+//! The egui side panel. It edits settings and the camera in place and returns the actions the
+//! app must carry out (loading another model or material); every change is logged, as the
+//! thesis echoed each action to its console.
+
+use std::collections::VecDeque;
+
+use egui::{Color32, Pos2, Stroke};
+
+use crate::assets::models::BuiltinModel;
+use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
+use crate::settings::{Light, RenderSettings, Technique};
+
+const HISTORY: usize = 240;
+
+pub enum PanelAction {
+    LoadModel(String),
+    /// `None`: the OBJ's own MTL maps.
+    LoadMaterial(Option<String>),
+    ResetCamera,
+}
+
+pub struct PanelState {
+    pub visible: bool,
+    /// Recent frame times in milliseconds, oldest first.
+    pub frame_times: VecDeque<f32>,
+    pub light_azimuth: f32,
+    pub light_elevation: f32,
+    pub speed: f32,
+    pub error: Option<String>,
+}
+
+impl PanelState {
+    pub fn new(visible: bool, speed: f32) -> Self {
+        Self {
+            visible,
+            frame_times: VecDeque::with_capacity(HISTORY),
+            light_azimuth: 35.0,
+            light_elevation: 40.0,
+            speed,
+            error: None,
+        }
+    }
+
+    pub fn push_frame_time(&mut self, ms: f32) {
+        if self.frame_times.len() == HISTORY {
+            self.frame_times.pop_front();
+        }
+        self.frame_times.push_back(ms);
+    }
+
+    /// Mean over the last second or so of frames.
+    pub fn mean_frame_ms(&self) -> f32 {
+        let n = self.frame_times.len().min(60);
+        if n == 0 {
+            return 0.0;
+        }
+        self.frame_times.iter().rev().take(n).sum::<f32>() / n as f32
+    }
+}
+
+/// What the panel shows but does not edit.
+pub struct PanelInfo<'a> {
+    pub adapter: &'a str,
+    pub triangles: u64,
+    pub msaa: u32,
+    pub wireframe_by: &'a str,
+    pub model: &'a str,
+    /// `None` when the model's MTL maps are in use.
+    pub material: Option<&'a str>,
+    pub bundled_materials: &'a [String],
+    pub notes: &'a [String],
+}
+
+pub fn panel(
+    ui: &mut egui::Ui,
+    state: &mut PanelState,
+    settings: &mut RenderSettings,
+    camera: &mut Camera,
+    info: &PanelInfo,
+) -> Vec<PanelAction> {
+    let mut actions = Vec::new();
+    egui::Panel::left("tessera-panel").resizable(false).default_size(250.0).show(ui, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            ui.heading("tessera");
+            technique_section(ui, settings);
+            ui.separator();
+            scene_section(ui, info, &mut actions);
+            ui.separator();
+            ui.label("Light");
+            light_section(ui, state, settings);
+            ui.separator();
+            camera_section(ui, state, camera, &mut actions);
+            ui.separator();
+            stats_section(ui, state, info);
+            if let Some(e) = &state.error {
+                ui.separator();
+                ui.colored_label(Color32::from_rgb(255, 120, 100), e);
+            }
+        });
+    });
+    actions
+}
+
+fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
+    ui.label("Technique (keys 1, 2, 3)");
+    for t in Technique::ALL {
+        if ui.radio_value(&mut settings.technique, t, t.label()).changed() {
+            log::info!("technique: {}", t.name());
+        }
+    }
+    ui.add_enabled(false, egui::RadioButton::new(false, "Displacement (not yet built)"));
+    for (value, label) in [
+        (&mut settings.color_texture, "Colour texture"),
+        (&mut settings.show_normals, "Show normals"),
+        (&mut settings.wireframe, "Wireframe"),
+    ] {
+        if ui.checkbox(value, label).changed() {
+            log::info!("{}: {}", label.to_lowercase(), if *value { "on" } else { "off" });
+        }
+    }
+    if ui
+        .add(egui::Slider::new(&mut settings.specular_power, 1.0..=512.0).logarithmic(true).text("specular power"))
+        .changed()
+    {
+        log::info!("specular power: {:.1}", settings.specular_power);
+    }
+}
+
+fn scene_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
+    egui::ComboBox::from_label("model").selected_text(info.model).show_ui(ui, |ui| {
+        for m in BuiltinModel::ALL {
+            if ui.selectable_label(info.model == m.name(), m.name()).clicked() && info.model != m.name() {
+                actions.push(PanelAction::LoadModel(m.name().to_string()));
+            }
+        }
+    });
+    egui::ComboBox::from_label("material").selected_text(info.material.unwrap_or("(from the MTL)")).show_ui(ui, |ui| {
+        if ui.selectable_label(info.material.is_none(), "(from the MTL)").clicked() && info.material.is_some() {
+            actions.push(PanelAction::LoadMaterial(None));
+        }
+        for name in info.bundled_materials {
+            if ui.selectable_label(info.material == Some(name.as_str()), name).clicked()
+                && info.material != Some(name.as_str())
+            {
+                actions.push(PanelAction::LoadMaterial(Some(name.clone())));
+            }
+        }
+    });
+    for note in info.notes {
+        ui.small(note);
+    }
+}
+
+fn light_section(ui: &mut egui::Ui, state: &mut PanelState, settings: &mut RenderSettings) {
+    let az = ui.add(egui::Slider::new(&mut state.light_azimuth, -180.0..=180.0).text("azimuth °"));
+    let el = ui.add(egui::Slider::new(&mut state.light_elevation, -89.0..=89.0).text("elevation °"));
+    if az.changed() || el.changed() {
+        settings.light.direction = Light::direction_from_angles(state.light_azimuth, state.light_elevation);
+        log::info!("light direction: azimuth {:.0}°, elevation {:.0}°", state.light_azimuth, state.light_elevation);
+    }
+    ui.horizontal(|ui| {
+        let mut rgb = settings.light.color.to_array();
+        if ui.color_edit_button_rgb(&mut rgb).changed() {
+            settings.light.color = rgb.into();
+            log::info!("light colour: {:.2} {:.2} {:.2}", rgb[0], rgb[1], rgb[2]);
+        }
+        ui.label("colour");
+    });
+    if ui.add(egui::Slider::new(&mut settings.light.ambient, 0.0..=1.0).text("ambient")).changed() {
+        log::info!("ambient: {:.2}", settings.light.ambient);
+    }
+}
+
+fn camera_section(ui: &mut egui::Ui, state: &mut PanelState, camera: &mut Camera, actions: &mut Vec<PanelAction>) {
+    ui.label("Camera (WASD, Q/E, Shift; right drag looks; wheel zooms)");
+    let mut fov = camera.fov_y.to_degrees();
+    if ui.add(egui::Slider::new(&mut fov, FOV_MIN_DEG..=FOV_MAX_DEG).text("FOV °")).changed() {
+        camera.set_fov_deg(fov);
+        log::info!("field of view: {fov:.1}°");
+    }
+    if ui.add(egui::Slider::new(&mut state.speed, 0.1..=20.0).logarithmic(true).text("speed")).changed() {
+        log::info!("camera speed: {:.2}", state.speed);
+    }
+    if ui.button("Reset camera").clicked() {
+        actions.push(PanelAction::ResetCamera);
+    }
+}
+
+fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
+    let ms = state.mean_frame_ms();
+    ui.label(format!("{:.1} fps, {:.2} ms a frame", if ms > 0.0 { 1000.0 / ms } else { 0.0 }, ms));
+    frame_time_graph(ui, &state.frame_times);
+    ui.label(format!("triangles drawn: {}", info.triangles));
+    ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
+    ui.label(format!("GPU: {}", info.adapter));
+    ui.small("F1 panel, F12 screenshot, Esc quit");
+}
+
+/// Frame times as a line over the last few seconds, scaled to the slowest frame shown.
+fn frame_time_graph(ui: &mut egui::Ui, times: &VecDeque<f32>) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width(), 60.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, Color32::from_gray(24));
+    let max = times.iter().copied().fold(1.0f32, f32::max);
+    let points: Vec<Pos2> = times
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| {
+            let x = rect.left() + rect.width() * i as f32 / (HISTORY - 1) as f32;
+            Pos2::new(x, rect.bottom() - rect.height() * (t / max).min(1.0))
+        })
+        .collect();
+    painter.add(egui::Shape::line(points, Stroke::new(1.5, Color32::from_rgb(120, 200, 255))));
+    painter.text(
+        rect.left_top() + egui::vec2(4.0, 2.0),
+        egui::Align2::LEFT_TOP,
+        format!("{max:.1} ms"),
+        egui::FontId::monospace(10.0),
+        Color32::GRAY,
+    );
+}

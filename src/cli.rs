@@ -1,0 +1,209 @@
+//! The command line: `tessera view` (the default), `tessera render`, `tessera gen-assets`.
+//! Every failure is one `error:` line on stderr and exit code 2.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use crate::scene::material::MapOverrides;
+use crate::scene::{ModelChoice, SceneSpec};
+use crate::settings::{RenderSettings, Technique};
+
+/// Exit code for every error: bad input, a missing GPU, a failed render.
+pub const EXIT_ERROR: i32 = 2;
+
+#[derive(Parser, Debug)]
+#[command(name = "tessera", version, args_conflicts_with_subcommands = true, about = "Blinn-Phong, normal mapping and displacement on wgpu: a viewer, a headless renderer and a benchmark", long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Options of `view`, which runs when no subcommand is given.
+    #[command(flatten)]
+    pub view: ViewArgs,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open the viewer window (the default).
+    View(ViewArgs),
+    /// Render one frame headless to a PNG, from the fixed default camera.
+    Render(RenderArgs),
+    /// Write the bundled models and materials again from their procedural generators.
+    GenAssets(GenAssetsArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Model: cube, cylinder, sphere (the thesis' test models, bundled) or a path to an OBJ file.
+    #[arg(long, default_value = "sphere", value_name = "cube|cylinder|sphere|PATH.obj")]
+    pub model: String,
+    /// Material: a bundled name (bricks, cobblestone) or a folder holding color, normal,
+    /// specular and height images. Without it, the OBJ's MTL maps are used where they exist,
+    /// and the default material (bricks) elsewhere.
+    #[arg(long, value_name = "NAME|DIR")]
+    pub material: Option<String>,
+    /// Colour (albedo, sRGB) map, replacing the material's.
+    #[arg(long, alias = "color", value_name = "FILE")]
+    pub color_map: Option<PathBuf>,
+    /// Tangent-space normal map (OpenGL convention, green up), replacing the material's.
+    #[arg(long, alias = "normal", value_name = "FILE")]
+    pub normal_map: Option<PathBuf>,
+    /// Specular intensity map, replacing the material's.
+    #[arg(long, alias = "specular", value_name = "FILE")]
+    pub specular_map: Option<PathBuf>,
+    /// Height map (8 or 16 bit), replacing the material's. (`--height` is the image height.)
+    #[arg(long, value_name = "FILE")]
+    pub height_map: Option<PathBuf>,
+    /// Shading technique.
+    #[arg(long, value_enum, default_value_t = Technique::NormalMap)]
+    pub technique: Technique,
+    /// Width in pixels of the window or image.
+    #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    /// Height in pixels of the window or image.
+    #[arg(long, default_value_t = 720, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+    /// Start with the colour texture off (white albedo).
+    #[arg(long)]
+    pub no_color_texture: bool,
+    /// Show the shading normal as colour.
+    #[arg(long)]
+    pub show_normals: bool,
+    /// Draw the wireframe.
+    #[arg(long)]
+    pub wireframe: bool,
+    /// MSAA samples wanted (the largest supported count up to this is used).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub msaa: u32,
+    /// Specular power (Blinn-Phong exponent).
+    #[arg(long, default_value_t = 32.0, value_parser = parse_specular_power)]
+    pub specular_power: f32,
+    /// Read shaders from this folder instead of the built-in copies, and reload them when they
+    /// change (the viewer checks twice a second).
+    #[arg(long, value_name = "DIR")]
+    pub shader_dir: Option<PathBuf>,
+}
+
+fn parse_specular_power(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && (1.0..=4096.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 1..=4096")) }
+}
+
+impl SceneArgs {
+    pub fn scene_spec(&self) -> SceneSpec {
+        SceneSpec {
+            model: ModelChoice::parse(&self.model),
+            material: self.material.clone(),
+            overrides: MapOverrides {
+                color: self.color_map.clone(),
+                normal: self.normal_map.clone(),
+                specular: self.specular_map.clone(),
+                height: self.height_map.clone(),
+            },
+        }
+    }
+
+    pub fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            technique: self.technique,
+            color_texture: !self.no_color_texture,
+            show_normals: self.show_normals,
+            wireframe: self.wireframe,
+            specular_power: self.specular_power,
+            ..Default::default()
+        }
+    }
+
+    pub fn shader_source(&self) -> crate::render::ShaderSource {
+        self.shader_dir.clone().map(crate::render::ShaderSource::from_dir).unwrap_or_default()
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Run this many frames, then exit (for scripted runs; see --screenshot).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub frames: Option<u64>,
+    /// With --frames: save the last frame (panel included) to this PNG.
+    #[arg(long, value_name = "FILE.png", requires = "frames")]
+    pub screenshot: Option<PathBuf>,
+    /// Overwrite an existing --screenshot file.
+    #[arg(long)]
+    pub force: bool,
+    /// Start with the panel hidden (F1 toggles it).
+    #[arg(long)]
+    pub no_panel: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Also write what the frame did as JSON (triangles, technique, adapter, size, timings).
+    #[arg(long, value_name = "FILE.json")]
+    pub stats: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct GenAssetsArgs {
+    /// Folder to write `models/` and `materials/` into.
+    #[arg(long, default_value = "assets")]
+    pub out: PathBuf,
+    /// Material texture size in texels (the thesis' 1024).
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub size: u32,
+    /// Overwrite existing files.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Fails if `path` exists and `force` is off: nothing a user made is overwritten silently.
+pub fn refuse_overwrite(path: &std::path::Path, force: bool) -> Result<()> {
+    if path.exists() && !force {
+        bail!("{}: already exists; pass --force to overwrite it", path.display());
+    }
+    Ok(())
+}
+
+/// Parses the command line, runs it and returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
+            let _ = e.print();
+            return 0;
+        }
+        Err(e) => {
+            // One line: clap's first line names the argument and the problem.
+            let text = e.render().to_string();
+            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: bad arguments");
+            eprintln!("{line}");
+            return EXIT_ERROR;
+        }
+    };
+    let result = match cli.command {
+        None => crate::app::run(cli.view),
+        Some(Command::View(args)) => crate::app::run(args),
+        Some(Command::Render(args)) => crate::headless::run_render(&args).map(|_| ()),
+        Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
+            println!("wrote {} files under {}", files.len(), args.out.display());
+        }),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            EXIT_ERROR
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! `tessera render`: one frame without a window, written to a PNG, with optional JSON stats.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+
+use crate::cli::{RenderArgs, refuse_overwrite};
+use crate::gpu::GpuContext;
+use crate::render::{Frame, FrameStats, Offscreen, Renderer, RendererConfig};
+use crate::scene::Scene;
+use crate::scene::camera::Camera;
+use crate::settings::RenderSettings;
+
+/// The colour format of headless frames: sRGB, so PNGs hold display-ready values.
+pub const HEADLESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+#[derive(Serialize, Debug)]
+pub struct RenderStats {
+    pub triangles: u64,
+    pub draw_calls: u32,
+    pub technique: String,
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    pub msaa: u32,
+    pub model: String,
+    pub materials: Vec<String>,
+    pub texture_bytes: u64,
+    /// From process start to the frame's pixels on the CPU.
+    pub time_to_first_frame_ms: f64,
+}
+
+/// Refuses a technique the mesh cannot feed: normal mapping needs UVs.
+pub fn check_scene_fits(scene: &Scene, settings: &RenderSettings) -> Result<()> {
+    if !scene.mesh.has_uvs && settings.technique.needs_uvs() {
+        bail!(
+            "{}: the model has no texture coordinates (vt lines), which {} needs; use --technique blinn-phong",
+            scene.mesh.source.display(),
+            settings.technique.name()
+        );
+    }
+    Ok(())
+}
+
+pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
+    let start = Instant::now();
+    refuse_overwrite(&args.out, args.force)?;
+    if let Some(s) = &args.stats {
+        refuse_overwrite(s, args.force)?;
+    }
+    let spec = args.scene.scene_spec();
+    let settings = args.scene.settings();
+    let scene = Scene::load(&spec)?;
+    check_scene_fits(&scene, &settings)?;
+    let gpu = GpuContext::headless()?;
+    let mut config = RendererConfig::new(HEADLESS_FORMAT);
+    config.msaa = args.scene.msaa;
+    config.shaders = args.scene.shader_source();
+    let mut renderer = Renderer::new(&gpu, config)?;
+    let gpu_scene = renderer.upload_scene(&gpu, &scene);
+    let offscreen = Offscreen::new(&gpu, &renderer, args.scene.width, args.scene.height);
+    let (image, frame): (_, FrameStats) = offscreen.render(
+        &gpu,
+        &mut renderer,
+        &Frame { scene: &gpu_scene, camera: &Camera::default(), settings: &settings },
+    )?;
+    gpu.check_errors()?;
+    let elapsed = start.elapsed().as_secs_f64() * 1000.0;
+    image
+        .to_image()
+        .save_with_format(&args.out, image::ImageFormat::Png)
+        .with_context(|| format!("{}: cannot write PNG", args.out.display()))?;
+    let stats = RenderStats {
+        triangles: frame.triangles,
+        draw_calls: frame.draw_calls,
+        technique: settings.technique.name().to_string(),
+        adapter: gpu.adapter_name(),
+        width: args.scene.width,
+        height: args.scene.height,
+        msaa: renderer.samples,
+        model: spec.model.label(),
+        materials: scene.materials.iter().map(|m| m.name.clone()).collect(),
+        texture_bytes: gpu_scene.texture_bytes(),
+        time_to_first_frame_ms: elapsed,
+    };
+    log::info!("wrote {} ({} triangles, first frame after {:.0} ms)", args.out.display(), stats.triangles, elapsed);
+    if let Some(path) = &args.stats {
+        let json = serde_json::to_string_pretty(&stats)?;
+        std::fs::write(path, json + "\n").with_context(|| format!("{}: cannot write stats", path.display()))?;
+    }
+    Ok(stats)
+}

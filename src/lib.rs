@@ -1,0 +1,10 @@
+//! tessera: surface-detail techniques on wgpu. See ARCHITECTURE.md for the map of the code.
+
+pub mod app;
+pub mod assets;
+pub mod cli;
+pub mod gpu;
+pub mod headless;
+pub mod render;
+pub mod scene;
+pub mod settings;

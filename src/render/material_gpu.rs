@@ -1,0 +1,183 @@
+//! A material's textures on the GPU and the bind group that exposes them to the shaders.
+
+use wgpu::util::DeviceExt;
+
+use super::uniforms::MaterialUniforms;
+use crate::scene::material::Material;
+use crate::scene::texture::{MapKind, TextureData};
+
+/// Specular albedo; the specular map scales it.
+const SPECULAR_COLOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
+
+pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let texture = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("material"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            texture(1),
+            texture(2),
+            texture(3),
+            texture(4),
+        ],
+    })
+}
+
+/// The GPU format of a map. Height keeps 16 bits where the adapter can filter R16Unorm, and
+/// falls back to R16Float (11 significant bits) where it cannot.
+pub fn map_format(kind: MapKind, has_16bit_norm: bool) -> wgpu::TextureFormat {
+    match kind {
+        MapKind::Color => wgpu::TextureFormat::Rgba8UnormSrgb,
+        MapKind::Normal | MapKind::Specular => wgpu::TextureFormat::Rgba8Unorm,
+        MapKind::Height if has_16bit_norm => wgpu::TextureFormat::R16Unorm,
+        MapKind::Height => wgpu::TextureFormat::R16Float,
+    }
+}
+
+/// f32 to IEEE half, rounding to nearest; heights are in 0..=1, so no infinities or NaNs.
+fn f16_bits(v: f32) -> u16 {
+    let bits = v.to_bits();
+    let sign = ((bits >> 16) & 0x8000) as u16;
+    let exp = ((bits >> 23) & 0xff) as i32 - 127 + 15;
+    let mant = bits & 0x7f_ffff;
+    if exp <= 0 {
+        if exp < -10 {
+            return sign;
+        }
+        let m = (mant | 0x80_0000) >> (1 - exp);
+        return sign | ((m + 0x1000) >> 13) as u16;
+    }
+    sign | (((exp as u32) << 10) + ((mant + 0x1000) >> 13)) as u16
+}
+
+pub struct GpuTexture {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+}
+
+pub fn upload_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    data: &TextureData,
+    has_16bit_norm: bool,
+    label: &str,
+) -> GpuTexture {
+    let format = map_format(data.kind, has_16bit_norm);
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: data.width, height: data.height, depth_or_array_layers: 1 },
+        mip_level_count: data.mips.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    for (level, bytes) in data.mips.iter().enumerate() {
+        let (w, h) = data.mip_size(level);
+        let converted;
+        let bytes = if format == wgpu::TextureFormat::R16Float {
+            converted = bytes
+                .chunks_exact(2)
+                .flat_map(|b| f16_bits(f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0).to_le_bytes())
+                .collect::<Vec<u8>>();
+            &converted
+        } else {
+            bytes
+        };
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: level as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytes,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(w * data.bytes_per_texel()),
+                rows_per_image: Some(h),
+            },
+            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+        );
+    }
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    GpuTexture { texture, view }
+}
+
+pub struct GpuMaterial {
+    pub name: String,
+    pub maps: [GpuTexture; 4],
+    pub bind_group: wgpu::BindGroup,
+    /// Bytes of texture memory the maps hold, mips included.
+    pub bytes: u64,
+}
+
+impl GpuMaterial {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        layout: &wgpu::BindGroupLayout,
+        material: &Material,
+        has_16bit_norm: bool,
+    ) -> Self {
+        let maps = [&material.color, &material.normal, &material.specular, &material.height].map(|t| {
+            upload_texture(device, queue, t, has_16bit_norm, &format!("{} {}", material.name, t.kind.label()))
+        });
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("material uniforms"),
+            contents: bytemuck::bytes_of(&MaterialUniforms { specular_color: SPECULAR_COLOR }),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&material.name),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&maps[0].view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&maps[1].view) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&maps[2].view) },
+                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&maps[3].view) },
+            ],
+        });
+        let bytes = [&material.color, &material.normal, &material.specular, &material.height]
+            .iter()
+            .map(|t| t.mips.iter().map(|m| m.len() as u64).sum::<u64>())
+            .sum();
+        Self { name: material.name.clone(), maps, bind_group, bytes }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::f16_bits;
+
+    #[test]
+    fn half_conversion_matches_known_values() {
+        assert_eq!(f16_bits(0.0), 0);
+        assert_eq!(f16_bits(1.0), 0x3c00);
+        assert_eq!(f16_bits(0.5), 0x3800);
+        assert_eq!(f16_bits(0.333_333_34), 0x3555);
+        // Smallest normal and a subnormal.
+        assert_eq!(f16_bits(6.103_515_6e-5), 0x0400);
+        assert_eq!(f16_bits(5.960_464_5e-8), 0x0001);
+    }
+}

@@ -1,0 +1,82 @@
+//! The per-size attachments a frame needs (depth, MSAA colour), and an offscreen colour target
+//! for headless frames, screenshots and tests.
+
+use anyhow::Result;
+
+use super::{DEPTH_FORMAT, Frame, FrameStats, Renderer};
+use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
+
+pub struct FrameTargets {
+    pub width: u32,
+    pub height: u32,
+    pub depth: wgpu::TextureView,
+    /// The multisampled colour attachment, resolved into the frame's view; `None` without MSAA.
+    pub msaa: Option<wgpu::TextureView>,
+}
+
+impl FrameTargets {
+    pub fn new(device: &wgpu::Device, renderer: &Renderer, width: u32, height: u32) -> Self {
+        let (width, height) = (width.max(1), height.max(1));
+        let make = |label, format, usage| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+                    mip_level_count: 1,
+                    sample_count: renderer.samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+                .create_view(&wgpu::TextureViewDescriptor::default())
+        };
+        let depth = make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let msaa = (renderer.samples > 1)
+            .then(|| make("msaa colour", renderer.color_format, wgpu::TextureUsages::RENDER_ATTACHMENT));
+        Self { width, height, depth, msaa }
+    }
+}
+
+/// A colour texture to render into and read back.
+pub struct Offscreen {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub targets: FrameTargets,
+}
+
+impl Offscreen {
+    pub fn new(gpu: &GpuContext, renderer: &Renderer, width: u32, height: u32) -> Self {
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen colour"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: renderer.color_format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
+            // The plain twin of an sRGB format, for overlays that blend in gamma space (egui).
+            view_formats: &[renderer.color_format.remove_srgb_suffix()],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let targets = FrameTargets::new(&gpu.device, renderer, width, height);
+        Self { texture, view, targets }
+    }
+
+    /// Renders one frame, waits for it and reads it back.
+    pub fn render(
+        &self,
+        gpu: &GpuContext,
+        renderer: &mut Renderer,
+        frame: &Frame,
+    ) -> Result<(ReadbackImage, FrameStats)> {
+        let mut encoder =
+            gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("offscreen frame") });
+        let stats = renderer.render(gpu, &mut encoder, frame, &self.targets, &self.view);
+        gpu.queue.submit([encoder.finish()]);
+        let image = read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?;
+        Ok((image, stats))
+    }
+}

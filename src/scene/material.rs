@@ -1,0 +1,224 @@
+//! Materials: which colour, normal, specular and height maps a surface uses, where they come
+//! from (a bundled material, a folder, single files, an OBJ's MTL), and their decoded data.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+
+use super::texture::{MapKind, TextureData};
+use crate::assets::materials::{NORMAL_STRENGTH, normal_from_height};
+
+/// The material used where nothing else is named.
+pub const DEFAULT_MATERIAL: &str = "bricks";
+/// Specular intensity of a material that has no specular map.
+pub const DEFAULT_SPECULAR: u8 = 96;
+const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
+const IMAGE_EXTENSIONS: [&str; 3] = ["png", "jpg", "jpeg"];
+
+/// Where each map of a material lives. Only the colour map is required.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaterialSpec {
+    pub name: String,
+    pub color: Option<PathBuf>,
+    pub normal: Option<PathBuf>,
+    pub specular: Option<PathBuf>,
+    pub height: Option<PathBuf>,
+}
+
+/// Single-map overrides from `--color`, `--normal`, `--specular`, `--height`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MapOverrides {
+    pub color: Option<PathBuf>,
+    pub normal: Option<PathBuf>,
+    pub specular: Option<PathBuf>,
+    pub height: Option<PathBuf>,
+}
+
+impl MaterialSpec {
+    /// `NAME` (a folder under `assets/materials/`) or a path to a material folder.
+    pub fn resolve(name_or_dir: &str) -> Result<Self> {
+        let as_path = Path::new(name_or_dir);
+        let bundled = crate::assets::assets_dir().join("materials").join(name_or_dir);
+        let dir = if as_path.is_dir() {
+            as_path.to_path_buf()
+        } else if !name_or_dir.contains(['/', '\\']) && bundled.is_dir() {
+            bundled
+        } else {
+            bail!(
+                "{name_or_dir}: no such material folder (bundled materials: {})",
+                crate::assets::bundled_material_names().join(", ")
+            );
+        };
+        Self::from_dir(&dir)
+    }
+
+    /// A folder holding images whose stems are `color`, `normal`, `specular`, `height`.
+    pub fn from_dir(dir: &Path) -> Result<Self> {
+        let find = |stem: &str| -> Option<PathBuf> {
+            let entries = std::fs::read_dir(dir).ok()?;
+            let mut hits: Vec<PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.file_stem().and_then(|s| s.to_str()).is_some_and(|s| s.eq_ignore_ascii_case(stem))
+                        && p.extension()
+                            .and_then(|e| e.to_str())
+                            .is_some_and(|e| IMAGE_EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
+                })
+                .collect();
+            hits.sort();
+            hits.into_iter().next()
+        };
+        let spec = Self {
+            name: dir
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| dir.display().to_string()),
+            color: find("color").or_else(|| find("colour")),
+            normal: find("normal"),
+            specular: find("specular"),
+            height: find("height"),
+        };
+        if spec.color.is_none() {
+            bail!("{}: the material folder has no colour map (color.png or color.jpg)", dir.display());
+        }
+        Ok(spec)
+    }
+
+    pub fn with_overrides(mut self, o: &MapOverrides) -> Self {
+        for (slot, value) in [
+            (&mut self.color, &o.color),
+            (&mut self.normal, &o.normal),
+            (&mut self.specular, &o.specular),
+            (&mut self.height, &o.height),
+        ] {
+            if let Some(v) = value {
+                *slot = Some(v.clone());
+            }
+        }
+        self
+    }
+
+    /// Decodes every map; a map the spec lacks becomes its documented stand-in, and the log says
+    /// which.
+    pub fn load(&self) -> Result<Material> {
+        let Some(color_path) = &self.color else {
+            bail!("material {}: no colour map", self.name);
+        };
+        let color = TextureData::load(color_path, MapKind::Color)?;
+        let height = match &self.height {
+            Some(p) => Some(TextureData::load(p, MapKind::Height)?),
+            None => None,
+        };
+        let mut notes = Vec::new();
+        let normal = match (&self.normal, &height) {
+            (Some(p), _) => TextureData::load(p, MapKind::Normal)?,
+            (None, Some(h)) => {
+                notes.push("no normal map: derived from the height map".to_string());
+                derive_normal(h)
+            }
+            (None, None) => {
+                notes.push("no normal map: flat".to_string());
+                TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL)
+            }
+        };
+        let specular = match &self.specular {
+            Some(p) => TextureData::load(p, MapKind::Specular)?,
+            None => {
+                notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
+                TextureData::constant_rgba(
+                    MapKind::Specular,
+                    [DEFAULT_SPECULAR, DEFAULT_SPECULAR, DEFAULT_SPECULAR, 255],
+                )
+            }
+        };
+        let height = height.unwrap_or_else(|| {
+            notes.push("no height map: flat".to_string());
+            TextureData::constant_height(0)
+        });
+        for n in &notes {
+            log::info!("material {}: {n}", self.name);
+        }
+        Ok(Material { name: self.name.clone(), color, normal, specular, height, notes })
+    }
+}
+
+fn derive_normal(height: &TextureData) -> TextureData {
+    let h = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
+        height.width,
+        height.height,
+        height.mips[0].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect(),
+    )
+    .expect("height level 0 holds width * height texels");
+    let normal = image::DynamicImage::ImageRgb8(normal_from_height(&h, NORMAL_STRENGTH));
+    TextureData::from_image(&normal, MapKind::Normal)
+}
+
+/// A material's decoded maps.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    pub color: TextureData,
+    pub normal: TextureData,
+    pub specular: TextureData,
+    pub height: TextureData,
+    /// Which stand-ins were used, for the log and the panel.
+    pub notes: Vec<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("tessera-material-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_folder_without_colour_is_an_error_naming_it() {
+        let dir = temp_dir("nocolour");
+        image::GrayImage::new(2, 2).save(dir.join("height.png")).unwrap();
+        let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());
+        assert!(err.contains("no colour map") && err.contains(&dir.display().to_string()), "{err}");
+    }
+
+    #[test]
+    fn missing_maps_get_stand_ins() {
+        let dir = temp_dir("colouronly");
+        image::RgbImage::from_pixel(4, 4, image::Rgb([9, 9, 9])).save(dir.join("Color.JPG")).unwrap();
+        let m = MaterialSpec::from_dir(&dir).unwrap().load().unwrap();
+        assert_eq!(m.normal.mips[0], FLAT_NORMAL);
+        assert_eq!(m.height.height_at(0, 0), 0.0);
+        assert_eq!(m.notes.len(), 3, "{:?}", m.notes);
+    }
+
+    #[test]
+    fn a_normal_map_is_derived_from_height_when_missing() {
+        let dir = temp_dir("derived");
+        image::RgbImage::new(8, 8).save(dir.join("color.png")).unwrap();
+        image::ImageBuffer::<image::Luma<u16>, _>::from_fn(8, 8, |x, _| image::Luma([(x * 8000) as u16]))
+            .save(dir.join("height.png"))
+            .unwrap();
+        let m = MaterialSpec::from_dir(&dir).unwrap().load().unwrap();
+        // Height rising to the right tilts the normal towards -x: red below the flat 128.
+        assert!(m.normal.mips[0][4 * 3] < 120, "{:?}", &m.normal.mips[0][..16]);
+        assert!(m.notes.iter().any(|n| n.contains("derived")));
+    }
+
+    #[test]
+    fn unknown_names_list_the_bundled_materials() {
+        let err = format!("{:#}", MaterialSpec::resolve("no-such-material").unwrap_err());
+        assert!(err.contains("no-such-material") && err.contains("bricks"), "{err}");
+    }
+
+    #[test]
+    fn overrides_replace_single_maps() {
+        let spec = MaterialSpec { name: "x".into(), color: Some("a.png".into()), ..Default::default() };
+        let o = MapOverrides { specular: Some("s.png".into()), ..Default::default() };
+        let s = spec.with_overrides(&o);
+        assert_eq!(s.color, Some("a.png".into()));
+        assert_eq!(s.specular, Some("s.png".into()));
+    }
+}

@@ -1,0 +1,115 @@
+//! What is drawn, as plain CPU data: camera, meshes, materials and their textures, light. No
+//! wgpu in here, so all of it is unit-tested without a GPU.
+
+pub mod camera;
+pub mod material;
+pub mod mesh;
+pub mod texture;
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::assets::models::BuiltinModel;
+use material::{DEFAULT_MATERIAL, MapOverrides, Material, MaterialSpec};
+use mesh::Mesh;
+
+/// Which model to load: a bundled one by name or any OBJ file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelChoice {
+    Builtin(BuiltinModel),
+    File(PathBuf),
+}
+
+impl ModelChoice {
+    /// `cube`, `cylinder`, `sphere`, or a path to an OBJ file.
+    pub fn parse(s: &str) -> Self {
+        BuiltinModel::from_name(s).map_or_else(|| ModelChoice::File(PathBuf::from(s)), ModelChoice::Builtin)
+    }
+
+    pub fn path(&self) -> PathBuf {
+        match self {
+            ModelChoice::Builtin(m) => crate::assets::assets_dir().join("models").join(format!("{}.obj", m.name())),
+            ModelChoice::File(p) => p.clone(),
+        }
+    }
+
+    pub fn label(&self) -> String {
+        match self {
+            ModelChoice::Builtin(m) => m.name().to_string(),
+            ModelChoice::File(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// Everything that picks a scene, as the CLI and the panel state it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneSpec {
+    pub model: ModelChoice,
+    /// A bundled material name or a material folder; `None` uses the OBJ's MTL maps where they
+    /// exist and the default material elsewhere.
+    pub material: Option<String>,
+    pub overrides: MapOverrides,
+}
+
+impl Default for SceneSpec {
+    fn default() -> Self {
+        Self { model: ModelChoice::Builtin(BuiltinModel::Sphere), material: None, overrides: MapOverrides::default() }
+    }
+}
+
+/// A loaded scene: one mesh and a material for each of its parts.
+pub struct Scene {
+    pub spec: SceneSpec,
+    pub mesh: Mesh,
+    pub materials: Vec<Material>,
+    /// For each `mesh.parts[i]`, an index into `materials`.
+    pub part_materials: Vec<usize>,
+}
+
+impl Scene {
+    pub fn load(spec: &SceneSpec) -> Result<Self> {
+        let mesh = Mesh::load(&spec.model.path())?;
+        let mut specs: Vec<MaterialSpec> = Vec::new();
+        let mut part_materials = Vec::with_capacity(mesh.parts.len());
+        let default_spec = || -> Result<MaterialSpec> {
+            Ok(MaterialSpec::resolve(spec.material.as_deref().unwrap_or(DEFAULT_MATERIAL))?
+                .with_overrides(&spec.overrides))
+        };
+        for part in &mesh.parts {
+            let wanted = match (&spec.material, part.material) {
+                (None, Some(m)) => {
+                    let mtl = &mesh.materials[m];
+                    if mtl.color.is_some() {
+                        MaterialSpec {
+                            name: mtl.name.clone(),
+                            color: mtl.color.clone(),
+                            normal: mtl.normal.clone(),
+                            specular: mtl.specular.clone(),
+                            height: mtl.height.clone(),
+                        }
+                        .with_overrides(&spec.overrides)
+                    } else {
+                        log::warn!(
+                            "{}: material {} has no usable colour map; using the default material",
+                            mesh.source.display(),
+                            mtl.name
+                        );
+                        default_spec()?
+                    }
+                }
+                _ => default_spec()?,
+            };
+            let index = match specs.iter().position(|s| *s == wanted) {
+                Some(i) => i,
+                None => {
+                    specs.push(wanted);
+                    specs.len() - 1
+                }
+            };
+            part_materials.push(index);
+        }
+        let materials = specs.iter().map(MaterialSpec::load).collect::<Result<Vec<_>>>()?;
+        Ok(Self { spec: spec.clone(), mesh, materials, part_materials })
+    }
+}

@@ -1,0 +1,264 @@
+//! Decoded texture images with their mip chains, ready to upload. PNG and JPEG, 8 or 16 bits,
+//! any size. Images are kept in their stored orientation (row 0 = top); the one vertical flip
+//! between OBJ and GPU conventions happens on the UVs in `mesh.rs`.
+
+use std::path::Path;
+
+use anyhow::{Result, anyhow};
+
+/// What a map holds decides its pixel format and how its mips are filtered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapKind {
+    /// sRGB albedo: mips are averaged in linear light.
+    Color,
+    /// Tangent-space normals (linear): mips average the vectors and renormalise them.
+    Normal,
+    /// Linear specular intensity.
+    Specular,
+    /// Linear 16-bit height: 8-bit files are widened, 16-bit files keep every bit.
+    Height,
+}
+
+impl MapKind {
+    pub fn label(self) -> &'static str {
+        match self {
+            MapKind::Color => "colour",
+            MapKind::Normal => "normal",
+            MapKind::Specular => "specular",
+            MapKind::Height => "height",
+        }
+    }
+}
+
+/// A texture and its mip chain. Colour, normal and specular maps are RGBA8 (4 bytes a texel);
+/// height maps are one u16 a texel, stored little-endian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureData {
+    pub kind: MapKind,
+    pub width: u32,
+    pub height: u32,
+    /// Level 0 first; each level's bytes tightly packed, rows top to bottom.
+    pub mips: Vec<Vec<u8>>,
+}
+
+impl TextureData {
+    pub fn bytes_per_texel(&self) -> u32 {
+        if self.kind == MapKind::Height { 2 } else { 4 }
+    }
+
+    pub fn mip_size(&self, level: usize) -> (u32, u32) {
+        ((self.width >> level).max(1), (self.height >> level).max(1))
+    }
+
+    pub fn load(path: &Path, kind: MapKind) -> Result<Self> {
+        let reader = image::ImageReader::open(path)
+            .map_err(|e| anyhow!("{}: cannot open {} map: {e}", path.display(), kind.label()))?
+            .with_guessed_format()
+            .map_err(|e| anyhow!("{}: cannot read {} map: {e}", path.display(), kind.label()))?;
+        let img =
+            reader.decode().map_err(|e| anyhow!("{}: cannot decode {} map: {e}", path.display(), kind.label()))?;
+        Ok(Self::from_image(&img, kind))
+    }
+
+    pub fn from_image(img: &image::DynamicImage, kind: MapKind) -> Self {
+        let (width, height) = (img.width(), img.height());
+        let base = match kind {
+            MapKind::Height => {
+                let luma = img.to_luma16();
+                luma.as_raw().iter().flat_map(|h| h.to_le_bytes()).collect()
+            }
+            _ => img.to_rgba8().into_raw(),
+        };
+        Self::with_mips(kind, width, height, base)
+    }
+
+    /// A 1×1 texture of one value, for maps a material does not have.
+    pub fn constant_rgba(kind: MapKind, rgba: [u8; 4]) -> Self {
+        Self { kind, width: 1, height: 1, mips: vec![rgba.to_vec()] }
+    }
+
+    pub fn constant_height(value: u16) -> Self {
+        Self { kind: MapKind::Height, width: 1, height: 1, mips: vec![value.to_le_bytes().to_vec()] }
+    }
+
+    pub fn with_mips(kind: MapKind, width: u32, height: u32, base: Vec<u8>) -> Self {
+        let mut mips = vec![base];
+        let (mut w, mut h) = (width, height);
+        while w > 1 || h > 1 {
+            let next = downsample(kind, mips.last().expect("level 0 exists"), w, h);
+            w = (w / 2).max(1);
+            h = (h / 2).max(1);
+            mips.push(next);
+        }
+        Self { kind, width, height, mips }
+    }
+
+    /// The height at texel (x, y) of level 0, in 0..=1.
+    pub fn height_at(&self, x: u32, y: u32) -> f32 {
+        debug_assert_eq!(self.kind, MapKind::Height);
+        let i = ((y * self.width + x) * 2) as usize;
+        f32::from(u16::from_le_bytes([self.mips[0][i], self.mips[0][i + 1]])) / 65535.0
+    }
+}
+
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = f32::from(c) / 255.0;
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+fn linear_to_srgb(l: f32) -> u8 {
+    let l = l.clamp(0.0, 1.0);
+    let c = if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
+    (c * 255.0 + 0.5) as u8
+}
+
+/// One mip step. Each destination texel averages the 2×2 (or, along an odd or unit axis,
+/// smaller) block under it; odd sizes drop their last row or column, as GPUs size mips.
+fn downsample(kind: MapKind, src: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let (dw, dh) = ((w / 2).max(1), (h / 2).max(1));
+    let bpt = if kind == MapKind::Height { 2 } else { 4 };
+    let srgb_lut: Vec<f32> =
+        if kind == MapKind::Color { (0..=255u8).map(srgb_to_linear).collect() } else { Vec::new() };
+    let mut out = Vec::with_capacity((dw * dh * bpt) as usize);
+    for y in 0..dh {
+        for x in 0..dw {
+            let xs: &[u32] = if w > 1 { &[2 * x, 2 * x + 1] } else { &[0] };
+            let ys: &[u32] = if h > 1 { &[2 * y, 2 * y + 1] } else { &[0] };
+            let n = (xs.len() * ys.len()) as f32;
+            let texels = ys.iter().flat_map(|&sy| xs.iter().map(move |&sx| ((sy * w + sx) * bpt) as usize));
+            match kind {
+                MapKind::Height => {
+                    let sum: f32 = texels.map(|i| f32::from(u16::from_le_bytes([src[i], src[i + 1]]))).sum();
+                    out.extend_from_slice(&((sum / n).round() as u16).to_le_bytes());
+                }
+                MapKind::Color => {
+                    let mut acc = [0f32; 4];
+                    for i in texels {
+                        for c in 0..3 {
+                            acc[c] += srgb_lut[src[i + c] as usize];
+                        }
+                        acc[3] += f32::from(src[i + 3]);
+                    }
+                    out.extend((0..3).map(|c| linear_to_srgb(acc[c] / n)));
+                    out.push((acc[3] / n).round() as u8);
+                }
+                MapKind::Normal => {
+                    let mut v = glam::Vec3::ZERO;
+                    let mut a = 0.0;
+                    for i in texels {
+                        v += glam::Vec3::new(f32::from(src[i]), f32::from(src[i + 1]), f32::from(src[i + 2])) / 127.5
+                            - 1.0;
+                        a += f32::from(src[i + 3]);
+                    }
+                    let v = v.try_normalize().unwrap_or(glam::Vec3::Z);
+                    out.extend(v.to_array().map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8));
+                    out.push((a / n).round() as u8);
+                }
+                MapKind::Specular => {
+                    let mut acc = [0f32; 4];
+                    for i in texels {
+                        for (c, a) in acc.iter_mut().enumerate() {
+                            *a += f32::from(src[i + c]);
+                        }
+                    }
+                    out.extend(acc.map(|a| (a / n).round() as u8));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("tessera-texture-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn sixteen_bit_height_keeps_its_precision() {
+        let img = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(4, 2, |x, y| {
+            image::Luma([(x * 1000 + y * 7 + 1) as u16])
+        });
+        let path = temp("h16.png");
+        img.save(&path).unwrap();
+        let t = TextureData::load(&path, MapKind::Height).unwrap();
+        assert_eq!((t.width, t.height), (4, 2));
+        // Values one step apart in 16 bits stay apart: an 8-bit path would merge them.
+        assert_eq!(t.height_at(0, 0), 1.0 / 65535.0);
+        assert_eq!(t.height_at(0, 1), 8.0 / 65535.0);
+        assert_eq!(t.height_at(3, 1), 3008.0 / 65535.0);
+    }
+
+    #[test]
+    fn eight_bit_height_is_widened_to_the_full_range() {
+        let img = image::GrayImage::from_pixel(2, 2, image::Luma([255]));
+        let t = TextureData::from_image(&image::DynamicImage::ImageLuma8(img), MapKind::Height);
+        assert_eq!(t.height_at(1, 1), 1.0);
+    }
+
+    #[test]
+    fn npot_textures_get_a_full_mip_chain() {
+        let img = image::RgbaImage::from_pixel(37, 10, image::Rgba([200, 100, 50, 255]));
+        let path = temp("npot.png");
+        img.save(&path).unwrap();
+        let t = TextureData::load(&path, MapKind::Color).unwrap();
+        let sizes: Vec<_> = (0..t.mips.len()).map(|l| t.mip_size(l)).collect();
+        assert_eq!(sizes, [(37, 10), (18, 5), (9, 2), (4, 1), (2, 1), (1, 1)]);
+        for (l, m) in t.mips.iter().enumerate() {
+            let (w, h) = t.mip_size(l);
+            assert_eq!(m.len() as u32, w * h * 4);
+            // A constant image stays constant at every level (sRGB round trip included).
+            assert!(m.chunks(4).all(|p| p == [200, 100, 50, 255]), "level {l}");
+        }
+    }
+
+    #[test]
+    fn colour_mips_average_in_linear_light() {
+        // Black and white stripes average to 50 % linear, which is sRGB 188, not 128.
+        let img =
+            image::RgbaImage::from_fn(
+                2,
+                1,
+                |x, _| {
+                    if x == 0 { image::Rgba([0, 0, 0, 255]) } else { image::Rgba([255; 4]) }
+                },
+            );
+        let t = TextureData::from_image(&image::DynamicImage::ImageRgba8(img), MapKind::Color);
+        assert_eq!(&t.mips[1][..3], &[188, 188, 188]);
+    }
+
+    #[test]
+    fn normal_mips_stay_unit_length() {
+        let img = image::RgbaImage::from_fn(2, 2, |x, _| {
+            if x == 0 { image::Rgba([255, 128, 128, 255]) } else { image::Rgba([128, 128, 255, 255]) }
+        });
+        let t = TextureData::from_image(&image::DynamicImage::ImageRgba8(img), MapKind::Normal);
+        let p = &t.mips[1];
+        let v = glam::Vec3::new(f32::from(p[0]), f32::from(p[1]), f32::from(p[2])) / 127.5 - 1.0;
+        assert!((v.length() - 1.0).abs() < 0.02, "{v}");
+    }
+
+    #[test]
+    fn jpeg_loads() {
+        let img = image::RgbImage::from_pixel(16, 8, image::Rgb([10, 200, 30]));
+        let path = temp("c.jpg");
+        img.save(&path).unwrap();
+        let t = TextureData::load(&path, MapKind::Color).unwrap();
+        assert_eq!((t.width, t.height), (16, 8));
+    }
+
+    #[test]
+    fn a_file_that_fails_to_decode_names_itself() {
+        let path = temp("broken.png");
+        std::fs::write(&path, b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
+        let err = format!("{:#}", TextureData::load(&path, MapKind::Normal).unwrap_err());
+        assert!(err.contains("broken.png") && err.contains("decode") && err.contains("normal"), "{err}");
+        let err = format!("{:#}", TextureData::load(Path::new("/nonexistent/c.png"), MapKind::Color).unwrap_err());
+        assert!(err.contains("/nonexistent/c.png"), "{err}");
+    }
+}

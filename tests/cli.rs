@@ -1,0 +1,214 @@
+//! The binary's contract: outputs, stats, and bad input as one error line with exit code 2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tessera(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tessera")).args(args).env("RUST_LOG", "warn").output().expect("run tessera")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tessera-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The lines tessera itself wrote: drivers may print their own noise (Mesa's WSI complains
+/// when XDG_RUNTIME_DIR is unset), which is not ours to count.
+fn own_error_lines(o: &Output) -> Vec<String> {
+    stderr(o)
+        .lines()
+        .filter(|l| l.starts_with("error: ") && !l.contains("XDG_RUNTIME_DIR"))
+        .map(str::to_string)
+        .collect()
+}
+
+/// Exit code 2 and exactly one error line, which contains every `needles` string.
+fn assert_bad_input(args: &[&str], needles: &[&str]) {
+    let o = tessera(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    let lines = own_error_lines(&o);
+    assert_eq!(lines.len(), 1, "{args:?}: {lines:?}");
+    for n in needles {
+        assert!(lines[0].contains(n), "{args:?}: {:?} lacks {n:?}", lines[0]);
+    }
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+#[test]
+fn out_of_range_values_are_rejected() {
+    let out = temp("never.png");
+    let out = out.to_str().unwrap();
+    assert_bad_input(&["render", "--out", out, "--width", "0"], &["--width", "0"]);
+    assert_bad_input(&["render", "--out", out, "--height", "99999"], &["--height"]);
+    assert_bad_input(&["render", "--out", out, "--technique", "raytracing"], &["raytracing"]);
+    assert_bad_input(&["render", "--out", out, "--specular-power", "NaN"], &["specular-power"]);
+    assert!(!Path::new(out).exists());
+}
+
+#[test]
+fn bad_models_are_one_clear_line() {
+    let out = temp("m.png");
+    let out = out.to_str().unwrap();
+    assert_bad_input(&["render", "--out", out, "--model", "/no/such/model.obj"], &["/no/such/model.obj"]);
+    let bad = temp("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nv 1 zero 0\nf 1 2 3\n").unwrap();
+    assert_bad_input(&["render", "--out", out, "--model", bad.to_str().unwrap()], &["bad.obj", "malformed"]);
+    let no_uv = temp("nouv.obj");
+    std::fs::write(&no_uv, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    assert_bad_input(
+        &["render", "--out", out, "--model", no_uv.to_str().unwrap()],
+        &["nouv.obj", "texture coordinates"],
+    );
+}
+
+#[test]
+fn bad_materials_are_one_clear_line() {
+    let out = temp("t.png");
+    let out = out.to_str().unwrap();
+    let empty = temp("empty-material");
+    std::fs::create_dir_all(&empty).unwrap();
+    assert_bad_input(
+        &["render", "--out", out, "--material", empty.to_str().unwrap()],
+        &["empty-material", "no colour map"],
+    );
+    assert_bad_input(&["render", "--out", out, "--material", "marble"], &["marble"]);
+    let broken = temp("broken.png");
+    std::fs::write(&broken, b"\x89PNG\r\n\x1a\n not really").unwrap();
+    assert_bad_input(&["render", "--out", out, "--color-map", broken.to_str().unwrap()], &["broken.png", "decode"]);
+    assert_bad_input(&["render", "--out", out, "--height-map", "/no/height.png"], &["/no/height.png"]);
+}
+
+#[test]
+fn no_gpu_adapter_is_one_clear_line() {
+    let out = temp("nogpu.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["render", "--out", out.to_str().unwrap()])
+        .env("WGPU_BACKEND", "vulkan")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let lines = own_error_lines(&o);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(lines[0].contains("no usable GPU adapter"), "{lines:?}");
+}
+
+#[test]
+fn render_writes_a_png_and_stats_and_never_overwrites() {
+    let out = temp("frame.png");
+    let stats = temp("frame.json");
+    let _ = std::fs::remove_file(&out);
+    let _ = std::fs::remove_file(&stats);
+    let args = [
+        "render",
+        "--model",
+        "cylinder",
+        "--technique",
+        "blinn-phong",
+        "--width",
+        "96",
+        "--height",
+        "64",
+        "--out",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ];
+    let o = tessera(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (96, 64));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["triangles"], 1508);
+    assert_eq!(json["technique"], "blinn-phong");
+    assert_eq!(json["width"], 96);
+    assert_eq!(json["height"], 64);
+    assert!(json["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+
+    // Again without --force: refused, and the file is untouched.
+    let before = std::fs::read(&out).unwrap();
+    let o = tessera(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(own_error_lines(&o)[0].contains("--force"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), before);
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    assert!(tessera(&forced).status.success());
+}
+
+#[test]
+fn obj_materials_from_the_mtl_are_used_and_missing_ones_fall_back() {
+    // Two groups: one names an MTL material whose maps exist, one a material the MTL lacks.
+    let dir = temp("mtl-scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbImage::from_pixel(4, 4, image::Rgb([20, 200, 20])).save(dir.join("green.png")).unwrap();
+    std::fs::write(dir.join("scene.mtl"), "newmtl green\nmap_Kd green.png\nnewmtl ghost\nmap_Kd missing.png\n")
+        .unwrap();
+    std::fs::write(
+        dir.join("scene.obj"),
+        "mtllib scene.mtl\nv -1 0 0\nv 0 0 0\nv 0 1 0\nv 1 0 0\nvt 0 0\nvt 1 0\nvt 1 1\n\
+         g a\nusemtl green\nf 1/1 2/2 3/3\ng b\nusemtl ghost\nf 2/1 4/2 3/3\n",
+    )
+    .unwrap();
+    let scene = tessera::scene::Scene::load(&tessera::scene::SceneSpec {
+        model: tessera::scene::ModelChoice::File(dir.join("scene.obj")),
+        ..Default::default()
+    })
+    .unwrap();
+    let names: Vec<&str> = scene.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["green", "bricks"]);
+    assert_eq!(scene.part_materials, [0, 1]);
+}
+
+#[test]
+fn gen_assets_writes_and_refuses_to_overwrite() {
+    let dir = temp("generated");
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let o = tessera(&["gen-assets", "--out", d, "--size", "32"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "models/cube.obj",
+        "models/cylinder.obj",
+        "models/sphere.obj",
+        "materials/bricks/height.png",
+        "materials/cobblestone/normal.png",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    assert_bad_input(&["gen-assets", "--out", d, "--size", "32"], &["--force"]);
+    assert!(tessera(&["gen-assets", "--out", d, "--size", "32", "--force"]).status.success());
+}
+
+#[test]
+fn help_documents_every_subcommand() {
+    let o = tessera(&["--help"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for word in ["view", "render", "gen-assets"] {
+        assert!(text.contains(word), "{text}");
+    }
+    let o = tessera(&["render", "--help"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for word in [
+        "--model",
+        "--material",
+        "--color-map",
+        "--normal-map",
+        "--specular-map",
+        "--height-map",
+        "--technique",
+        "--width",
+        "--height",
+        "--stats",
+        "--force",
+    ] {
+        assert!(text.contains(word), "render --help lacks {word}");
+    }
+}

@@ -1,0 +1,132 @@
+//! Shared by the GPU tests: a headless renderer on the default adapter (lavapipe in CI),
+//! reference-image comparison by FLIP, and a check that no wgpu error went unnoticed.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use tessera::gpu::{GpuContext, ReadbackImage};
+use tessera::render::{Frame, Offscreen, Renderer, RendererConfig};
+use tessera::scene::camera::Camera;
+use tessera::scene::{Scene, SceneSpec};
+use tessera::settings::RenderSettings;
+
+/// Frame tests render this small: lavapipe is a CPU rasteriser.
+pub const W: u32 = 160;
+pub const H: u32 = 120;
+/// Set to 1 to rewrite the reference PNGs under tests/references/ from this machine's renders.
+pub const UPDATE_ENV: &str = "TESSERA_UPDATE_REFERENCES";
+
+pub struct Harness {
+    pub gpu: GpuContext,
+    pub renderer: Renderer,
+}
+
+impl Harness {
+    pub fn new() -> Self {
+        Self::with_config(|_| {})
+    }
+
+    pub fn with_config(edit: impl FnOnce(&mut RendererConfig)) -> Self {
+        let gpu = GpuContext::headless().expect("a GPU adapter (install mesa-vulkan-drivers for lavapipe)");
+        let mut config = RendererConfig::new(wgpu::TextureFormat::Rgba8UnormSrgb);
+        edit(&mut config);
+        let renderer = Renderer::new(&gpu, config).expect("renderer");
+        Self { gpu, renderer }
+    }
+
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        settings: &RenderSettings,
+        w: u32,
+        h: u32,
+    ) -> ReadbackImage {
+        let gpu_scene = self.renderer.upload_scene(&self.gpu, scene);
+        let off = Offscreen::new(&self.gpu, &self.renderer, w, h);
+        let (image, _) =
+            off.render(&self.gpu, &mut self.renderer, &Frame { scene: &gpu_scene, camera, settings }).expect("render");
+        self.assert_no_errors();
+        image
+    }
+
+    pub fn render_spec(&mut self, spec: &SceneSpec, settings: &RenderSettings) -> ReadbackImage {
+        let scene = Scene::load(spec).expect("scene");
+        self.render(&scene, &Camera::default(), settings, W, H)
+    }
+
+    /// Every GPU test ends here: any validation, out-of-memory or internal error fails it.
+    pub fn assert_no_errors(&self) {
+        let errors = self.gpu.take_errors();
+        assert!(errors.is_empty(), "wgpu errors: {errors:#?}");
+    }
+}
+
+pub fn to_rgb8(img: &ReadbackImage) -> Vec<u8> {
+    img.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+/// Mean FLIP error between two equally sized images (0 = identical, 1 = maximal).
+pub fn flip_mean(reference: &ReadbackImage, test: &ReadbackImage) -> f32 {
+    assert_eq!((reference.width, reference.height), (test.width, test.height), "image sizes differ");
+    let r = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &to_rgb8(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(test.width, test.height, &to_rgb8(test));
+    let map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
+/// Mean FLIP error over the pixels where `mask` is set.
+pub fn flip_mean_masked(reference: &ReadbackImage, test: &ReadbackImage, mask: &[bool]) -> f32 {
+    let r = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &to_rgb8(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(test.width, test.height, &to_rgb8(test));
+    let map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec();
+    let (sum, n) = map.iter().zip(mask).filter(|(_, m)| **m).fold((0.0, 0), |(s, n), (e, _)| (s + e, n + 1));
+    sum / n.max(1) as f32
+}
+
+pub fn output_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("frames");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn save(img: &ReadbackImage, path: &Path) {
+    img.to_image().save(path).unwrap();
+}
+
+pub fn load_png(path: &Path) -> ReadbackImage {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba8();
+    ReadbackImage { width: img.width(), height: img.height(), rgba: img.into_raw() }
+}
+
+/// Compares `img` with `tests/references/NAME.png` by mean FLIP and fails above `threshold`;
+/// the render is kept under the target folder for a look. With `TESSERA_UPDATE_REFERENCES=1`
+/// the reference is rewritten instead. Returns the measured error.
+pub fn check_reference(name: &str, img: &ReadbackImage, threshold: f32) -> f32 {
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references").join(format!("{name}.png"));
+    let actual = output_dir().join(format!("{name}.png"));
+    save(img, &actual);
+    if std::env::var(UPDATE_ENV).is_ok_and(|v| v == "1") {
+        save(img, &reference);
+        eprintln!("{name}: reference rewritten");
+        return 0.0;
+    }
+    assert!(reference.exists(), "{}: no reference; run with {UPDATE_ENV}=1 to create it", reference.display());
+    let error = flip_mean(&load_png(&reference), img);
+    eprintln!("{name}: mean FLIP {error:.5} (threshold {threshold})");
+    assert!(error <= threshold, "{name}: mean FLIP {error} > {threshold}; render at {}", actual.display());
+    error
+}
+
+/// Pixels that differ from the clear colour.
+pub fn covered(img: &ReadbackImage, background: [u8; 4]) -> Vec<bool> {
+    img.rgba.chunks_exact(4).map(|p| p != background).collect()
+}
+
+/// The clear colour as it reads back from an sRGB target.
+pub fn background(h: &mut Harness, settings: &RenderSettings) -> [u8; 4] {
+    let scene = Scene::load(&SceneSpec::default()).unwrap();
+    // A camera looking away from the model sees only the clear colour.
+    let camera = Camera::looking_at(glam::Vec3::new(0.0, 0.0, 5.0), glam::Vec3::new(0.0, 0.0, 10.0), 0.5);
+    h.render(&scene, &camera, settings, 8, 8).pixel(4, 4)
+}

@@ -1,0 +1,215 @@
+//! Frame tests on the default adapter (lavapipe in CI): reference images compared by mean FLIP,
+//! and properties that compare frames with each other.
+
+mod common;
+
+use common::{H, Harness, W, background, check_reference, covered, flip_mean, flip_mean_masked};
+use tessera::assets::models::BuiltinModel;
+use tessera::scene::camera::Camera;
+use tessera::scene::material::MapOverrides;
+use tessera::scene::{ModelChoice, Scene, SceneSpec};
+use tessera::settings::{RenderSettings, Technique};
+
+/// Mean FLIP allowed against a reference made on lavapipe. The same driver reproduces its
+/// frames exactly (measured error 0); the margin absorbs other Mesa/LLVM versions, whose
+/// rasteriser and texture filtering round differently at edges, without letting a wrong
+/// normal, texture or light (errors of 0.05 and up) through.
+const REFERENCE_FLIP: f32 = 0.02;
+
+fn spec(model: BuiltinModel, material: Option<&str>) -> SceneSpec {
+    SceneSpec {
+        model: ModelChoice::Builtin(model),
+        material: material.map(str::to_string),
+        overrides: MapOverrides::default(),
+    }
+}
+
+fn settings(technique: Technique) -> RenderSettings {
+    RenderSettings { technique, ..Default::default() }
+}
+
+#[test]
+fn every_model_and_technique_matches_its_reference() {
+    let mut h = Harness::new();
+    for model in BuiltinModel::ALL {
+        for technique in Technique::ALL {
+            let img = h.render_spec(&spec(model, None), &settings(technique));
+            check_reference(&format!("{}-{}", model.name(), technique.name()), &img, REFERENCE_FLIP);
+        }
+    }
+}
+
+#[test]
+fn switches_match_their_references() {
+    let mut h = Harness::new();
+    let sphere = spec(BuiltinModel::Sphere, Some("cobblestone"));
+    let cases = [
+        ("sphere-cobblestone-normal-map", RenderSettings::default()),
+        ("sphere-cobblestone-show-normals", RenderSettings { show_normals: true, ..Default::default() }),
+        ("sphere-cobblestone-no-color-texture", RenderSettings { color_texture: false, ..Default::default() }),
+        ("sphere-cobblestone-wireframe", RenderSettings { wireframe: true, ..Default::default() }),
+    ];
+    for (name, s) in cases {
+        let img = h.render_spec(&sphere, &s);
+        check_reference(name, &img, REFERENCE_FLIP);
+    }
+}
+
+#[test]
+fn switches_change_the_frame() {
+    // Guards the references above: each switch must make a visible difference.
+    let mut h = Harness::new();
+    let sphere = spec(BuiltinModel::Sphere, None);
+    let base = h.render_spec(&sphere, &RenderSettings::default());
+    let model = covered(&base, background(&mut h, &RenderSettings::default()));
+    for s in [
+        RenderSettings { show_normals: true, ..Default::default() },
+        RenderSettings { color_texture: false, ..Default::default() },
+        RenderSettings { wireframe: true, ..Default::default() },
+        RenderSettings { technique: Technique::BlinnPhong, ..Default::default() },
+    ] {
+        let img = h.render_spec(&sphere, &s);
+        // Over the model's pixels: the background, the same in both, would dilute the mean.
+        let e = flip_mean_masked(&base, &img, &model);
+        eprintln!("{s:?}: mean FLIP over the model {e:.4}");
+        assert!(e > 0.02, "{s:?} changed the frame by only {e}");
+    }
+}
+
+#[test]
+fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
+    // A material folder with the bundled colour and specular maps and no normal or height map:
+    // its normal map is flat, so normal mapping must shade exactly like Blinn-Phong.
+    let dir = std::env::temp_dir().join(format!("tessera-flat-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bricks = tessera::assets::assets_dir().join("materials/bricks");
+    for f in ["color.png", "specular.png"] {
+        std::fs::copy(bricks.join(f), dir.join(f)).unwrap();
+    }
+    let mut h = Harness::new();
+    for model in BuiltinModel::ALL {
+        let s = SceneSpec { material: Some(dir.display().to_string()), ..spec(model, None) };
+        let scene = Scene::load(&s).unwrap();
+        let nm = h.render(&scene, &Camera::default(), &settings(Technique::NormalMap), W, H);
+        let bp = h.render(&scene, &Camera::default(), &settings(Technique::BlinnPhong), W, H);
+        let e = flip_mean(&bp, &nm);
+        // The flat texel (128, 128, 255) decodes to a normal tilted by 0.2°, not exactly +Z.
+        let max_diff = nm.rgba.iter().zip(&bp.rgba).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        eprintln!("{}: mean FLIP {e:.5}, max channel difference {max_diff}", model.name());
+        assert!(e < 0.005 && max_diff <= 4, "{}: mean FLIP {e}, max difference {max_diff}", model.name());
+    }
+}
+
+#[test]
+fn show_normals_writes_unit_normals_facing_the_camera() {
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    for technique in Technique::ALL {
+        for model in BuiltinModel::ALL {
+            let s = RenderSettings { technique, show_normals: true, ..Default::default() };
+            let bg = background(&mut h, &s);
+            let scene = Scene::load(&spec(model, None)).unwrap();
+            let camera = Camera::default();
+            let img = h.render(&scene, &camera, &s, W, H);
+            let cov = covered(&img, bg);
+            let (mut checked, mut facing) = (0, 0);
+            for y in 1..H - 1 {
+                for x in 1..W - 1 {
+                    let interior = [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1)]
+                        .iter()
+                        .all(|(dx, dy)| cov[((y as i32 + dy) as u32 * W + (x as i32 + dx) as u32) as usize]);
+                    if !interior {
+                        continue;
+                    }
+                    let p = img.pixel(x, y);
+                    let n = glam::Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - 1.0;
+                    assert!(
+                        (n.length() - 1.0).abs() < 0.03,
+                        "{} {technique:?}: |n| = {} at ({x}, {y})",
+                        model.name(),
+                        n.length()
+                    );
+                    checked += 1;
+                    facing += usize::from(n.dot(-camera.forward) > 0.0);
+                }
+            }
+            assert!(checked > 1000, "{}: only {checked} pixels covered", model.name());
+            // World-space normals of a convex model seen from outside face the viewer, but for
+            // a sliver at the silhouette that perspective shows; flipped or view-space
+            // normals fail this.
+            assert!(
+                facing as f32 > 0.95 * checked as f32,
+                "{}: {facing} of {checked} normals face the camera",
+                model.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn line_list_wireframe_matches_polygon_mode_wireframe() {
+    let mut poly = Harness::new();
+    if poly.renderer.wireframe_mode != tessera::render::WireframeMode::PolygonLine {
+        eprintln!("adapter has no POLYGON_MODE_LINE: only the fallback can be drawn");
+    }
+    let mut lines = Harness::with_config(|c| c.force_line_list_wireframe = true);
+    assert_eq!(lines.renderer.wireframe_mode, tessera::render::WireframeMode::LineList);
+    let s = RenderSettings { wireframe: true, cull_back_faces: false, ..Default::default() };
+    let bg = background(&mut poly, &s);
+    for model in BuiltinModel::ALL {
+        let a = poly.render_spec(&spec(model, None), &s);
+        let b = lines.render_spec(&spec(model, None), &s);
+        let (ca, cb) = (covered(&a, bg).iter().filter(|c| **c).count(), covered(&b, bg).iter().filter(|c| **c).count());
+        let e = flip_mean(&a, &b);
+        eprintln!("{}: line pixels {ca} vs {cb}, mean FLIP {e:.4}", model.name());
+        assert!(ca > 200 && (ca as f32 / cb as f32 - 1.0).abs() < 0.15, "{}: {ca} vs {cb}", model.name());
+        assert!(e < 0.1, "{}: mean FLIP {e}", model.name());
+    }
+}
+
+#[test]
+fn validation_errors_are_caught() {
+    // The harness must be able to fail: a deliberately invalid copy has to surface.
+    let h = Harness::new();
+    let buffer = h.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size: 4,
+        usage: wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    h.gpu.queue.write_buffer(&buffer, 0, &[0u8; 8]);
+    let errors = h.gpu.take_errors();
+    assert!(!errors.is_empty(), "an out-of-bounds write went unnoticed");
+    assert!(h.gpu.check_errors().is_ok(), "errors are reported once");
+}
+
+#[test]
+fn back_face_culling_hides_the_inside() {
+    // Inside the sphere every face is a back face: culled, only the clear colour remains.
+    let mut h = Harness::new();
+    let scene = Scene::load(&spec(BuiltinModel::Sphere, None)).unwrap();
+    let inside = Camera::looking_at(glam::Vec3::ZERO, glam::Vec3::X, 1.0);
+    let s = RenderSettings::default();
+    let bg = background(&mut h, &s);
+    let culled = h.render(&scene, &inside, &s, W, H);
+    assert!(covered(&culled, bg).iter().all(|c| !c));
+    let unculled = h.render(&scene, &inside, &RenderSettings { cull_back_faces: false, ..s }, W, H);
+    assert!(covered(&unculled, bg).iter().all(|c| *c));
+}
+
+#[test]
+fn colour_is_decoded_and_encoded_as_srgb() {
+    // A constant albedo of sRGB 188 (0.5 linear), lit by ambient 1 alone, must come out as 188:
+    // a texture sampled without sRGB decoding, or output written without encoding, moves it.
+    let dir = std::env::temp_dir().join(format!("tessera-srgb-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([188, 188, 188])).save(dir.join("color.png")).unwrap();
+    let scene = Scene::load(&SceneSpec { material: Some(dir.display().to_string()), ..spec(BuiltinModel::Cube, None) })
+        .unwrap();
+    let mut s = settings(Technique::BlinnPhong);
+    s.light.color = glam::Vec3::ZERO;
+    s.light.ambient = 1.0;
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    let img = h.render(&scene, &Camera::default(), &s, W, H);
+    let centre = img.pixel(W / 2, H / 2);
+    assert!(centre[..3].iter().all(|c| c.abs_diff(188) <= 1), "{centre:?}");
+}
