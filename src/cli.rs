@@ -29,6 +29,9 @@ pub enum Command {
     View(ViewArgs),
     /// Render one frame headless to a PNG, from the fixed default camera.
     Render(RenderArgs),
+    /// Reproduce the thesis' Table 7.1 headless: fps of normal mapping and displacement at
+    /// levels 1, 32 and 64 on the three test models, beside the thesis' own figures.
+    Bench(crate::bench::BenchArgs),
     /// Write the bundled models and materials again from their procedural generators.
     GenAssets(GenAssetsArgs),
 }
@@ -79,6 +82,17 @@ pub struct SceneArgs {
     /// Specular power (Blinn-Phong exponent).
     #[arg(long, default_value_t = 32.0, value_parser = parse_specular_power)]
     pub specular_power: f32,
+    /// Tessellation level of `--technique displacement`, 1..=64; a fractional level rounds up,
+    /// as OpenGL's equal_spacing does.
+    #[arg(long = "tess", default_value_t = crate::settings::DEFAULT_TESS_LEVEL as f32, value_parser = parse_tess_level, value_name = "LEVEL")]
+    pub tess_level: f32,
+    /// Displace ratio: world units per unit of height (negative pushes inwards).
+    #[arg(long = "displace", default_value_t = crate::settings::DEFAULT_DISPLACE_RATIO, value_parser = parse_displace, value_name = "RATIO", allow_negative_numbers = true)]
+    pub displace_ratio: f32,
+    /// Bump-mapping strength of the displacement technique, relative to the displaced
+    /// surface's own slope (1 matches the geometry).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_bump_scale)]
+    pub bump_scale: f32,
     /// Read shaders from this folder instead of the built-in copies, and reload them when they
     /// change (the viewer checks twice a second).
     #[arg(long, value_name = "DIR")]
@@ -88,6 +102,25 @@ pub struct SceneArgs {
 fn parse_specular_power(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
     if v.is_finite() && (1.0..=4096.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 1..=4096")) }
+}
+
+fn parse_tess_level(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && (1.0..=crate::tess::MAX_LEVEL as f32).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is not in 1..=64"))
+    }
+}
+
+fn parse_displace(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v.abs() <= 10.0 { Ok(v) } else { Err(format!("{v} is not a finite ratio in -10..=10")) }
+}
+
+fn parse_bump_scale(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && (0.0..=100.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 0..=100")) }
 }
 
 impl SceneArgs {
@@ -111,6 +144,9 @@ impl SceneArgs {
             show_normals: self.show_normals,
             wireframe: self.wireframe,
             specular_power: self.specular_power,
+            tess_level: crate::tess::effective_level(self.tess_level),
+            displace_ratio: self.displace_ratio,
+            bump_scale: self.bump_scale,
             ..Default::default()
         }
     }
@@ -195,6 +231,7 @@ pub fn main() -> i32 {
         None => crate::app::run(cli.view),
         Some(Command::View(args)) => crate::app::run(args),
         Some(Command::Render(args)) => crate::headless::run_render(&args).map(|_| ()),
+        Some(Command::Bench(args)) => crate::bench::run(&args).map(|_| ()),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());
         }),

@@ -2,9 +2,11 @@
 
 pub mod app;
 pub mod assets;
+pub mod bench;
 pub mod cli;
 pub mod gpu;
 pub mod headless;
 pub mod render;
 pub mod scene;
 pub mod settings;
+pub mod tess;

@@ -8,15 +8,18 @@ pub enum Technique {
     BlinnPhong,
     /// Blinn-Phong with tangent-space normal mapping (thesis pipeline 2).
     NormalMap,
+    /// Tessellated displacement with bump-mapped normals (thesis pipeline 3).
+    Displacement,
 }
 
 impl Technique {
-    pub const ALL: [Technique; 2] = [Technique::BlinnPhong, Technique::NormalMap];
+    pub const ALL: [Technique; 3] = [Technique::BlinnPhong, Technique::NormalMap, Technique::Displacement];
 
     pub fn name(self) -> &'static str {
         match self {
             Technique::BlinnPhong => "blinn-phong",
             Technique::NormalMap => "normal-map",
+            Technique::Displacement => "displacement",
         }
     }
 
@@ -24,12 +27,13 @@ impl Technique {
         match self {
             Technique::BlinnPhong => "Blinn-Phong",
             Technique::NormalMap => "Normal mapping",
+            Technique::Displacement => "Displacement",
         }
     }
 
     /// Whether the technique reads textures across the surface, which needs UVs.
     pub fn needs_uvs(self) -> bool {
-        matches!(self, Technique::NormalMap)
+        matches!(self, Technique::NormalMap | Technique::Displacement)
     }
 }
 
@@ -71,7 +75,22 @@ pub struct RenderSettings {
     pub clear_color: [f64; 4],
     /// Cull back faces (the default); tests turn it off to look for cracks.
     pub cull_back_faces: bool,
+    /// Tessellation level of the displacement technique, 1..=64 (thesis: `tess_level`).
+    pub tess_level: u32,
+    /// World units per unit of height: position += direction × height × ratio. Negative
+    /// values push inwards (thesis: `displace_ratio`).
+    pub displace_ratio: f32,
+    /// Bump-mapping strength relative to the displaced surface's own slope (1 = consistent
+    /// with the geometry; the thesis hand-tuned a constant 200 instead).
+    pub bump_scale: f32,
+    /// Displace shared points from shared data so the mesh stays closed; off displaces as the
+    /// thesis does, which cracks at hard edges and UV seams.
+    pub watertight: bool,
 }
+
+/// The thesis' figures use displace ratios of 0.06 and 0.30.
+pub const DEFAULT_DISPLACE_RATIO: f32 = 0.06;
+pub const DEFAULT_TESS_LEVEL: u32 = 16;
 
 impl Default for RenderSettings {
     fn default() -> Self {
@@ -84,6 +103,10 @@ impl Default for RenderSettings {
             specular_power: 32.0,
             clear_color: [0.02, 0.025, 0.035, 1.0],
             cull_back_faces: true,
+            tess_level: DEFAULT_TESS_LEVEL,
+            displace_ratio: DEFAULT_DISPLACE_RATIO,
+            bump_scale: 1.0,
+            watertight: true,
         }
     }
 }

@@ -10,12 +10,6 @@ use tessera::scene::material::MapOverrides;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::{RenderSettings, Technique};
 
-/// Mean FLIP allowed against a reference made on lavapipe. The same driver reproduces its
-/// frames exactly (measured error 0); the margin absorbs other Mesa/LLVM versions, whose
-/// rasteriser and texture filtering round differently at edges, without letting a wrong
-/// normal, texture or light (errors of 0.05 and up) through.
-const REFERENCE_FLIP: f32 = 0.02;
-
 fn spec(model: BuiltinModel, material: Option<&str>) -> SceneSpec {
     SceneSpec {
         model: ModelChoice::Builtin(model),
@@ -34,7 +28,7 @@ fn every_model_and_technique_matches_its_reference() {
     for model in BuiltinModel::ALL {
         for technique in Technique::ALL {
             let img = h.render_spec(&spec(model, None), &settings(technique));
-            check_reference(&format!("{}-{}", model.name(), technique.name()), &img, REFERENCE_FLIP);
+            check_reference(&format!("{}-{}", model.name(), technique.name()), &img, common::REFERENCE_FLIP);
         }
     }
 }
@@ -51,7 +45,7 @@ fn switches_match_their_references() {
     ];
     for (name, s) in cases {
         let img = h.render_spec(&sphere, &s);
-        check_reference(name, &img, REFERENCE_FLIP);
+        check_reference(name, &img, common::REFERENCE_FLIP);
     }
 }
 

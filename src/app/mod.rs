@@ -271,10 +271,7 @@ impl Viewer {
         let technique = match code {
             KeyCode::Digit1 => Some(Technique::BlinnPhong),
             KeyCode::Digit2 => Some(Technique::NormalMap),
-            KeyCode::Digit3 => {
-                log::warn!("key 3: displacement mapping is not built yet");
-                None
-            }
+            KeyCode::Digit3 => Some(Technique::Displacement),
             _ => None,
         };
         if let Some(t) = technique {
@@ -400,7 +397,8 @@ impl Viewer {
             .collect();
         let info = PanelInfo {
             adapter: &adapter,
-            triangles: self.last_stats.triangles,
+            stats: self.last_stats,
+            gpu_times: self.renderer.gpu_times,
             msaa: self.renderer.samples,
             wireframe_by,
             model: &model,
@@ -454,6 +452,7 @@ impl Viewer {
         self.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
         self.window.pre_present_notify();
         self.gpu.queue.present(frame);
+        self.renderer.end_frame(&self.gpu.queue);
         for id in textures.free.drain() {
             self.egui_renderer.free_texture(&id);
         }

@@ -9,6 +9,7 @@ use egui::{Color32, Pos2, Stroke};
 use crate::assets::models::BuiltinModel;
 use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
 use crate::settings::{Light, RenderSettings, Technique};
+use crate::tess::MAX_LEVEL;
 
 const HISTORY: usize = 240;
 
@@ -61,7 +62,8 @@ impl PanelState {
 /// What the panel shows but does not edit.
 pub struct PanelInfo<'a> {
     pub adapter: &'a str,
-    pub triangles: u64,
+    pub stats: crate::render::FrameStats,
+    pub gpu_times: crate::render::GpuTimes,
     pub msaa: u32,
     pub wireframe_by: &'a str,
     pub model: &'a str,
@@ -108,7 +110,6 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
             log::info!("technique: {}", t.name());
         }
     }
-    ui.add_enabled(false, egui::RadioButton::new(false, "Displacement (not yet built)"));
     for (value, label) in [
         (&mut settings.color_texture, "Colour texture"),
         (&mut settings.show_normals, "Show normals"),
@@ -124,6 +125,20 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     {
         log::info!("specular power: {:.1}", settings.specular_power);
     }
+    ui.add_enabled_ui(settings.technique == Technique::Displacement, |ui| {
+        if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
+            log::info!("tessellation level: {}", settings.tess_level);
+        }
+        if ui.add(egui::Slider::new(&mut settings.displace_ratio, -0.5..=0.5).text("displace ratio")).changed() {
+            log::info!("displace ratio: {:.3}", settings.displace_ratio);
+        }
+        if ui.add(egui::Slider::new(&mut settings.bump_scale, 0.0..=4.0).text("bump scale")).changed() {
+            log::info!("bump scale: {:.2}", settings.bump_scale);
+        }
+        if ui.checkbox(&mut settings.watertight, "Watertight (shared edges)").changed() {
+            log::info!("watertight displacement: {}", if settings.watertight { "on" } else { "off (thesis: cracks)" });
+        }
+    });
 }
 
 fn scene_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
@@ -190,7 +205,21 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     let ms = state.mean_frame_ms();
     ui.label(format!("{:.1} fps, {:.2} ms a frame", if ms > 0.0 { 1000.0 / ms } else { 0.0 }, ms));
     frame_time_graph(ui, &state.frame_times);
-    ui.label(format!("triangles drawn: {}", info.triangles));
+    ui.label(format!("triangles drawn: {}", info.stats.triangles));
+    if info.stats.tess_level > 0 {
+        ui.label(format!("tessellation level {}", info.stats.tess_level));
+    }
+    if info.stats.tess_clamped {
+        ui.colored_label(Color32::from_rgb(255, 190, 90), "level clamped: the mesh would exceed the triangle budget");
+    }
+    if info.stats.displacement_unavailable {
+        ui.colored_label(
+            Color32::from_rgb(255, 190, 90),
+            "displacement unavailable for this mesh: drawing normal mapping",
+        );
+    }
+    let ms = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} ms"));
+    ui.label(format!("GPU: pre-pass {}, draw {}", ms(info.gpu_times.prepass_ms), ms(info.gpu_times.draw_ms)));
     ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
     ui.label(format!("GPU: {}", info.adapter));
     ui.small("F1 panel, F12 screenshot, Esc quit");

@@ -1,10 +1,12 @@
 //! The one renderer behind the window, `tessera render`, the benchmark and the tests. It owns
-//! the long-lived GPU state (layouts, pipelines for every technique, samplers); a [`GpuScene`]
-//! holds one scene's buffers and textures; [`Renderer::render`] records one frame into any
-//! texture view of the configured format.
+//! the long-lived GPU state (layouts, pipelines for every technique, samplers, the tessellation
+//! pre-pass, GPU timers); a [`GpuScene`] holds one scene's buffers and textures;
+//! [`Renderer::render`] records one frame into any texture view of the configured format.
 
+pub mod displace;
 pub mod material_gpu;
 pub mod mesh_gpu;
+pub mod raw;
 pub mod shaders;
 pub mod targets;
 pub mod uniforms;
@@ -18,6 +20,8 @@ use crate::gpu::GpuContext;
 use crate::scene::Scene;
 use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, Technique};
+use crate::tess::{budgeted_level, triangle_count};
+use displace::{DisplacePass, DisplaceScene, DrawKey};
 use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
 pub use shaders::ShaderSource;
@@ -26,6 +30,8 @@ use uniforms::FrameUniforms;
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const SURFACE_SHADER: &str = "surface.wgsl";
+const DISPLACE_SHADER: &str = "displace.wgsl";
+const PATTERN_SHADER: &str = "tess_pattern.wgsl";
 
 #[derive(Clone, Debug)]
 pub struct RendererConfig {
@@ -36,11 +42,19 @@ pub struct RendererConfig {
     pub shaders: ShaderSource,
     /// Draw wireframes as line lists even where POLYGON_MODE_LINE exists (to test the fallback).
     pub force_line_list_wireframe: bool,
+    /// Time the pre-pass and the draw with timestamp queries where the adapter has them.
+    pub gpu_timers: bool,
 }
 
 impl RendererConfig {
     pub fn new(color_format: wgpu::TextureFormat) -> Self {
-        Self { color_format, msaa: 4, shaders: ShaderSource::default(), force_line_list_wireframe: false }
+        Self {
+            color_format,
+            msaa: 4,
+            shaders: ShaderSource::default(),
+            force_line_list_wireframe: false,
+            gpu_timers: true,
+        }
     }
 }
 
@@ -63,10 +77,26 @@ struct PipelineKey {
 /// What one frame drew.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameStats {
-    /// Triangles submitted for rasterisation (for a line-list wireframe: the triangles whose
-    /// edges were drawn).
+    /// Triangles submitted for rasterisation: for displacement, the triangles the tessellator
+    /// generated (for a line-list wireframe: the triangles whose edges were drawn).
     pub triangles: u64,
     pub draw_calls: u32,
+    /// The tessellation level used (0 when the technique has none); below the requested level
+    /// when the triangle budget clamped it.
+    pub tess_level: u32,
+    pub tess_clamped: bool,
+    /// Displacement was asked for but this mesh cannot have it (see `GpuScene::displace`), so
+    /// the frame fell back to normal mapping.
+    pub displacement_unavailable: bool,
+}
+
+/// GPU time of the parts of a frame, in milliseconds, from timestamp queries.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GpuTimes {
+    /// The tessellation pre-pass (compute).
+    pub prepass_ms: Option<f64>,
+    /// The main render pass.
+    pub draw_ms: Option<f64>,
 }
 
 /// What one frame draws: the scene, from where, and how.
@@ -81,12 +111,40 @@ pub struct Frame<'a> {
 pub struct GpuScene {
     pub mesh: GpuMesh,
     pub materials: Vec<GpuMaterial>,
+    /// The displacement technique's per-scene data, or why this mesh cannot be displaced.
+    pub displace: Result<DisplaceScene, String>,
 }
 
 impl GpuScene {
     pub fn texture_bytes(&self) -> u64 {
         self.materials.iter().map(|m| m.bytes).sum()
     }
+}
+
+/// Rasteriser state shared by every surface pipeline.
+fn primitive_state(wireframe: bool, cull: bool, line_list: bool) -> wgpu::PrimitiveState {
+    wgpu::PrimitiveState {
+        topology: if line_list { wgpu::PrimitiveTopology::LineList } else { wgpu::PrimitiveTopology::TriangleList },
+        front_face: wgpu::FrontFace::Ccw,
+        cull_mode: (cull && !line_list).then_some(wgpu::Face::Back),
+        polygon_mode: if wireframe && !line_list { wgpu::PolygonMode::Line } else { wgpu::PolygonMode::Fill },
+        ..Default::default()
+    }
+}
+
+fn depth_state() -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+struct Pipelines {
+    surface: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    displace: HashMap<DrawKey, wgpu::RenderPipeline>,
 }
 
 pub struct Renderer {
@@ -96,11 +154,16 @@ pub struct Renderer {
     shaders: ShaderSource,
     shader_stamp: Option<std::time::SystemTime>,
     material_layout: wgpu::BindGroupLayout,
-    pipeline_layout: wgpu::PipelineLayout,
+    surface_layout: wgpu::PipelineLayout,
+    displace_layout: wgpu::PipelineLayout,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
-    pipelines: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    pipelines: Pipelines,
+    displace: DisplacePass,
     has_16bit_norm: bool,
+    profiler: Option<wgpu_profiler::GpuProfiler>,
+    /// The newest GPU times the profiler has delivered (they arrive a few frames late).
+    pub gpu_times: GpuTimes,
 }
 
 impl Renderer {
@@ -113,12 +176,13 @@ impl Renderer {
         } else {
             WireframeMode::LineList
         };
+        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
                     binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                    visibility: all,
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
@@ -128,16 +192,22 @@ impl Renderer {
                 },
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                    visibility: all,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
             ],
         });
         let material_layout = material_gpu::bind_group_layout(device);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        let surface_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("surface"),
             bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
+            immediate_size: 0,
+        });
+        let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
+        let displace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("displacement"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout), Some(&displace.draw_layout)],
             immediate_size: 0,
         });
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -166,6 +236,9 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
             ],
         });
+        let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
+            .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
+            .flatten();
         let mut renderer = Self {
             color_format: config.color_format,
             samples,
@@ -173,89 +246,97 @@ impl Renderer {
             shaders: config.shaders,
             shader_stamp: None,
             material_layout,
-            pipeline_layout,
+            surface_layout,
+            displace_layout,
             frame_buffer,
             frame_bind_group,
-            pipelines: HashMap::new(),
+            pipelines: Pipelines { surface: HashMap::new(), displace: HashMap::new() },
+            displace,
             has_16bit_norm: gpu.has_feature(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
+            profiler,
+            gpu_times: GpuTimes::default(),
         };
-        renderer.shader_stamp = renderer.shaders.modified(SURFACE_SHADER);
+        renderer.shader_stamp = renderer.shader_stamp_now();
         renderer.pipelines = renderer.build_pipelines(gpu)?;
-        log::info!("renderer: {:?}, {}× MSAA, wireframe by {:?}", renderer.color_format, samples, wireframe_mode);
+        log::info!(
+            "renderer: {:?}, {}× MSAA, wireframe by {:?}, GPU timers {}",
+            renderer.color_format,
+            samples,
+            wireframe_mode,
+            if renderer.profiler.is_some() { "on" } else { "off (no TIMESTAMP_QUERY)" }
+        );
         Ok(renderer)
     }
 
-    /// Every technique's pipelines, compiled up front so that switching is instant (thesis 6.6).
-    fn build_pipelines(&self, gpu: &GpuContext) -> Result<HashMap<PipelineKey, wgpu::RenderPipeline>> {
-        let source = self.shaders.load_validated(SURFACE_SHADER)?;
-        let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(SURFACE_SHADER),
+    fn shader_stamp_now(&self) -> Option<std::time::SystemTime> {
+        [SURFACE_SHADER, DISPLACE_SHADER, PATTERN_SHADER].iter().filter_map(|s| self.shaders.modified(s)).max()
+    }
+
+    fn module(&self, gpu: &GpuContext, name: &str) -> Result<wgpu::ShaderModule> {
+        let source = self.shaders.load_validated(name)?;
+        Ok(gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(name),
             source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let mut pipelines = HashMap::new();
-        for technique in Technique::ALL {
+        }))
+    }
+
+    fn color_target(&self) -> wgpu::ColorTargetState {
+        wgpu::ColorTargetState { format: self.color_format, blend: None, write_mask: wgpu::ColorWrites::ALL }
+    }
+
+    /// Every technique's pipelines, compiled up front so that switching is instant (thesis 6.6).
+    fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
+        let surface_module = self.module(gpu, SURFACE_SHADER)?;
+        let displace_module = self.module(gpu, DISPLACE_SHADER)?;
+        let line_list = self.wireframe_mode == WireframeMode::LineList;
+        let mut surface = HashMap::new();
+        for technique in [Technique::BlinnPhong, Technique::NormalMap] {
             for wireframe in [false, true] {
                 for cull in [true, false] {
                     let key = PipelineKey { technique, wireframe, cull };
-                    pipelines.insert(key, self.build_pipeline(&gpu.device, &module, key));
+                    surface.insert(key, self.build_surface_pipeline(&gpu.device, &surface_module, key));
                 }
             }
         }
-        Ok(pipelines)
+        let displace = displace::build_draw_pipelines(
+            &gpu.device,
+            &self.displace_layout,
+            &displace_module,
+            self.color_target(),
+            self.samples,
+            line_list,
+        );
+        Ok(Pipelines { surface, displace })
     }
 
-    fn build_pipeline(
+    fn build_surface_pipeline(
         &self,
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
         key: PipelineKey,
     ) -> wgpu::RenderPipeline {
         let fragment = match key.technique {
-            Technique::BlinnPhong => "fs_blinn_phong",
             Technique::NormalMap => "fs_normal_map",
+            _ => "fs_blinn_phong",
         };
         let line_list = key.wireframe && self.wireframe_mode == WireframeMode::LineList;
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&format!("{} wire={} cull={}", key.technique.name(), key.wireframe, key.cull)),
-            layout: Some(&self.pipeline_layout),
+            layout: Some(&self.surface_layout),
             vertex: wgpu::VertexState {
                 module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[Some(mesh_gpu::VERTEX_LAYOUT)],
             },
-            primitive: wgpu::PrimitiveState {
-                topology: if line_list {
-                    wgpu::PrimitiveTopology::LineList
-                } else {
-                    wgpu::PrimitiveTopology::TriangleList
-                },
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: (key.cull && !line_list).then_some(wgpu::Face::Back),
-                polygon_mode: if key.wireframe && !line_list {
-                    wgpu::PolygonMode::Line
-                } else {
-                    wgpu::PolygonMode::Fill
-                },
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            primitive: primitive_state(key.wireframe, key.cull, line_list),
+            depth_stencil: Some(depth_state()),
             multisample: wgpu::MultisampleState { count: self.samples, ..Default::default() },
             fragment: Some(wgpu::FragmentState {
                 module,
                 entry_point: Some(fragment),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.color_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &[Some(self.color_target())],
             }),
             multiview_mask: None,
             cache: None,
@@ -265,18 +346,20 @@ impl Renderer {
     /// Rebuilds the pipelines if the shader files changed on disk (with `--shader-dir`). A
     /// broken edit is logged and the old pipelines stay. Returns whether anything reloaded.
     pub fn reload_shaders_if_changed(&mut self, gpu: &GpuContext) -> bool {
-        let stamp = self.shaders.modified(SURFACE_SHADER);
+        let stamp = self.shader_stamp_now();
         if stamp.is_none() || stamp == self.shader_stamp {
             return false;
         }
         self.shader_stamp = stamp;
-        match self.build_pipelines(gpu) {
-            Ok(p) => {
+        let pattern = self.shaders.load_validated(PATTERN_SHADER);
+        match (self.build_pipelines(gpu), pattern) {
+            (Ok(p), Ok(pattern)) => {
                 self.pipelines = p;
+                self.displace.reload(&gpu.device, &pattern);
                 log::info!("shaders reloaded");
                 true
             }
-            Err(e) => {
+            (Err(e), _) | (_, Err(e)) => {
                 log::error!("shader reload failed, keeping the previous shaders: {e:#}");
                 false
             }
@@ -295,11 +378,33 @@ impl Renderer {
             .iter()
             .map(|m| GpuMaterial::new(&gpu.device, &gpu.queue, &self.material_layout, m, self.has_16bit_norm))
             .collect();
-        GpuScene { mesh, materials }
+        let displace = self.displace.prepare(gpu, scene, &mesh).map_err(|e| {
+            log::warn!("{e:#}");
+            format!("{e:#}")
+        });
+        GpuScene { mesh, materials, displace }
+    }
+
+    /// The level a frame of `scene` tessellates at: the requested one, lowered where the mesh
+    /// would exceed the triangle budget.
+    pub fn tess_level(scene: &DisplaceScene, settings: &RenderSettings) -> (u32, bool) {
+        let n = budgeted_level(settings.tess_level, scene.patches);
+        (n, n < settings.tess_level.clamp(1, crate::tess::MAX_LEVEL))
+    }
+
+    /// The benchmark's raw-triangle yardstick, for this renderer's format and MSAA.
+    pub fn raw_pass(&self, gpu: &GpuContext) -> Result<raw::RawPass> {
+        Ok(raw::RawPass::new(&gpu.device, &self.shaders.load_validated("raw.wgsl")?, self.color_format, self.samples))
+    }
+
+    /// The compute pass that builds the pattern, for tests that inspect what it wrote.
+    pub fn displace_pass(&self) -> &DisplacePass {
+        &self.displace
     }
 
     /// Records one frame into `view` (which must have `color_format` and the targets' size).
-    /// Uniforms are written through the queue, so submit each frame before recording the next.
+    /// Uniforms are written through the queue, so submit each frame before recording the next,
+    /// and call [`Renderer::end_frame`] after submitting.
     pub fn render(
         &mut self,
         gpu: &GpuContext,
@@ -309,45 +414,103 @@ impl Renderer {
         view: &wgpu::TextureView,
     ) -> FrameStats {
         let Frame { scene, camera, settings } = *frame;
+        let mut stats = FrameStats::default();
+        let displaced = match (&scene.displace, settings.technique) {
+            (Ok(d), Technique::Displacement) => Some(d),
+            (Err(_), Technique::Displacement) => {
+                stats.displacement_unavailable = true;
+                None
+            }
+            _ => None,
+        };
         let aspect = targets.width as f32 / targets.height.max(1) as f32;
-        let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb());
+        let bump = displaced.map_or(0.0, |d| settings.bump_scale / d.world_per_uv);
+        let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
         gpu.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
+
+        if let Some(d) = displaced {
+            let (level, clamped) = Self::tess_level(d, settings);
+            stats.tess_level = level;
+            stats.tess_clamped = clamped;
+            let query = self.profiler.as_ref().map(|p| p.begin_pass_query("tessellation pre-pass", encoder));
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("tessellation pre-pass"),
+                    timestamp_writes: query.as_ref().and_then(|q| q.compute_pass_timestamp_writes()),
+                });
+                self.displace.record_prepass(gpu, &mut pass, d, level, line_list, settings.watertight);
+            }
+            if let (Some(p), Some(q)) = (&self.profiler, query) {
+                p.end_query(encoder, q);
+            }
+        }
 
         let [r, g, b, a] = settings.clear_color;
         let (attachment, resolve_target) = match &targets.msaa {
             Some(msaa) => (msaa, Some(view)),
             None => (view, None),
         };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("surface"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: attachment,
-                depth_slice: None,
-                resolve_target,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                    store: if resolve_target.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        let key = PipelineKey {
-            technique: settings.technique,
-            wireframe: settings.wireframe,
-            cull: settings.cull_back_faces,
-        };
-        pass.set_pipeline(&self.pipelines[&key]);
-        pass.set_bind_group(0, &self.frame_bind_group, &[]);
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query("draw", encoder));
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("surface"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: attachment,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                        store: if resolve_target.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &targets.depth,
+                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            match displaced {
+                Some(d) => {
+                    let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
+                    pass.set_pipeline(&self.pipelines.displace[&key]);
+                    stats.draw_calls =
+                        self.displace.record_draws(&mut pass, d, stats.tess_level, line_list, |pass, m| {
+                            pass.set_bind_group(1, &scene.materials[m].bind_group, &[]);
+                        });
+                    let per_patch = u64::from(triangle_count(stats.tess_level));
+                    stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
+                }
+                None => self.draw_mesh(&mut pass, scene, settings, line_list, &mut stats),
+            }
+        }
+        if let (Some(p), Some(q)) = (&self.profiler, query) {
+            p.end_query(encoder, q);
+        }
+        if let Some(p) = &mut self.profiler {
+            p.resolve_queries(encoder);
+        }
+        stats
+    }
+
+    fn draw_mesh(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        scene: &GpuScene,
+        settings: &RenderSettings,
+        line_list: bool,
+        stats: &mut FrameStats,
+    ) {
+        // Displacement that this mesh cannot have falls back to normal mapping.
+        let technique =
+            if settings.technique == Technique::Displacement { Technique::NormalMap } else { settings.technique };
+        let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
+        pass.set_pipeline(&self.pipelines.surface[&key]);
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
-        let mut stats = FrameStats::default();
-        let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
         match (&scene.mesh.line_indices, line_list) {
             (Some((lines, ranges)), true) => {
                 pass.set_index_buffer(lines.slice(..), wgpu::IndexFormat::Uint32);
@@ -368,6 +531,24 @@ impl Renderer {
                 }
             }
         }
-        stats
+    }
+
+    /// Call after submitting a frame: closes the profiler's frame and picks up GPU times that
+    /// have arrived (a few frames late; never waits for them).
+    pub fn end_frame(&mut self, queue: &wgpu::Queue) {
+        let Some(p) = &mut self.profiler else { return };
+        if p.end_frame().is_err() {
+            return;
+        }
+        while let Some(results) = p.process_finished_frame(queue.get_timestamp_period()) {
+            let ms = |label: &str| {
+                results
+                    .iter()
+                    .find(|r| r.label == label)
+                    .and_then(|r| r.time.as_ref())
+                    .map(|t| (t.end - t.start) * 1000.0)
+            };
+            self.gpu_times = GpuTimes { prepass_ms: ms("tessellation pre-pass"), draw_ms: ms("draw") };
+        }
     }
 }

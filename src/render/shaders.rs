@@ -10,13 +10,18 @@ use anyhow::{Result, anyhow, bail};
 
 /// Every WGSL file, by file name, as compiled in.
 pub const EMBEDDED: &[(&str, &str)] = &[
+    ("displace.wgsl", include_str!("../../shaders/displace.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
     ("lighting.wgsl", include_str!("../../shaders/lighting.wgsl")),
+    ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
     ("surface.wgsl", include_str!("../../shaders/surface.wgsl")),
+    ("tess_common.wgsl", include_str!("../../shaders/tess_common.wgsl")),
+    ("tess_pattern.wgsl", include_str!("../../shaders/tess_pattern.wgsl")),
+    ("varyings.wgsl", include_str!("../../shaders/varyings.wgsl")),
 ];
 
 /// The files that are shaders in their own right (the rest are only included).
-pub const ENTRY_POINTS: &[&str] = &["surface.wgsl"];
+pub const ENTRY_POINTS: &[&str] = &["surface.wgsl", "displace.wgsl", "tess_pattern.wgsl", "raw.wgsl"];
 
 #[derive(Clone, Debug, Default)]
 pub struct ShaderSource {

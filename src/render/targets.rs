@@ -76,6 +76,7 @@ impl Offscreen {
             gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("offscreen frame") });
         let stats = renderer.render(gpu, &mut encoder, frame, &self.targets, &self.view);
         gpu.queue.submit([encoder.finish()]);
+        renderer.end_frame(&gpu.queue);
         let image = read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?;
         Ok((image, stats))
     }

@@ -20,7 +20,15 @@ pub struct FrameUniforms {
 }
 
 impl FrameUniforms {
-    pub fn new(camera: &Camera, settings: &RenderSettings, model: Mat4, aspect: f32, target_is_srgb: bool) -> Self {
+    /// `bump`: bump-mapping factor (bump scale over the mesh's world length per uv unit).
+    pub fn new(
+        camera: &Camera,
+        settings: &RenderSettings,
+        model: Mat4,
+        aspect: f32,
+        target_is_srgb: bool,
+        bump: f32,
+    ) -> Self {
         let normal = Mat4::from_mat3(Mat3::from_mat4(model).inverse().transpose());
         let light = &settings.light;
         Self {
@@ -30,7 +38,7 @@ impl FrameUniforms {
             camera_pos: camera.position.extend(1.0).into(),
             light_dir: light.direction.normalize_or_zero().extend(0.0).into(),
             light_color: light.color.extend(light.ambient).into(),
-            params: [settings.specular_power, 0.0, 0.0, 0.0],
+            params: [settings.specular_power, settings.displace_ratio, bump, 0.0],
             flags: [u32::from(settings.color_texture), u32::from(settings.show_normals), u32::from(target_is_srgb), 0],
         }
     }

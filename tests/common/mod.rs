@@ -13,6 +13,11 @@ use tessera::settings::RenderSettings;
 /// Frame tests render this small: lavapipe is a CPU rasteriser.
 pub const W: u32 = 160;
 pub const H: u32 = 120;
+/// Mean FLIP allowed against a reference made on lavapipe. The same driver reproduces its
+/// frames exactly (measured error 0); the margin absorbs other Mesa/LLVM versions, whose
+/// rasteriser and texture filtering round differently at edges, without letting a wrong
+/// normal, texture or light (errors of 0.05 and up) through.
+pub const REFERENCE_FLIP: f32 = 0.02;
 /// Set to 1 to rewrite the reference PNGs under tests/references/ from this machine's renders.
 pub const UPDATE_ENV: &str = "TESSERA_UPDATE_REFERENCES";
 

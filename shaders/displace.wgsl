@@ -1,0 +1,161 @@
+// Displacement mapping (thesis 6.5) on the compute-built tessellation pattern. wgpu has no
+// tessellation stages, so the vertex stage plays the evaluation shader: instance = patch
+// (mesh triangle), vertex = pattern point. Rust side: src/render/displace.rs.
+#include "frame.wgsl"
+#include "lighting.wgsl"
+#include "varyings.wgsl"
+#include "tess_common.wgsl"
+
+struct PartUniforms {
+    // The part's first triangle: instance i draws triangle base_triangle + i.
+    base_triangle: u32,
+    // 0: displace as the thesis does (interpolated normal, own UV), which cracks at hard edges
+    // and UV seams; kept to show the cracks the watertight path closes.
+    watertight: u32,
+    pad0: u32,
+    pad1: u32,
+}
+
+@group(2) @binding(0) var<uniform> part: PartUniforms;
+@group(2) @binding(1) var<storage, read> pattern: array<PatternPoint>;
+// The mesh's `Vertex` records, 12 floats each: position 3, normal 3, uv 2, tangent 4.
+@group(2) @binding(2) var<storage, read> mesh_vertices: array<f32>;
+@group(2) @binding(3) var<storage, read> mesh_indices: array<u32>;
+// Two vec4 per vertex, equal for all vertices at one position: (direction, corner mip bias),
+// (corner uv, 0, 0).
+@group(2) @binding(4) var<storage, read> weld: array<vec4<f32>>;
+// Six vec4 per triangle, two per edge e (corner e to corner e+1): (uv at the edge's canonical
+// start, uv at its canonical end), (log2 uv length, 1 if the canonical order is reversed, 0, 0).
+@group(2) @binding(5) var<storage, read> patch_edges: array<vec4<f32>>;
+// The pattern's triangles (or line-list edges) as indices into `pattern`.
+@group(2) @binding(6) var<storage, read> pattern_indices: array<u32>;
+
+fn vertex_position(i: u32) -> vec3<f32> {
+    return vec3<f32>(mesh_vertices[12u * i], mesh_vertices[12u * i + 1u], mesh_vertices[12u * i + 2u]);
+}
+
+fn vertex_normal(i: u32) -> vec3<f32> {
+    return vec3<f32>(mesh_vertices[12u * i + 3u], mesh_vertices[12u * i + 4u], mesh_vertices[12u * i + 5u]);
+}
+
+fn vertex_uv(i: u32) -> vec2<f32> {
+    return vec2<f32>(mesh_vertices[12u * i + 6u], mesh_vertices[12u * i + 7u]);
+}
+
+fn vertex_tangent(i: u32) -> vec4<f32> {
+    let b = 12u * i + 8u;
+    return vec4<f32>(mesh_vertices[b], mesh_vertices[b + 1u], mesh_vertices[b + 2u], mesh_vertices[b + 3u]);
+}
+
+fn displace_direction(i: u32) -> vec3<f32> {
+    return weld[2u * i].xyz;
+}
+
+// What displacement needs at one point: where it is, which way it moves, where the height is
+// read and at which detail (log2 of the uv distance one pattern segment spans).
+struct DisplaceInput {
+    position: vec3<f32>,
+    direction: vec3<f32>,
+    uv: vec2<f32>,
+    log2_uv_step: f32,
+}
+
+// Boundary points are evaluated from data both neighbouring patches share, in a canonical
+// order, with the same operations: their positions agree to the bit and the mesh stays closed.
+fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) -> DisplaceInput {
+    let n = f32(pt.level);
+    let log2_n = log2(n);
+    var d: DisplaceInput;
+    if part.watertight == 0u {
+        d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
+        d.direction = normalize(b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]));
+        d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
+        d.log2_uv_step = patch_edges[6u * tri + 1u].x - log2_n;
+        return d;
+    }
+    if pt.kind == POINT_CORNER {
+        let v = idx[pt.index];
+        d.position = vertex_position(v);
+        d.direction = displace_direction(v);
+        d.uv = weld[2u * v + 1u].xy;
+        d.log2_uv_step = weld[2u * v].w - log2_n;
+    } else if pt.kind == POINT_EDGE {
+        var a = idx[pt.index];
+        var c = idx[(pt.index + 1u) % 3u];
+        let uvs = patch_edges[6u * tri + 2u * pt.index];
+        let info = patch_edges[6u * tri + 2u * pt.index + 1u];
+        var step = pt.step;
+        if info.y > 0.5 {
+            let swap = a;
+            a = c;
+            c = swap;
+            step = pt.level - step;
+        }
+        let t = f32(step) / n;
+        let pa = vertex_position(a);
+        d.position = pa + (vertex_position(c) - pa) * t;
+        let da = displace_direction(a);
+        d.direction = normalize(da + (displace_direction(c) - da) * t);
+        d.uv = uvs.xy + (uvs.zw - uvs.xy) * t;
+        d.log2_uv_step = info.x - log2_n;
+    } else {
+        d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
+        d.direction = normalize(b.x * displace_direction(idx[0]) + b.y * displace_direction(idx[1]) + b.z * displace_direction(idx[2]));
+        d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
+        let e = max(max(patch_edges[6u * tri + 1u].x, patch_edges[6u * tri + 3u].x), patch_edges[6u * tri + 5u].x);
+        d.log2_uv_step = e - log2_n;
+    }
+    return d;
+}
+
+fn evaluate(slot: u32, instance: u32) -> VertexOut {
+    let tri = part.base_triangle + instance;
+    let idx = array<u32, 3>(mesh_indices[3u * tri], mesh_indices[3u * tri + 1u], mesh_indices[3u * tri + 2u]);
+    let pt = pattern[slot];
+    let b = pt.bary.xyz;
+    let d = displace_input(pt, idx, tri, b);
+
+    // The mip whose texels are as far apart as the pattern's points, so that height detail
+    // finer than the mesh can follow is filtered out instead of aliasing into the surface.
+    let size = vec2<f32>(textureDimensions(height_map, 0));
+    let mip = max(d.log2_uv_step + log2(max(size.x, size.y)), 0.0);
+    let h = textureSampleLevel(height_map, material_sampler, d.uv, mip).r;
+    let displaced = d.position + d.direction * (h * frame.params.y);
+
+    let normal = b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]);
+    let tangent = b.x * vertex_tangent(idx[0]) + b.y * vertex_tangent(idx[1]) + b.z * vertex_tangent(idx[2]);
+    let uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
+    let sign = select(-1.0, 1.0, vertex_tangent(idx[0]).w >= 0.0);
+    return surface_vertex(displaced, normal, uv, vec4<f32>(tangent.xyz, sign));
+}
+
+// Instance = patch, vertex = corner of a pattern triangle (or end of a line-list edge), looked
+// up in the index list the pre-pass built (see src/render/displace.rs for why not an index
+// buffer).
+@vertex
+fn vs_displace(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {
+    return evaluate(pattern_indices[vertex], instance);
+}
+
+// The thesis' fragment stage: the normal is bump-mapped from the height map by central
+// differences one texel apart, then lit with Blinn-Phong and the specular map.
+@fragment
+fn fs_displace(in: VertexOut) -> @location(0) vec4<f32> {
+    let tbn = tangent_frame(in);
+    let size = vec2<f32>(textureDimensions(height_map, 0));
+    let du = vec2<f32>(1.0 / size.x, 0.0);
+    let dv = vec2<f32>(0.0, 1.0 / size.y);
+    // Height slopes per uv unit. The GPU's v runs down the image while the bitangent points up
+    // it (towards the OBJ's +v), hence the sign of the v slope.
+    let dh_du = (textureSample(height_map, material_sampler, in.uv + du).r - textureSample(height_map, material_sampler, in.uv - du).r) * 0.5 * size.x;
+    let dh_dv = -(textureSample(height_map, material_sampler, in.uv + dv).r - textureSample(height_map, material_sampler, in.uv - dv).r) * 0.5 * size.y;
+    // params.y: displace ratio (world units per unit of height); params.z: bump scale over the
+    // mesh's world length per uv unit, so the default shades the displaced surface's own slope.
+    let k = frame.params.y * frame.params.z;
+    var p: SurfacePoint;
+    p.world_pos = in.world_pos;
+    p.normal = safe_normalize(tbn[2] - k * (dh_du * tbn[0] + dh_dv * tbn[1]));
+    p.albedo = surface_albedo(in.uv);
+    p.specular = surface_specular(in.uv);
+    return shade(p);
+}

@@ -1,0 +1,250 @@
+//! `tessera bench`: the thesis' Table 7.1, headless. Each model is drawn with normal mapping and
+//! with displacement at levels 1, 32 and 64, a fixed number of frames per run, several runs
+//! averaged, timed at GPU completion. A raw draw of the same number of flat-shaded triangles
+//! measures how close the displaced draw runs to the rasteriser's own limit.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, anyhow};
+use serde::Serialize;
+
+use crate::assets::models::BuiltinModel;
+use crate::cli::refuse_overwrite;
+use crate::gpu::GpuContext;
+use crate::headless::HEADLESS_FORMAT;
+use crate::render::{Frame, GpuScene, Offscreen, Renderer, RendererConfig};
+use crate::scene::camera::Camera;
+use crate::scene::{ModelChoice, Scene, SceneSpec};
+use crate::settings::{RenderSettings, Technique};
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Frames per run (the thesis: 10240).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub frames: Option<u32>,
+    /// Runs per case, averaged (the thesis: 10).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: Option<u32>,
+    /// A fast pass: 1 frame, 1 run, 320×180.
+    #[arg(long)]
+    pub quick: bool,
+    /// Frame width (default 640, or 320 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub width: Option<u32>,
+    /// Frame height (default 360, or 180 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub height: Option<u32>,
+    /// MSAA samples wanted.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub msaa: u32,
+    /// Write the results as JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Overwrite an existing --json file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Table 7.1 of the thesis: fps on a GTX 660 Ti and a GTX 970, per model and test.
+const THESIS: [(BuiltinModel, [(f64, f64); 4]); 3] = [
+    (BuiltinModel::Cube, [(2536.0, 2026.0), (2522.0, 2064.0), (2255.0, 2067.0), (1944.0, 2053.0)]),
+    (BuiltinModel::Cylinder, [(2536.0, 2074.0), (2584.0, 2079.0), (810.0, 1511.0), (270.0, 548.0)]),
+    (BuiltinModel::Sphere, [(2578.0, 2077.0), (2579.0, 2073.0), (310.0, 627.0), (82.0, 203.0)]),
+];
+/// The tests of each row: normal mapping (level 0 here), then displacement at these levels.
+const LEVELS: [u32; 4] = [0, 1, 32, 64];
+
+#[derive(Serialize, Debug, Clone)]
+pub struct CaseResult {
+    pub model: String,
+    pub technique: String,
+    pub level: u32,
+    pub triangles_per_frame: u64,
+    pub ms_per_frame: f64,
+    pub fps: f64,
+    /// fps over this model's normal-mapping fps.
+    pub ratio_to_normal_mapping: f64,
+    pub thesis_fps_gtx660ti: f64,
+    pub thesis_fps_gtx970: f64,
+    /// The raw draw of the same number of flat-shaded triangles (displacement at 64 only).
+    pub raw_ms_per_frame: Option<f64>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct BenchReport {
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    pub msaa: u32,
+    pub frames: u32,
+    pub runs: u32,
+    pub cases: Vec<CaseResult>,
+}
+
+struct Bencher<'a> {
+    gpu: &'a GpuContext,
+    renderer: Renderer,
+    offscreen: Offscreen,
+    frames: u32,
+    runs: u32,
+}
+
+impl Bencher<'_> {
+    /// Mean milliseconds per frame over the runs, each run timed from its first submission to
+    /// the GPU finishing its last frame.
+    fn time(&mut self, mut frame: impl FnMut(&mut Renderer, &mut wgpu::CommandEncoder, &Offscreen)) -> Result<f64> {
+        let mut run = |renderer: &mut Renderer, frames: u32| -> Result<f64> {
+            let start = Instant::now();
+            for _ in 0..frames {
+                let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+                frame(renderer, &mut encoder, &self.offscreen);
+                self.gpu.queue.submit([encoder.finish()]);
+                renderer.end_frame(&self.gpu.queue);
+            }
+            self.gpu
+                .device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
+            Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
+        };
+        // One frame first: pipeline and upload costs stay out of the timing.
+        run(&mut self.renderer, 1)?;
+        let mut total = 0.0;
+        for _ in 0..self.runs {
+            total += run(&mut self.renderer, self.frames)?;
+        }
+        self.gpu.check_errors()?;
+        Ok(total / f64::from(self.runs))
+    }
+
+    fn case(&mut self, scene: &GpuScene, settings: &RenderSettings) -> Result<(f64, u64)> {
+        let camera = Camera::default();
+        let mut triangles = 0;
+        let ms = self.time(|renderer, encoder, off| {
+            let stats = renderer.render(
+                self.gpu,
+                encoder,
+                &Frame { scene, camera: &camera, settings },
+                &off.targets,
+                &off.view,
+            );
+            triangles = stats.triangles;
+        })?;
+        Ok((ms, triangles))
+    }
+}
+
+pub fn run(args: &BenchArgs) -> Result<BenchReport> {
+    if let Some(p) = &args.json {
+        refuse_overwrite(p, args.force)?;
+    }
+    let frames = args.frames.unwrap_or(if args.quick { 1 } else { 2 });
+    let runs = args.runs.unwrap_or(if args.quick { 1 } else { 2 });
+    let width = args.width.unwrap_or(if args.quick { 320 } else { 640 });
+    let height = args.height.unwrap_or(if args.quick { 180 } else { 360 });
+    let gpu = GpuContext::headless()?;
+    let mut config = RendererConfig::new(HEADLESS_FORMAT);
+    config.msaa = args.msaa;
+    let renderer = Renderer::new(&gpu, config)?;
+    let raw = renderer.raw_pass(&gpu)?;
+    let offscreen = Offscreen::new(&gpu, &renderer, width, height);
+    let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
+    let adapter = gpu.adapter_name();
+    eprintln!(
+        "tessera bench on {adapter}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case",
+        bench.renderer.samples
+    );
+
+    let mut cases = Vec::new();
+    for (model, thesis) in THESIS {
+        let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
+        let gpu_scene = bench.renderer.upload_scene(&gpu, &scene);
+        if let Err(e) = &gpu_scene.displace {
+            return Err(anyhow!("{e}"));
+        }
+        let mut normal_fps = 0.0;
+        for (&level, &(t660, t970)) in LEVELS.iter().zip(&thesis) {
+            let settings = if level == 0 {
+                RenderSettings { technique: Technique::NormalMap, ..Default::default() }
+            } else {
+                RenderSettings { technique: Technique::Displacement, tess_level: level, ..Default::default() }
+            };
+            let (ms, triangles) = bench.case(&gpu_scene, &settings)?;
+            let fps = 1000.0 / ms;
+            if level == 0 {
+                normal_fps = fps;
+            }
+            let raw_ms = if level == 64 {
+                let ms = bench.time(|_, encoder, off| {
+                    raw.record(&gpu.device, encoder, &off.targets, &off.view, triangles, 0.45)
+                })?;
+                Some(ms)
+            } else {
+                None
+            };
+            let technique = if level == 0 { "normal mapping" } else { "displacement" };
+            eprintln!("  {} {technique} {level}: {ms:.2} ms a frame, {triangles} triangles", model.name());
+            cases.push(CaseResult {
+                model: model.name().to_string(),
+                technique: technique.to_string(),
+                level,
+                triangles_per_frame: triangles,
+                ms_per_frame: ms,
+                fps,
+                ratio_to_normal_mapping: fps / normal_fps,
+                thesis_fps_gtx660ti: t660,
+                thesis_fps_gtx970: t970,
+                raw_ms_per_frame: raw_ms,
+            });
+        }
+    }
+    let report = BenchReport { adapter, width, height, msaa: bench.renderer.samples, frames, runs, cases };
+    println!("{}", markdown(&report));
+    if let Some(p) = &args.json {
+        std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+    }
+    Ok(report)
+}
+
+/// The report as Markdown: the table, then the sphere's summary lines.
+pub fn markdown(r: &BenchReport) -> String {
+    let mut out = format!(
+        "Adapter: {}, {}×{}, {}× MSAA, {} frames × {} runs per case.\n\n\
+         | model | test | triangles/frame | ms/frame | fps | vs normal mapping | thesis fps GTX 660 Ti (vs NM) | thesis fps GTX 970 (vs NM) |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|\n",
+        r.adapter, r.width, r.height, r.msaa, r.frames, r.runs
+    );
+    for c in &r.cases {
+        let thesis_nm = r.cases.iter().find(|n| n.model == c.model && n.level == 0);
+        let (n660, n970) = thesis_nm.map_or((1.0, 1.0), |n| (n.thesis_fps_gtx660ti, n.thesis_fps_gtx970));
+        let test = if c.level == 0 { "normal mapping".to_string() } else { format!("displacement, level {}", c.level) };
+        out += &format!(
+            "| {} | {test} | {} | {:.2} | {:.1} | {:.1} % | {:.0} ({:.1} %) | {:.0} ({:.1} %) |\n",
+            c.model,
+            c.triangles_per_frame,
+            c.ms_per_frame,
+            c.fps,
+            c.ratio_to_normal_mapping * 100.0,
+            c.thesis_fps_gtx660ti,
+            c.thesis_fps_gtx660ti / n660 * 100.0,
+            c.thesis_fps_gtx970,
+            c.thesis_fps_gtx970 / n970 * 100.0,
+        );
+    }
+    out.push('\n');
+    for c in r.cases.iter().filter(|c| c.raw_ms_per_frame.is_some()) {
+        let raw = c.raw_ms_per_frame.unwrap_or(f64::NAN);
+        let rate = |ms: f64| c.triangles_per_frame as f64 / (ms / 1000.0) / 1e6;
+        out += &format!(
+            "- {} at level 64: {:.1} M tessellated triangles/s against {:.1} M/s for a raw flat-shaded draw of the same {} triangles ({:.0} % of the raw rate).\n",
+            c.model,
+            rate(c.ms_per_frame),
+            rate(raw),
+            c.triangles_per_frame,
+            raw / c.ms_per_frame * 100.0
+        );
+    }
+    out
+}

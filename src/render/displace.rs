@@ -1,0 +1,327 @@
+//! The displacement technique: a compute pre-pass that builds the tessellation pattern (points
+//! and indices), and an instanced draw that evaluates (patch, pattern point) in the vertex
+//! stage. Vertices are never stored: the thesis' sphere at level 64 makes 31 million triangles,
+//! whose vertices would not fit a buffer binding, while one patch's pattern is 3169 points and
+//! 6144 triangles at most.
+//!
+//! The draw is not indexed: the vertex stage looks its point up in the pattern's index list
+//! itself. An index buffer would let a GPU's post-transform cache shade each point once, but
+//! Mesa's draw module (llvmpipe, lavapipe) ran instanced indexed draws of this pattern 30 to
+//! over 100 times slower than this, or not at all within minutes, depending on the level.
+
+use std::collections::HashMap;
+
+use anyhow::{Result, bail};
+use wgpu::util::DeviceExt;
+
+use super::mesh_gpu::GpuMesh;
+use crate::gpu::GpuContext;
+use crate::scene::Scene;
+use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
+
+/// Bytes of one `PatternPoint` (shaders/tess_common.wgsl).
+const POINT_BYTES: u64 = 32;
+const WORKGROUP: u32 = 64;
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct TessParams {
+    level: u32,
+    points: u32,
+    triangles: u32,
+    indices_per_triangle: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct PartUniforms {
+    base_triangle: u32,
+    watertight: u32,
+    pad: [u32; 2],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct DrawKey {
+    pub wireframe: bool,
+    pub cull: bool,
+}
+
+/// The long-lived half: pipelines, layouts and the pattern buffer (sized for level 64).
+pub struct DisplacePass {
+    compute: wgpu::ComputePipeline,
+    compute_layout: wgpu::BindGroupLayout,
+    pub draw_layout: wgpu::BindGroupLayout,
+    params: wgpu::Buffer,
+    /// One patch's points (`PatternPoint`), shared by every instance.
+    pattern: wgpu::Buffer,
+    /// The pattern's triangles (or, for the line-list wireframe, their edges) as point indices.
+    indices: wgpu::Buffer,
+    /// Dynamic-offset stride of the per-part uniforms.
+    part_stride: u64,
+}
+
+/// One scene's half: its patch data, per-part draws and bind groups.
+pub struct DisplaceScene {
+    compute_group: wgpu::BindGroup,
+    draw_group: wgpu::BindGroup,
+    part_uniforms: wgpu::Buffer,
+    /// (first triangle, triangles, material) of each part.
+    pub parts: Vec<(u32, u32, usize)>,
+    pub world_per_uv: f32,
+    pub patches: u64,
+}
+
+fn storage_entry(binding: u32, read_only: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn uniform_entry(binding: u32, dynamic: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl DisplacePass {
+    pub fn new(device: &wgpu::Device, compute_source: &str) -> Self {
+        let c = wgpu::ShaderStages::COMPUTE;
+        let compute_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("tess pre-pass"),
+            entries: &[uniform_entry(0, false, c), storage_entry(1, false, c), storage_entry(2, false, c)],
+        });
+        let v = wgpu::ShaderStages::VERTEX;
+        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("displaced draw"),
+            entries: &[
+                uniform_entry(0, true, v),
+                storage_entry(1, true, v),
+                storage_entry(2, true, v),
+                storage_entry(3, true, v),
+                storage_entry(4, true, v),
+                storage_entry(5, true, v),
+                storage_entry(6, true, v),
+            ],
+        });
+        let compute = Self::build_compute(device, &compute_layout, compute_source);
+        let params = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tess params"),
+            size: std::mem::size_of::<TessParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let pattern = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tess pattern points"),
+            size: u64::from(vertex_count(MAX_LEVEL)) * POINT_BYTES,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let indices = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tess pattern indices"),
+            size: u64::from(triangle_count(MAX_LEVEL)) * 6 * 4,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
+        let part_stride = (std::mem::size_of::<PartUniforms>() as u64).div_ceil(align) * align;
+        Self { compute, compute_layout, draw_layout, params, pattern, indices, part_stride }
+    }
+
+    fn build_compute(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, source: &str) -> wgpu::ComputePipeline {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("tess_pattern.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("tess pre-pass"),
+            bind_group_layouts: &[Some(layout)],
+            immediate_size: 0,
+        });
+        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("tess pre-pass"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("build_pattern"),
+            compilation_options: Default::default(),
+            cache: None,
+        })
+    }
+
+    pub fn reload(&mut self, device: &wgpu::Device, compute_source: &str) {
+        self.compute = Self::build_compute(device, &self.compute_layout, compute_source);
+    }
+
+    /// The pattern's points and indices, for tests that read back what the pre-pass built.
+    pub fn pattern_buffers(&self) -> (&wgpu::Buffer, &wgpu::Buffer) {
+        (&self.pattern, &self.indices)
+    }
+
+    /// Prepares a scene for displacement, or says why it cannot be (a mesh too large for this
+    /// adapter's storage bindings).
+    pub fn prepare(&self, gpu: &GpuContext, scene: &Scene, mesh: &GpuMesh) -> Result<DisplaceScene> {
+        let limits = gpu.device.limits();
+        let max_binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let vertex_bytes = std::mem::size_of_val(scene.mesh.vertices.as_slice()) as u64;
+        let patches = scene.mesh.triangle_count() as u64;
+        for (what, bytes) in [("vertex", vertex_bytes), ("index", patches * 12), ("patch", patches * 96)] {
+            if bytes > max_binding {
+                bail!(
+                    "{}: the mesh's {what} data ({bytes} bytes) exceeds this adapter's storage binding limit ({max_binding} bytes); displacement is unavailable for it",
+                    scene.mesh.source.display()
+                );
+            }
+        }
+        let data = PatchData::new(&scene.mesh);
+        let device = &gpu.device;
+        let weld = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("weld"),
+            contents: bytemuck::cast_slice(&data.weld),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let edges = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("patch edges"),
+            contents: bytemuck::cast_slice(&data.edges),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let parts: Vec<(u32, u32, usize)> = mesh
+            .parts
+            .iter()
+            .map(|(range, material)| (range.start / 3, (range.end - range.start) / 3, *material))
+            .collect();
+        let part_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("part uniforms"),
+            size: self.part_stride * parts.len() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let compute_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("tess pre-pass"),
+            layout: &self.compute_layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: self.pattern.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: self.indices.as_entire_binding() },
+            ],
+        });
+        let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("displaced draw"),
+            layout: &self.draw_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &part_uniforms,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<PartUniforms>() as u64),
+                    }),
+                },
+                wgpu::BindGroupEntry { binding: 1, resource: self.pattern.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: mesh.vertices.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 3, resource: mesh.indices.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 4, resource: weld.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: edges.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 6, resource: self.indices.as_entire_binding() },
+            ],
+        });
+        Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, world_per_uv: data.world_per_uv, patches })
+    }
+
+    /// Records the pre-pass for `level`: the pattern's points and indices.
+    pub fn record_prepass(
+        &self,
+        gpu: &GpuContext,
+        pass: &mut wgpu::ComputePass<'_>,
+        scene: &DisplaceScene,
+        level: u32,
+        line_list: bool,
+        watertight: bool,
+    ) {
+        let params = TessParams {
+            level,
+            points: vertex_count(level),
+            triangles: triangle_count(level),
+            indices_per_triangle: if line_list { 6 } else { 3 },
+        };
+        gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        for (i, (base, _, _)) in scene.parts.iter().enumerate() {
+            let u = PartUniforms { base_triangle: *base, watertight: u32::from(watertight), pad: [0; 2] };
+            gpu.queue.write_buffer(&scene.part_uniforms, i as u64 * self.part_stride, bytemuck::bytes_of(&u));
+        }
+        pass.set_pipeline(&self.compute);
+        pass.set_bind_group(0, &scene.compute_group, &[]);
+        let threads = params.triangles.max(params.points);
+        pass.dispatch_workgroups(threads.div_ceil(WORKGROUP), 1, 1);
+    }
+
+    /// Records the displaced draws of every part (materials are bound by `bind_material`) and
+    /// returns how many draws that took.
+    pub fn record_draws(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        scene: &DisplaceScene,
+        level: u32,
+        line_list: bool,
+        mut bind_material: impl FnMut(&mut wgpu::RenderPass<'_>, usize),
+    ) -> u32 {
+        let vertices = triangle_count(level) * if line_list { 6 } else { 3 };
+        for (i, (_, patches, material)) in scene.parts.iter().enumerate() {
+            bind_material(pass, *material);
+            pass.set_bind_group(2, &scene.draw_group, &[(i as u64 * self.part_stride) as u32]);
+            pass.draw(0..vertices, 0..*patches);
+        }
+        scene.parts.len() as u32
+    }
+}
+
+/// Pipelines of the displaced draw for each wireframe × culling state.
+pub fn build_draw_pipelines(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    target: wgpu::ColorTargetState,
+    samples: u32,
+    line_list_wireframe: bool,
+) -> HashMap<DrawKey, wgpu::RenderPipeline> {
+    let mut out = HashMap::new();
+    for wireframe in [false, true] {
+        for cull in [true, false] {
+            let line_list = wireframe && line_list_wireframe;
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&format!("displacement wire={wireframe} cull={cull}")),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_displace"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: super::primitive_state(wireframe, cull, line_list),
+                depth_stencil: Some(super::depth_state()),
+                multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_displace"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(target.clone())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            out.insert(DrawKey { wireframe, cull }, pipeline);
+        }
+    }
+    out
+}

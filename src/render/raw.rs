@@ -1,0 +1,119 @@
+//! The benchmark's yardstick (shaders/raw.wgsl): N flat-shaded triangles straight from the
+//! vertex index, to compare the displaced draw with the adapter's raw triangle rate.
+
+use wgpu::util::DeviceExt;
+
+use super::{FrameTargets, depth_state};
+
+pub struct RawPass {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl RawPass {
+    pub fn new(device: &wgpu::Device, source: &str, format: wgpu::TextureFormat, samples: u32) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("raw"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("raw.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("raw"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("raw triangles"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_raw"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: super::primitive_state(false, true, false),
+            depth_stencil: Some(depth_state()),
+            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_raw"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Self { pipeline, layout }
+    }
+
+    /// Records `triangles` small triangles tiling a square of `half_size` (clip units) about the
+    /// centre of the view.
+    pub fn record(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        view: &wgpu::TextureView,
+        triangles: u64,
+        half_size: f32,
+    ) {
+        let cells = triangles.div_ceil(2);
+        let columns = (cells as f64).sqrt().ceil() as u32;
+        let rows = (cells.div_ceil(u64::from(columns))) as u32;
+        let params: [u32; 4] = [columns, rows, half_size.to_bits(), 0];
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("raw params"),
+            contents: bytemuck::cast_slice(&params),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("raw"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+        });
+        let (attachment, resolve_target) = match &targets.msaa {
+            Some(msaa) => (msaa, Some(view)),
+            None => (view, None),
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("raw triangles"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: attachment,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        // Draws of at most 2^30 vertices each keep vertex indices far from overflow.
+        let mut left = triangles * 3;
+        let mut first = 0u64;
+        while left > 0 {
+            let n = left.min(1 << 30);
+            pass.draw(first as u32..(first + n) as u32, 0..1);
+            first += n;
+            left -= n;
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! What the displaced draw needs per mesh vertex and per patch edge so that neighbouring
+//! patches agree on every shared point.
+//!
+//! Displacing along interpolated vertex normals with each triangle's own UVs tears a mesh apart
+//! where coincident vertices differ: at hard edges (the cube's corners carry three normals) and
+//! at UV seams (two UVs, so two heights). Here every position shared by several vertices gets
+//! one displacement direction (the normalised sum of their normals) and one UV (the first
+//! vertex's). Every edge shared by two triangles is evaluated in one canonical direction from
+//! one set of UVs and one mip level, its owner's (the first triangle that has it). The shader
+//! evaluates boundary points from these with identical operations, so both sides produce the
+//! same bits.
+
+use std::collections::HashMap;
+
+use glam::{Vec2, Vec3};
+
+use crate::scene::mesh::Mesh;
+
+/// A log2 uv length for edges of zero uv length, far below any real mip bias.
+const NO_UV_LENGTH: f32 = -30.0;
+
+pub struct PatchData {
+    /// Per mesh vertex: [direction.xyz, corner log2 uv length, corner uv.xy, 0, 0].
+    pub weld: Vec<[f32; 8]>,
+    /// Per triangle, per edge e (corner e → corner e+1): [canonical start uv.xy, canonical end
+    /// uv.xy, log2 uv length, 1 if the canonical order is reversed else 0, 0, 0].
+    pub edges: Vec<[f32; 24]>,
+    /// Mean world (model) length per uv unit over the mesh's edges: it turns height slopes per
+    /// uv unit into surface slopes for bump mapping.
+    pub world_per_uv: f32,
+}
+
+impl PatchData {
+    pub fn new(mesh: &Mesh) -> Self {
+        let key = |i: u32| mesh.vertices[i as usize].position.map(f32::to_bits);
+        let mut group_of_position: HashMap<[u32; 3], u32> = HashMap::new();
+        let group: Vec<u32> = (0..mesh.vertices.len() as u32)
+            .map(|i| {
+                let next = group_of_position.len() as u32;
+                *group_of_position.entry(key(i)).or_insert(next)
+            })
+            .collect();
+        let groups = group_of_position.len();
+
+        let mut normal_sum = vec![Vec3::ZERO; groups];
+        let mut first_vertex = vec![u32::MAX; groups];
+        for (i, v) in mesh.vertices.iter().enumerate() {
+            let g = group[i] as usize;
+            normal_sum[g] += Vec3::from(v.normal);
+            first_vertex[g] = first_vertex[g].min(i as u32);
+        }
+        let direction: Vec<Vec3> = normal_sum
+            .iter()
+            .zip(&first_vertex)
+            .map(|(s, &f)| s.try_normalize().unwrap_or(Vec3::from(mesh.vertices[f as usize].normal)))
+            .collect();
+
+        // Canonical edges: ordered by group id, with the first triangle's UVs.
+        let uv = |i: u32| Vec2::from(mesh.vertices[i as usize].uv);
+        let mut canonical: HashMap<(u32, u32), (Vec2, Vec2)> = HashMap::new();
+        let mut corner_log2 = vec![f32::MAX; groups];
+        let (mut world_sum, mut uv_sum) = (0.0f64, 0.0f64);
+        let triangles = mesh.indices.len() / 3;
+        let mut edges = Vec::with_capacity(triangles);
+        for t in mesh.indices.chunks_exact(3) {
+            let mut record = [0f32; 24];
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                let (ga, gb) = (group[a as usize], group[b as usize]);
+                let flip = ga > gb;
+                let (lo, hi) = if flip { (b, a) } else { (a, b) };
+                let (uv_lo, uv_hi) = *canonical.entry((ga.min(gb), ga.max(gb))).or_insert((uv(lo), uv(hi)));
+                let len = (uv_hi - uv_lo).length();
+                let log2 = if len > 0.0 && len.is_finite() { len.log2() } else { NO_UV_LENGTH };
+                record[8 * e..8 * e + 8].copy_from_slice(&[
+                    uv_lo.x,
+                    uv_lo.y,
+                    uv_hi.x,
+                    uv_hi.y,
+                    log2,
+                    if flip { 1.0 } else { 0.0 },
+                    0.0,
+                    0.0,
+                ]);
+                for g in [ga, gb] {
+                    corner_log2[g as usize] = corner_log2[g as usize].min(log2);
+                }
+                let world = (Vec3::from(mesh.vertices[a as usize].position)
+                    - Vec3::from(mesh.vertices[b as usize].position))
+                .length();
+                if len > 0.0 && world.is_finite() && len.is_finite() {
+                    world_sum += f64::from(world);
+                    uv_sum += f64::from(len);
+                }
+            }
+            edges.push(record);
+        }
+        let weld = (0..mesh.vertices.len())
+            .map(|i| {
+                let g = group[i] as usize;
+                let d = direction[g];
+                let c = uv(first_vertex[g]);
+                let lod = if corner_log2[g] == f32::MAX { NO_UV_LENGTH } else { corner_log2[g] };
+                [d.x, d.y, d.z, lod, c.x, c.y, 0.0, 0.0]
+            })
+            .collect();
+        let world_per_uv = if uv_sum > 0.0 { (world_sum / uv_sum) as f32 } else { 1.0 };
+        Self { weld, edges, world_per_uv }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::*;
+
+    fn cube() -> Mesh {
+        let text = crate::assets::models::BuiltinModel::Cube.obj_text();
+        Mesh::from_obj_text(&text, Path::new("cube.obj")).unwrap()
+    }
+
+    #[test]
+    fn coincident_vertices_share_one_direction_and_uv() {
+        let mesh = cube();
+        let data = PatchData::new(&mesh);
+        let mut by_position: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
+        for (i, v) in mesh.vertices.iter().enumerate() {
+            by_position.entry(v.position.map(f32::to_bits)).or_default().push(i);
+        }
+        assert_eq!(by_position.len(), 8);
+        for members in by_position.values() {
+            assert_eq!(members.len(), 3, "each cube corner joins three faces");
+            for &m in members {
+                assert_eq!(data.weld[m], data.weld[members[0]]);
+            }
+            // The corner's direction is the diagonal: equal parts of the three face normals.
+            let d = Vec3::new(data.weld[members[0]][0], data.weld[members[0]][1], data.weld[members[0]][2]);
+            let p = Vec3::from(mesh.vertices[members[0]].position).normalize();
+            assert!((d - p).length() < 1e-5, "{d} vs {p}");
+        }
+    }
+
+    #[test]
+    fn shared_edges_carry_the_same_canonical_data_on_both_sides() {
+        let mesh = cube();
+        let data = PatchData::new(&mesh);
+        let key = |i: u32| mesh.vertices[i as usize].position.map(f32::to_bits);
+        type PositionKey = [u32; 3];
+        let mut seen: HashMap<(PositionKey, PositionKey), Vec<[f32; 5]>> = HashMap::new();
+        for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
+            for e in 0..3 {
+                let (a, b) = (key(tri[e]), key(tri[(e + 1) % 3]));
+                let r = &data.edges[t][8 * e..8 * e + 8];
+                let k = if a < b { (a, b) } else { (b, a) };
+                seen.entry(k).or_default().push([r[0], r[1], r[2], r[3], r[4]]);
+            }
+        }
+        // 12 triangles, 18 distinct edges (12 cube edges + 6 face diagonals), each used twice.
+        assert_eq!(seen.len(), 18);
+        for (k, uses) in &seen {
+            assert_eq!(uses.len(), 2, "{k:?}");
+            assert_eq!(uses[0], uses[1], "{k:?}");
+        }
+    }
+
+    #[test]
+    fn world_per_uv_measures_the_mapping() {
+        // The cube's faces are 2 units wide and map to one uv tile.
+        let data = PatchData::new(&cube());
+        assert!((data.world_per_uv - 2.0).abs() < 1e-4, "{}", data.world_per_uv);
+    }
+}
