@@ -25,8 +25,9 @@ fn settings(technique: Technique) -> RenderSettings {
 #[test]
 fn every_model_and_technique_matches_its_reference() {
     let mut h = Harness::new();
+    // Displacement has references of its own, at several levels (tests/displacement.rs).
     for model in BuiltinModel::ALL {
-        for technique in Technique::ALL {
+        for technique in [Technique::BlinnPhong, Technique::NormalMap] {
             let img = h.render_spec(&spec(model, None), &settings(technique));
             check_reference(&format!("{}-{}", model.name(), technique.name()), &img, common::REFERENCE_FLIP);
         }
