@@ -447,32 +447,15 @@ impl Renderer {
         }
 
         let [r, g, b, a] = settings.clear_color;
-        let (attachment, resolve_target) = match &targets.msaa {
-            Some(msaa) => (msaa, Some(view)),
-            None => (view, None),
-        };
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query("draw", encoder));
         {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("surface"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: attachment,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
-                        store: if resolve_target.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &targets.depth,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = targets.begin_pass(
+                encoder,
+                view,
+                "surface",
+                wgpu::Color { r, g, b, a },
+                query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
+            );
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
             match displaced {
                 Some(d) => {

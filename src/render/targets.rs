@@ -38,6 +38,45 @@ impl FrameTargets {
     }
 }
 
+impl FrameTargets {
+    /// A frame's main pass into `view`: colour cleared (into the MSAA attachment, resolved into
+    /// `view`, when there is one) and depth cleared. The scene and the benchmark's raw draw both
+    /// begin here, so they run under the same attachments.
+    pub fn begin_pass<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        label: &str,
+        clear: wgpu::Color,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> wgpu::RenderPass<'e> {
+        let (attachment, resolve_target) = match &self.msaa {
+            Some(msaa) => (msaa, Some(view)),
+            None => (view, None),
+        };
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: attachment,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: if resolve_target.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+    }
+}
+
 /// A colour texture to render into and read back.
 pub struct Offscreen {
     pub texture: wgpu::Texture,
