@@ -27,8 +27,6 @@ struct PartUniforms {
 // Six vec4 per triangle, two per edge e (corner e to corner e+1): (uv at the edge's canonical
 // start, uv at its canonical end), (log2 uv length, 1 if the canonical order is reversed, 0, 0).
 @group(2) @binding(5) var<storage, read> patch_edges: array<vec4<f32>>;
-// The pattern's triangles (or line-list edges) as indices into `pattern`.
-@group(2) @binding(6) var<storage, read> pattern_indices: array<u32>;
 
 fn vertex_position(i: u32) -> vec3<f32> {
     return vec3<f32>(mesh_vertices[12u * i], mesh_vertices[12u * i + 1u], mesh_vertices[12u * i + 2u]);
@@ -108,6 +106,53 @@ fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) 
     return d;
 }
 
+fn height_level_size(level: u32) -> vec2<u32> {
+    return max(material.height_atlas.zw >> vec2<u32>(level), vec2<u32>(1u));
+}
+
+// Mirror of `AtlasLayout` in src/render/height_atlas.rs.
+fn height_atlas_origin(level: u32) -> vec2<u32> {
+    let first = material.height_atlas.x;
+    let base = height_level_size(first);
+    let wide = base.x >= base.y;
+    var along = 0u;
+    for (var l = first + 1u; l < level; l++) {
+        let s = height_level_size(l);
+        along += select(s.y, s.x, wide);
+    }
+    if level == first {
+        return vec2<u32>(0u);
+    }
+    return select(vec2<u32>(base.x, along), vec2<u32>(along, base.y), wide);
+}
+
+// One bilinear tap of a mip level, wrapping as the material sampler does.
+fn height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
+    let size = vec2<i32>(height_level_size(level));
+    let origin = vec2<i32>(height_atlas_origin(level));
+    let x = uv * vec2<f32>(size) - 0.5;
+    let f = x - floor(x);
+    let i = vec2<i32>(floor(x));
+    let i0 = ((i % size) + size) % size;
+    let i1 = (i0 + 1) % size;
+    let h00 = textureLoad(height_atlas, origin + i0, 0).r;
+    let h10 = textureLoad(height_atlas, origin + vec2<i32>(i1.x, i0.y), 0).r;
+    let h01 = textureLoad(height_atlas, origin + vec2<i32>(i0.x, i1.y), 0).r;
+    let h11 = textureLoad(height_atlas, origin + i1, 0).r;
+    return mix(mix(h00, h10, f.x), mix(h01, h11, f.x), f.y);
+}
+
+// Trilinear height at a fractional mip, filtered by hand from level-0 loads of the atlas, so
+// that every invocation evaluating a shared point gets the same bits (see height_atlas.rs).
+fn height_at(uv: vec2<f32>, mip: f32) -> f32 {
+    let first = f32(material.height_atlas.x);
+    let last = f32(material.height_atlas.y - 1u);
+    let m = clamp(mip, first, last);
+    let l0 = floor(m);
+    let l1 = min(l0 + 1.0, last);
+    return mix(height_bilinear(uv, u32(l0)), height_bilinear(uv, u32(l1)), m - l0);
+}
+
 fn evaluate(slot: u32, instance: u32) -> VertexOut {
     let tri = part.base_triangle + instance;
     let idx = array<u32, 3>(mesh_indices[3u * tri], mesh_indices[3u * tri + 1u], mesh_indices[3u * tri + 2u]);
@@ -119,7 +164,7 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
     // finer than the mesh can follow is filtered out instead of aliasing into the surface.
     let size = vec2<f32>(textureDimensions(height_map, 0));
     let mip = max(d.log2_uv_step + log2(max(size.x, size.y)), 0.0);
-    let h = textureSampleLevel(height_map, material_sampler, d.uv, mip).r;
+    let h = height_at(d.uv, mip);
     let displaced = d.position + d.direction * (h * frame.params.y);
 
     let normal = b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]);
@@ -129,12 +174,11 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
     return surface_vertex(displaced, normal, uv, vec4<f32>(tangent.xyz, sign));
 }
 
-// Instance = patch, vertex = corner of a pattern triangle (or end of a line-list edge), looked
-// up in the index list the pre-pass built (see src/render/displace.rs for why not an index
-// buffer).
+// Instance = patch; vertex = pattern point, through the index buffer the pre-pass wrote
+// (pattern triangles, or line-list edges for the wireframe fallback).
 @vertex
-fn vs_displace(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {
-    return evaluate(pattern_indices[vertex], instance);
+fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instance: u32) -> VertexOut {
+    return evaluate(slot, instance);
 }
 
 // The thesis' fragment stage: the normal is bump-mapped from the height map by central

@@ -21,6 +21,8 @@ struct FrameUniforms {
 struct MaterialUniforms {
     // rgb: specular albedo, multiplied by the specular map.
     specular_color: vec4<f32>,
+    // The height pyramid in `height_atlas`: first level stored, level count, level-0 size.
+    height_atlas: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -31,6 +33,8 @@ struct MaterialUniforms {
 @group(1) @binding(2) var normal_map: texture_2d<f32>;
 @group(1) @binding(3) var specular_map: texture_2d<f32>;
 @group(1) @binding(4) var height_map: texture_2d<f32>;
+// Every mip of `height_map` in one level (src/render/height_atlas.rs), read with texel loads.
+@group(1) @binding(5) var height_atlas: texture_2d<f32>;
 
 fn color_texture_on() -> bool {
     return frame.flags.x != 0u;

@@ -176,9 +176,8 @@ pub fn run(args: &BenchArgs) -> Result<BenchReport> {
                 normal_fps = fps;
             }
             let raw_ms = if level == 64 {
-                let ms = bench.time(|_, encoder, off| {
-                    raw.record(&gpu.device, encoder, &off.targets, &off.view, triangles, 0.45)
-                })?;
+                let draw = raw.prepare(&gpu.device, triangles, 0.45);
+                let ms = bench.time(|_, encoder, off| raw.record(encoder, &off.targets, &off.view, &draw))?;
                 Some(ms)
             } else {
                 None
@@ -208,6 +207,15 @@ pub fn run(args: &BenchArgs) -> Result<BenchReport> {
     Ok(report)
 }
 
+/// Three significant digits, so that 0.031 fps and 2500 fps both read well.
+fn significant(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    format!("{v:.digits$}")
+}
+
 /// The report as Markdown: the table, then the sphere's summary lines.
 pub fn markdown(r: &BenchReport) -> String {
     let mut out = format!(
@@ -221,12 +229,12 @@ pub fn markdown(r: &BenchReport) -> String {
         let (n660, n970) = thesis_nm.map_or((1.0, 1.0), |n| (n.thesis_fps_gtx660ti, n.thesis_fps_gtx970));
         let test = if c.level == 0 { "normal mapping".to_string() } else { format!("displacement, level {}", c.level) };
         out += &format!(
-            "| {} | {test} | {} | {:.2} | {:.1} | {:.1} % | {:.0} ({:.1} %) | {:.0} ({:.1} %) |\n",
+            "| {} | {test} | {} | {} | {} | {} % | {:.0} ({:.1} %) | {:.0} ({:.1} %) |\n",
             c.model,
             c.triangles_per_frame,
-            c.ms_per_frame,
-            c.fps,
-            c.ratio_to_normal_mapping * 100.0,
+            significant(c.ms_per_frame),
+            significant(c.fps),
+            significant(c.ratio_to_normal_mapping * 100.0),
             c.thesis_fps_gtx660ti,
             c.thesis_fps_gtx660ti / n660 * 100.0,
             c.thesis_fps_gtx970,
@@ -235,16 +243,38 @@ pub fn markdown(r: &BenchReport) -> String {
     }
     out.push('\n');
     for c in r.cases.iter().filter(|c| c.raw_ms_per_frame.is_some()) {
+        if let Some(n) = r.cases.iter().find(|n| n.model == c.model && n.level == 0) {
+            out += &format!(
+                "- {} at level 64 keeps {} % of normal mapping's frame rate (the thesis: {:.1} % on the GTX 660 Ti, {:.1} % on the GTX 970).\n",
+                c.model,
+                significant(c.ratio_to_normal_mapping * 100.0),
+                c.thesis_fps_gtx660ti / n.thesis_fps_gtx660ti * 100.0,
+                c.thesis_fps_gtx970 / n.thesis_fps_gtx970 * 100.0,
+            );
+        }
         let raw = c.raw_ms_per_frame.unwrap_or(f64::NAN);
         let rate = |ms: f64| c.triangles_per_frame as f64 / (ms / 1000.0) / 1e6;
         out += &format!(
-            "- {} at level 64: {:.1} M tessellated triangles/s against {:.1} M/s for a raw flat-shaded draw of the same {} triangles ({:.0} % of the raw rate).\n",
+            "- {} at level 64: {} M tessellated triangles/s against {} M/s for a raw flat-shaded draw of the same {} triangles ({} % of the raw rate).\n",
             c.model,
-            rate(c.ms_per_frame),
-            rate(raw),
+            significant(rate(c.ms_per_frame)),
+            significant(rate(raw)),
             c.triangles_per_frame,
-            raw / c.ms_per_frame * 100.0
+            significant(raw / c.ms_per_frame * 100.0)
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::significant;
+
+    #[test]
+    fn figures_keep_three_significant_digits() {
+        assert_eq!(significant(0.031_18), "0.0312");
+        assert_eq!(significant(12.345), "12.3");
+        assert_eq!(significant(2536.4), "2536");
+        assert_eq!(significant(0.0), "0");
+    }
 }

@@ -1,4 +1,5 @@
-//! The command line: `tessera view` (the default), `tessera render`, `tessera gen-assets`.
+//! The command line: `tessera view` (the default), `tessera render`, `bench`, `bake`,
+//! `gen-assets`.
 //! Every failure is one `error:` line on stderr and exit code 2.
 
 use std::path::PathBuf;
@@ -34,6 +35,9 @@ pub enum Command {
     Bench(crate::bench::BenchArgs),
     /// Write the bundled models and materials again from their procedural generators.
     GenAssets(GenAssetsArgs),
+    /// Cut an image, a material or the procedural rock into a `.tvt` page file (every mip, in
+    /// bordered 128² pages); `--material NAME.tvt` then loads it.
+    Bake(crate::vt::bake::BakeArgs),
 }
 
 #[derive(Args, Debug, Clone)]
@@ -41,10 +45,10 @@ pub struct SceneArgs {
     /// Model: cube, cylinder, sphere (the thesis' test models, bundled) or a path to an OBJ file.
     #[arg(long, default_value = "sphere", value_name = "cube|cylinder|sphere|PATH.obj")]
     pub model: String,
-    /// Material: a bundled name (bricks, cobblestone) or a folder holding color, normal,
-    /// specular and height images. Without it, the OBJ's MTL maps are used where they exist,
+    /// Material: a bundled name (bricks, cobblestone), a folder holding color, normal,
+    /// specular and height images, or a `.tvt` page file from `tessera bake`. Without it, the OBJ's MTL maps are used where they exist,
     /// and the default material (bricks) elsewhere.
-    #[arg(long, value_name = "NAME|DIR")]
+    #[arg(long, value_name = "NAME|DIR|FILE.tvt")]
     pub material: Option<String>,
     /// Colour (albedo, sRGB) map, replacing the material's.
     #[arg(long, alias = "color", value_name = "FILE")]
@@ -232,6 +236,7 @@ pub fn main() -> i32 {
         Some(Command::View(args)) => crate::app::run(args),
         Some(Command::Render(args)) => crate::headless::run_render(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::run(&args).map(|_| ()),
+        Some(Command::Bake(args)) => crate::vt::bake::run(&args),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());
         }),

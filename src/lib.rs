@@ -10,3 +10,4 @@ pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod tess;
+pub mod vt;

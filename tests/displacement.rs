@@ -170,30 +170,24 @@ const CRACK_RATIOS: [f32; 3] = [0.0, 0.1, -0.06];
 
 #[test]
 fn displaced_meshes_are_watertight() {
-    // Open defect: with a non-zero ratio the cylinder and the sphere still show scattered
-    // single-pixel holes (92 and 36 pixels at ratio 0.1 from the first view), so they are held
-    // to ratio 0 here until that is found; the cube (hard edges, seams on every edge) is held
-    // at every ratio.
     let mut h = Harness::with_config(|c| c.msaa = 1);
     for model in BuiltinModel::ALL {
         let s = scene(model);
-        let ratios: &[f32] = if model == BuiltinModel::Cube { &CRACK_RATIOS } else { &[0.0] };
-        for &ratio in ratios {
-            {
-                for (v, camera) in crack_views().iter().enumerate() {
-                    let settings =
-                        RenderSettings { clear_color: MAGENTA, cull_back_faces: false, ..displaced(8, ratio) };
-                    let img = h.render(&s, camera, &settings, 200, 200);
-                    let holes = enclosed_background(&img);
-                    if holes > 0 {
-                        common::save(
-                            &img,
-                            &common::output_dir().join(format!("crack-{}-{ratio}-{v}.png", model.name())),
-                        );
-                    }
-                    assert_eq!(holes, 0, "{} ratio {ratio} view {v}: {holes} magenta pixels inside", model.name());
+        for (level, &ratio) in [3, 8].into_iter().flat_map(|l| CRACK_RATIOS.iter().map(move |r| (l, r))) {
+            let mut counts = Vec::new();
+            for (v, camera) in crack_views().iter().enumerate() {
+                let settings =
+                    RenderSettings { clear_color: MAGENTA, cull_back_faces: false, ..displaced(level, ratio) };
+                let img = h.render(&s, camera, &settings, 200, 200);
+                let holes = enclosed_background(&img);
+                if holes > 0 {
+                    let name = format!("crack-{}-{level}-{ratio}-{v}.png", model.name());
+                    common::save(&img, &common::output_dir().join(name));
                 }
+                counts.push(holes);
             }
+            eprintln!("{} level {level} ratio {ratio}: enclosed magenta pixels per view {counts:?}", model.name());
+            assert!(counts.iter().all(|&c| c == 0), "{} level {level} ratio {ratio}: {counts:?}", model.name());
         }
     }
 }

@@ -120,6 +120,9 @@ struct Viewer {
     screenshot_at_exit: Option<PathBuf>,
     screenshot_next: bool,
     bundled_materials: Vec<String>,
+    adapter: String,
+    /// The scene's warnings for the panel, made when it loads.
+    notes: Vec<String>,
 }
 
 impl Viewer {
@@ -190,9 +193,7 @@ impl Viewer {
             window,
             surface,
             surface_config,
-            gpu,
             renderer,
-            scene,
             gpu_scene,
             targets,
             egui_ctx,
@@ -210,6 +211,10 @@ impl Viewer {
             screenshot_at_exit: args.screenshot.clone(),
             screenshot_next: false,
             bundled_materials: crate::assets::bundled_material_names(),
+            adapter: gpu.adapter_name(),
+            notes: scene.notes(),
+            gpu,
+            scene,
         })
     }
 
@@ -337,6 +342,7 @@ impl Viewer {
                     log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
                 }
                 self.gpu_scene = self.renderer.upload_scene(&self.gpu, &scene);
+                self.notes = scene.notes();
                 self.scene = scene;
                 self.panel.error = None;
             }
@@ -384,19 +390,10 @@ impl Viewer {
             WireframeMode::PolygonLine => "polygon mode",
             WireframeMode::LineList => "line list",
         };
-        let adapter = self.gpu.adapter_name();
         let model = self.scene.spec.model.label();
         let material = self.scene.spec.material.clone();
-        let notes: Vec<String> = self
-            .scene
-            .mesh
-            .warnings
-            .iter()
-            .cloned()
-            .chain(self.scene.materials.iter().flat_map(|m| m.notes.iter().map(move |n| format!("{}: {n}", m.name))))
-            .collect();
         let info = PanelInfo {
-            adapter: &adapter,
+            adapter: &self.adapter,
             stats: self.last_stats,
             gpu_times: self.renderer.gpu_times,
             msaa: self.renderer.samples,
@@ -404,7 +401,7 @@ impl Viewer {
             model: &model,
             material: material.as_deref(),
             bundled_materials: &self.bundled_materials,
-            notes: &notes,
+            notes: &self.notes,
         };
         let mut actions = Vec::new();
         let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);

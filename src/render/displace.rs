@@ -4,10 +4,12 @@
 //! whose vertices would not fit a buffer binding, while one patch's pattern is 3169 points and
 //! 6144 triangles at most.
 //!
-//! The draw is not indexed: the vertex stage looks its point up in the pattern's index list
-//! itself. An index buffer would let a GPU's post-transform cache shade each point once, but
-//! Mesa's draw module (llvmpipe, lavapipe) ran instanced indexed draws of this pattern 30 to
-//! over 100 times slower than this, or not at all within minutes, depending on the level.
+//! The draw is indexed by the pattern's index list, so a GPU's post-transform cache shades each
+//! pattern point once per patch. (An earlier version looked the index up in the vertex stage
+//! instead, because llvmpipe ran indexed instanced draws far slower. That slowdown came with
+//! its vertex-stage sampling at varying mip levels, which `height_atlas` removed; measured since
+//! with `tessera render` at 640×360, indexed against looked-up: sphere level 32 3.3 s against
+//! 7.0 s, cylinder level 32 1.4 s against 2.4 s, cube level 64 0.71 s against 0.67 s.)
 
 use std::collections::HashMap;
 
@@ -113,7 +115,6 @@ impl DisplacePass {
                 storage_entry(3, true, v),
                 storage_entry(4, true, v),
                 storage_entry(5, true, v),
-                storage_entry(6, true, v),
             ],
         });
         let compute = Self::build_compute(device, &compute_layout, compute_source);
@@ -132,7 +133,7 @@ impl DisplacePass {
         let indices = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tess pattern indices"),
             size: u64::from(triangle_count(MAX_LEVEL)) * 6 * 4,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::INDEX,
             mapped_at_creation: false,
         });
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
@@ -233,7 +234,6 @@ impl DisplacePass {
                 wgpu::BindGroupEntry { binding: 3, resource: mesh.indices.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 4, resource: weld.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 5, resource: edges.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 6, resource: self.indices.as_entire_binding() },
             ],
         });
         Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, world_per_uv: data.world_per_uv, patches })
@@ -280,7 +280,8 @@ impl DisplacePass {
         for (i, (_, patches, material)) in scene.parts.iter().enumerate() {
             bind_material(pass, *material);
             pass.set_bind_group(2, &scene.draw_group, &[(i as u64 * self.part_stride) as u32]);
-            pass.draw(0..vertices, 0..*patches);
+            pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..vertices, 0, 0..*patches);
         }
         scene.parts.len() as u32
     }

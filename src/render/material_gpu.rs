@@ -1,6 +1,10 @@
 //! A material's textures on the GPU and the bind group that exposes them to the shaders.
 
+use std::borrow::Cow;
+
 use wgpu::util::DeviceExt;
+
+use super::height_atlas::AtlasLayout;
 
 use super::uniforms::MaterialUniforms;
 use crate::scene::material::Material;
@@ -37,6 +41,7 @@ pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             texture(2),
             texture(3),
             texture(4),
+            texture(5),
         ],
     })
 }
@@ -73,6 +78,60 @@ pub struct GpuTexture {
     pub view: wgpu::TextureView,
 }
 
+/// A level's bytes in the GPU format: R16Float heights are converted from the 16-bit data.
+fn gpu_bytes(format: wgpu::TextureFormat, bytes: &[u8]) -> Cow<'_, [u8]> {
+    if format == wgpu::TextureFormat::R16Float {
+        bytes
+            .chunks_exact(2)
+            .flat_map(|b| f16_bits(f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0).to_le_bytes())
+            .collect::<Vec<u8>>()
+            .into()
+    } else {
+        bytes.into()
+    }
+}
+
+fn write_level(
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    data: &TextureData,
+    level: usize,
+    target: (u32, wgpu::Origin3d),
+) {
+    let (w, h) = data.mip_size(level);
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo { texture, mip_level: target.0, origin: target.1, aspect: wgpu::TextureAspect::All },
+        &gpu_bytes(texture.format(), &data.mips[level]),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(w * data.bytes_per_texel()),
+            rows_per_image: Some(h),
+        },
+        wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+    );
+}
+
+fn create_texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: (u32, u32),
+    levels: u32,
+    format: wgpu::TextureFormat,
+) -> GpuTexture {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    GpuTexture { texture, view }
+}
+
 pub fn upload_texture(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
@@ -81,51 +140,37 @@ pub fn upload_texture(
     label: &str,
 ) -> GpuTexture {
     let format = map_format(data.kind, has_16bit_norm);
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d { width: data.width, height: data.height, depth_or_array_layers: 1 },
-        mip_level_count: data.mips.len() as u32,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
-    for (level, bytes) in data.mips.iter().enumerate() {
-        let (w, h) = data.mip_size(level);
-        let converted;
-        let bytes = if format == wgpu::TextureFormat::R16Float {
-            converted = bytes
-                .chunks_exact(2)
-                .flat_map(|b| f16_bits(f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0).to_le_bytes())
-                .collect::<Vec<u8>>();
-            &converted
-        } else {
-            bytes
-        };
-        queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: level as u32,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            bytes,
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(w * data.bytes_per_texel()),
-                rows_per_image: Some(h),
-            },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
-        );
+    let gpu = create_texture(device, label, (data.width, data.height), data.mips.len() as u32, format);
+    for level in 0..data.mips.len() {
+        write_level(queue, &gpu.texture, data, level, (level as u32, wgpu::Origin3d::ZERO));
     }
-    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    GpuTexture { texture, view }
+    gpu
+}
+
+/// The height pyramid as one single-level atlas (see `height_atlas`), and where its levels are.
+fn upload_height_atlas(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    data: &TextureData,
+    has_16bit_norm: bool,
+    label: &str,
+) -> (GpuTexture, AtlasLayout) {
+    let levels = data.mips.len() as u32;
+    let layout = AtlasLayout::new(data.width, data.height, levels, device.limits().max_texture_dimension_2d);
+    let format = map_format(data.kind, has_16bit_norm);
+    let gpu = create_texture(device, label, (layout.width, layout.height), 1, format);
+    for (i, &(x, y)) in layout.origins.iter().enumerate() {
+        let level = layout.first_level as usize + i;
+        write_level(queue, &gpu.texture, data, level, (0, wgpu::Origin3d { x, y, z: 0 }));
+    }
+    (gpu, layout)
 }
 
 pub struct GpuMaterial {
     pub name: String,
     pub maps: [GpuTexture; 4],
+    /// The height pyramid in one level, for the displaced draw's vertex stage.
+    pub height_atlas: GpuTexture,
     pub bind_group: wgpu::BindGroup,
     /// Bytes of texture memory the maps hold, mips included.
     pub bytes: u64,
@@ -142,9 +187,14 @@ impl GpuMaterial {
         let maps = [&material.color, &material.normal, &material.specular, &material.height].map(|t| {
             upload_texture(device, queue, t, has_16bit_norm, &format!("{} {}", material.name, t.kind.label()))
         });
+        let label = format!("{} height atlas", material.name);
+        let (height_atlas, atlas) = upload_height_atlas(device, queue, &material.height, has_16bit_norm, &label);
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("material uniforms"),
-            contents: bytemuck::bytes_of(&MaterialUniforms { specular_color: SPECULAR_COLOR }),
+            contents: bytemuck::bytes_of(&MaterialUniforms {
+                specular_color: SPECULAR_COLOR,
+                height_atlas: atlas.uniform(material.height.width, material.height.height),
+            }),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -156,13 +206,17 @@ impl GpuMaterial {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&maps[1].view) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&maps[2].view) },
                 wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&maps[3].view) },
+                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&height_atlas.view) },
             ],
         });
+        let atlas_bytes =
+            u64::from(atlas.width) * u64::from(atlas.height) * u64::from(material.height.bytes_per_texel());
         let bytes = [&material.color, &material.normal, &material.specular, &material.height]
             .iter()
             .map(|t| t.mips.iter().map(|m| m.len() as u64).sum::<u64>())
-            .sum();
-        Self { name: material.name.clone(), maps, bind_group, bytes }
+            .sum::<u64>()
+            + atlas_bytes;
+        Self { name: material.name.clone(), maps, height_atlas, bind_group, bytes }
     }
 }
 

@@ -4,6 +4,7 @@
 //! [`Renderer::render`] records one frame into any texture view of the configured format.
 
 pub mod displace;
+pub mod height_atlas;
 pub mod material_gpu;
 pub mod mesh_gpu;
 pub mod raw;

@@ -58,17 +58,9 @@ impl RawPass {
         Self { pipeline, layout }
     }
 
-    /// Records `triangles` small triangles tiling a square of `half_size` (clip units) about the
-    /// centre of the view.
-    pub fn record(
-        &self,
-        device: &wgpu::Device,
-        encoder: &mut wgpu::CommandEncoder,
-        targets: &FrameTargets,
-        view: &wgpu::TextureView,
-        triangles: u64,
-        half_size: f32,
-    ) {
+    /// The draw of `triangles` small triangles tiling a square of `half_size` (clip units) about
+    /// the centre of the view; made once, so that the benchmark's timed loop only records.
+    pub fn prepare(&self, device: &wgpu::Device, triangles: u64, half_size: f32) -> RawDraw {
         let cells = triangles.div_ceil(2);
         let columns = (cells as f64).sqrt().ceil() as u32;
         let rows = (cells.div_ceil(u64::from(columns))) as u32;
@@ -83,11 +75,21 @@ impl RawPass {
             layout: &self.layout,
             entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
         });
+        RawDraw { group, triangles }
+    }
+
+    pub fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &FrameTargets,
+        view: &wgpu::TextureView,
+        draw: &RawDraw,
+    ) {
         let mut pass = targets.begin_pass(encoder, view, "raw triangles", wgpu::Color::BLACK, None);
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &group, &[]);
+        pass.set_bind_group(0, &draw.group, &[]);
         // Draws of at most 2^30 vertices each keep vertex indices far from overflow.
-        let mut left = triangles * 3;
+        let mut left = draw.triangles * 3;
         let mut first = 0u64;
         while left > 0 {
             let n = left.min(1 << 30);
@@ -96,4 +98,9 @@ impl RawPass {
             left -= n;
         }
     }
+}
+
+pub struct RawDraw {
+    group: wgpu::BindGroup,
+    triangles: u64,
 }

@@ -48,4 +48,6 @@ impl FrameUniforms {
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialUniforms {
     pub specular_color: [f32; 4],
+    /// See `height_atlas::AtlasLayout::uniform`.
+    pub height_atlas: [u32; 4],
 }

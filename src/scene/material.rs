@@ -23,6 +23,8 @@ pub struct MaterialSpec {
     pub normal: Option<PathBuf>,
     pub specular: Option<PathBuf>,
     pub height: Option<PathBuf>,
+    /// A `.tvt` page file holding every map (`tessera bake`); the map paths are then unset.
+    pub page_file: Option<PathBuf>,
 }
 
 /// Single-map overrides from `--color`, `--normal`, `--specular`, `--height`.
@@ -35,9 +37,18 @@ pub struct MapOverrides {
 }
 
 impl MaterialSpec {
-    /// `NAME` (a folder under `assets/materials/`) or a path to a material folder.
+    /// `NAME` (a folder under `assets/materials/`), a path to a material folder, or a `.tvt`
+    /// page file.
     pub fn resolve(name_or_dir: &str) -> Result<Self> {
         let as_path = Path::new(name_or_dir);
+        if as_path.extension().is_some_and(|e| e.eq_ignore_ascii_case("tvt")) {
+            if !as_path.is_file() {
+                bail!("{name_or_dir}: no such page file");
+            }
+            let name =
+                as_path.file_stem().map_or_else(|| name_or_dir.to_string(), |s| s.to_string_lossy().into_owned());
+            return Ok(Self { name, page_file: Some(as_path.to_path_buf()), ..Default::default() });
+        }
         let bundled = crate::assets::assets_dir().join("materials").join(name_or_dir);
         let dir = if as_path.is_dir() {
             as_path.to_path_buf()
@@ -77,6 +88,7 @@ impl MaterialSpec {
             normal: find("normal"),
             specular: find("specular"),
             height: find("height"),
+            page_file: None,
         };
         if spec.color.is_none() {
             bail!("{}: the material folder has no colour map (color.png or color.jpg)", dir.display());
@@ -101,6 +113,13 @@ impl MaterialSpec {
     /// Decodes every map; a map the spec lacks becomes its documented stand-in, and the log says
     /// which.
     pub fn load(&self) -> Result<Material> {
+        if let Some(path) = &self.page_file {
+            if self.color.is_some() || self.normal.is_some() || self.specular.is_some() || self.height.is_some() {
+                bail!("{}: a page file's maps cannot be replaced one by one; bake a new one", path.display());
+            }
+            let file = crate::vt::page_file::PageFile::open(path)?;
+            return crate::vt::source::assemble_material(&file, &self.name);
+        }
         let Some(color_path) = &self.color else {
             bail!("material {}: no colour map", self.name);
         };

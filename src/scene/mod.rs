@@ -68,6 +68,12 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// What the user should know about this scene: the mesh's warnings, then each material's.
+    pub fn notes(&self) -> Vec<String> {
+        let materials = self.materials.iter().flat_map(|m| m.notes.iter().map(move |n| format!("{}: {n}", m.name)));
+        self.mesh.warnings.iter().cloned().chain(materials).collect()
+    }
+
     pub fn load(spec: &SceneSpec) -> Result<Self> {
         let mesh = Mesh::load(&spec.model.path())?;
         let mut specs: Vec<MaterialSpec> = Vec::new();
@@ -87,6 +93,7 @@ impl Scene {
                             normal: mtl.normal.clone(),
                             specular: mtl.specular.clone(),
                             height: mtl.height.clone(),
+                            page_file: None,
                         }
                         .with_overrides(&spec.overrides)
                     } else {

@@ -1,0 +1,111 @@
+//! `tessera bake`: an image, a material folder (or bundled name) or the procedural rock into a
+//! `.tvt` page file, with a progress bar.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, anyhow, bail};
+
+use super::layout::Wrap;
+use super::page_file;
+use super::procedural::ProceduralRock;
+use super::source::{MemorySource, PageSource};
+use crate::cli::refuse_overwrite;
+use crate::scene::material::MaterialSpec;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BakeArgs {
+    /// An image (it becomes the colour map), a material folder or bundled material name, or
+    /// `procedural:SIZE` for the procedural rock at SIZE² texels.
+    #[arg(value_name = "IMAGE|DIR|NAME|procedural:SIZE")]
+    pub input: String,
+    /// The page file to write.
+    #[arg(long, value_name = "NAME.tvt")]
+    pub out: PathBuf,
+    /// Overwrite an existing page file.
+    #[arg(long)]
+    pub force: bool,
+    /// What the borders of edge pages show: the opposite edge (tiling materials) or the edge
+    /// texel.
+    #[arg(long, value_enum, default_value_t = Wrap::Repeat)]
+    pub wrap: Wrap,
+    /// Refuse inputs whose decoded maps would need more memory than this (GiB).
+    #[arg(long, default_value_t = 4.0, value_parser = parse_memory)]
+    pub max_memory: f64,
+}
+
+fn parse_memory(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v > 0.0 && v <= 1024.0 { Ok(v) } else { Err(format!("{v} is not in (0, 1024] GiB")) }
+}
+
+/// Bytes the decoded maps of a `w` × `h` image take while baking: RGBA8 plus its mips, and
+/// the decoder's own copy.
+fn decoded_bytes(w: u32, h: u32) -> f64 {
+    f64::from(w) * f64::from(h) * 4.0 * (4.0 / 3.0 + 1.0)
+}
+
+fn check_image(path: &Path, max_gib: f64) -> Result<()> {
+    let (w, h) = image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| anyhow!("{}: cannot open image: {e}", path.display()))?
+        .into_dimensions()
+        .map_err(|e| anyhow!("{}: cannot read the image's size: {e}", path.display()))?;
+    let need = decoded_bytes(w, h) / f64::from(1u32 << 30);
+    if need > max_gib {
+        bail!(
+            "{}: a {w}×{h} image needs about {need:.1} GiB to bake in memory, more than --max-memory {max_gib} GiB; split it into smaller images or raise the limit",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// The source `input` names.
+pub fn source_for(input: &str, wrap: Wrap, max_gib: f64) -> Result<Box<dyn PageSource>> {
+    if let Some(size) = input.strip_prefix("procedural:") {
+        let size: u32 = size.parse().map_err(|_| anyhow!("{input}: the size after procedural: must be a number"))?;
+        if !size.is_power_of_two() || size < 128 {
+            bail!("{input}: the procedural rock's size must be a power of two of at least 128");
+        }
+        if wrap != Wrap::Repeat {
+            bail!("{input}: the procedural rock tiles, so it bakes with --wrap repeat only");
+        }
+        return Ok(Box::new(ProceduralRock::new(size, 1)?));
+    }
+    let path = Path::new(input);
+    let spec = if path.is_file() {
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| input.into());
+        MaterialSpec { name, color: Some(path.to_path_buf()), ..Default::default() }
+    } else {
+        MaterialSpec::resolve(input)?
+    };
+    for p in [&spec.color, &spec.normal, &spec.specular, &spec.height].into_iter().flatten() {
+        check_image(p, max_gib)?;
+    }
+    Ok(Box::new(MemorySource::new(&spec.load()?, wrap)?))
+}
+
+pub fn run(args: &BakeArgs) -> Result<()> {
+    refuse_overwrite(&args.out, args.force)?;
+    let source = source_for(&args.input, args.wrap, args.max_memory)?;
+    let layout = source.layout();
+    let pages = layout.page_count();
+    eprintln!(
+        "baking {} into {}: {} levels, {pages} pages of each map",
+        source.describe(),
+        args.out.display(),
+        layout.levels
+    );
+    let bar = indicatif::ProgressBar::new(pages);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} pages, {elapsed} elapsed, {eta} left")
+            .map_err(|e| anyhow!("progress bar: {e}"))?,
+    );
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let result = page_file::write(source.as_ref(), &args.out, threads, |n| bar.inc(n));
+    bar.finish_and_clear();
+    result?;
+    let bytes = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
+    println!("wrote {} ({pages} pages, {:.1} MiB)", args.out.display(), bytes as f64 / f64::from(1u32 << 20));
+    Ok(())
+}

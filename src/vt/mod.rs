@@ -1,0 +1,10 @@
+//! Software virtual texturing: wgpu has no sparse textures, so a material's maps live in pages
+//! (`layout`), come from a source (`source`: memory, a `.tvt` page file, a generator), and are
+//! placed in a fixed set of cache slots whose page table `cache` keeps.
+
+pub mod bake;
+pub mod cache;
+pub mod layout;
+pub mod page_file;
+pub mod procedural;
+pub mod source;

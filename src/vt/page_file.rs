@@ -1,0 +1,369 @@
+//! The `.tvt` page file: a virtual material's mip pyramid cut into pages, every map sharing one
+//! page layout, each page checksummed so that corruption is caught when the page is read, and
+//! the header and the index checksummed so that it is caught when the file is opened.
+//!
+//! Little-endian throughout:
+//!
+//! | offset | size | field |
+//! |---:|---:|---|
+//! | 0 | 8 | magic `TSVTPAGE` |
+//! | 8 | 4 | version (1) |
+//! | 12 | 4, 4 | width, height of level 0 in texels |
+//! | 20 | 4 | levels |
+//! | 24 | 2, 2 | page payload (128) and border (4) in texels |
+//! | 28 | 1 | wrap: 0 repeat, 1 clamp |
+//! | 29 | 3 | zero |
+//! | 32 | 8 | pages (all levels) |
+//! | 40 | 4 × 5 | per map (colour, normal, specular, height): 1 if constant, then its texel |
+//! | 60 | 4 | CRC-32 of bytes 0..60 |
+//! | 64 | 16 × pages × paged maps | index, page by page in layout order, then map by map: offset (8), CRC-32 (4), length (4) |
+//! | … | 4 | CRC-32 of the index |
+//! | … | | page data: `PAGE_STORED`² texels a page and map, RGBA8 or 16-bit height |
+
+use std::fs::File;
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use anyhow::{Context, Result, anyhow, bail};
+
+use super::layout::{PAGE_BORDER, PAGE_PAYLOAD, PageId, VtLayout, Wrap};
+use super::source::{MAPS, PageData, PageSource, page_bytes};
+
+const MAGIC: &[u8; 8] = b"TSVTPAGE";
+pub const VERSION: u32 = 1;
+const HEADER_BYTES: usize = 64;
+const ENTRY_BYTES: usize = 16;
+/// Opening a file reads its whole index; a header asking for more than this is refused rather
+/// than allocated.
+const MAX_INDEX_BYTES: u64 = 1 << 30;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Entry {
+    offset: u64,
+    crc: u32,
+    length: u32,
+}
+
+fn header_bytes(layout: &VtLayout, constants: &[Option<[u8; 4]>; 4]) -> [u8; HEADER_BYTES] {
+    let mut h = [0u8; HEADER_BYTES];
+    h[0..8].copy_from_slice(MAGIC);
+    h[8..12].copy_from_slice(&VERSION.to_le_bytes());
+    h[12..16].copy_from_slice(&layout.width.to_le_bytes());
+    h[16..20].copy_from_slice(&layout.height.to_le_bytes());
+    h[20..24].copy_from_slice(&layout.levels.to_le_bytes());
+    h[24..26].copy_from_slice(&(PAGE_PAYLOAD as u16).to_le_bytes());
+    h[26..28].copy_from_slice(&(PAGE_BORDER as u16).to_le_bytes());
+    h[28] = match layout.wrap {
+        Wrap::Repeat => 0,
+        Wrap::Clamp => 1,
+    };
+    h[32..40].copy_from_slice(&layout.page_count().to_le_bytes());
+    for (i, c) in constants.iter().enumerate() {
+        if let Some(t) = c {
+            h[40 + 5 * i] = 1;
+            h[41 + 5 * i..45 + 5 * i].copy_from_slice(t);
+        }
+    }
+    let crc = crc32fast::hash(&h[..60]);
+    h[60..64].copy_from_slice(&crc.to_le_bytes());
+    h
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(b[at..at + 4].try_into().expect("4 bytes"))
+}
+
+fn u64_at(b: &[u8], at: usize) -> u64 {
+    u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"))
+}
+
+/// An open page file. Pages are read with positioned reads under a lock, so several streaming
+/// threads can share it.
+pub struct PageFile {
+    path: PathBuf,
+    file: Mutex<File>,
+    layout: VtLayout,
+    constants: [Option<[u8; 4]>; 4],
+    /// Which maps have pages, in `MAPS` order.
+    paged: Vec<usize>,
+    index: Vec<Entry>,
+}
+
+impl PageFile {
+    pub fn open(path: &Path) -> Result<Self> {
+        let fail = |what: String| anyhow!("{}: {what}", path.display());
+        let mut file = File::open(path).map_err(|e| fail(format!("cannot open page file: {e}")))?;
+        let file_len = file.metadata().map_err(|e| fail(format!("cannot read: {e}")))?.len();
+        let mut h = [0u8; HEADER_BYTES];
+        if file_len < HEADER_BYTES as u64 {
+            return Err(fail(format!("truncated page file: {file_len} bytes, shorter than its header")));
+        }
+        file.read_exact(&mut h).map_err(|e| fail(format!("cannot read the header: {e}")))?;
+        if &h[0..8] != MAGIC {
+            return Err(fail("not a tessera page file (wrong magic)".into()));
+        }
+        let version = u32_at(&h, 8);
+        if version != VERSION {
+            return Err(fail(format!("page file version {version}; this tessera reads version {VERSION}")));
+        }
+        if crc32fast::hash(&h[..60]) != u32_at(&h, 60) {
+            return Err(fail("corrupt page file: header checksum mismatch".into()));
+        }
+        let (payload, border) = (u16::from_le_bytes([h[24], h[25]]), u16::from_le_bytes([h[26], h[27]]));
+        if u32::from(payload) != PAGE_PAYLOAD || u32::from(border) != PAGE_BORDER {
+            return Err(fail(format!(
+                "pages of {payload}+{border} texels; this tessera reads {PAGE_PAYLOAD}+{PAGE_BORDER}"
+            )));
+        }
+        let wrap = match h[28] {
+            0 => Wrap::Repeat,
+            1 => Wrap::Clamp,
+            w => return Err(fail(format!("corrupt page file: unknown wrap mode {w}"))),
+        };
+        let layout = VtLayout::new(u32_at(&h, 12), u32_at(&h, 16), wrap).map_err(|e| fail(format!("{e}")))?;
+        if layout.levels != u32_at(&h, 20) || layout.page_count() != u64_at(&h, 32) {
+            return Err(fail("corrupt page file: levels or page count do not match its size".into()));
+        }
+        let constants =
+            [0, 1, 2, 3].map(|i| (h[40 + 5 * i] != 0).then(|| h[41 + 5 * i..45 + 5 * i].try_into().unwrap()));
+        let paged: Vec<usize> = (0..4).filter(|&i| constants[i].is_none()).collect();
+
+        let entries = layout.page_count() * paged.len() as u64;
+        let index_bytes = entries * ENTRY_BYTES as u64;
+        if index_bytes > MAX_INDEX_BYTES {
+            return Err(fail(format!("page index of {index_bytes} bytes is larger than this tessera reads")));
+        }
+        if HEADER_BYTES as u64 + index_bytes + 4 > file_len {
+            return Err(fail(format!("truncated page file: {file_len} bytes, shorter than its index")));
+        }
+        let mut raw = vec![0u8; index_bytes as usize + 4];
+        file.read_exact(&mut raw).map_err(|e| fail(format!("cannot read the index: {e}")))?;
+        let (body, crc) = raw.split_at(index_bytes as usize);
+        if crc32fast::hash(body) != u32_at(crc, 0) {
+            return Err(fail("corrupt page file: index checksum mismatch".into()));
+        }
+        let index: Vec<Entry> = body
+            .chunks_exact(ENTRY_BYTES)
+            .map(|e| Entry { offset: u64_at(e, 0), crc: u32_at(e, 8), length: u32_at(e, 12) })
+            .collect();
+        for (n, e) in index.iter().enumerate() {
+            let kind = MAPS[paged[n % paged.len()]];
+            if e.length as usize != page_bytes(kind) {
+                return Err(fail(format!("corrupt page file: index entry {n} has length {}", e.length)));
+            }
+            if e.offset.checked_add(u64::from(e.length)).is_none_or(|end| end > file_len) {
+                return Err(fail(format!(
+                    "truncated page file: {file_len} bytes, but page data reaches {}",
+                    e.offset.saturating_add(u64::from(e.length))
+                )));
+            }
+        }
+        Ok(Self { path: path.to_path_buf(), file: Mutex::new(file), layout, constants, paged, index })
+    }
+}
+
+impl PageSource for PageFile {
+    fn layout(&self) -> &VtLayout {
+        &self.layout
+    }
+
+    fn constants(&self) -> [Option<[u8; 4]>; 4] {
+        self.constants
+    }
+
+    fn page(&self, page: PageId) -> Result<PageData> {
+        if !self.layout.contains(page) {
+            bail!("{}: no page {page:?}", self.path.display());
+        }
+        let first = self.layout.page_index(page) as usize * self.paged.len();
+        let mut maps: [Option<Vec<u8>>; 4] = Default::default();
+        for (k, &m) in self.paged.iter().enumerate() {
+            let e = self.index[first + k];
+            let mut bytes = vec![0u8; e.length as usize];
+            {
+                let mut f = self.file.lock().map_err(|_| anyhow!("{}: reader poisoned", self.path.display()))?;
+                f.seek(SeekFrom::Start(e.offset))
+                    .and_then(|_| f.read_exact(&mut bytes))
+                    .with_context(|| format!("{}: cannot read page {page:?}", self.path.display()))?;
+            }
+            if crc32fast::hash(&bytes) != e.crc {
+                bail!(
+                    "{}: corrupt page file: page (level {}, {}, {}) of the {} map fails its checksum",
+                    self.path.display(),
+                    page.level,
+                    page.x,
+                    page.y,
+                    MAPS[m].label()
+                );
+            }
+            maps[m] = Some(bytes);
+        }
+        Ok(PageData { maps })
+    }
+
+    fn describe(&self) -> String {
+        format!("page file {} ({}×{})", self.path.display(), self.layout.width, self.layout.height)
+    }
+}
+
+/// Writes every page of `source` to `path`, through a temporary file renamed at the end, so an
+/// interrupted bake never leaves a file that looks complete. Pages are made by `threads`
+/// workers a batch at a time and written in order: memory stays at one batch plus the index.
+pub fn write(source: &dyn PageSource, path: &Path, threads: usize, mut progress: impl FnMut(u64)) -> Result<()> {
+    let layout = source.layout().clone();
+    let constants = source.constants();
+    let paged: Vec<usize> = (0..4).filter(|&i| constants[i].is_none()).collect();
+    let tmp = path.with_extension("tvt.partial");
+    let fail = |e: std::io::Error| anyhow!("{}: cannot write: {e}", tmp.display());
+    let file = File::create(&tmp).map_err(fail)?;
+    let mut out = BufWriter::new(file);
+    let entries = layout.page_count() * paged.len() as u64;
+    let index_bytes = entries * ENTRY_BYTES as u64;
+    if index_bytes > MAX_INDEX_BYTES {
+        bail!(
+            "{}: a {}×{} page file's index would exceed {MAX_INDEX_BYTES} bytes",
+            path.display(),
+            layout.width,
+            layout.height
+        );
+    }
+    out.write_all(&header_bytes(&layout, &constants)).map_err(fail)?;
+    out.write_all(&vec![0u8; index_bytes as usize + 4]).map_err(fail)?;
+    let mut offset = HEADER_BYTES as u64 + index_bytes + 4;
+    let mut index = Vec::with_capacity(entries as usize);
+    let pages: Vec<PageId> = layout.pages().collect();
+    let threads = threads.max(1);
+    for batch in pages.chunks(threads * 4) {
+        let made: Vec<Result<PageData>> = std::thread::scope(|s| {
+            let workers: Vec<_> = (0..threads)
+                .map(|t| {
+                    s.spawn(move || batch.iter().skip(t).step_by(threads).map(|&p| source.page(p)).collect::<Vec<_>>())
+                })
+                .collect();
+            let mut per_worker: Vec<std::vec::IntoIter<Result<PageData>>> =
+                workers.into_iter().map(|w| w.join().expect("page worker panicked").into_iter()).collect();
+            (0..batch.len()).map(|i| per_worker[i % threads].next().expect("one result per page")).collect()
+        });
+        for data in made {
+            let data = data?;
+            for &m in &paged {
+                let bytes = data.maps[m]
+                    .as_deref()
+                    .ok_or_else(|| anyhow!("{}: source gave no {} page", source.describe(), MAPS[m].label()))?;
+                out.write_all(bytes).map_err(fail)?;
+                index.push(Entry { offset, crc: crc32fast::hash(bytes), length: bytes.len() as u32 });
+                offset += bytes.len() as u64;
+            }
+            progress(1);
+        }
+    }
+    let mut body = Vec::with_capacity(index_bytes as usize + 4);
+    for e in &index {
+        body.extend_from_slice(&e.offset.to_le_bytes());
+        body.extend_from_slice(&e.crc.to_le_bytes());
+        body.extend_from_slice(&e.length.to_le_bytes());
+    }
+    body.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+    out.seek(SeekFrom::Start(HEADER_BYTES as u64)).map_err(fail)?;
+    out.write_all(&body).map_err(fail)?;
+    let file = out.into_inner().map_err(|e| fail(e.into_error()))?;
+    file.sync_all().map_err(fail)?;
+    drop(file);
+    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot move the finished bake here", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::texture::{MapKind, TextureData};
+    use crate::vt::source::MemorySource;
+
+    fn material(w: u32, h: u32) -> crate::scene::material::Material {
+        let color: Vec<u8> =
+            (0..w * h).flat_map(|i| [(i % 251) as u8, (i / 7 % 253) as u8, (i % 13) as u8, 255]).collect();
+        let height: Vec<u8> = (0..w * h).flat_map(|i| ((i * 37 % 65521) as u16).to_le_bytes()).collect();
+        crate::scene::material::Material {
+            name: "test".into(),
+            color: TextureData::with_mips(MapKind::Color, w, h, color),
+            normal: TextureData::constant_rgba(MapKind::Normal, [128, 128, 255, 255]),
+            specular: TextureData::constant_rgba(MapKind::Specular, [40, 40, 40, 255]),
+            height: TextureData::with_mips(MapKind::Height, w, h, height),
+            notes: vec![],
+        }
+    }
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("tessera-pagefile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn baked(name: &str) -> (MemorySource, PathBuf) {
+        let src = MemorySource::new(&material(300, 170), Wrap::Repeat).unwrap();
+        let path = temp(name);
+        write(&src, &path, 2, |_| {}).unwrap();
+        (src, path)
+    }
+
+    #[test]
+    fn every_page_reads_back_as_baked() {
+        let (src, path) = baked("roundtrip.tvt");
+        let file = PageFile::open(&path).unwrap();
+        assert_eq!(file.layout(), src.layout());
+        assert_eq!(file.constants(), src.constants());
+        assert_eq!(file.constants()[1], Some([128, 128, 255, 255]));
+        for p in src.layout().pages() {
+            assert_eq!(file.page(p).unwrap(), src.page(p).unwrap(), "{p:?}");
+        }
+        assert!(!path.with_extension("tvt.partial").exists());
+    }
+
+    fn expect_open_error(bytes: &[u8], name: &str, want: &str) {
+        let path = temp(name);
+        std::fs::write(&path, bytes).unwrap();
+        let err = format!("{:#}", PageFile::open(&path).err().unwrap_or_else(|| panic!("{name} opened")));
+        assert!(err.contains(want) && err.contains(&path.display().to_string()), "{name}: {err}");
+    }
+
+    #[test]
+    fn damaged_headers_and_indices_are_caught_when_opened() {
+        let (_, path) = baked("damage.tvt");
+        let good = std::fs::read(&path).unwrap();
+        expect_open_error(&good[..good.len() - 1], "short.tvt", "truncated");
+        expect_open_error(&good[..40], "tiny.tvt", "truncated");
+        expect_open_error(&good[..200], "noindex.tvt", "truncated");
+        let mut b = good.clone();
+        b[0] = b'X';
+        expect_open_error(&b, "magic.tvt", "wrong magic");
+        let mut b = good.clone();
+        b[8] = 9;
+        expect_open_error(&b, "version.tvt", "version 9");
+        let mut b = good.clone();
+        b[13] ^= 1;
+        expect_open_error(&b, "header.tvt", "header checksum");
+        let mut b = good.clone();
+        b[HEADER_BYTES + 3] ^= 0x10;
+        expect_open_error(&b, "index.tvt", "index checksum");
+        expect_open_error(
+            b"hello, not a page file at all; long enough to hold a header, really it is",
+            "text.tvt",
+            "wrong magic",
+        );
+    }
+
+    #[test]
+    fn a_flipped_byte_in_a_page_is_caught_when_that_page_is_read() {
+        let (src, path) = baked("flip.tvt");
+        let mut b = std::fs::read(&path).unwrap();
+        let n = b.len();
+        b[n - 10] ^= 0x40;
+        std::fs::write(&path, &b).unwrap();
+        let file = PageFile::open(&path).unwrap();
+        let last = src.layout().pages().last().unwrap();
+        let err = format!("{:#}", file.page(last).unwrap_err());
+        assert!(err.contains("checksum") && err.contains("height"), "{err}");
+        let first = src.layout().pages().next().unwrap();
+        assert!(file.page(first).is_ok());
+    }
+}
