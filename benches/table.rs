@@ -12,6 +12,7 @@ fn main() {
         msaa: 4,
         json: None,
         force: false,
+        vt: false,
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

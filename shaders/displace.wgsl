@@ -2,6 +2,7 @@
 // tessellation stages, so the vertex stage plays the evaluation shader: instance = patch
 // (mesh triangle), vertex = pattern point. Rust side: src/render/displace.rs.
 #include "frame.wgsl"
+#include "material_direct.wgsl"
 #include "lighting.wgsl"
 #include "varyings.wgsl"
 #include "tess_common.wgsl"
@@ -106,53 +107,6 @@ fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) 
     return d;
 }
 
-fn height_level_size(level: u32) -> vec2<u32> {
-    return max(material.height_atlas.zw >> vec2<u32>(level), vec2<u32>(1u));
-}
-
-// Mirror of `AtlasLayout` in src/render/height_atlas.rs.
-fn height_atlas_origin(level: u32) -> vec2<u32> {
-    let first = material.height_atlas.x;
-    let base = height_level_size(first);
-    let wide = base.x >= base.y;
-    var along = 0u;
-    for (var l = first + 1u; l < level; l++) {
-        let s = height_level_size(l);
-        along += select(s.y, s.x, wide);
-    }
-    if level == first {
-        return vec2<u32>(0u);
-    }
-    return select(vec2<u32>(base.x, along), vec2<u32>(along, base.y), wide);
-}
-
-// One bilinear tap of a mip level, wrapping as the material sampler does.
-fn height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
-    let size = vec2<i32>(height_level_size(level));
-    let origin = vec2<i32>(height_atlas_origin(level));
-    let x = uv * vec2<f32>(size) - 0.5;
-    let f = x - floor(x);
-    let i = vec2<i32>(floor(x));
-    let i0 = ((i % size) + size) % size;
-    let i1 = (i0 + 1) % size;
-    let h00 = textureLoad(height_atlas, origin + i0, 0).r;
-    let h10 = textureLoad(height_atlas, origin + vec2<i32>(i1.x, i0.y), 0).r;
-    let h01 = textureLoad(height_atlas, origin + vec2<i32>(i0.x, i1.y), 0).r;
-    let h11 = textureLoad(height_atlas, origin + i1, 0).r;
-    return mix(mix(h00, h10, f.x), mix(h01, h11, f.x), f.y);
-}
-
-// Trilinear height at a fractional mip, filtered by hand from level-0 loads of the atlas, so
-// that every invocation evaluating a shared point gets the same bits (see height_atlas.rs).
-fn height_at(uv: vec2<f32>, mip: f32) -> f32 {
-    let first = f32(material.height_atlas.x);
-    let last = f32(material.height_atlas.y - 1u);
-    let m = clamp(mip, first, last);
-    let l0 = floor(m);
-    let l1 = min(l0 + 1.0, last);
-    return mix(height_bilinear(uv, u32(l0)), height_bilinear(uv, u32(l1)), m - l0);
-}
-
 fn evaluate(slot: u32, instance: u32) -> VertexOut {
     let tri = part.base_triangle + instance;
     let idx = array<u32, 3>(mesh_indices[3u * tri], mesh_indices[3u * tri + 1u], mesh_indices[3u * tri + 2u]);
@@ -162,9 +116,9 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
 
     // The mip whose texels are as far apart as the pattern's points, so that height detail
     // finer than the mesh can follow is filtered out instead of aliasing into the surface.
-    let size = vec2<f32>(textureDimensions(height_map, 0));
+    let size = height_size();
     let mip = max(d.log2_uv_step + log2(max(size.x, size.y)), 0.0);
-    let h = height_at(d.uv, mip);
+    let h = height_exact(d.uv, mip);
     let displaced = d.position + d.direction * (h * frame.params.y);
 
     let normal = b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]);
@@ -186,13 +140,13 @@ fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instan
 @fragment
 fn fs_displace(in: VertexOut) -> @location(0) vec4<f32> {
     let tbn = tangent_frame(in);
-    let size = vec2<f32>(textureDimensions(height_map, 0));
+    let size = height_size();
     let du = vec2<f32>(1.0 / size.x, 0.0);
     let dv = vec2<f32>(0.0, 1.0 / size.y);
     // Height slopes per uv unit. The GPU's v runs down the image while the bitangent points up
     // it (towards the OBJ's +v), hence the sign of the v slope.
-    let dh_du = (textureSample(height_map, material_sampler, in.uv + du).r - textureSample(height_map, material_sampler, in.uv - du).r) * 0.5 * size.x;
-    let dh_dv = -(textureSample(height_map, material_sampler, in.uv + dv).r - textureSample(height_map, material_sampler, in.uv - dv).r) * 0.5 * size.y;
+    let dh_du = (height_sample(in.uv + du) - height_sample(in.uv - du)) * 0.5 * size.x;
+    let dh_dv = -(height_sample(in.uv + dv) - height_sample(in.uv - dv)) * 0.5 * size.y;
     // params.y: displace ratio (world units per unit of height); params.z: bump scale over the
     // mesh's world length per uv unit, so the default shades the displaced surface's own slope.
     let k = frame.params.y * frame.params.z;

@@ -1,5 +1,6 @@
-// Per-frame and per-material resources shared by every surface technique. The Rust mirrors
-// are `FrameUniforms` and `MaterialUniforms` in src/render/uniforms.rs: keep them in step.
+// Per-frame resources shared by every surface technique. The Rust mirror is `FrameUniforms` in
+// src/render/uniforms.rs: keep them in step. Materials (group 1) come from material_direct.wgsl
+// or material_vt.wgsl, which give the same functions.
 
 struct FrameUniforms {
     view_proj: mat4x4<f32>,
@@ -11,30 +12,17 @@ struct FrameUniforms {
     light_dir: vec4<f32>,
     // rgb: light colour; a: ambient intensity.
     light_color: vec4<f32>,
-    // x: specular power.
+    // x: specular power, y: displace ratio, z: bump factor, w: lod offset of this pass (the
+    // virtual texture's feedback pass renders smaller, so its derivatives are larger).
     params: vec4<f32>,
     // x: colour texture on, y: show normals, z: the target stores sRGB (so raw values such as
     // normals are pre-linearised to come out unchanged).
     flags: vec4<u32>,
 }
 
-struct MaterialUniforms {
-    // rgb: specular albedo, multiplied by the specular map.
-    specular_color: vec4<f32>,
-    // The height pyramid in `height_atlas`: first level stored, level count, level-0 size.
-    height_atlas: vec4<u32>,
-}
-
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(0) @binding(1) var material_sampler: sampler;
 
-@group(1) @binding(0) var<uniform> material: MaterialUniforms;
-@group(1) @binding(1) var color_map: texture_2d<f32>;
-@group(1) @binding(2) var normal_map: texture_2d<f32>;
-@group(1) @binding(3) var specular_map: texture_2d<f32>;
-@group(1) @binding(4) var height_map: texture_2d<f32>;
-// Every mip of `height_map` in one level (src/render/height_atlas.rs), read with texel loads.
-@group(1) @binding(5) var height_atlas: texture_2d<f32>;
 
 fn color_texture_on() -> bool {
     return frame.flags.x != 0u;

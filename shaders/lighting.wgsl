@@ -24,13 +24,13 @@ fn blinn_phong(p: SurfacePoint) -> vec3<f32> {
 // The albedo a technique shades with: the colour map, or white with the texture switched off.
 fn surface_albedo(uv: vec2<f32>) -> vec3<f32> {
     if color_texture_on() {
-        return textureSample(color_map, material_sampler, uv).rgb;
+        return color_sample(uv);
     }
     return vec3<f32>(1.0);
 }
 
 fn surface_specular(uv: vec2<f32>) -> vec3<f32> {
-    return material.specular_color.rgb * textureSample(specular_map, material_sampler, uv).rgb;
+    return specular_sample(uv);
 }
 
 // Shades a point, or shows its normal when that switch is on.

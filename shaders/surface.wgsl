@@ -1,5 +1,6 @@
 // The mesh techniques: one vertex stage, one fragment entry point per technique.
 #include "frame.wgsl"
+#include "material_direct.wgsl"
 #include "lighting.wgsl"
 #include "varyings.wgsl"
 
@@ -27,7 +28,7 @@ fn fs_blinn_phong(in: VertexOut) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_normal_map(in: VertexOut) -> @location(0) vec4<f32> {
-    let texel = textureSample(normal_map, material_sampler, in.uv).xyz * 2.0 - 1.0;
+    let texel = normal_sample(in.uv) * 2.0 - 1.0;
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = safe_normalize(tangent_frame(in) * texel);

@@ -97,10 +97,23 @@ pub struct SceneArgs {
     /// surface's own slope (1 matches the geometry).
     #[arg(long, default_value_t = 1.0, value_parser = parse_bump_scale)]
     pub bump_scale: f32,
+    /// Sample every material through the virtual texture (a paged cache and a page table), or
+    /// straight from textures.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub vt: OnOff,
+    /// Virtual texture cache slots (128² pages with borders; 900 is about 4096² texels a map).
+    #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(2..=65536))]
+    pub vt_slots: u32,
     /// Read shaders from this folder instead of the built-in copies, and reload them when they
     /// change (the viewer checks twice a second).
     #[arg(long, value_name = "DIR")]
     pub shader_dir: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
 }
 
 fn parse_specular_power(s: &str) -> Result<f32, String> {
@@ -153,6 +166,11 @@ impl SceneArgs {
             bump_scale: self.bump_scale,
             ..Default::default()
         }
+    }
+
+    /// The virtual texture settings, or `None` with `--vt off`.
+    pub fn vt_config(&self) -> Option<crate::render::vt_gpu::VtConfig> {
+        (self.vt == OnOff::On).then(|| crate::render::vt_gpu::VtConfig { slots: self.vt_slots, ..Default::default() })
     }
 
     pub fn shader_source(&self) -> crate::render::ShaderSource {

@@ -27,12 +27,31 @@ pub struct RenderStats {
     pub model: String,
     pub materials: Vec<String>,
     pub texture_bytes: u64,
-    /// From process start to the frame's pixels on the CPU.
+    /// From process start to the frame's pixels on the CPU (after the virtual textures
+    /// settled, with `--vt on`).
     pub time_to_first_frame_ms: f64,
+    /// With `--vt on`: the virtual textures once settled, one entry per material.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vt: Option<VtReport>,
 }
 
-/// Refuses a technique the mesh cannot feed: normal mapping needs UVs.
-pub fn check_scene_fits(scene: &Scene, settings: &RenderSettings) -> Result<()> {
+#[derive(Serialize, Debug)]
+pub struct VtReport {
+    /// Frames rendered until the feedback reported no missing page.
+    pub frames_to_settle: u32,
+    pub settled: bool,
+    pub materials: Vec<crate::render::vt_gpu::VtStats>,
+}
+
+/// Frames `render --vt on` waits at most for the virtual textures to settle.
+pub const SETTLE_FRAMES: u32 = 64;
+
+/// Refuses a technique the mesh cannot feed (normal mapping needs UVs), and a material that
+/// exists only as pages without the virtual texture.
+pub fn check_scene_fits(scene: &Scene, settings: &RenderSettings, virtual_textures: bool) -> Result<()> {
+    if let Some(m) = scene.materials.iter().find(|m| m.virtual_only && !virtual_textures) {
+        bail!("material {}: it exists only as a virtual texture; use --vt on", m.name);
+    }
     if !scene.mesh.has_uvs && settings.technique.needs_uvs() {
         bail!(
             "{}: the model has no texture coordinates (vt lines), which {} needs; use --technique blinn-phong",
@@ -52,19 +71,27 @@ pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
     let spec = args.scene.scene_spec();
     let settings = args.scene.settings();
     let scene = Scene::load(&spec)?;
-    check_scene_fits(&scene, &settings)?;
+    check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
     let gpu = GpuContext::headless()?;
     let mut config = RendererConfig::new(HEADLESS_FORMAT);
     config.msaa = args.scene.msaa;
     config.shaders = args.scene.shader_source();
     let mut renderer = Renderer::new(&gpu, config)?;
-    let gpu_scene = renderer.upload_scene(&gpu, &scene);
+    let vt = args.scene.vt_config();
+    let mut gpu_scene = match vt {
+        Some(config) => renderer.upload_scene_virtual(&gpu, &scene, config)?,
+        None => renderer.upload_scene(&gpu, &scene),
+    };
     let offscreen = Offscreen::new(&gpu, &renderer, args.scene.width, args.scene.height);
-    let (image, frame): (_, FrameStats) = offscreen.render(
-        &gpu,
-        &mut renderer,
-        &Frame { scene: &gpu_scene, camera: &Camera::default(), settings: &settings },
-    )?;
+    let camera = Camera::default();
+    let frames_to_settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
+    let vt = vt.map(|_| VtReport {
+        frames_to_settle,
+        settled: gpu_scene.virtual_textures_settled(),
+        materials: gpu_scene.virtual_materials.iter().map(|m| m.stats).collect(),
+    });
+    let (image, frame): (_, FrameStats) =
+        offscreen.render(&gpu, &mut renderer, &Frame { scene: &gpu_scene, camera: &camera, settings: &settings })?;
     gpu.check_errors()?;
     let elapsed = start.elapsed().as_secs_f64() * 1000.0;
     image
@@ -83,6 +110,7 @@ pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
         materials: scene.materials.iter().map(|m| m.name.clone()).collect(),
         texture_bytes: gpu_scene.texture_bytes(),
         time_to_first_frame_ms: elapsed,
+        vt,
     };
     log::info!("wrote {} ({} triangles, first frame after {:.0} ms)", args.out.display(), stats.triangles, elapsed);
     if let Some(path) = &args.stats {

@@ -113,7 +113,7 @@ fn damaged_page_files_are_one_clear_line() {
     std::fs::write(&flipped, &b).unwrap();
     assert_bad(
         &["render", "--out", out, "--material", flipped.to_str().unwrap()],
-        &["flipped.tvt", "checksum", "level 3"],
+        &["flipped.tvt", "checksum", "level 10"],
     );
 
     let foreign = temp("foreign.tvt");

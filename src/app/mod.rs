@@ -35,7 +35,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
     let spec = args.scene.scene_spec();
     let settings = args.scene.settings();
     let scene = Scene::load(&spec)?;
-    check_scene_fits(&scene, &settings)?;
+    check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
     let event_loop =
         EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
     let mut app = App { args, pending: Some((scene, settings)), viewer: None, error: None };
@@ -123,6 +123,9 @@ struct Viewer {
     adapter: String,
     /// The scene's warnings for the panel, made when it loads.
     notes: Vec<String>,
+    /// Virtual texture settings, or `None` while materials are plain textures.
+    vt: Option<crate::render::vt_gpu::VtConfig>,
+    vt_default: crate::render::vt_gpu::VtConfig,
 }
 
 impl Viewer {
@@ -173,7 +176,11 @@ impl Viewer {
         config.msaa = args.scene.msaa;
         config.shaders = args.scene.shader_source();
         let renderer = Renderer::new(&gpu, config)?;
-        let gpu_scene = renderer.upload_scene(&gpu, &scene);
+        let vt = args.scene.vt_config();
+        let gpu_scene = match vt {
+            Some(c) => renderer.upload_scene_virtual(&gpu, &scene, c)?,
+            None => renderer.upload_scene(&gpu, &scene),
+        };
         let targets = FrameTargets::new(&gpu.device, &renderer, surface_config.width, surface_config.height);
 
         let egui_ctx = egui::Context::default();
@@ -213,6 +220,8 @@ impl Viewer {
             bundled_materials: crate::assets::bundled_material_names(),
             adapter: gpu.adapter_name(),
             notes: scene.notes(),
+            vt,
+            vt_default: vt.unwrap_or_default(),
             gpu,
             scene,
         })
@@ -325,6 +334,10 @@ impl Viewer {
             }
             PanelAction::LoadModel(name) => spec.model = ModelChoice::parse(&name),
             PanelAction::LoadMaterial(m) => spec.material = m,
+            PanelAction::VirtualTextures(on) => {
+                self.vt = on.then_some(self.vt_default);
+                log::info!("virtual texture: {}", if on { "on" } else { "off" });
+            }
         }
         self.load_scene(spec);
     }
@@ -341,7 +354,27 @@ impl Viewer {
                     self.settings.technique = Technique::BlinnPhong;
                     log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
                 }
-                self.gpu_scene = self.renderer.upload_scene(&self.gpu, &scene);
+                if let (None, Some(m)) = (self.vt, scene.materials.iter().find(|m| m.virtual_only)) {
+                    let e = format!(
+                        "material {}: it exists only as a virtual texture; turn the virtual texture on",
+                        m.name
+                    );
+                    log::error!("{e}");
+                    self.panel.error = Some(e);
+                    return;
+                }
+                let uploaded = match self.vt {
+                    Some(c) => self.renderer.upload_scene_virtual(&self.gpu, &scene, c),
+                    None => Ok(self.renderer.upload_scene(&self.gpu, &scene)),
+                };
+                match uploaded {
+                    Ok(s) => self.gpu_scene = s,
+                    Err(e) => {
+                        log::error!("{e:#}");
+                        self.panel.error = Some(format!("{e:#}"));
+                        return;
+                    }
+                }
                 self.notes = scene.notes();
                 self.scene = scene;
                 self.panel.error = None;
@@ -392,6 +425,7 @@ impl Viewer {
         };
         let model = self.scene.spec.model.label();
         let material = self.scene.spec.material.clone();
+        let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats).collect();
         let info = PanelInfo {
             adapter: &self.adapter,
             stats: self.last_stats,
@@ -402,6 +436,7 @@ impl Viewer {
             material: material.as_deref(),
             bundled_materials: &self.bundled_materials,
             notes: &self.notes,
+            vt: &vt_stats,
         };
         let mut actions = Vec::new();
         let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);
@@ -450,6 +485,7 @@ impl Viewer {
         self.window.pre_present_notify();
         self.gpu.queue.present(frame);
         self.renderer.end_frame(&self.gpu.queue);
+        self.renderer.update_virtual_textures(&self.gpu, &mut self.gpu_scene, false)?;
         for id in textures.free.drain() {
             self.egui_renderer.free_texture(&id);
         }

@@ -18,6 +18,8 @@ pub enum PanelAction {
     /// `None`: the OBJ's own MTL maps.
     LoadMaterial(Option<String>),
     ResetCamera,
+    /// Reload the scene with its materials as virtual textures (true) or plain textures.
+    VirtualTextures(bool),
 }
 
 pub struct PanelState {
@@ -71,6 +73,8 @@ pub struct PanelInfo<'a> {
     pub material: Option<&'a str>,
     pub bundled_materials: &'a [String],
     pub notes: &'a [String],
+    /// Per material, when the scene reads them through virtual textures.
+    pub vt: &'a [crate::render::vt_gpu::VtStats],
 }
 
 pub fn panel(
@@ -92,6 +96,8 @@ pub fn panel(
             light_section(ui, state, settings);
             ui.separator();
             camera_section(ui, state, camera, &mut actions);
+            ui.separator();
+            vt_section(ui, info, &mut actions);
             ui.separator();
             stats_section(ui, state, info);
             if let Some(e) = &state.error {
@@ -198,6 +204,28 @@ fn camera_section(ui: &mut egui::Ui, state: &mut PanelState, camera: &mut Camera
     }
     if ui.button("Reset camera").clicked() {
         actions.push(PanelAction::ResetCamera);
+    }
+}
+
+fn vt_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
+    let mut on = !info.vt.is_empty();
+    if ui.checkbox(&mut on, "Virtual texture").changed() {
+        actions.push(PanelAction::VirtualTextures(on));
+    }
+    for (i, s) in info.vt.iter().enumerate() {
+        ui.label(format!("material {i}: {} / {} pages resident", s.resident_pages, s.capacity));
+        ui.label(format!(
+            "faults {} and uploads {} this frame; hit rate {:.1} %",
+            s.faults_last_frame,
+            s.uploads_last_frame,
+            s.hit_rate * 100.0
+        ));
+        ui.label(format!(
+            "LOD bias {}, {} in flight, {:.0} MiB on the GPU",
+            s.lod_bias,
+            s.in_flight,
+            s.gpu_bytes as f64 / f64::from(1u32 << 20)
+        ));
     }
 }
 

@@ -292,7 +292,7 @@ pub fn build_draw_pipelines(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
-    target: wgpu::ColorTargetState,
+    (fragment, target): (&str, wgpu::ColorTargetState),
     samples: u32,
     line_list_wireframe: bool,
 ) -> HashMap<DrawKey, wgpu::RenderPipeline> {
@@ -314,7 +314,7 @@ pub fn build_draw_pipelines(
                 multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
                 fragment: Some(wgpu::FragmentState {
                     module,
-                    entry_point: Some("fs_displace"),
+                    entry_point: Some(fragment),
                     compilation_options: Default::default(),
                     targets: &[Some(target.clone())],
                 }),

@@ -79,7 +79,7 @@ pub struct GpuTexture {
 }
 
 /// A level's bytes in the GPU format: R16Float heights are converted from the 16-bit data.
-fn gpu_bytes(format: wgpu::TextureFormat, bytes: &[u8]) -> Cow<'_, [u8]> {
+pub(super) fn gpu_bytes(format: wgpu::TextureFormat, bytes: &[u8]) -> Cow<'_, [u8]> {
     if format == wgpu::TextureFormat::R16Float {
         bytes
             .chunks_exact(2)

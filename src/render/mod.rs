@@ -4,6 +4,7 @@
 //! [`Renderer::render`] records one frame into any texture view of the configured format.
 
 pub mod displace;
+pub mod feedback;
 pub mod height_atlas;
 pub mod material_gpu;
 pub mod mesh_gpu;
@@ -11,6 +12,7 @@ pub mod raw;
 pub mod shaders;
 pub mod targets;
 pub mod uniforms;
+pub mod vt_gpu;
 
 use std::collections::HashMap;
 
@@ -25,9 +27,10 @@ use crate::tess::{budgeted_level, triangle_count};
 use displace::{DisplacePass, DisplaceScene, DrawKey};
 use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
-pub use shaders::ShaderSource;
+pub use shaders::{MaterialVariant, ShaderSource};
 pub use targets::{FrameTargets, Offscreen};
 use uniforms::FrameUniforms;
+use vt_gpu::{VirtualMaterial, VtConfig};
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const SURFACE_SHADER: &str = "surface.wgsl";
@@ -45,6 +48,11 @@ pub struct RendererConfig {
     pub force_line_list_wireframe: bool,
     /// Time the pre-pass and the draw with timestamp queries where the adapter has them.
     pub gpu_timers: bool,
+    /// The virtual textures' feedback pass renders this many times smaller on each side.
+    pub feedback_scale: u32,
+    /// Anisotropic filtering of material maps, 1 (off) to 16: the direct path's sampler and
+    /// the virtual texture's own probes both take it.
+    pub anisotropy: u16,
 }
 
 impl RendererConfig {
@@ -55,6 +63,8 @@ impl RendererConfig {
             shaders: ShaderSource::default(),
             force_line_list_wireframe: false,
             gpu_timers: true,
+            feedback_scale: 8,
+            anisotropy: 8,
         }
     }
 }
@@ -111,15 +121,44 @@ pub struct Frame<'a> {
 /// One scene's GPU resources.
 pub struct GpuScene {
     pub mesh: GpuMesh,
+    /// The materials as textures; empty when the scene reads them through virtual textures.
     pub materials: Vec<GpuMaterial>,
+    /// The materials as virtual textures (with `--vt on`), in the same order.
+    pub virtual_materials: Vec<VirtualMaterial>,
+    /// The first feedback copy drawn for this scene (earlier ones were another scene's).
+    feedback_since: u64,
     /// The displacement technique's per-scene data, or why this mesh cannot be displaced.
     pub displace: Result<DisplaceScene, String>,
 }
 
 impl GpuScene {
     pub fn texture_bytes(&self) -> u64 {
-        self.materials.iter().map(|m| m.bytes).sum()
+        self.materials.iter().map(|m| m.bytes).sum::<u64>()
+            + self.virtual_materials.iter().map(|m| m.stats.gpu_bytes).sum::<u64>()
     }
+
+    pub fn is_virtual(&self) -> bool {
+        !self.virtual_materials.is_empty()
+    }
+
+    fn material_group(&self, m: usize) -> &wgpu::BindGroup {
+        match self.virtual_materials.get(m) {
+            Some(v) => &v.bind_group,
+            None => &self.materials[m].bind_group,
+        }
+    }
+
+    /// Whether every virtual texture has what its last feedback asked for.
+    pub fn virtual_textures_settled(&self) -> bool {
+        self.virtual_materials.iter().all(VirtualMaterial::settled)
+    }
+}
+
+/// Which pass a draw is recorded for.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum PassKind {
+    Main,
+    Feedback,
 }
 
 /// Rasteriser state shared by every surface pipeline.
@@ -144,8 +183,17 @@ fn depth_state() -> wgpu::DepthStencilState {
 }
 
 struct Pipelines {
-    surface: HashMap<PipelineKey, wgpu::RenderPipeline>,
-    displace: HashMap<DrawKey, wgpu::RenderPipeline>,
+    surface: HashMap<(MaterialVariant, PipelineKey), wgpu::RenderPipeline>,
+    displace: HashMap<(MaterialVariant, DrawKey), wgpu::RenderPipeline>,
+    /// The virtual textures' feedback pass, by culling.
+    feedback_surface: HashMap<bool, wgpu::RenderPipeline>,
+    feedback_displace: HashMap<bool, wgpu::RenderPipeline>,
+}
+
+/// The pipeline layouts of one material variant.
+struct Layouts {
+    surface: wgpu::PipelineLayout,
+    displace: wgpu::PipelineLayout,
 }
 
 pub struct Renderer {
@@ -155,10 +203,16 @@ pub struct Renderer {
     shaders: ShaderSource,
     shader_stamp: Option<std::time::SystemTime>,
     material_layout: wgpu::BindGroupLayout,
-    surface_layout: wgpu::PipelineLayout,
-    displace_layout: wgpu::PipelineLayout,
+    virtual_layout: wgpu::BindGroupLayout,
+    layouts: HashMap<MaterialVariant, Layouts>,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
+    /// The feedback pass's own frame uniforms (its LOD offset differs).
+    feedback_frame_buffer: wgpu::Buffer,
+    feedback_frame_group: wgpu::BindGroup,
+    cache_sampler: wgpu::Sampler,
+    pub feedback: feedback::FeedbackPass,
+    anisotropy: u16,
     pipelines: Pipelines,
     displace: DisplacePass,
     has_16bit_norm: bool,
@@ -200,24 +254,32 @@ impl Renderer {
             ],
         });
         let material_layout = material_gpu::bind_group_layout(device);
-        let surface_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("surface"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
-            immediate_size: 0,
-        });
+        let virtual_layout = vt_gpu::bind_group_layout(device);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
-        let displace_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("displacement"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout), Some(&displace.draw_layout)],
-            immediate_size: 0,
-        });
+        let layouts = MaterialVariant::ALL
+            .into_iter()
+            .map(|v| {
+                let material = if v == MaterialVariant::Virtual { &virtual_layout } else { &material_layout };
+                let surface = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("surface"),
+                    bind_group_layouts: &[Some(&frame_layout), Some(material)],
+                    immediate_size: 0,
+                });
+                let displace = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: Some("displacement"),
+                    bind_group_layouts: &[Some(&frame_layout), Some(material), Some(&displace.draw_layout)],
+                    immediate_size: 0,
+                });
+                (v, Layouts { surface, displace })
+            })
+            .collect();
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniforms"),
             size: std::mem::size_of::<FrameUniforms>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        // Trilinear with 8× anisotropy: tiling materials are seen at grazing angles.
+        // Trilinear and anisotropic (8× by default): tiling materials are seen at grazing angles.
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -226,17 +288,27 @@ impl Renderer {
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: 8,
+            anisotropy_clamp: config.anisotropy.clamp(1, 16),
             ..Default::default()
         });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &frame_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: frame_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
-            ],
+        let frame_group = |buffer: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame"),
+                layout: &frame_layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+                ],
+            })
+        };
+        let frame_bind_group = frame_group(&frame_buffer);
+        let feedback_frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("feedback frame uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
+        let feedback_frame_group = frame_group(&feedback_frame_buffer);
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
@@ -247,11 +319,21 @@ impl Renderer {
             shaders: config.shaders,
             shader_stamp: None,
             material_layout,
-            surface_layout,
-            displace_layout,
+            virtual_layout,
+            layouts,
             frame_buffer,
             frame_bind_group,
-            pipelines: Pipelines { surface: HashMap::new(), displace: HashMap::new() },
+            feedback_frame_buffer,
+            feedback_frame_group,
+            cache_sampler: vt_gpu::cache_sampler(device),
+            feedback: feedback::FeedbackPass::new(config.feedback_scale),
+            anisotropy: config.anisotropy.clamp(1, 16),
+            pipelines: Pipelines {
+                surface: HashMap::new(),
+                displace: HashMap::new(),
+                feedback_surface: HashMap::new(),
+                feedback_displace: HashMap::new(),
+            },
             displace,
             has_16bit_norm: gpu.has_feature(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
             profiler,
@@ -273,8 +355,8 @@ impl Renderer {
         [SURFACE_SHADER, DISPLACE_SHADER, PATTERN_SHADER].iter().filter_map(|s| self.shaders.modified(s)).max()
     }
 
-    fn module(&self, gpu: &GpuContext, name: &str) -> Result<wgpu::ShaderModule> {
-        let source = self.shaders.load_validated(name)?;
+    fn module(&self, gpu: &GpuContext, name: &str, variant: MaterialVariant) -> Result<wgpu::ShaderModule> {
+        let source = self.shaders.load_variant(name, variant)?;
         Ok(gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(name),
             source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -285,59 +367,115 @@ impl Renderer {
         wgpu::ColorTargetState { format: self.color_format, blend: None, write_mask: wgpu::ColorWrites::ALL }
     }
 
-    /// Every technique's pipelines, compiled up front so that switching is instant (thesis 6.6).
+    /// Every technique's pipelines, for both material variants, compiled up front so that
+    /// switching is instant (thesis 6.6).
     fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
-        let surface_module = self.module(gpu, SURFACE_SHADER)?;
-        let displace_module = self.module(gpu, DISPLACE_SHADER)?;
         let line_list = self.wireframe_mode == WireframeMode::LineList;
-        let mut surface = HashMap::new();
-        for technique in [Technique::BlinnPhong, Technique::NormalMap] {
-            for wireframe in [false, true] {
+        let mut p = Pipelines {
+            surface: HashMap::new(),
+            displace: HashMap::new(),
+            feedback_surface: HashMap::new(),
+            feedback_displace: HashMap::new(),
+        };
+        for variant in MaterialVariant::ALL {
+            let surface_module = self.module(gpu, SURFACE_SHADER, variant)?;
+            let displace_module = self.module(gpu, DISPLACE_SHADER, variant)?;
+            let layouts = &self.layouts[&variant];
+            for technique in [Technique::BlinnPhong, Technique::NormalMap] {
+                for wireframe in [false, true] {
+                    for cull in [true, false] {
+                        let key = PipelineKey { technique, wireframe, cull };
+                        let fragment = match key.technique {
+                            Technique::NormalMap => "fs_normal_map",
+                            _ => "fs_blinn_phong",
+                        };
+                        let line_list = key.wireframe && self.wireframe_mode == WireframeMode::LineList;
+                        let pipeline = self.surface_pipeline(
+                            &gpu.device,
+                            &layouts.surface,
+                            &surface_module,
+                            fragment,
+                            primitive_state(key.wireframe, key.cull, line_list),
+                            self.color_target(),
+                            self.samples,
+                        );
+                        p.surface.insert((variant, key), pipeline);
+                    }
+                }
+            }
+            for (key, pipeline) in displace::build_draw_pipelines(
+                &gpu.device,
+                &layouts.displace,
+                &displace_module,
+                ("fs_displace", self.color_target()),
+                self.samples,
+                line_list,
+            ) {
+                p.displace.insert((variant, key), pipeline);
+            }
+            if variant == MaterialVariant::Virtual {
+                let target = wgpu::ColorTargetState {
+                    format: feedback::FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                };
                 for cull in [true, false] {
-                    let key = PipelineKey { technique, wireframe, cull };
-                    surface.insert(key, self.build_surface_pipeline(&gpu.device, &surface_module, key));
+                    let pipeline = self.surface_pipeline(
+                        &gpu.device,
+                        &layouts.surface,
+                        &surface_module,
+                        "fs_feedback",
+                        primitive_state(false, cull, false),
+                        target.clone(),
+                        1,
+                    );
+                    p.feedback_surface.insert(cull, pipeline);
+                }
+                for (key, pipeline) in displace::build_draw_pipelines(
+                    &gpu.device,
+                    &layouts.displace,
+                    &displace_module,
+                    ("fs_feedback", target.clone()),
+                    1,
+                    false,
+                ) {
+                    if !key.wireframe {
+                        p.feedback_displace.insert(key.cull, pipeline);
+                    }
                 }
             }
         }
-        let displace = displace::build_draw_pipelines(
-            &gpu.device,
-            &self.displace_layout,
-            &displace_module,
-            self.color_target(),
-            self.samples,
-            line_list,
-        );
-        Ok(Pipelines { surface, displace })
+        Ok(p)
     }
 
-    fn build_surface_pipeline(
+    #[allow(clippy::too_many_arguments)]
+    fn surface_pipeline(
         &self,
         device: &wgpu::Device,
+        layout: &wgpu::PipelineLayout,
         module: &wgpu::ShaderModule,
-        key: PipelineKey,
+        fragment: &str,
+        primitive: wgpu::PrimitiveState,
+        target: wgpu::ColorTargetState,
+        samples: u32,
     ) -> wgpu::RenderPipeline {
-        let fragment = match key.technique {
-            Technique::NormalMap => "fs_normal_map",
-            _ => "fs_blinn_phong",
-        };
-        let line_list = key.wireframe && self.wireframe_mode == WireframeMode::LineList;
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(&format!("{} wire={} cull={}", key.technique.name(), key.wireframe, key.cull)),
-            layout: Some(&self.surface_layout),
+            label: Some(fragment),
+            layout: Some(layout),
             vertex: wgpu::VertexState {
                 module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[Some(mesh_gpu::VERTEX_LAYOUT)],
             },
-            primitive: primitive_state(key.wireframe, key.cull, line_list),
+            primitive,
             depth_stencil: Some(depth_state()),
-            multisample: wgpu::MultisampleState { count: self.samples, ..Default::default() },
+            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
             fragment: Some(wgpu::FragmentState {
                 module,
                 entry_point: Some(fragment),
                 compilation_options: Default::default(),
-                targets: &[Some(self.color_target())],
+                targets: &[Some(target)],
             }),
             multiview_mask: None,
             cache: None,
@@ -383,7 +521,72 @@ impl Renderer {
             log::warn!("{e:#}");
             format!("{e:#}")
         });
-        GpuScene { mesh, materials, displace }
+        GpuScene { mesh, materials, virtual_materials: Vec::new(), displace, feedback_since: 0 }
+    }
+
+    /// [`upload_scene`](Self::upload_scene) with every material read through a virtual
+    /// texture: from its own page source (a page file) or paged from its decoded maps.
+    pub fn upload_scene_virtual(&self, gpu: &GpuContext, scene: &Scene, config: VtConfig) -> Result<GpuScene> {
+        let mesh = GpuMesh::new(
+            &gpu.device,
+            &scene.mesh,
+            &scene.part_materials,
+            self.wireframe_mode == WireframeMode::LineList,
+        );
+        if scene.materials.len() > 2 {
+            anyhow::bail!(
+                "virtual textures take at most 2 materials a scene (the feedback's id has 1 bit); this one has {}; use --vt off",
+                scene.materials.len()
+            );
+        }
+        let virtual_materials = scene
+            .materials
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let source: std::sync::Arc<dyn crate::vt::source::PageSource> = match &m.source {
+                    Some(s) => s.clone(),
+                    None => {
+                        std::sync::Arc::new(crate::vt::source::MemorySource::new(m, crate::vt::layout::Wrap::Repeat)?)
+                    }
+                };
+                VirtualMaterial::new(
+                    &gpu.device,
+                    &gpu.queue,
+                    &self.virtual_layout,
+                    &self.cache_sampler,
+                    source,
+                    config,
+                    (i as u32, self.anisotropy),
+                    self.has_16bit_norm,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let displace = self.displace.prepare(gpu, scene, &mesh).map_err(|e| {
+            log::warn!("{e:#}");
+            format!("{e:#}")
+        });
+        let feedback_since = self.feedback.next_copy();
+        Ok(GpuScene { mesh, materials: Vec::new(), virtual_materials, displace, feedback_since })
+    }
+
+    /// After a frame's submission and [`end_frame`](Self::end_frame): reads feedback that has
+    /// arrived, and lets each virtual texture request, receive and upload pages. With `wait`,
+    /// waits for the feedback and (briefly) for pages, for headless settling.
+    pub fn update_virtual_textures(&mut self, gpu: &GpuContext, scene: &mut GpuScene, wait: bool) -> Result<()> {
+        if !scene.is_virtual() {
+            return Ok(());
+        }
+        let poll =
+            if wait && self.feedback.pending() { wgpu::PollType::wait_indefinitely() } else { wgpu::PollType::Poll };
+        gpu.device.poll(poll).map_err(|e| anyhow::anyhow!("waiting for the feedback: {e}"))?;
+        let wanted = self.feedback.take(scene.feedback_since);
+        let pause = wait.then_some(std::time::Duration::from_millis(500));
+        for vm in &mut scene.virtual_materials {
+            let mine = wanted.as_ref().map(|w| w.get(&vm.id).cloned().unwrap_or_default());
+            vm.update(&gpu.queue, mine.as_ref(), pause);
+        }
+        Ok(())
     }
 
     /// The level a frame of `scene` tessellates at: the requested one, lowered where the mesh
@@ -426,7 +629,8 @@ impl Renderer {
         };
         let aspect = targets.width as f32 / targets.height.max(1) as f32;
         let bump = displaced.map_or(0.0, |d| settings.bump_scale / d.world_per_uv);
-        let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
+        let mut uniforms =
+            FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
         gpu.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
         let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
 
@@ -458,27 +662,79 @@ impl Renderer {
                 query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
             );
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
-            match displaced {
-                Some(d) => {
-                    let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
-                    pass.set_pipeline(&self.pipelines.displace[&key]);
-                    stats.draw_calls =
-                        self.displace.record_draws(&mut pass, d, stats.tess_level, line_list, |pass, m| {
-                            pass.set_bind_group(1, &scene.materials[m].bind_group, &[]);
-                        });
-                    let per_patch = u64::from(triangle_count(stats.tess_level));
-                    stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
-                }
-                None => self.draw_mesh(&mut pass, scene, settings, line_list, &mut stats),
-            }
+            self.draw_scene(&mut pass, scene, settings, displaced, line_list, PassKind::Main, &mut stats);
         }
         if let (Some(p), Some(q)) = (&self.profiler, query) {
             p.end_query(encoder, q);
+        }
+        if scene.is_virtual() {
+            uniforms.params[3] = self.feedback.lod_offset();
+            gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+            if let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("vt feedback"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: color,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color { r: f64::from(u32::MAX), g: 0.0, b: 0.0, a: 0.0 }),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                        view: depth,
+                        depth_ops: Some(wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(1.0),
+                            store: wgpu::StoreOp::Discard,
+                        }),
+                        stencil_ops: None,
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_bind_group(0, &self.feedback_frame_group, &[]);
+                let mut ignored = FrameStats { tess_level: stats.tess_level, ..Default::default() };
+                self.draw_scene(&mut pass, scene, settings, displaced, false, PassKind::Feedback, &mut ignored);
+                drop(pass);
+                self.feedback.copy_out(&gpu.device, encoder);
+            }
         }
         if let Some(p) = &mut self.profiler {
             p.resolve_queries(encoder);
         }
         stats
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn draw_scene(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        scene: &GpuScene,
+        settings: &RenderSettings,
+        displaced: Option<&DisplaceScene>,
+        line_list: bool,
+        kind: PassKind,
+        stats: &mut FrameStats,
+    ) {
+        let variant = if scene.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
+        match displaced {
+            Some(d) => {
+                let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
+                let pipeline = match kind {
+                    PassKind::Main => &self.pipelines.displace[&(variant, key)],
+                    PassKind::Feedback => &self.pipelines.feedback_displace[&settings.cull_back_faces],
+                };
+                pass.set_pipeline(pipeline);
+                stats.draw_calls = self.displace.record_draws(pass, d, stats.tess_level, line_list, |pass, m| {
+                    pass.set_bind_group(1, scene.material_group(m), &[]);
+                });
+                let per_patch = u64::from(triangle_count(stats.tess_level));
+                stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
+            }
+            None => self.draw_mesh(pass, scene, settings, line_list, kind, stats),
+        }
     }
 
     fn draw_mesh(
@@ -487,19 +743,24 @@ impl Renderer {
         scene: &GpuScene,
         settings: &RenderSettings,
         line_list: bool,
+        kind: PassKind,
         stats: &mut FrameStats,
     ) {
         // Displacement that this mesh cannot have falls back to normal mapping.
         let technique =
             if settings.technique == Technique::Displacement { Technique::NormalMap } else { settings.technique };
+        let variant = if scene.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
         let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
-        pass.set_pipeline(&self.pipelines.surface[&key]);
+        pass.set_pipeline(match kind {
+            PassKind::Main => &self.pipelines.surface[&(variant, key)],
+            PassKind::Feedback => &self.pipelines.feedback_surface[&settings.cull_back_faces],
+        });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
         match (&scene.mesh.line_indices, line_list) {
             (Some((lines, ranges)), true) => {
                 pass.set_index_buffer(lines.slice(..), wgpu::IndexFormat::Uint32);
                 for ((tri_range, material), range) in scene.mesh.parts.iter().zip(ranges) {
-                    pass.set_bind_group(1, &scene.materials[*material].bind_group, &[]);
+                    pass.set_bind_group(1, scene.material_group(*material), &[]);
                     pass.draw_indexed(range.clone(), 0, 0..1);
                     stats.triangles += u64::from(tri_range.end - tri_range.start) / 3;
                     stats.draw_calls += 1;
@@ -508,7 +769,7 @@ impl Renderer {
             _ => {
                 pass.set_index_buffer(scene.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                 for (range, material) in &scene.mesh.parts {
-                    pass.set_bind_group(1, &scene.materials[*material].bind_group, &[]);
+                    pass.set_bind_group(1, scene.material_group(*material), &[]);
                     pass.draw_indexed(range.clone(), 0, 0..1);
                     stats.triangles += u64::from(range.end - range.start) / 3;
                     stats.draw_calls += 1;
@@ -520,6 +781,7 @@ impl Renderer {
     /// Call after submitting a frame: closes the profiler's frame and picks up GPU times that
     /// have arrived (a few frames late; never waits for them).
     pub fn end_frame(&mut self, queue: &wgpu::Queue) {
+        self.feedback.after_submit();
         let Some(p) = &mut self.profiler else { return };
         if p.end_frame().is_err() {
             return;

@@ -13,6 +13,8 @@ pub const EMBEDDED: &[(&str, &str)] = &[
     ("displace.wgsl", include_str!("../../shaders/displace.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
     ("lighting.wgsl", include_str!("../../shaders/lighting.wgsl")),
+    ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
+    ("material_vt.wgsl", include_str!("../../shaders/material_vt.wgsl")),
     ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
     ("surface.wgsl", include_str!("../../shaders/surface.wgsl")),
     ("tess_common.wgsl", include_str!("../../shaders/tess_common.wgsl")),
@@ -22,6 +24,30 @@ pub const EMBEDDED: &[(&str, &str)] = &[
 
 /// The files that are shaders in their own right (the rest are only included).
 pub const ENTRY_POINTS: &[&str] = &["surface.wgsl", "displace.wgsl", "tess_pattern.wgsl", "raw.wgsl"];
+
+/// Which material module a surface shader is composed with: the same entry shader reads its
+/// maps as textures or through the virtual texture, because both modules give one set of
+/// functions (`color_sample`, `height_exact`, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MaterialVariant {
+    Direct,
+    Virtual,
+}
+
+impl MaterialVariant {
+    pub const ALL: [MaterialVariant; 2] = [MaterialVariant::Direct, MaterialVariant::Virtual];
+    const DIRECT_FILE: &str = "material_direct.wgsl";
+
+    fn file(self) -> &'static str {
+        match self {
+            MaterialVariant::Direct => Self::DIRECT_FILE,
+            MaterialVariant::Virtual => "material_vt.wgsl",
+        }
+    }
+}
+
+/// The entry shaders that include a material module, and so exist in both variants.
+pub const MATERIAL_SHADERS: &[&str] = &["surface.wgsl", "displace.wgsl"];
 
 #[derive(Clone, Debug, Default)]
 pub struct ShaderSource {
@@ -51,24 +77,36 @@ impl ShaderSource {
     /// The newest modification time of the files `name` is built from, for reload checks.
     pub fn modified(&self, name: &str) -> Option<std::time::SystemTime> {
         let dir = self.dir.as_ref()?;
-        let (_, files) = self.compose_with_files(name).ok()?;
+        let files: Vec<String> = MaterialVariant::ALL
+            .iter()
+            .filter_map(|v| self.compose_with_files(name, *v).ok())
+            .flat_map(|(_, f)| f)
+            .collect();
         files.iter().filter_map(|f| std::fs::metadata(dir.join(f)).ok()?.modified().ok()).max()
     }
 
     /// `name` with every `#include` replaced by the included file (each file at most once).
     pub fn compose(&self, name: &str) -> Result<String> {
-        Ok(self.compose_with_files(name)?.0)
+        Ok(self.compose_with_files(name, MaterialVariant::Direct)?.0)
     }
 
-    fn compose_with_files(&self, name: &str) -> Result<(String, Vec<String>)> {
+    fn compose_with_files(&self, name: &str, variant: MaterialVariant) -> Result<(String, Vec<String>)> {
         let mut seen = HashSet::new();
         let mut files = Vec::new();
         let mut out = String::new();
-        self.append(name, &mut seen, &mut files, &mut out)?;
+        self.append(name, variant, &mut seen, &mut files, &mut out)?;
         Ok((out, files))
     }
 
-    fn append(&self, name: &str, seen: &mut HashSet<String>, files: &mut Vec<String>, out: &mut String) -> Result<()> {
+    fn append(
+        &self,
+        name: &str,
+        variant: MaterialVariant,
+        seen: &mut HashSet<String>,
+        files: &mut Vec<String>,
+        out: &mut String,
+    ) -> Result<()> {
+        let name = if name == MaterialVariant::DIRECT_FILE { variant.file() } else { name };
         if !seen.insert(name.to_string()) {
             return Ok(());
         }
@@ -81,7 +119,7 @@ impl ShaderSource {
                     if target.is_empty() || Path::new(target).components().count() != 1 {
                         bail!("{name}:{}: bad #include line: {line}", i + 1);
                     }
-                    self.append(target, seen, files, out)?;
+                    self.append(target, variant, seen, files, out)?;
                 }
                 None => {
                     out.push_str(line);
@@ -95,7 +133,12 @@ impl ShaderSource {
     /// Composes and validates `name` with naga, so a broken edit is reported as text instead of
     /// becoming a wgpu validation error.
     pub fn load_validated(&self, name: &str) -> Result<String> {
-        let source = self.compose(name)?;
+        self.load_variant(name, MaterialVariant::Direct)
+    }
+
+    /// [`load_validated`](Self::load_validated) with the material module of `variant`.
+    pub fn load_variant(&self, name: &str, variant: MaterialVariant) -> Result<String> {
+        let source = self.compose_with_files(name, variant)?.0;
         validate_wgsl(name, &source)?;
         Ok(source)
     }
@@ -121,6 +164,10 @@ mod tests {
             let text = src.load_validated(name).unwrap_or_else(|e| panic!("{e:#}"));
             assert!(!text.contains("#include"));
         }
+        for name in MATERIAL_SHADERS {
+            let text = src.load_variant(name, MaterialVariant::Virtual).unwrap_or_else(|e| panic!("{e:#}"));
+            assert!(text.contains("fn fs_feedback") && !text.contains("var height_atlas"), "{name}");
+        }
     }
 
     #[test]
@@ -136,7 +183,9 @@ mod tests {
         let src = ShaderSource::from_dir(&dir);
         let mut reached = HashSet::new();
         for name in ENTRY_POINTS {
-            reached.extend(src.compose_with_files(name).unwrap().1);
+            for v in MaterialVariant::ALL {
+                reached.extend(src.compose_with_files(name, v).unwrap().1);
+            }
         }
         for f in &on_disk {
             assert!(reached.contains(f), "{f} is neither an entry point nor included by one");

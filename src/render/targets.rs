@@ -104,6 +104,36 @@ impl Offscreen {
         Self { texture, view, targets }
     }
 
+    /// Renders frames of a virtual-textured scene until its feedback reports no missing page
+    /// (at most `max_frames`), waiting each time for the feedback and briefly for pages.
+    /// Returns the frames it took; the scene is then ready for [`render`](Self::render).
+    pub fn settle(
+        &self,
+        gpu: &GpuContext,
+        renderer: &mut Renderer,
+        scene: &mut super::GpuScene,
+        camera: &crate::scene::camera::Camera,
+        settings: &crate::settings::RenderSettings,
+        max_frames: u32,
+    ) -> Result<u32> {
+        if !scene.is_virtual() {
+            return Ok(0);
+        }
+        for frame in 1..=max_frames {
+            let mut encoder =
+                gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("settling frame") });
+            renderer.render(gpu, &mut encoder, &Frame { scene, camera, settings }, &self.targets, &self.view);
+            gpu.queue.submit([encoder.finish()]);
+            renderer.end_frame(&gpu.queue);
+            renderer.update_virtual_textures(gpu, scene, true)?;
+            if scene.virtual_textures_settled() {
+                return Ok(frame);
+            }
+        }
+        log::warn!("the virtual textures did not settle within {max_frames} frames");
+        Ok(max_frames)
+    }
+
     /// Renders one frame, waits for it and reads it back.
     pub fn render(
         &self,

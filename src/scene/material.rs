@@ -25,6 +25,9 @@ pub struct MaterialSpec {
     pub height: Option<PathBuf>,
     /// A `.tvt` page file holding every map (`tessera bake`); the map paths are then unset.
     pub page_file: Option<PathBuf>,
+    /// The procedural rock at this size (`procedural` or `procedural:SIZE`): pages made on
+    /// demand, shown through the virtual texture only.
+    pub procedural: Option<u32>,
 }
 
 /// Single-map overrides from `--color`, `--normal`, `--specular`, `--height`.
@@ -40,6 +43,18 @@ impl MaterialSpec {
     /// `NAME` (a folder under `assets/materials/`), a path to a material folder, or a `.tvt`
     /// page file.
     pub fn resolve(name_or_dir: &str) -> Result<Self> {
+        if let Some(rest) = name_or_dir.strip_prefix("procedural") {
+            let size = match rest.strip_prefix(':') {
+                Some(n) => n.parse().ok().filter(|s: &u32| s.is_power_of_two() && *s >= 128).ok_or_else(|| {
+                    anyhow::anyhow!("{name_or_dir}: the procedural rock's size must be a power of two of at least 128")
+                })?,
+                None if rest.is_empty() => crate::vt::procedural::DEFAULT_SIZE,
+                None => bail!("{name_or_dir}: unknown material; did you mean procedural or procedural:SIZE?"),
+            };
+            return Ok(Self {
+                name: format!("procedural rock {size}²"), procedural: Some(size), ..Default::default()
+            });
+        }
         let as_path = Path::new(name_or_dir);
         if as_path.extension().is_some_and(|e| e.eq_ignore_ascii_case("tvt")) {
             if !as_path.is_file() {
@@ -89,6 +104,7 @@ impl MaterialSpec {
             specular: find("specular"),
             height: find("height"),
             page_file: None,
+            procedural: None,
         };
         if spec.color.is_none() {
             bail!("{}: the material folder has no colour map (color.png or color.jpg)", dir.display());
@@ -113,12 +129,28 @@ impl MaterialSpec {
     /// Decodes every map; a map the spec lacks becomes its documented stand-in, and the log says
     /// which.
     pub fn load(&self) -> Result<Material> {
+        if let Some(size) = self.procedural {
+            let source = std::sync::Arc::new(crate::vt::procedural::ProceduralRock::new(size, 1)?);
+            let flat = TextureData::constant_rgba(MapKind::Color, [128, 128, 128, 255]);
+            return Ok(Material {
+                name: self.name.clone(),
+                color: flat,
+                normal: TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL),
+                specular: TextureData::constant_rgba(MapKind::Specular, [DEFAULT_SPECULAR; 4]),
+                height: TextureData::constant_height(0),
+                notes: vec!["made page by page: only the virtual texture shows it".into()],
+                source: Some(source),
+                virtual_only: true,
+            });
+        }
         if let Some(path) = &self.page_file {
             if self.color.is_some() || self.normal.is_some() || self.specular.is_some() || self.height.is_some() {
                 bail!("{}: a page file's maps cannot be replaced one by one; bake a new one", path.display());
             }
-            let file = crate::vt::page_file::PageFile::open(path)?;
-            return crate::vt::source::assemble_material(&file, &self.name);
+            let file = std::sync::Arc::new(crate::vt::page_file::PageFile::open(path)?);
+            let mut material = crate::vt::source::assemble_material(file.as_ref(), &self.name)?;
+            material.source = Some(file);
+            return Ok(material);
         }
         let Some(color_path) = &self.color else {
             bail!("material {}: no colour map", self.name);
@@ -157,7 +189,16 @@ impl MaterialSpec {
         for n in &notes {
             log::info!("material {}: {n}", self.name);
         }
-        Ok(Material { name: self.name.clone(), color, normal, specular, height, notes })
+        Ok(Material {
+            name: self.name.clone(),
+            color,
+            normal,
+            specular,
+            height,
+            notes,
+            source: None,
+            virtual_only: false,
+        })
     }
 }
 
@@ -173,7 +214,7 @@ fn derive_normal(height: &TextureData) -> TextureData {
 }
 
 /// A material's decoded maps.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Material {
     pub name: String,
     pub color: TextureData,
@@ -182,6 +223,11 @@ pub struct Material {
     pub height: TextureData,
     /// Which stand-ins were used, for the log and the panel.
     pub notes: Vec<String>,
+    /// Where a virtual texture pages this material from, when it came as pages (a page file);
+    /// otherwise it is paged from the maps above.
+    pub source: Option<std::sync::Arc<dyn crate::vt::source::PageSource>>,
+    /// The maps above are stand-ins: the material exists only as pages.
+    pub virtual_only: bool,
 }
 
 #[cfg(test)]

@@ -94,6 +94,7 @@ impl Scene {
                             specular: mtl.specular.clone(),
                             height: mtl.height.clone(),
                             page_file: None,
+                            procedural: None,
                         }
                         .with_overrides(&spec.overrides)
                     } else {

@@ -304,9 +304,9 @@ mod tests {
         let layout = VtLayout::new(1 << 20, 1 << 20, Wrap::Repeat).unwrap();
         assert!(Residency::new(layout.clone(), 1, 2).is_err());
         let (r, pinned) = Residency::new(layout, 64, 2).unwrap();
-        // The top page and the 4 below it: 5 pages, within a quarter of the cache.
-        assert_eq!(pinned.len(), 5);
-        assert_eq!(r.pinned_from, r.layout().levels - 2);
+        // The 8 one-page tail levels and the 4 pages of level 12: within a quarter of the cache.
+        assert_eq!(pinned.len(), 12);
+        assert_eq!(r.pinned_from, 12);
     }
 
     #[test]
@@ -314,10 +314,11 @@ mod tests {
         let r = setup(16);
         let p = |level, x, y| PageId { level, x, y };
         let wanted =
-            HashMap::from([(p(0, 3, 1), 500), (p(1, 0, 0), 20), (p(0, 4, 1), 900), (p(3, 0, 0), 1), (p(2, 1, 0), 5)]);
+            HashMap::from([(p(0, 3, 1), 500), (p(1, 0, 0), 20), (p(0, 4, 1), 900), (p(8, 0, 0), 1), (p(2, 1, 0), 5)]);
         let plan = plan_requests(&wanted, &r, 10);
-        // Levels 3 and up are pinned in a 16-slot cache, so p(3,0,0) is resident already.
-        assert_eq!(r.pinned_from, 3);
+        // Levels 8 and up (one page each) are pinned in a 16-slot cache, so p(8,0,0) is
+        // resident already.
+        assert_eq!(r.pinned_from, 8);
         assert_eq!(plan, vec![p(2, 1, 0), p(1, 0, 0), p(0, 4, 1), p(0, 3, 1)]);
         assert_eq!(plan_requests(&wanted, &r, 2).len(), 2);
     }

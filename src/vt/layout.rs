@@ -4,7 +4,8 @@
 //! A page holds `PAGE_PAYLOAD`² texels of one mip plus a border of `PAGE_BORDER` texels taken
 //! from its neighbours (wrapped or clamped at the texture's edges), so bilinear, trilinear and
 //! up to 8× anisotropic filtering inside a page never need a texel of another page.
-//! The pyramid stops at the first level that fits in one page.
+//! The pyramid runs down to 1×1 as a texture's mips do; levels smaller than a page (the mip
+//! tail) are one page each, the texels past their size wrapped or clamped like any border.
 
 use anyhow::{Result, bail};
 
@@ -12,8 +13,8 @@ pub const PAGE_PAYLOAD: u32 = 128;
 pub const PAGE_BORDER: u32 = 4;
 /// Texels per side of a stored page, border included.
 pub const PAGE_STORED: u32 = PAGE_PAYLOAD + 2 * PAGE_BORDER;
-/// The largest virtual texture side: the page table of its finest level is then 8192 pages
-/// wide, which the GPU page table still holds.
+/// The largest virtual texture side: its finest level is 8192 pages wide (the feedback's 13
+/// bits a coordinate), and its 21 levels fit the shader's page-table array.
 pub const MAX_VIRTUAL_SIZE: u32 = 1 << 20;
 
 /// What lies beyond the texture's edges, for the borders of the edge pages.
@@ -63,10 +64,7 @@ impl VtLayout {
         if width > MAX_VIRTUAL_SIZE || height > MAX_VIRTUAL_SIZE {
             bail!("{width}×{height} is larger than the largest virtual texture, {MAX_VIRTUAL_SIZE} texels a side");
         }
-        let mut levels = 1;
-        while width.max(height) >> (levels - 1) > PAGE_PAYLOAD {
-            levels += 1;
-        }
+        let levels = 32 - width.max(height).leading_zeros();
         Ok(Self { width, height, levels, wrap })
     }
 
@@ -124,20 +122,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_pyramid_ends_at_the_first_level_that_fits_one_page() {
+    fn the_pyramid_runs_to_one_texel_with_a_page_per_tail_level() {
         let l = VtLayout::new(1024, 1024, Wrap::Repeat).unwrap();
-        assert_eq!(l.levels, 4);
+        assert_eq!(l.levels, 11);
         assert_eq!(l.level_pages(0), (8, 8));
         assert_eq!(l.level_pages(3), (1, 1));
-        assert_eq!(l.page_count(), 64 + 16 + 4 + 1);
+        assert_eq!(l.level_size(10), (1, 1));
+        assert_eq!(l.page_count(), 64 + 16 + 4 + 8);
         let l = VtLayout::new(65536, 65536, Wrap::Repeat).unwrap();
-        assert_eq!(l.levels, 10);
+        assert_eq!(l.levels, 17);
         assert_eq!(l.level_pages(0), (512, 512));
         let odd = VtLayout::new(300, 129, Wrap::Clamp).unwrap();
         assert_eq!(odd.level_pages(0), (3, 2));
-        assert_eq!(odd.levels, 3);
+        assert_eq!(odd.levels, 9);
         assert_eq!(odd.level_pages(2), (1, 1));
-        assert_eq!(VtLayout::new(128, 1, Wrap::Clamp).unwrap().levels, 1);
+        assert_eq!(VtLayout::new(128, 1, Wrap::Clamp).unwrap().levels, 8);
     }
 
     #[test]

@@ -8,3 +8,4 @@ pub mod layout;
 pub mod page_file;
 pub mod procedural;
 pub mod source;
+pub mod streamer;

@@ -290,6 +290,8 @@ mod tests {
             specular: TextureData::constant_rgba(MapKind::Specular, [40, 40, 40, 255]),
             height: TextureData::with_mips(MapKind::Height, w, h, height),
             notes: vec![],
+            source: None,
+            virtual_only: false,
         }
     }
 

@@ -207,7 +207,7 @@ mod tests {
     #[test]
     fn every_level_keeps_detail_of_its_own_scale() {
         let rock = ProceduralRock::new(DEFAULT_SIZE, 1).unwrap();
-        assert_eq!(rock.layout().levels, 11);
+        assert_eq!(rock.layout().levels, 18);
         let roughness = |level: u32| {
             let step = f64::from(1u32 << level) / f64::from(DEFAULT_SIZE);
             (0..200)

@@ -152,5 +152,14 @@ pub fn assemble_material(source: &dyn PageSource, name: &str) -> Result<Material
             None => TextureData::with_mips(kind, w, h, std::mem::take(&mut levels[m])),
         }
     });
-    Ok(Material { name: name.to_string(), color, normal, specular, height, notes: Vec::new() })
+    Ok(Material {
+        name: name.to_string(),
+        color,
+        normal,
+        specular,
+        height,
+        notes: Vec::new(),
+        source: None,
+        virtual_only: false,
+    })
 }

@@ -55,6 +55,26 @@ impl Harness {
         image
     }
 
+    /// Renders through virtual textures once they settle; returns the image and the frames
+    /// settling took, and leaves the scene's virtual textures for inspection in `vt`.
+    #[allow(dead_code)]
+    pub fn render_virtual(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        settings: &RenderSettings,
+        size: (u32, u32),
+        config: tessera::render::vt_gpu::VtConfig,
+    ) -> (ReadbackImage, u32, Vec<tessera::render::vt_gpu::VtStats>) {
+        let mut gpu_scene = self.renderer.upload_scene_virtual(&self.gpu, scene, config).expect("virtual scene");
+        let off = Offscreen::new(&self.gpu, &self.renderer, size.0, size.1);
+        let frames = off.settle(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings, 64).expect("settle");
+        let (image, _) =
+            off.render(&self.gpu, &mut self.renderer, &Frame { scene: &gpu_scene, camera, settings }).expect("render");
+        self.assert_no_errors();
+        (image, frames, gpu_scene.virtual_materials.iter().map(|m| m.stats).collect())
+    }
+
     pub fn render_spec(&mut self, spec: &SceneSpec, settings: &RenderSettings) -> ReadbackImage {
         let scene = Scene::load(spec).expect("scene");
         self.render(&scene, &Camera::default(), settings, W, H)

@@ -3,6 +3,8 @@
 //! averaged, timed at GPU completion. A raw draw of the same number of flat-shaded triangles
 //! measures how close the displaced draw runs to the rasteriser's own limit.
 
+pub mod vt;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -44,6 +46,10 @@ pub struct BenchArgs {
     /// Overwrite an existing --json file.
     #[arg(long)]
     pub force: bool,
+    /// Instead of Table 7.1: virtual against direct textures on the same scenes, and a
+    /// fly-through over the procedural rock (fault latency, uploads, hit rate).
+    #[arg(long)]
+    pub vt: bool,
 }
 
 /// Table 7.1 of the thesis: fps on a GTX 660 Ti and a GTX 970, per model and test.
@@ -135,7 +141,8 @@ impl Bencher<'_> {
     }
 }
 
-pub fn run(args: &BenchArgs) -> Result<BenchReport> {
+/// Runs the benchmark; returns Table 7.1's report (`None` for `--vt`, which prints its own).
+pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
     if let Some(p) = &args.json {
         refuse_overwrite(p, args.force)?;
     }
@@ -149,6 +156,16 @@ pub fn run(args: &BenchArgs) -> Result<BenchReport> {
     let renderer = Renderer::new(&gpu, config)?;
     let raw = renderer.raw_pass(&gpu)?;
     let offscreen = Offscreen::new(&gpu, &renderer, width, height);
+    if args.vt {
+        eprintln!("tessera bench --vt on {}: {width}×{height}, {frames} frames a case", gpu.adapter_name());
+        let report = vt::run(args, &gpu, renderer, offscreen, frames * runs)?;
+        println!("{}", vt::markdown(&report));
+        if let Some(p) = &args.json {
+            std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
+                .with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        return Ok(None);
+    }
     let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
     let adapter = gpu.adapter_name();
     eprintln!(
@@ -204,7 +221,7 @@ pub fn run(args: &BenchArgs) -> Result<BenchReport> {
         std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
             .with_context(|| format!("{}: cannot write", p.display()))?;
     }
-    Ok(report)
+    Ok(Some(report))
 }
 
 /// Three significant digits, so that 0.031 fps and 2500 fps both read well.

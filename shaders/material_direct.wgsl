@@ -1,0 +1,88 @@
+// A material's maps as ordinary textures (group 1). material_vt.wgsl gives the same functions
+// through the virtual texture; shaders call only these, never the textures themselves.
+// Rust side: src/render/material_gpu.rs.
+
+struct MaterialUniforms {
+    // rgb: specular albedo, multiplied by the specular map.
+    specular_color: vec4<f32>,
+    // The height pyramid in `height_atlas`: first level stored, level count, level-0 size.
+    height_atlas: vec4<u32>,
+}
+
+@group(1) @binding(0) var<uniform> material: MaterialUniforms;
+@group(1) @binding(1) var color_map: texture_2d<f32>;
+@group(1) @binding(2) var normal_map: texture_2d<f32>;
+@group(1) @binding(3) var specular_map: texture_2d<f32>;
+@group(1) @binding(4) var height_map: texture_2d<f32>;
+// Every mip of `height_map` in one level (src/render/height_atlas.rs), read with texel loads.
+@group(1) @binding(5) var height_atlas: texture_2d<f32>;
+
+// Fragment-stage lookups, filtered by the sampler from the screen-space derivatives of `uv`.
+fn color_sample(uv: vec2<f32>) -> vec3<f32> {
+    return textureSample(color_map, material_sampler, uv).rgb;
+}
+
+// The stored normal-map texel (0..1 per channel).
+fn normal_sample(uv: vec2<f32>) -> vec3<f32> {
+    return textureSample(normal_map, material_sampler, uv).xyz;
+}
+
+fn specular_sample(uv: vec2<f32>) -> vec3<f32> {
+    return material.specular_color.rgb * textureSample(specular_map, material_sampler, uv).rgb;
+}
+
+fn height_sample(uv: vec2<f32>) -> f32 {
+    return textureSample(height_map, material_sampler, uv).r;
+}
+
+// Level-0 size of the height map in texels.
+fn height_size() -> vec2<f32> {
+    return vec2<f32>(material.height_atlas.zw);
+}
+
+fn height_level_size(level: u32) -> vec2<u32> {
+    return max(material.height_atlas.zw >> vec2<u32>(level), vec2<u32>(1u));
+}
+
+// Mirror of `AtlasLayout` in src/render/height_atlas.rs.
+fn height_atlas_origin(level: u32) -> vec2<u32> {
+    let first = material.height_atlas.x;
+    let base = height_level_size(first);
+    let wide = base.x >= base.y;
+    var along = 0u;
+    for (var l = first + 1u; l < level; l++) {
+        let s = height_level_size(l);
+        along += select(s.y, s.x, wide);
+    }
+    if level == first {
+        return vec2<u32>(0u);
+    }
+    return select(vec2<u32>(base.x, along), vec2<u32>(along, base.y), wide);
+}
+
+// One bilinear tap of a mip level, wrapping as the material sampler does.
+fn height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
+    let size = vec2<i32>(height_level_size(level));
+    let origin = vec2<i32>(height_atlas_origin(level));
+    let x = uv * vec2<f32>(size) - 0.5;
+    let f = x - floor(x);
+    let i = vec2<i32>(floor(x));
+    let i0 = ((i % size) + size) % size;
+    let i1 = (i0 + 1) % size;
+    let h00 = textureLoad(height_atlas, origin + i0, 0).r;
+    let h10 = textureLoad(height_atlas, origin + vec2<i32>(i1.x, i0.y), 0).r;
+    let h01 = textureLoad(height_atlas, origin + vec2<i32>(i0.x, i1.y), 0).r;
+    let h11 = textureLoad(height_atlas, origin + i1, 0).r;
+    return mix(mix(h00, h10, f.x), mix(h01, h11, f.x), f.y);
+}
+
+// Trilinear height at a fractional mip, filtered by hand from level-0 loads of the atlas, so
+// that every invocation evaluating a shared point gets the same bits (see height_atlas.rs).
+fn height_exact(uv: vec2<f32>, mip: f32) -> f32 {
+    let first = f32(material.height_atlas.x);
+    let last = f32(material.height_atlas.y - 1u);
+    let m = clamp(mip, first, last);
+    let l0 = floor(m);
+    let l1 = min(l0 + 1.0, last);
+    return mix(height_bilinear(uv, u32(l0)), height_bilinear(uv, u32(l1)), m - l0);
+}

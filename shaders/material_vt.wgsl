@@ -1,0 +1,187 @@
+// A material's maps through the software virtual texture (group 1): the same functions as
+// material_direct.wgsl, answered from four physical caches that share one slot layout, found
+// through a page table that always leads to a resident page. Rust side: src/render/vt_gpu.rs
+// (resources) and src/vt/ (residency, streaming).
+//
+// Every texture read here is at level 0 of a one-level texture: the mip is chosen by address.
+// (lavapipe takes one level for several lanes when the level varies, see height_atlas.rs.)
+
+const VT_PAYLOAD: u32 = 128u;
+const VT_BORDER: u32 = 4u;
+const VT_STORED: u32 = 136u;
+
+struct VtUniforms {
+    // rgb: specular albedo, multiplied by the specular map.
+    specular_color: vec4<f32>,
+    // x, y: level-0 size in texels; z: levels; w: cache slots per row.
+    size: vec4<u32>,
+    // x, y: cache texture size in texels; z: LOD bias.
+    cache: vec4<f32>,
+    // x: 1 when the texture clamps at its edges (else it repeats); y: its id in the feedback;
+    // z: the most anisotropic probes a lookup takes.
+    flags: vec4<u32>,
+    // Per level: where its page table lies in `page_table` (xy) and its page grid (zw).
+    table: array<vec4<u32>, 24>,
+}
+
+@group(1) @binding(0) var<uniform> vt: VtUniforms;
+@group(1) @binding(1) var color_cache: texture_2d<f32>;
+@group(1) @binding(2) var normal_cache: texture_2d<f32>;
+@group(1) @binding(3) var specular_cache: texture_2d<f32>;
+@group(1) @binding(4) var height_cache: texture_2d<f32>;
+// Entry per page and level: resident slot (low 24 bits) and the level of the page it holds.
+@group(1) @binding(5) var page_table: texture_2d<u32>;
+// Bilinear, clamped, no mips: filtering never leaves a slot because pages carry borders.
+@group(1) @binding(6) var vt_sampler: sampler;
+
+fn vt_level_size(level: u32) -> vec2<u32> {
+    return max(vt.size.xy >> vec2<u32>(level), vec2<u32>(1u));
+}
+
+fn vt_wrap(uv: vec2<f32>) -> vec2<f32> {
+    if vt.flags.x != 0u {
+        return clamp(uv, vec2<f32>(0.0), vec2<f32>(0.99999994));
+    }
+    return uv - floor(uv);
+}
+
+// The page under `uv` at `level`, by its page grid.
+fn vt_page(uv: vec2<f32>, level: u32) -> vec2<u32> {
+    let p = vec2<u32>(uv * vec2<f32>(vt_level_size(level)) / f32(VT_PAYLOAD));
+    return min(p, vt.table[level].zw - 1u);
+}
+
+struct VtHit {
+    slot: u32,
+    // The level of the page in the slot: `level` itself or a coarser fallback.
+    level: u32,
+    // That page's place in its level's grid.
+    page: vec2<u32>,
+}
+
+// One lookup: the slot holding `uv` at `level`, or its nearest resident ancestor.
+fn vt_find(uv: vec2<f32>, level: u32) -> VtHit {
+    let page = vt_page(uv, level);
+    let e = textureLoad(page_table, vec2<i32>(vt.table[level].xy + page), 0).r;
+    var hit: VtHit;
+    hit.slot = e & 0xffffffu;
+    hit.level = max(e >> 24u, level);
+    hit.page = page >> vec2<u32>(hit.level - level);
+    return hit;
+}
+
+fn vt_slot_origin(slot: u32) -> vec2<u32> {
+    return vec2<u32>(slot % vt.size.w, slot / vt.size.w) * VT_STORED;
+}
+
+// Screen-space derivatives of the virtual uv, and what an anisotropic filter makes of them:
+// probes along the footprint's major axis, each the size of its minor axis.
+struct VtGrad {
+    // The major axis in uv units, and how many probes share it.
+    axis: vec2<f32>,
+    probes: u32,
+    lod: f32,
+}
+
+fn vt_grad(uv: vec2<f32>) -> VtGrad {
+    let dx = dpdx(uv);
+    let dy = dpdy(uv);
+    let size = vec2<f32>(vt.size.xy);
+    let lx = length(dx * size);
+    let ly = length(dy * size);
+    let major = max(max(lx, ly), 1e-6);
+    let minor = max(min(lx, ly), 1e-6);
+    let probes = min(ceil(major / minor), f32(vt.flags.z));
+    var g: VtGrad;
+    g.axis = select(dy, dx, lx >= ly);
+    g.probes = u32(probes);
+    g.lod = log2(major / probes) + vt.cache.z + frame.params.w;
+    return g;
+}
+
+// One bilinear tap at `level` (or its fallback), at level 0 of the cache.
+fn vt_bilinear(cache: texture_2d<f32>, uv: vec2<f32>, level: u32) -> vec4<f32> {
+    let hit = vt_find(uv, level);
+    let t = uv * vec2<f32>(vt_level_size(hit.level)) - vec2<f32>(hit.page * VT_PAYLOAD);
+    let p = vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER);
+    return textureSampleLevel(cache, vt_sampler, p / vt.cache.xy, 0.0);
+}
+
+// Trilinear probes spread along the major axis, averaged: anisotropic filtering done here
+// rather than by the sampler, because neighbouring pixels may read pages in unrelated slots
+// and a sampler's own footprint logic (llvmpipe's) then reaches across slots.
+fn vt_trilinear(cache: texture_2d<f32>, uv_in: vec2<f32>, g: VtGrad) -> vec4<f32> {
+    let last = f32(vt.size.z - 1u);
+    let m = clamp(g.lod, 0.0, last);
+    let l0 = floor(m);
+    let l1 = min(l0 + 1.0, last);
+    var sum = vec4<f32>(0.0);
+    for (var i = 0u; i < g.probes; i++) {
+        let uv = vt_wrap(uv_in + g.axis * ((f32(i) + 0.5) / f32(g.probes) - 0.5));
+        let a = vt_bilinear(cache, uv, u32(l0));
+        sum += select(mix(a, vt_bilinear(cache, uv, u32(l1)), m - l0), a, l1 == l0);
+    }
+    return sum / f32(g.probes);
+}
+
+fn color_sample(uv: vec2<f32>) -> vec3<f32> {
+    return vt_trilinear(color_cache, uv, vt_grad(uv)).rgb;
+}
+
+fn normal_sample(uv: vec2<f32>) -> vec3<f32> {
+    return vt_trilinear(normal_cache, uv, vt_grad(uv)).xyz;
+}
+
+fn specular_sample(uv: vec2<f32>) -> vec3<f32> {
+    return vt.specular_color.rgb * vt_trilinear(specular_cache, uv, vt_grad(uv)).rgb;
+}
+
+fn height_sample(uv: vec2<f32>) -> f32 {
+    return vt_trilinear(height_cache, uv, vt_grad(uv)).r;
+}
+
+fn height_size() -> vec2<f32> {
+    return vec2<f32>(vt.size.xy);
+}
+
+// A level-`hit.level` height texel by index; indices one past the page's payload land in its
+// border.
+fn vt_height_texel(hit: VtHit, i: vec2<i32>) -> f32 {
+    let s = clamp(i - vec2<i32>(hit.page * VT_PAYLOAD) + i32(VT_BORDER), vec2<i32>(0), vec2<i32>(i32(VT_STORED) - 1));
+    return textureLoad(height_cache, vec2<i32>(vt_slot_origin(hit.slot)) + s, 0).r;
+}
+
+fn vt_height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
+    let hit = vt_find(uv, level);
+    let x = uv * vec2<f32>(vt_level_size(hit.level)) - 0.5;
+    let i = vec2<i32>(floor(x));
+    let f = x - floor(x);
+    let h00 = vt_height_texel(hit, i);
+    let h10 = vt_height_texel(hit, i + vec2<i32>(1, 0));
+    let h01 = vt_height_texel(hit, i + vec2<i32>(0, 1));
+    let h11 = vt_height_texel(hit, i + vec2<i32>(1, 1));
+    return mix(mix(h00, h10, f.x), mix(h01, h11, f.x), f.y);
+}
+
+// Vertex-stage height at an explicit mip, filtered by hand from texel loads so that every
+// invocation evaluating a shared point gets the same bits.
+fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
+    let uv = vt_wrap(uv_in);
+    let last = f32(vt.size.z - 1u);
+    let m = clamp(mip, 0.0, last);
+    let l0 = floor(m);
+    let a = vt_height_bilinear(uv, u32(l0));
+    let l1 = min(l0 + 1.0, last);
+    return mix(a, vt_height_bilinear(uv, u32(l1)), m - l0);
+}
+
+// The feedback pass: the page this pixel's finest lookup wants, packed as
+// id (1 bit) | level (5) | row (13) | column (13); the clear value 0xffffffff means none.
+@fragment
+fn fs_feedback(in: VertexOut) -> @location(0) u32 {
+    let lod = vt_grad(in.uv).lod;
+    let uv = vt_wrap(in.uv);
+    let level = u32(clamp(floor(lod), 0.0, f32(vt.size.z - 1u)));
+    let page = vt_page(uv, level);
+    return (vt.flags.y << 31u) | (level << 26u) | (page.y << 13u) | page.x;
+}

@@ -1,0 +1,214 @@
+//! `tessera bench --vt`: virtual against direct textures on the same scenes, and a scripted
+//! fly-through over the procedural rock that measures streaming: page-fault latency in frames,
+//! uploads per second and hit rate.
+
+use std::time::Instant;
+
+use anyhow::{Result, anyhow};
+use glam::Vec3;
+use serde::Serialize;
+
+use super::BenchArgs;
+use crate::assets::models::BuiltinModel;
+use crate::gpu::GpuContext;
+use crate::render::vt_gpu::VtConfig;
+use crate::render::{Frame, GpuScene, Offscreen, Renderer};
+use crate::scene::camera::Camera;
+use crate::scene::{ModelChoice, Scene, SceneSpec};
+use crate::settings::{RenderSettings, Technique};
+
+#[derive(Serialize, Debug)]
+pub struct VtCase {
+    pub model: String,
+    pub technique: String,
+    pub direct_ms: f64,
+    pub virtual_ms: f64,
+    /// Virtual fps over direct fps.
+    pub fps_ratio: f64,
+}
+
+#[derive(Serialize, Debug)]
+pub struct FlyThrough {
+    pub material: String,
+    pub frames: u32,
+    pub seconds: f64,
+    pub faults: u64,
+    pub uploads: u64,
+    pub uploads_per_second: f64,
+    /// Frames from the feedback that asked for a page until it was resident.
+    pub latency_p50: u32,
+    pub latency_p95: u32,
+    pub latency_p99: u32,
+    pub mean_hit_rate: f64,
+    pub final_lod_bias: f32,
+    /// Texels of the virtual texture over texels of one cache.
+    pub virtual_to_cache: f64,
+    pub gpu_bytes: u64,
+}
+
+#[derive(Serialize, Debug)]
+pub struct VtReport {
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    pub cases: Vec<VtCase>,
+    pub fly_through: FlyThrough,
+}
+
+/// Milliseconds a frame over `frames` frames, the virtual textures updated (never waiting)
+/// after each, timed to GPU completion.
+#[allow(clippy::too_many_arguments)]
+fn run_frames(
+    gpu: &GpuContext,
+    renderer: &mut Renderer,
+    off: &Offscreen,
+    scene: &mut GpuScene,
+    settings: &RenderSettings,
+    frames: u32,
+    camera: impl Fn(u32) -> Camera,
+    mut after: impl FnMut(&GpuScene),
+) -> Result<f64> {
+    let start = Instant::now();
+    for i in 0..frames {
+        let cam = camera(i);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        renderer.render(gpu, &mut encoder, &Frame { scene, camera: &cam, settings }, &off.targets, &off.view);
+        gpu.queue.submit([encoder.finish()]);
+        renderer.end_frame(&gpu.queue);
+        renderer.update_virtual_textures(gpu, scene, false)?;
+        after(scene);
+    }
+    gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
+    gpu.check_errors()?;
+    Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
+}
+
+fn percentile(sorted: &[u32], p: f64) -> u32 {
+    if sorted.is_empty() {
+        return 0;
+    }
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+pub fn run(
+    args: &BenchArgs,
+    gpu: &GpuContext,
+    mut renderer: Renderer,
+    off: Offscreen,
+    frames: u32,
+) -> Result<VtReport> {
+    let (width, height) = (off.targets.width, off.targets.height);
+    let config = VtConfig::default();
+    let mut cases = Vec::new();
+    for model in BuiltinModel::ALL {
+        let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
+        for (technique, level) in [(Technique::NormalMap, 1), (Technique::Displacement, 16)] {
+            let settings = RenderSettings { technique, tess_level: level, ..Default::default() };
+            let camera = |_| Camera::default();
+            let mut direct = renderer.upload_scene(gpu, &scene);
+            run_frames(gpu, &mut renderer, &off, &mut direct, &settings, 1, camera, |_| {})?;
+            let direct_ms = run_frames(gpu, &mut renderer, &off, &mut direct, &settings, frames, camera, |_| {})?;
+            drop(direct);
+            let mut paged = renderer.upload_scene_virtual(gpu, &scene, config)?;
+            off.settle(gpu, &mut renderer, &mut paged, &Camera::default(), &settings, 64)?;
+            let virtual_ms = run_frames(gpu, &mut renderer, &off, &mut paged, &settings, frames, camera, |_| {})?;
+            let name = if technique == Technique::NormalMap {
+                "normal mapping".into()
+            } else {
+                format!("displacement, level {level}")
+            };
+            eprintln!("  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms", model.name());
+            cases.push(VtCase {
+                model: model.name().into(),
+                technique: name,
+                direct_ms,
+                virtual_ms,
+                fps_ratio: direct_ms / virtual_ms,
+            });
+        }
+    }
+
+    // The fly-through: the sphere under the procedural rock, approached from afar to a few
+    // hundredths of a unit above the surface while orbiting, so pages of every level stream.
+    let fly_frames = if args.quick { 40 } else { 160 };
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Sphere),
+        material: Some("procedural".into()),
+        ..Default::default()
+    };
+    let scene = Scene::load(&spec)?;
+    let mut paged = renderer.upload_scene_virtual(gpu, &scene, config)?;
+    let settings = RenderSettings::default();
+    let path = |i: u32| {
+        let t = i as f32 / fly_frames as f32;
+        let angle = t * std::f32::consts::PI;
+        let distance = 3.5 - 2.4 * t.min(0.8) / 0.8;
+        let eye = Vec3::new(angle.sin() * distance, 0.4 - 0.3 * t, angle.cos() * distance);
+        let target = eye.normalize() * 0.9 + Vec3::new(angle.cos(), 0.0, -angle.sin()) * 0.3 * t;
+        Camera::looking_at(eye, target, 50f32.to_radians())
+    };
+    let mut hit_sum = 0.0;
+    let start = Instant::now();
+    run_frames(gpu, &mut renderer, &off, &mut paged, &settings, fly_frames, path, |s| {
+        hit_sum += s.virtual_materials[0].stats.hit_rate;
+    })?;
+    let seconds = start.elapsed().as_secs_f64();
+    let vm = &paged.virtual_materials[0];
+    let mut latencies = vm.latencies.clone();
+    latencies.sort_unstable();
+    let layout = vm.layout();
+    let virtual_texels = f64::from(layout.width) * f64::from(layout.height);
+    let cache_texels = f64::from(config.slots) * 128.0 * 128.0;
+    let fly_through = FlyThrough {
+        material: vm.name.clone(),
+        frames: fly_frames,
+        seconds,
+        faults: vm.stats.faults_total,
+        uploads: vm.stats.uploads_total,
+        uploads_per_second: vm.stats.uploads_total as f64 / seconds,
+        latency_p50: percentile(&latencies, 0.5),
+        latency_p95: percentile(&latencies, 0.95),
+        latency_p99: percentile(&latencies, 0.99),
+        mean_hit_rate: hit_sum / f64::from(fly_frames),
+        final_lod_bias: vm.stats.lod_bias,
+        virtual_to_cache: virtual_texels / cache_texels,
+        gpu_bytes: vm.stats.gpu_bytes,
+    };
+    Ok(VtReport { adapter: gpu.adapter_name(), width, height, frames, cases, fly_through })
+}
+
+pub fn markdown(r: &VtReport) -> String {
+    let mut out = format!(
+        "Adapter: {}, {}×{}, {} frames a case.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps |\n|---|---|---:|---:|---:|\n",
+        r.adapter, r.width, r.height, r.frames
+    );
+    for c in &r.cases {
+        out += &format!(
+            "| {} | {} | {} | {} | {} % |\n",
+            c.model,
+            c.technique,
+            super::significant(c.direct_ms),
+            super::significant(c.virtual_ms),
+            super::significant(c.fps_ratio * 100.0)
+        );
+    }
+    let f = &r.fly_through;
+    out += &format!(
+        "\nFly-through over the {} on the sphere, {} frames in {:.1} s: {} faults, {} uploads ({} a second), fault latency p50 {} / p95 {} / p99 {} frames, mean hit rate {:.1} %, final LOD bias {}, virtual texture {}× the cache, {:.0} MiB of GPU texture memory.\n",
+        f.material,
+        f.frames,
+        f.seconds,
+        f.faults,
+        f.uploads,
+        super::significant(f.uploads_per_second),
+        f.latency_p50,
+        f.latency_p95,
+        f.latency_p99,
+        f.mean_hit_rate * 100.0,
+        f.final_lod_bias,
+        super::significant(f.virtual_to_cache),
+        f.gpu_bytes as f64 / f64::from(1u32 << 20)
+    );
+    out
+}
