@@ -16,7 +16,8 @@ struct FrameUniforms {
     // virtual texture's feedback pass renders smaller, so its derivatives are larger).
     params: vec4<f32>,
     // x: colour texture on, y: show normals, z: the target stores sRGB (so raw values such as
-    // normals are pre-linearised to come out unchanged).
+    // normals are pre-linearised to come out unchanged), w: virtual texture debug view (0 off,
+    // 1 mip level, 2 page).
     flags: vec4<u32>,
 }
 

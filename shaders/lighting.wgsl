@@ -38,5 +38,9 @@ fn shade(p: SurfacePoint) -> vec4<f32> {
     if show_normals_on() {
         return raw_output(p.normal * 0.5 + 0.5);
     }
+    // A debug view's colours are shown as they are, unlit.
+    if frame.flags.w != 0u {
+        return raw_output(p.albedo);
+    }
     return vec4<f32>(blinn_phong(p), 1.0);
 }

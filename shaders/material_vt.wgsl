@@ -99,33 +99,71 @@ fn vt_grad(uv: vec2<f32>) -> VtGrad {
     return g;
 }
 
-// One bilinear tap at `level` (or its fallback), at level 0 of the cache.
-fn vt_bilinear(cache: texture_2d<f32>, uv: vec2<f32>, level: u32) -> vec4<f32> {
-    let hit = vt_find(uv, level);
+// One bilinear tap of the page `hit` names (its level), at level 0 of the cache.
+fn vt_bilinear(cache: texture_2d<f32>, uv: vec2<f32>, hit: VtHit) -> vec4<f32> {
     let t = uv * vec2<f32>(vt_level_size(hit.level)) - vec2<f32>(hit.page * VT_PAYLOAD);
     let p = vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER);
     return textureSampleLevel(cache, vt_sampler, p / vt.cache.xy, 0.0);
 }
 
-// Trilinear probes spread along the major axis, averaged: anisotropic filtering done here
-// rather than by the sampler, because neighbouring pixels may read pages in unrelated slots
-// and a sampler's own footprint logic (llvmpipe's) then reaches across slots.
-fn vt_trilinear(cache: texture_2d<f32>, uv_in: vec2<f32>, g: VtGrad) -> vec4<f32> {
-    let last = f32(vt.size.z - 1u);
-    let m = clamp(g.lod, 0.0, last);
-    let l0 = floor(m);
-    let l1 = min(l0 + 1.0, last);
+// Probes spread along the major axis, averaged: anisotropic filtering done here rather than
+// by the sampler, because neighbouring pixels may read pages in unrelated slots and a
+// sampler's own footprint logic (llvmpipe's) then reaches across slots. All probes use the
+// centre's page; one that would leave its border is held at the border's edge, which only
+// shortens the footprint of the most anisotropic lookups near page edges (no branch, so no
+// second lookup for every SIMD lane).
+fn vt_aniso(cache: texture_2d<f32>, uv: vec2<f32>, level: u32, g: VtGrad) -> vec4<f32> {
+    let hit = vt_find(uv, level);
+    if g.probes <= 1u {
+        return vt_bilinear(cache, uv, hit);
+    }
+    let size = vec2<f32>(vt_level_size(hit.level));
+    let base = vec2<f32>(hit.page * VT_PAYLOAD);
+    let reach = f32(VT_BORDER) - 0.5;
     var sum = vec4<f32>(0.0);
     for (var i = 0u; i < g.probes; i++) {
-        let uv = vt_wrap(uv_in + g.axis * ((f32(i) + 0.5) / f32(g.probes) - 0.5));
-        let a = vt_bilinear(cache, uv, u32(l0));
-        sum += select(mix(a, vt_bilinear(cache, uv, u32(l1)), m - l0), a, l1 == l0);
+        let probe = uv + g.axis * ((f32(i) + 0.5) / f32(g.probes) - 0.5);
+        let t = clamp(probe * size - base, vec2<f32>(-reach), vec2<f32>(f32(VT_PAYLOAD) + reach));
+        sum += vt_bilinear(cache, (base + t) / size, hit);
     }
     return sum / f32(g.probes);
 }
 
+fn vt_trilinear(cache: texture_2d<f32>, uv_in: vec2<f32>, g: VtGrad) -> vec4<f32> {
+    let uv = vt_wrap(uv_in);
+    let last = f32(vt.size.z - 1u);
+    let m = clamp(g.lod, 0.0, last);
+    let l0 = floor(m);
+    let a = vt_aniso(cache, uv, u32(l0), g);
+    if l0 >= last || m - l0 < 1.0 / 256.0 {
+        return a;
+    }
+    return mix(a, vt_aniso(cache, uv, u32(l0) + 1u, g), m - l0);
+}
+
 fn color_sample(uv: vec2<f32>) -> vec3<f32> {
-    return vt_trilinear(color_cache, uv, vt_grad(uv)).rgb;
+    let g = vt_grad(uv);
+    if frame.flags.w != 0u {
+        return vt_debug_color(vt_wrap(uv), g);
+    }
+    return vt_trilinear(color_cache, uv, g).rgb;
+}
+
+// The debug views: a colour per mip level, or per page, of what the finer trilinear tap reads.
+fn vt_debug_color(uv: vec2<f32>, g: VtGrad) -> vec3<f32> {
+    let level = u32(clamp(floor(g.lod), 0.0, f32(vt.size.z - 1u)));
+    let hit = vt_find(uv, level);
+    if frame.flags.w == 1u {
+        let palette = array<vec3<f32>, 8>(
+            vec3<f32>(0.9, 0.1, 0.1), vec3<f32>(0.95, 0.55, 0.1), vec3<f32>(0.9, 0.9, 0.1), vec3<f32>(0.2, 0.8, 0.2),
+            vec3<f32>(0.1, 0.8, 0.8), vec3<f32>(0.2, 0.3, 0.95), vec3<f32>(0.6, 0.2, 0.9), vec3<f32>(0.9, 0.9, 0.9),
+        );
+        return palette[hit.level % 8u];
+    }
+    var h = hit.page.x * 0x8da6b343u ^ hit.page.y * 0xd8163841u ^ hit.level * 0xcb1ab31fu;
+    h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
+    h = h ^ (h >> 12u);
+    return vec3<f32>(f32(h & 0xffu), f32((h >> 8u) & 0xffu), f32((h >> 16u) & 0xffu)) / 255.0 * 0.8 + 0.2;
 }
 
 fn normal_sample(uv: vec2<f32>) -> vec3<f32> {

@@ -101,6 +101,13 @@ pub struct SceneArgs {
     /// straight from textures.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     pub vt: OnOff,
+    /// A virtual texture debug view instead of the colour map: each pixel coloured by the mip
+    /// level or the page it reads (unlit).
+    #[arg(long, value_enum, default_value_t = crate::settings::VtDebug::Off)]
+    pub vt_debug: crate::settings::VtDebug,
+    /// The virtual texture's feedback pass renders this many times smaller on each side.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub vt_feedback: u32,
     /// Virtual texture cache slots (128² pages with borders; 900 is about 4096² texels a map).
     #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(2..=65536))]
     pub vt_slots: u32,
@@ -164,6 +171,7 @@ impl SceneArgs {
             tess_level: crate::tess::effective_level(self.tess_level),
             displace_ratio: self.displace_ratio,
             bump_scale: self.bump_scale,
+            vt_debug: self.vt_debug,
             ..Default::default()
         }
     }
@@ -171,6 +179,15 @@ impl SceneArgs {
     /// The virtual texture settings, or `None` with `--vt off`.
     pub fn vt_config(&self) -> Option<crate::render::vt_gpu::VtConfig> {
         (self.vt == OnOff::On).then(|| crate::render::vt_gpu::VtConfig { slots: self.vt_slots, ..Default::default() })
+    }
+
+    /// The renderer settings these options ask for, for frames of `format`.
+    pub fn renderer_config(&self, format: wgpu::TextureFormat) -> crate::render::RendererConfig {
+        let mut config = crate::render::RendererConfig::new(format);
+        config.msaa = self.msaa;
+        config.shaders = self.shader_source();
+        config.feedback_scale = self.vt_feedback;
+        config
     }
 
     pub fn shader_source(&self) -> crate::render::ShaderSource {

@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::cli::{RenderArgs, refuse_overwrite};
 use crate::gpu::GpuContext;
-use crate::render::{Frame, FrameStats, Offscreen, Renderer, RendererConfig};
+use crate::render::{Frame, FrameStats, Offscreen, Renderer};
 use crate::scene::Scene;
 use crate::scene::camera::Camera;
 use crate::settings::RenderSettings;
@@ -73,10 +73,7 @@ pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
     let scene = Scene::load(&spec)?;
     check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
     let gpu = GpuContext::headless()?;
-    let mut config = RendererConfig::new(HEADLESS_FORMAT);
-    config.msaa = args.scene.msaa;
-    config.shaders = args.scene.shader_source();
-    let mut renderer = Renderer::new(&gpu, config)?;
+    let mut renderer = Renderer::new(&gpu, args.scene.renderer_config(HEADLESS_FORMAT))?;
     let vt = args.scene.vt_config();
     let mut gpu_scene = match vt {
         Some(config) => renderer.upload_scene_virtual(&gpu, &scene, config)?,

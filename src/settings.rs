@@ -86,6 +86,31 @@ pub struct RenderSettings {
     /// Displace shared points from shared data so the mesh stays closed; off displaces as the
     /// thesis does, which cracks at hard edges and UV seams.
     pub watertight: bool,
+    /// A virtual texture debug view in place of the colour map (unlit).
+    pub vt_debug: VtDebug,
+}
+
+/// What a virtual-textured surface shows instead of its colour.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum VtDebug {
+    #[default]
+    Off,
+    /// A colour per mip level of the page each pixel reads (after fallback).
+    Mip,
+    /// A colour per page each pixel reads.
+    Page,
+}
+
+impl VtDebug {
+    pub const ALL: [VtDebug; 3] = [VtDebug::Off, VtDebug::Mip, VtDebug::Page];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            VtDebug::Off => "off",
+            VtDebug::Mip => "mip level",
+            VtDebug::Page => "page",
+        }
+    }
 }
 
 /// The thesis' figures use displace ratios of 0.06 and 0.30.
@@ -103,6 +128,7 @@ impl Default for RenderSettings {
             specular_power: 32.0,
             clear_color: [0.02, 0.025, 0.035, 1.0],
             cull_back_faces: true,
+            vt_debug: VtDebug::Off,
             tess_level: DEFAULT_TESS_LEVEL,
             displace_ratio: DEFAULT_DISPLACE_RATIO,
             bump_scale: 1.0,

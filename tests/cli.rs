@@ -212,3 +212,165 @@ fn help_documents_every_subcommand() {
         assert!(text.contains(word), "render --help lacks {word}");
     }
 }
+
+#[test]
+fn virtual_texture_settings_are_checked() {
+    let out = temp("vt.png");
+    let out = out.to_str().unwrap();
+    assert_bad_input(&["render", "--out", out, "--vt-slots", "1"], &["--vt-slots"]);
+    assert_bad_input(&["render", "--out", out, "--vt", "maybe"], &["maybe"]);
+    // 65536 slots need a 34816-texel cache, more than any GPU texture.
+    assert_bad_input(&["render", "--out", out, "--vt-slots", "65536"], &["65536 slots"]);
+    assert_bad_input(&["render", "--out", out, "--vt", "off", "--material", "procedural"], &["procedural", "--vt on"]);
+    assert_bad_input(&["render", "--out", out, "--material", "procedural:1000"], &["power of two"]);
+    assert!(!Path::new(out).exists());
+}
+
+#[test]
+fn render_stats_report_the_settled_virtual_texture() {
+    let out = temp("vt-stats.png");
+    let stats = temp("vt-stats.json");
+    let o = tessera(&[
+        "render",
+        "--material",
+        "procedural:4096",
+        "--vt-slots",
+        "8",
+        "--width",
+        "200",
+        "--height",
+        "150",
+        "--out",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let vt = &json["vt"];
+    assert_eq!(vt["settled"], true, "{json}");
+    let m = &vt["materials"][0];
+    // 8 slots pin only the two coarsest levels, so the view has to stream.
+    assert_eq!(m["capacity"], 8);
+    assert!(m["resident_pages"].as_u64().unwrap() <= 8);
+    assert!(m["uploads_total"].as_u64().unwrap() > 0, "{m}");
+    assert!(vt["frames_to_settle"].as_u64().unwrap() >= 2, "{vt}");
+    assert_eq!(json["texture_bytes"], m["gpu_bytes"]);
+}
+
+fn assert_ok(o: &Output, what: &str) {
+    assert!(o.status.success(), "{what}: {}", stderr(o));
+}
+
+// `tessera bake` and `.tvt` page files: a baked material renders exactly like the material it
+// came from, and damaged files or bad input are one clear error line.
+
+fn bake(input: &str, out: &Path) {
+    let o = tessera(&["bake", input, "--out", out.to_str().unwrap(), "--force"]);
+    assert_ok(&o, &format!("bake {input}"));
+}
+
+fn render(material: &str, out: &Path) -> image::RgbaImage {
+    let o = tessera(&[
+        "render",
+        "--material",
+        material,
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_ok(&o, &format!("render --material {material}"));
+    image::open(out).unwrap().to_rgba8()
+}
+
+#[test]
+fn a_baked_material_renders_exactly_like_its_source() {
+    let tvt = temp("bricks.tvt");
+    bake("bricks", &tvt);
+    let direct = render("bricks", &temp("direct.png"));
+    let paged = render(tvt.to_str().unwrap(), &temp("paged.png"));
+    // Per-pixel tolerance 0: the page file holds the same texels, and the mips are made again
+    // by the same code.
+    let worst = direct.as_raw().iter().zip(paged.as_raw()).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+    eprintln!("bricks direct vs baked page file: largest channel difference {worst}");
+    assert_eq!(worst, 0);
+}
+
+#[test]
+fn bake_never_overwrites_without_force() {
+    let tvt = temp("keep.tvt");
+    std::fs::write(&tvt, b"mine").unwrap();
+    assert_bad_input(&["bake", "bricks", "--out", tvt.to_str().unwrap()], &["keep.tvt", "--force"]);
+    assert_eq!(std::fs::read(&tvt).unwrap(), b"mine");
+}
+
+#[test]
+fn the_procedural_rock_bakes_and_renders() {
+    let tvt = temp("rock.tvt");
+    bake("procedural:512", &tvt);
+    let img = render(tvt.to_str().unwrap(), &temp("rock.png"));
+    let colours: std::collections::HashSet<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+    assert!(colours.len() > 200, "{} colours", colours.len());
+}
+
+#[test]
+fn damaged_page_files_are_one_clear_line() {
+    let tvt = temp("damaged-source.tvt");
+    bake("cobblestone", &tvt);
+    let good = std::fs::read(&tvt).unwrap();
+    let out = temp("never.png");
+    let out = out.to_str().unwrap();
+
+    let short = temp("short.tvt");
+    std::fs::write(&short, &good[..good.len() / 2]).unwrap();
+    assert_bad_input(&["render", "--out", out, "--material", short.to_str().unwrap()], &["short.tvt", "truncated"]);
+
+    let flipped = temp("flipped.tvt");
+    let mut b = good.clone();
+    // One byte in a level-0 page (most of the data) and one in the coarsest page.
+    let at = b.len() / 2;
+    b[at] ^= 0x55;
+    std::fs::write(&flipped, &b).unwrap();
+    assert_bad_input(&["render", "--out", out, "--material", flipped.to_str().unwrap()], &["flipped.tvt", "checksum"]);
+    let mut b = good.clone();
+    let at = b.len() - 100;
+    b[at] ^= 0x55;
+    std::fs::write(&flipped, &b).unwrap();
+    assert_bad_input(
+        &["render", "--out", out, "--material", flipped.to_str().unwrap()],
+        &["flipped.tvt", "checksum", "level 10"],
+    );
+
+    let foreign = temp("foreign.tvt");
+    std::fs::write(&foreign, vec![7u8; 4096]).unwrap();
+    assert_bad_input(&["render", "--out", out, "--material", foreign.to_str().unwrap()], &["foreign.tvt", "magic"]);
+
+    let mut b = good;
+    b[8] = 2;
+    let newer = temp("newer.tvt");
+    std::fs::write(&newer, &b).unwrap();
+    assert_bad_input(&["render", "--out", out, "--material", newer.to_str().unwrap()], &["newer.tvt", "version 2"]);
+
+    assert_bad_input(&["render", "--out", out, "--material", "/no/such.tvt"], &["/no/such.tvt"]);
+    assert!(!std::path::Path::new(out).exists());
+}
+
+#[test]
+fn bad_bake_input_is_one_clear_line() {
+    let out = temp("never.tvt");
+    let out = out.to_str().unwrap();
+    assert_bad_input(&["bake", "/no/such/image.png", "--out", out], &["/no/such/image.png"]);
+    assert_bad_input(&["bake", "procedural:1000", "--out", out], &["power of two"]);
+    assert_bad_input(&["bake", "procedural:512", "--wrap", "clamp", "--out", out], &["repeat"]);
+    assert_bad_input(&["bake", "bricks", "--max-memory", "0.001", "--out", out], &["needs about", "--max-memory"]);
+    assert_bad_input(&["bake", "bricks", "--max-memory", "0", "--out", out], &["max-memory"]);
+    let text = temp("not-an-image.png");
+    std::fs::write(&text, "hello").unwrap();
+    assert_bad_input(&["bake", text.to_str().unwrap(), "--out", out], &["not-an-image.png"]);
+    assert!(!std::path::Path::new(out).exists());
+}

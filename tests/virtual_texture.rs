@@ -76,3 +76,51 @@ fn an_oversubscribed_cache_keeps_rendering_settles_and_stays_within_its_memory()
     let colours: std::collections::HashSet<&[u8]> = img.rgba.chunks_exact(4).collect();
     assert!(colours.len() > 100);
 }
+
+/// Pixels on either side of a page border: where the page debug view changes colour between
+/// neighbours that both show the surface.
+fn page_border_mask(pages: &tessera::gpu::ReadbackImage, background: [u8; 4]) -> (Vec<bool>, Vec<bool>) {
+    let (w, h) = (pages.width as usize, pages.height as usize);
+    let px = |x: usize, y: usize| &pages.rgba[4 * (y * w + x)..4 * (y * w + x) + 4];
+    let surface: Vec<bool> = pages.rgba.chunks_exact(4).map(|p| p != background).collect();
+    let mut border = vec![false; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            for (nx, ny) in [(x + 1, y), (x, y + 1)] {
+                if nx < w && ny < h && surface[y * w + x] && surface[ny * w + nx] && px(x, y) != px(nx, ny) {
+                    border[y * w + x] = true;
+                    border[ny * w + nx] = true;
+                }
+            }
+        }
+    }
+    (border, surface)
+}
+
+#[test]
+fn errors_near_page_borders_are_no_larger_than_elsewhere() {
+    for anisotropy in [1u16, 8] {
+        let mut h = Harness::with_config(|c| c.anisotropy = anisotropy);
+        let config = VtConfig { slots: 256, ..Default::default() };
+        let settings = RenderSettings::default();
+        let debug = RenderSettings { vt_debug: tessera::settings::VtDebug::Page, ..settings };
+        let bg = common::background(&mut h, &settings);
+        for model in BuiltinModel::ALL {
+            let s = scene(model);
+            for (c, camera) in cameras().iter().enumerate() {
+                let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
+                let (paged, _, _) = h.render_virtual(&s, camera, &settings, SIZE, config);
+                let (pages, _, _) = h.render_virtual(&s, camera, &debug, SIZE, config);
+                let (border, surface) = page_border_mask(&pages, bg);
+                let elsewhere: Vec<bool> = surface.iter().zip(&border).map(|(s, b)| *s && !*b).collect();
+                let n = border.iter().filter(|b| **b).count();
+                let near = common::flip_mean_masked(&direct, &paged, &border);
+                let far = common::flip_mean_masked(&direct, &paged, &elsewhere);
+                let name = format!("{} view {c} anisotropy {anisotropy}", model.name());
+                eprintln!("{name}: mean FLIP {near:.5} on {n} page-border pixels, {far:.5} elsewhere");
+                assert!(n > 0, "{name}: no page border in view");
+                assert!(near <= far * 1.25 + 0.002, "{name}: seams: {near} at borders against {far}");
+            }
+        }
+    }
+}

@@ -18,7 +18,7 @@ use winit::window::{Window, WindowId};
 use crate::cli::{ViewArgs, refuse_overwrite};
 use crate::gpu::{GpuContext, read_texture_rgba8};
 use crate::headless::check_scene_fits;
-use crate::render::{Frame, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, RendererConfig, WireframeMode};
+use crate::render::{Frame, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
@@ -126,6 +126,22 @@ struct Viewer {
     /// Virtual texture settings, or `None` while materials are plain textures.
     vt: Option<crate::render::vt_gpu::VtConfig>,
     vt_default: crate::render::vt_gpu::VtConfig,
+    /// The first virtual material's colour cache, registered with egui for the panel.
+    cache_image: Option<egui::TextureId>,
+}
+
+/// Registers the colour cache of `scene`'s first virtual material with egui (freeing `old`).
+fn register_cache_image(
+    egui: &mut egui_wgpu::Renderer,
+    device: &wgpu::Device,
+    scene: &GpuScene,
+    old: Option<egui::TextureId>,
+) -> Option<egui::TextureId> {
+    if let Some(id) = old {
+        egui.free_texture(&id);
+    }
+    let vm = scene.virtual_materials.first()?;
+    Some(egui.register_native_texture(device, &vm.color_cache_view(), wgpu::FilterMode::Linear))
 }
 
 impl Viewer {
@@ -172,10 +188,7 @@ impl Viewer {
         };
         surface.configure(&gpu.device, &surface_config);
 
-        let mut config = RendererConfig::new(scene_format);
-        config.msaa = args.scene.msaa;
-        config.shaders = args.scene.shader_source();
-        let renderer = Renderer::new(&gpu, config)?;
+        let renderer = Renderer::new(&gpu, args.scene.renderer_config(scene_format))?;
         let vt = args.scene.vt_config();
         let gpu_scene = match vt {
             Some(c) => renderer.upload_scene_virtual(&gpu, &scene, c)?,
@@ -193,7 +206,8 @@ impl Viewer {
             None,
             Some(gpu.device.limits().max_texture_dimension_2d as usize),
         );
-        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let mut egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let cache_image = register_cache_image(&mut egui_renderer, &gpu.device, &gpu_scene, None);
         log::info!("viewer: {}×{} {:?}", surface_config.width, surface_config.height, format);
         gpu.check_errors()?;
         Ok(Self {
@@ -218,6 +232,7 @@ impl Viewer {
             screenshot_at_exit: args.screenshot.clone(),
             screenshot_next: false,
             bundled_materials: crate::assets::bundled_material_names(),
+            cache_image,
             adapter: gpu.adapter_name(),
             notes: scene.notes(),
             vt,
@@ -368,7 +383,15 @@ impl Viewer {
                     None => Ok(self.renderer.upload_scene(&self.gpu, &scene)),
                 };
                 match uploaded {
-                    Ok(s) => self.gpu_scene = s,
+                    Ok(s) => {
+                        self.gpu_scene = s;
+                        self.cache_image = register_cache_image(
+                            &mut self.egui_renderer,
+                            &self.gpu.device,
+                            &self.gpu_scene,
+                            self.cache_image,
+                        );
+                    }
                     Err(e) => {
                         log::error!("{e:#}");
                         self.panel.error = Some(format!("{e:#}"));
@@ -437,6 +460,7 @@ impl Viewer {
             bundled_materials: &self.bundled_materials,
             notes: &self.notes,
             vt: &vt_stats,
+            cache_image: self.cache_image,
         };
         let mut actions = Vec::new();
         let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);

@@ -75,6 +75,8 @@ pub struct PanelInfo<'a> {
     pub notes: &'a [String],
     /// Per material, when the scene reads them through virtual textures.
     pub vt: &'a [crate::render::vt_gpu::VtStats],
+    /// The first virtual material's colour cache as an egui image.
+    pub cache_image: Option<egui::TextureId>,
 }
 
 pub fn panel(
@@ -97,7 +99,7 @@ pub fn panel(
             ui.separator();
             camera_section(ui, state, camera, &mut actions);
             ui.separator();
-            vt_section(ui, info, &mut actions);
+            vt_section(ui, info, settings, &mut actions);
             ui.separator();
             stats_section(ui, state, info);
             if let Some(e) = &state.error {
@@ -207,10 +209,18 @@ fn camera_section(ui: &mut egui::Ui, state: &mut PanelState, camera: &mut Camera
     }
 }
 
-fn vt_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
+fn vt_section(ui: &mut egui::Ui, info: &PanelInfo, settings: &mut RenderSettings, actions: &mut Vec<PanelAction>) {
     let mut on = !info.vt.is_empty();
     if ui.checkbox(&mut on, "Virtual texture").changed() {
         actions.push(PanelAction::VirtualTextures(on));
+    }
+    if on {
+        ui.horizontal(|ui| {
+            ui.label("debug view");
+            for d in crate::settings::VtDebug::ALL {
+                ui.radio_value(&mut settings.vt_debug, d, d.label());
+            }
+        });
     }
     for (i, s) in info.vt.iter().enumerate() {
         ui.label(format!("material {i}: {} / {} pages resident", s.resident_pages, s.capacity));
@@ -226,6 +236,12 @@ fn vt_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction
             s.in_flight,
             s.gpu_bytes as f64 / f64::from(1u32 << 20)
         ));
+    }
+    if let Some(id) = info.cache_image {
+        egui::CollapsingHeader::new("colour cache").show(ui, |ui| {
+            let side = ui.available_width();
+            ui.image((id, egui::vec2(side, side)));
+        });
     }
 }
 

@@ -186,8 +186,7 @@ struct Pipelines {
     surface: HashMap<(MaterialVariant, PipelineKey), wgpu::RenderPipeline>,
     displace: HashMap<(MaterialVariant, DrawKey), wgpu::RenderPipeline>,
     /// The virtual textures' feedback pass, by culling.
-    feedback_surface: HashMap<bool, wgpu::RenderPipeline>,
-    feedback_displace: HashMap<bool, wgpu::RenderPipeline>,
+    feedback: HashMap<bool, wgpu::RenderPipeline>,
 }
 
 /// The pipeline layouts of one material variant.
@@ -328,12 +327,7 @@ impl Renderer {
             cache_sampler: vt_gpu::cache_sampler(device),
             feedback: feedback::FeedbackPass::new(config.feedback_scale),
             anisotropy: config.anisotropy.clamp(1, 16),
-            pipelines: Pipelines {
-                surface: HashMap::new(),
-                displace: HashMap::new(),
-                feedback_surface: HashMap::new(),
-                feedback_displace: HashMap::new(),
-            },
+            pipelines: Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() },
             displace,
             has_16bit_norm: gpu.has_feature(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
             profiler,
@@ -371,12 +365,7 @@ impl Renderer {
     /// switching is instant (thesis 6.6).
     fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
         let line_list = self.wireframe_mode == WireframeMode::LineList;
-        let mut p = Pipelines {
-            surface: HashMap::new(),
-            displace: HashMap::new(),
-            feedback_surface: HashMap::new(),
-            feedback_displace: HashMap::new(),
-        };
+        let mut p = Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() };
         for variant in MaterialVariant::ALL {
             let surface_module = self.module(gpu, SURFACE_SHADER, variant)?;
             let displace_module = self.module(gpu, DISPLACE_SHADER, variant)?;
@@ -429,19 +418,7 @@ impl Renderer {
                         target.clone(),
                         1,
                     );
-                    p.feedback_surface.insert(cull, pipeline);
-                }
-                for (key, pipeline) in displace::build_draw_pipelines(
-                    &gpu.device,
-                    &layouts.displace,
-                    &displace_module,
-                    ("fs_feedback", target.clone()),
-                    1,
-                    false,
-                ) {
-                    if !key.wireframe {
-                        p.feedback_displace.insert(key.cull, pipeline);
-                    }
+                    p.feedback.insert(cull, pipeline);
                 }
             }
         }
@@ -695,8 +672,11 @@ impl Renderer {
                     multiview_mask: None,
                 });
                 pass.set_bind_group(0, &self.feedback_frame_group, &[]);
-                let mut ignored = FrameStats { tess_level: stats.tess_level, ..Default::default() };
-                self.draw_scene(&mut pass, scene, settings, displaced, false, PassKind::Feedback, &mut ignored);
+                // The undisplaced mesh, even for displacement: the feedback needs which pages the
+                // surface shows, and a displaced surface shows nearly the same uvs at a fraction
+                // of the vertex work.
+                let mut ignored = FrameStats::default();
+                self.draw_scene(&mut pass, scene, settings, None, false, PassKind::Feedback, &mut ignored);
                 drop(pass);
                 self.feedback.copy_out(&gpu.device, encoder);
             }
@@ -722,11 +702,7 @@ impl Renderer {
         match displaced {
             Some(d) => {
                 let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
-                let pipeline = match kind {
-                    PassKind::Main => &self.pipelines.displace[&(variant, key)],
-                    PassKind::Feedback => &self.pipelines.feedback_displace[&settings.cull_back_faces],
-                };
-                pass.set_pipeline(pipeline);
+                pass.set_pipeline(&self.pipelines.displace[&(variant, key)]);
                 stats.draw_calls = self.displace.record_draws(pass, d, stats.tess_level, line_list, |pass, m| {
                     pass.set_bind_group(1, scene.material_group(m), &[]);
                 });
@@ -753,7 +729,7 @@ impl Renderer {
         let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
         pass.set_pipeline(match kind {
             PassKind::Main => &self.pipelines.surface[&(variant, key)],
-            PassKind::Feedback => &self.pipelines.feedback_surface[&settings.cull_back_faces],
+            PassKind::Feedback => &self.pipelines.feedback[&settings.cull_back_faces],
         });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
         match (&scene.mesh.line_indices, line_list) {

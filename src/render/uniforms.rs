@@ -39,7 +39,12 @@ impl FrameUniforms {
             light_dir: light.direction.normalize_or_zero().extend(0.0).into(),
             light_color: light.color.extend(light.ambient).into(),
             params: [settings.specular_power, settings.displace_ratio, bump, 0.0],
-            flags: [u32::from(settings.color_texture), u32::from(settings.show_normals), u32::from(target_is_srgb), 0],
+            flags: [
+                u32::from(settings.color_texture),
+                u32::from(settings.show_normals),
+                u32::from(target_is_srgb),
+                settings.vt_debug as u32,
+            ],
         }
     }
 }

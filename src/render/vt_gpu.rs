@@ -38,8 +38,10 @@ pub struct VtConfig {
     pub slots: u32,
     /// New page requests per frame.
     pub requests_per_frame: usize,
-    /// Page uploads per frame (each writes every paged map).
+    /// Page uploads per frame (each writes every paged map)...
     pub uploads_per_frame: usize,
+    /// ...and bytes of them per frame, whichever comes first.
+    pub upload_bytes_per_frame: usize,
     /// Frames a used page is safe from eviction.
     pub protect_frames: u64,
     pub loader_threads: usize,
@@ -48,7 +50,14 @@ pub struct VtConfig {
 impl Default for VtConfig {
     fn default() -> Self {
         // 30 × 30 slots: 4080² texels a map, the "about 4096²".
-        Self { slots: 900, requests_per_frame: 64, uploads_per_frame: 32, protect_frames: 4, loader_threads: 2 }
+        Self {
+            slots: 900,
+            requests_per_frame: 64,
+            uploads_per_frame: 32,
+            upload_bytes_per_frame: 8 << 20,
+            protect_frames: 4,
+            loader_threads: 2,
+        }
     }
 }
 
@@ -320,6 +329,11 @@ impl VirtualMaterial {
         write_region(queue, &self.page_table, (ox + x0, oy + y0), (x1 - x0, y1 - y0), &rows, 4);
     }
 
+    /// The colour cache, for showing it as an image.
+    pub fn color_cache_view(&self) -> wgpu::TextureView {
+        self.caches[0].create_view(&Default::default())
+    }
+
     pub fn layout(&self) -> &VtLayout {
         &self.layout
     }
@@ -356,20 +370,18 @@ impl VirtualMaterial {
             self.stats.faults_last_frame = missing.len();
             self.stats.faults_total += missing.len() as u64;
             self.stats.hit_rate = if closure.is_empty() { 1.0 } else { f64::from(hits) / closure.len() as f64 };
-            let mut sent = 0;
-            for p in missing {
-                if sent >= self.config.requests_per_frame {
-                    break;
-                }
-                if self.streamer.request(p) {
-                    self.requested_at.insert(p, frame);
-                    sent += 1;
-                }
+            let plan = &missing[..missing.len().min(self.config.requests_per_frame)];
+            for p in self.streamer.replace_queue(plan) {
+                self.requested_at.entry(p).or_insert(frame);
             }
+            // A page dropped from the plan before a worker took it was never served.
+            let streamer = &self.streamer;
+            self.requested_at.retain(|p, _| streamer.is_waiting(*p));
             self.adjust_lod_bias(queue, closure.len());
         }
-        let mut uploads = 0;
-        for (page, data) in self.streamer.finished(self.config.uploads_per_frame, wait) {
+        let (mut uploads, mut bytes) = (0, 0);
+        while uploads < self.config.uploads_per_frame && bytes < self.config.upload_bytes_per_frame {
+            let Some((page, data)) = self.streamer.finished(1, wait.filter(|_| uploads == 0)).pop() else { break };
             let data = match data {
                 Ok(d) => d,
                 Err(e) => {
@@ -382,6 +394,7 @@ impl VirtualMaterial {
                 Ok((slot, _)) => {
                     self.upload(queue, slot, &data);
                     uploads += 1;
+                    bytes += data.maps.iter().flatten().map(Vec::len).sum::<usize>();
                     if let Some(at) = self.requested_at.remove(&page) {
                         self.latencies.push((frame - at) as u32);
                     }

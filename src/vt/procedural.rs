@@ -34,9 +34,29 @@ fn hash(x: u32, y: u32, octave: u32, seed: u32) -> u32 {
     h ^ (h >> 15)
 }
 
+/// 16 unit gradients evenly around the circle: a table lookup instead of a sine and cosine per
+/// lattice corner keeps page generation cheap for the loader threads.
+const GRADIENTS: [(f32, f32); 16] = [
+    (1.0, 0.0),
+    (0.9238795, 0.38268343),
+    (0.70710677, 0.70710677),
+    (0.38268343, 0.9238795),
+    (0.0, 1.0),
+    (-0.38268343, 0.9238795),
+    (-0.70710677, 0.70710677),
+    (-0.9238795, 0.38268343),
+    (-1.0, 0.0),
+    (-0.9238795, -0.38268343),
+    (-0.70710677, -0.70710677),
+    (-0.38268343, -0.9238795),
+    (0.0, -1.0),
+    (0.38268343, -0.9238795),
+    (0.70710677, -0.70710677),
+    (0.9238795, -0.38268343),
+];
+
 fn gradient(x: u32, y: u32, octave: u32, seed: u32) -> (f32, f32) {
-    let a = hash(x, y, octave, seed) as f32 * (std::f32::consts::TAU / 4_294_967_296.0);
-    (a.cos(), a.sin())
+    GRADIENTS[(hash(x, y, octave, seed) >> 28) as usize]
 }
 
 fn fade(t: f32) -> f32 {
@@ -201,6 +221,14 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_gradient_table_holds_unit_vectors_around_the_circle() {
+        for (k, (x, y)) in GRADIENTS.iter().enumerate() {
+            let a = k as f32 * std::f32::consts::TAU / 16.0;
+            assert!((x - a.cos()).abs() < 1e-6 && (y - a.sin()).abs() < 1e-6, "{k}");
         }
     }
 

@@ -1,9 +1,13 @@
 //! Background page loading: worker threads read or make pages from a [`PageSource`] while the
 //! render thread only hands out requests and picks up finished pages, never waiting on either.
+//!
+//! The queue is replaced every frame by that frame's plan (most wanted first), so a page the
+//! camera has left behind is dropped before a worker spends time on it, and the pages wanted
+//! now never wait behind a backlog of stale ones.
 
 use std::collections::HashSet;
-use std::sync::mpsc::{Receiver, Sender, channel};
-use std::sync::{Arc, Mutex};
+use std::sync::mpsc::{Receiver, channel};
+use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -14,28 +18,50 @@ use super::source::{PageData, PageSource};
 
 pub type Loaded = (PageId, Result<PageData>);
 
+#[derive(Default)]
+struct Queue {
+    /// Waiting pages, most wanted first.
+    waiting: Vec<PageId>,
+    /// Pages a worker has taken.
+    working: HashSet<PageId>,
+    closed: bool,
+}
+
 pub struct Streamer {
-    requests: Option<Sender<PageId>>,
+    shared: Arc<(Mutex<Queue>, Condvar)>,
     done: Receiver<Loaded>,
-    in_flight: HashSet<PageId>,
     workers: Vec<JoinHandle<()>>,
 }
 
 impl Streamer {
     pub fn new(source: Arc<dyn PageSource>, threads: usize) -> Self {
-        let (requests, queue) = channel::<PageId>();
+        let shared = Arc::new((Mutex::new(Queue::default()), Condvar::new()));
         let (finished, done) = channel::<Loaded>();
-        let queue = Arc::new(Mutex::new(queue));
         let workers = (0..threads.max(1))
             .map(|i| {
-                let (queue, finished, source) = (queue.clone(), finished.clone(), source.clone());
+                let (shared, finished, source) = (shared.clone(), finished.clone(), source.clone());
                 std::thread::Builder::new()
                     .name(format!("vt-loader-{i}"))
                     .spawn(move || {
                         loop {
-                            // The lock is held only to take one request.
-                            let next = queue.lock().map(|q| q.recv());
-                            let Ok(Ok(page)) = next else { return };
+                            let page = {
+                                let (lock, ready) = &*shared;
+                                let Ok(mut q) = lock.lock() else { return };
+                                loop {
+                                    if q.closed {
+                                        return;
+                                    }
+                                    if !q.waiting.is_empty() {
+                                        let page = q.waiting.remove(0);
+                                        q.working.insert(page);
+                                        break page;
+                                    }
+                                    q = match ready.wait(q) {
+                                        Ok(q) => q,
+                                        Err(_) => return,
+                                    };
+                                }
+                            };
                             if finished.send((page, source.page(page))).is_err() {
                                 return;
                             }
@@ -44,23 +70,29 @@ impl Streamer {
                     .expect("spawn a page loader thread")
             })
             .collect();
-        Self { requests: Some(requests), done, in_flight: HashSet::new(), workers }
+        Self { shared, done, workers }
     }
 
-    /// Queues a page unless it is already on its way; returns whether it was queued.
-    pub fn request(&mut self, page: PageId) -> bool {
-        if !self.in_flight.insert(page) {
-            return false;
-        }
-        self.requests.as_ref().is_some_and(|r| r.send(page).is_ok())
+    /// Replaces the waiting pages by `plan` (most wanted first), leaving out pages a worker
+    /// already has. Returns the pages that are newly waiting.
+    pub fn replace_queue(&mut self, plan: &[PageId]) -> Vec<PageId> {
+        let (lock, ready) = &*self.shared;
+        let Ok(mut q) = lock.lock() else { return Vec::new() };
+        let before: HashSet<PageId> = q.waiting.iter().copied().collect();
+        let plan: Vec<PageId> = plan.iter().copied().filter(|p| !q.working.contains(p)).collect();
+        let new = plan.iter().copied().filter(|p| !before.contains(p)).collect();
+        q.waiting = plan;
+        ready.notify_all();
+        new
     }
 
+    /// Pages waiting or being made.
     pub fn in_flight(&self) -> usize {
-        self.in_flight.len()
+        self.shared.0.lock().map_or(0, |q| q.waiting.len() + q.working.len())
     }
 
-    pub fn is_in_flight(&self, page: PageId) -> bool {
-        self.in_flight.contains(&page)
+    pub fn is_waiting(&self, page: PageId) -> bool {
+        self.shared.0.lock().is_ok_and(|q| q.waiting.contains(&page) || q.working.contains(&page))
     }
 
     /// Finished pages, at most `max`, without waiting; with `wait`, waits up to that long for
@@ -70,13 +102,15 @@ impl Streamer {
         let deadline = wait.map(|w| Instant::now() + w);
         while out.len() < max {
             let next = match deadline {
-                Some(d) if out.is_empty() && !self.in_flight.is_empty() => {
+                Some(d) if out.is_empty() && self.in_flight() > 0 => {
                     self.done.recv_timeout(d.saturating_duration_since(Instant::now())).ok()
                 }
                 _ => self.done.try_recv().ok(),
             };
             let Some(loaded) = next else { break };
-            self.in_flight.remove(&loaded.0);
+            if let Ok(mut q) = self.shared.0.lock() {
+                q.working.remove(&loaded.0);
+            }
             out.push(loaded);
         }
         out
@@ -85,8 +119,11 @@ impl Streamer {
 
 impl Drop for Streamer {
     fn drop(&mut self) {
-        // Closing the request channel ends every worker after its current page.
-        self.requests = None;
+        // Workers finish the page in hand and stop.
+        if let Ok(mut q) = self.shared.0.lock() {
+            q.closed = true;
+        }
+        self.shared.1.notify_all();
         for w in self.workers.drain(..) {
             let _ = w.join();
         }
@@ -103,10 +140,7 @@ mod tests {
         let source: Arc<dyn PageSource> = Arc::new(ProceduralRock::new(1024, 3).unwrap());
         let mut s = Streamer::new(source.clone(), 2);
         let pages: Vec<PageId> = source.layout().pages().take(6).collect();
-        for &p in &pages {
-            assert!(s.request(p));
-        }
-        assert!(!s.request(pages[0]), "a page in flight is not queued twice");
+        assert_eq!(s.replace_queue(&pages).len(), pages.len());
         let mut got = Vec::new();
         for _ in 0..pages.len() {
             got.extend(s.finished(16, Some(Duration::from_secs(30))));
@@ -116,5 +150,23 @@ mod tests {
         for (p, data) in got {
             assert_eq!(data.unwrap(), source.page(p).unwrap());
         }
+    }
+
+    #[test]
+    fn a_new_plan_drops_pages_no_longer_wanted() {
+        let source: Arc<dyn PageSource> = Arc::new(ProceduralRock::new(1 << 17, 3).unwrap());
+        let mut s = Streamer::new(source.clone(), 1);
+        let pages: Vec<PageId> = source.layout().pages().take(40).collect();
+        s.replace_queue(&pages);
+        let kept = &pages[..2];
+        s.replace_queue(kept);
+        let mut got = Vec::new();
+        for _ in 0..4 {
+            got.extend(s.finished(64, Some(Duration::from_secs(30))));
+        }
+        // The pages a worker had already taken may come too, but not the 38 dropped ones.
+        assert!(got.len() <= 4, "{} pages came back", got.len());
+        assert!(kept.iter().all(|k| got.iter().any(|(p, _)| p == k)));
+        assert_eq!(s.in_flight(), 0);
     }
 }
