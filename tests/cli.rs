@@ -374,3 +374,47 @@ fn bad_bake_input_is_one_clear_line() {
     assert_bad_input(&["bake", text.to_str().unwrap(), "--out", out], &["not-an-image.png"]);
     assert!(!std::path::Path::new(out).exists());
 }
+
+#[test]
+fn a_model_with_more_materials_than_virtual_textures_take_renders_from_plain_textures() {
+    let dir = temp("three-materials");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut mtl = String::new();
+    for (i, rgb) in [[200u8, 30, 30], [30, 200, 30], [30, 30, 200]].iter().enumerate() {
+        image::RgbImage::from_pixel(8, 8, image::Rgb(*rgb)).save(dir.join(format!("c{i}.png"))).unwrap();
+        mtl += &format!("newmtl m{i}\nmap_Kd c{i}.png\n");
+    }
+    std::fs::write(dir.join("three.mtl"), mtl).unwrap();
+    let mut obj = String::from("mtllib three.mtl\nvt 0 0\nvt 1 0\nvt 0 1\n");
+    for i in 0..3 {
+        let x = i as f32 * 2.0;
+        obj += &format!(
+            "v {x} 0 0\nv {} 0 0\nv {x} 1 0\nusemtl m{i}\nf {}/1 {}/2 {}/3\n",
+            x + 1.0,
+            3 * i + 1,
+            3 * i + 2,
+            3 * i + 3
+        );
+    }
+    let model = dir.join("three.obj");
+    std::fs::write(&model, obj).unwrap();
+    let (out, stats) = (dir.join("three.png"), dir.join("three.json"));
+    let o = tessera(&[
+        "render",
+        "--model",
+        model.to_str().unwrap(),
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--out",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["materials"].as_array().unwrap().len(), 3, "{json}");
+    assert_eq!(json["vt"]["materials"].as_array().unwrap().len(), 0, "{json}");
+}

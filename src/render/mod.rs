@@ -502,20 +502,29 @@ impl Renderer {
     }
 
     /// [`upload_scene`](Self::upload_scene) with every material read through a virtual
-    /// texture: from its own page source (a page file) or paged from its decoded maps.
+    /// texture: from its own page source (a page file) or paged from its decoded maps. A scene
+    /// of more than 2 materials falls back to plain textures, with a warning.
     pub fn upload_scene_virtual(&self, gpu: &GpuContext, scene: &Scene, config: VtConfig) -> Result<GpuScene> {
+        if scene.materials.len() > 2 {
+            if let Some(m) = scene.materials.iter().find(|m| m.virtual_only) {
+                anyhow::bail!(
+                    "material {}: it exists only as a virtual texture, and virtual textures take at most 2 materials a scene (this one has {})",
+                    m.name,
+                    scene.materials.len()
+                );
+            }
+            log::warn!(
+                "virtual textures take at most 2 materials a scene (the feedback's id has 1 bit); this one has {}: using plain textures",
+                scene.materials.len()
+            );
+            return Ok(self.upload_scene(gpu, scene));
+        }
         let mesh = GpuMesh::new(
             &gpu.device,
             &scene.mesh,
             &scene.part_materials,
             self.wireframe_mode == WireframeMode::LineList,
         );
-        if scene.materials.len() > 2 {
-            anyhow::bail!(
-                "virtual textures take at most 2 materials a scene (the feedback's id has 1 bit); this one has {}; use --vt off",
-                scene.materials.len()
-            );
-        }
         let virtual_materials = scene
             .materials
             .iter()
