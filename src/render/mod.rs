@@ -482,22 +482,28 @@ impl Renderer {
         }
     }
 
-    pub fn upload_scene(&self, gpu: &GpuContext, scene: &Scene) -> GpuScene {
+    /// The mesh buffers and the displacement data, which both ways of uploading share.
+    fn upload_geometry(&self, gpu: &GpuContext, scene: &Scene) -> (GpuMesh, Result<DisplaceScene, String>) {
         let mesh = GpuMesh::new(
             &gpu.device,
             &scene.mesh,
             &scene.part_materials,
             self.wireframe_mode == WireframeMode::LineList,
         );
+        let displace = self.displace.prepare(gpu, scene, &mesh).map_err(|e| {
+            log::warn!("{e:#}");
+            format!("{e:#}")
+        });
+        (mesh, displace)
+    }
+
+    pub fn upload_scene(&self, gpu: &GpuContext, scene: &Scene) -> GpuScene {
+        let (mesh, displace) = self.upload_geometry(gpu, scene);
         let materials = scene
             .materials
             .iter()
             .map(|m| GpuMaterial::new(&gpu.device, &gpu.queue, &self.material_layout, m, self.has_16bit_norm))
             .collect();
-        let displace = self.displace.prepare(gpu, scene, &mesh).map_err(|e| {
-            log::warn!("{e:#}");
-            format!("{e:#}")
-        });
         GpuScene { mesh, materials, virtual_materials: Vec::new(), displace, feedback_since: 0 }
     }
 
@@ -519,12 +525,6 @@ impl Renderer {
             );
             return Ok(self.upload_scene(gpu, scene));
         }
-        let mesh = GpuMesh::new(
-            &gpu.device,
-            &scene.mesh,
-            &scene.part_materials,
-            self.wireframe_mode == WireframeMode::LineList,
-        );
         let virtual_materials = scene
             .materials
             .iter()
@@ -548,10 +548,7 @@ impl Renderer {
                 )
             })
             .collect::<Result<Vec<_>>>()?;
-        let displace = self.displace.prepare(gpu, scene, &mesh).map_err(|e| {
-            log::warn!("{e:#}");
-            format!("{e:#}")
-        });
+        let (mesh, displace) = self.upload_geometry(gpu, scene);
         let feedback_since = self.feedback.next_copy();
         Ok(GpuScene { mesh, materials: Vec::new(), virtual_materials, displace, feedback_since })
     }
