@@ -19,6 +19,9 @@ struct FrameUniforms {
     // normals are pre-linearised to come out unchanged), w: virtual texture debug view (0 off,
     // 1 mip level, 2 page).
     flags: vec4<u32>,
+    // The feedback pass only. x: log2 of the tessellation level whose vertex-stage height
+    // lookups it requests pages for; y: 1 when it does (the displaced technique), else 0.
+    feedback: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

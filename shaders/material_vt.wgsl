@@ -202,11 +202,12 @@ fn vt_height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
 }
 
 // Vertex-stage height at an explicit mip, filtered by hand from texel loads so that every
-// invocation evaluating a shared point gets the same bits.
+// invocation evaluating a shared point gets the same bits. The LOD bias coarsens it too, so
+// that an oversubscribed cache sheds geometric detail as well as texture detail.
 fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
     let uv = vt_wrap(uv_in);
     let last = f32(vt.size.z - 1u);
-    let m = clamp(mip, 0.0, last);
+    let m = clamp(mip + vt.cache.z, 0.0, last);
     let l0 = floor(m);
     let a = vt_height_bilinear(uv, u32(l0));
     let l1 = min(l0 + 1.0, last);
@@ -215,11 +216,18 @@ fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
 
 // The feedback pass: the page this pixel's finest lookup wants, packed as
 // id (1 bit) | level (5) | row (13) | column (13); the clear value 0xffffffff means none.
+// Under displacement, one pixel of each 2×2 block asks instead for the page the vertex stage
+// reads heights from there and one for the next coarser level (its trilinear partner): those
+// lookups have no pixels of their own, and their mip can be finer than any the pixels want.
 @fragment
-fn fs_feedback(in: VertexOut) -> @location(0) u32 {
-    let lod = vt_grad(in.uv).lod;
+fn fs_feedback(in: FeedbackOut) -> @location(0) u32 {
     let uv = vt_wrap(in.uv);
-    let level = u32(clamp(floor(lod), 0.0, f32(vt.size.z - 1u)));
+    let last = f32(vt.size.z - 1u);
+    var level = u32(clamp(floor(vt_grad(in.uv).lod), 0.0, last));
+    let quad = (u32(in.clip.x) & 1u) | ((u32(in.clip.y) & 1u) << 1u);
+    if frame.feedback.y != 0.0 && quad >= 2u {
+        level = u32(clamp(floor(in.height_mip + vt.cache.z) + f32(quad - 2u), 0.0, last));
+    }
     let page = vt_page(uv, level);
     return (vt.flags.y << 31u) | (level << 26u) | (page.y << 13u) | page.x;
 }

@@ -8,6 +8,14 @@ struct VertexOut {
     @location(3) tangent: vec4<f32>,
 }
 
+// What the virtual texture's feedback pass hands its fragment stage: the uv, and the mip at
+// which displacement's vertex stage reads heights there (negative: it reads none).
+struct FeedbackOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(4) height_mip: f32,
+}
+
 // Interpolation shortens normals; a zero-length one (degenerate input) falls back to +Y
 // rather than producing NaN.
 fn safe_normalize(v: vec3<f32>) -> vec3<f32> {

@@ -124,3 +124,38 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
         }
     }
 }
+
+/// Displacement reads heights in the vertex stage at the mip its tessellation needs, which can
+/// be finer than any mip the pixels ask for: seen from afar through a cache that pins only
+/// the coarsest levels, the displaced silhouette matches the direct render only if those
+/// vertex-stage lookups request their pages too.
+#[test]
+fn displaced_heights_request_their_own_pages() {
+    let mut h = Harness::with_config(|c| c.anisotropy = 1);
+    // 32 slots: levels 2 and 3 of the 1024² bricks pinned, levels 0 and 1 streamed. At level
+    // 16 the vertex stage reads the sphere's heights at mips 1.6 to 2.4, the pixels at 3.
+    let config = VtConfig { slots: 32, ..Default::default() };
+    let s = scene(BuiltinModel::Sphere);
+    let far = Camera::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50f32.to_radians());
+    let settings = RenderSettings {
+        technique: Technique::Displacement,
+        tess_level: 16,
+        displace_ratio: 0.3,
+        color_texture: false,
+        ..Default::default()
+    };
+    let bg = common::background(&mut h, &settings);
+    let direct = h.render(&s, &far, &settings, SIZE.0, SIZE.1);
+    let (paged, frames, stats) = h.render_virtual(&s, &far, &settings, SIZE, config);
+    common::save(&paged, &common::output_dir().join("vt-vertex-heights.png"));
+    let (a, b) = (common::covered(&direct, bg), common::covered(&paged, bg));
+    let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    let e = flip_mean(&direct, &paged);
+    eprintln!(
+        "displaced sphere from afar: FLIP {e:.5}, {differ} silhouette pixels differ, settled in {frames} frames, {:?}",
+        stats[0]
+    );
+    assert!(frames < 64, "did not settle");
+    assert!(e <= VT_FLIP, "FLIP {e} > {VT_FLIP}");
+    assert!(differ <= 4, "{differ} pixels inside one silhouette and outside the other");
+}

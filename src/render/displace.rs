@@ -70,7 +70,17 @@ pub struct DisplaceScene {
     pub parts: Vec<(u32, u32, usize)>,
     pub world_per_uv: f32,
     pub patches: u64,
+    /// Per mesh vertex, two vec4 (see `PatchData::weld`); also a vertex buffer, through which
+    /// the feedback pass reads each corner's uv length ([`WELD_LOD_LAYOUT`]).
+    pub weld: wgpu::Buffer,
 }
+
+/// The weld records as a vertex buffer of one attribute: the corner's log2 uv length.
+pub const WELD_LOD_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 32,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32, offset: 12, shader_location: 4 }],
+};
 
 fn storage_entry(binding: u32, read_only: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
@@ -190,7 +200,7 @@ impl DisplacePass {
         let weld = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("weld"),
             contents: bytemuck::cast_slice(&data.weld),
-            usage: wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX,
         });
         let edges = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("patch edges"),
@@ -236,7 +246,15 @@ impl DisplacePass {
                 wgpu::BindGroupEntry { binding: 5, resource: edges.as_entire_binding() },
             ],
         });
-        Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, world_per_uv: data.world_per_uv, patches })
+        Ok(DisplaceScene {
+            compute_group,
+            draw_group,
+            part_uniforms,
+            parts,
+            world_per_uv: data.world_per_uv,
+            patches,
+            weld,
+        })
     }
 
     /// Records the pre-pass for `level`: the pattern's points and indices.

@@ -155,10 +155,11 @@ impl GpuScene {
 }
 
 /// Which pass a draw is recorded for.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum PassKind {
+#[derive(Clone, Copy)]
+enum PassKind<'a> {
     Main,
-    Feedback,
+    /// The virtual textures' feedback, with the displacement whose heights it also asks for.
+    Feedback(Option<&'a DisplaceScene>),
 }
 
 /// Rasteriser state shared by every surface pipeline.
@@ -185,8 +186,9 @@ fn depth_state() -> wgpu::DepthStencilState {
 struct Pipelines {
     surface: HashMap<(MaterialVariant, PipelineKey), wgpu::RenderPipeline>,
     displace: HashMap<(MaterialVariant, DrawKey), wgpu::RenderPipeline>,
-    /// The virtual textures' feedback pass, by culling.
-    feedback: HashMap<bool, wgpu::RenderPipeline>,
+    /// The virtual textures' feedback pass, by (culling, displaced: whether it also asks for
+    /// the vertex stage's height pages).
+    feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
 }
 
 /// The pipeline layouts of one material variant.
@@ -383,6 +385,7 @@ impl Renderer {
                             &gpu.device,
                             &layouts.surface,
                             &surface_module,
+                            ("vs_main", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
                             fragment,
                             primitive_state(key.wireframe, key.cull, line_list),
                             self.color_target(),
@@ -409,16 +412,24 @@ impl Renderer {
                     write_mask: wgpu::ColorWrites::ALL,
                 };
                 for cull in [true, false] {
-                    let pipeline = self.surface_pipeline(
-                        &gpu.device,
-                        &layouts.surface,
-                        &surface_module,
-                        "fs_feedback",
-                        primitive_state(false, cull, false),
-                        target.clone(),
-                        1,
-                    );
-                    p.feedback.insert(cull, pipeline);
+                    for displaced in [false, true] {
+                        let vertex: (&str, &[Option<wgpu::VertexBufferLayout>]) = if displaced {
+                            ("vs_feedback_displaced", &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displace::WELD_LOD_LAYOUT)])
+                        } else {
+                            ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)])
+                        };
+                        let pipeline = self.surface_pipeline(
+                            &gpu.device,
+                            &layouts.surface,
+                            &surface_module,
+                            vertex,
+                            "fs_feedback",
+                            primitive_state(false, cull, false),
+                            target.clone(),
+                            1,
+                        );
+                        p.feedback.insert((cull, displaced), pipeline);
+                    }
                 }
             }
         }
@@ -431,6 +442,7 @@ impl Renderer {
         device: &wgpu::Device,
         layout: &wgpu::PipelineLayout,
         module: &wgpu::ShaderModule,
+        (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]),
         fragment: &str,
         primitive: wgpu::PrimitiveState,
         target: wgpu::ColorTargetState,
@@ -441,9 +453,9 @@ impl Renderer {
             layout: Some(layout),
             vertex: wgpu::VertexState {
                 module,
-                entry_point: Some("vs_main"),
+                entry_point: Some(vertex),
                 compilation_options: Default::default(),
-                buffers: &[Some(mesh_gpu::VERTEX_LAYOUT)],
+                buffers,
             },
             primitive,
             depth_stencil: Some(depth_state()),
@@ -645,13 +657,16 @@ impl Renderer {
                 query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
             );
             pass.set_bind_group(0, &self.frame_bind_group, &[]);
-            self.draw_scene(&mut pass, scene, settings, displaced, line_list, PassKind::Main, &mut stats);
+            self.draw_scene(&mut pass, scene, settings, displaced, line_list, &mut stats);
         }
         if let (Some(p), Some(q)) = (&self.profiler, query) {
             p.end_query(encoder, q);
         }
         if scene.is_virtual() {
             uniforms.params[3] = self.feedback.lod_offset();
+            if displaced.is_some() {
+                uniforms.feedback = [(stats.tess_level as f32).log2(), 1.0, 0.0, 0.0];
+            }
             gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));
             if let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -680,9 +695,9 @@ impl Renderer {
                 pass.set_bind_group(0, &self.feedback_frame_group, &[]);
                 // The undisplaced mesh, even for displacement: the feedback needs which pages the
                 // surface shows, and a displaced surface shows nearly the same uvs at a fraction
-                // of the vertex work.
+                // of the vertex work. The weld records add the vertex stage's height mips.
                 let mut ignored = FrameStats::default();
-                self.draw_scene(&mut pass, scene, settings, None, false, PassKind::Feedback, &mut ignored);
+                self.draw_mesh(&mut pass, scene, settings, false, PassKind::Feedback(displaced), &mut ignored);
                 drop(pass);
                 self.feedback.copy_out(&gpu.device, encoder);
             }
@@ -701,7 +716,6 @@ impl Renderer {
         settings: &RenderSettings,
         displaced: Option<&DisplaceScene>,
         line_list: bool,
-        kind: PassKind,
         stats: &mut FrameStats,
     ) {
         let variant = if scene.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
@@ -715,7 +729,7 @@ impl Renderer {
                 let per_patch = u64::from(triangle_count(stats.tess_level));
                 stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
             }
-            None => self.draw_mesh(pass, scene, settings, line_list, kind, stats),
+            None => self.draw_mesh(pass, scene, settings, line_list, PassKind::Main, stats),
         }
     }
 
@@ -735,9 +749,12 @@ impl Renderer {
         let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
         pass.set_pipeline(match kind {
             PassKind::Main => &self.pipelines.surface[&(variant, key)],
-            PassKind::Feedback => &self.pipelines.feedback[&settings.cull_back_faces],
+            PassKind::Feedback(d) => &self.pipelines.feedback[&(settings.cull_back_faces, d.is_some())],
         });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
+        if let PassKind::Feedback(Some(d)) = kind {
+            pass.set_vertex_buffer(1, d.weld.slice(..));
+        }
         match (&scene.mesh.line_indices, line_list) {
             (Some((lines, ranges)), true) => {
                 pass.set_index_buffer(lines.slice(..), wgpu::IndexFormat::Uint32);

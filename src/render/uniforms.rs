@@ -17,6 +17,8 @@ pub struct FrameUniforms {
     pub light_color: [f32; 4],
     pub params: [f32; 4],
     pub flags: [u32; 4],
+    /// Set by the feedback pass alone (see `frame.wgsl`).
+    pub feedback: [f32; 4],
 }
 
 impl FrameUniforms {
@@ -45,6 +47,7 @@ impl FrameUniforms {
                 u32::from(target_is_srgb),
                 settings.vt_debug as u32,
             ],
+            feedback: [0.0; 4],
         }
     }
 }
