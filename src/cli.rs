@@ -7,9 +7,13 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, Parser, Subcommand};
 
+use crate::assets::models::BuiltinModel;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
+
+/// The material of the default scene (the bundled sphere) with virtual textures on.
+pub const DEFAULT_SCENE_MATERIAL: &str = "procedural";
 
 /// Exit code for every error: bad input, a missing GPU, a failed render.
 pub const EXIT_ERROR: i32 = 2;
@@ -45,9 +49,11 @@ pub struct SceneArgs {
     /// Model: cube, cylinder, sphere (the thesis' test models, bundled) or a path to an OBJ file.
     #[arg(long, default_value = "sphere", value_name = "cube|cylinder|sphere|PATH.obj")]
     pub model: String,
-    /// Material: a bundled name (bricks, cobblestone), a folder holding color, normal,
-    /// specular and height images, or a `.tvt` page file from `tessera bake`. Without it, the OBJ's MTL maps are used where they exist,
-    /// and the default material (bricks) elsewhere.
+    /// Material: a bundled name (bricks, cobblestone), `procedural[:SIZE]` (the paged rock,
+    /// 131072² unless SIZE), a folder holding color, normal, specular and height images, or a
+    /// `.tvt` page file from `tessera bake`. Without it, the bundled sphere wears the procedural
+    /// rock (with `--vt on`); other models use their MTL maps where they exist, and bricks
+    /// elsewhere.
     #[arg(long, value_name = "NAME|DIR|FILE.tvt")]
     pub material: Option<String>,
     /// Colour (albedo, sRGB) map, replacing the material's.
@@ -149,16 +155,22 @@ fn parse_bump_scale(s: &str) -> Result<f32, String> {
 
 impl SceneArgs {
     pub fn scene_spec(&self) -> SceneSpec {
-        SceneSpec {
-            model: ModelChoice::parse(&self.model),
-            material: self.material.clone(),
-            overrides: MapOverrides {
-                color: self.color_map.clone(),
-                normal: self.normal_map.clone(),
-                specular: self.specular_map.clone(),
-                height: self.height_map.clone(),
-            },
-        }
+        let overrides = MapOverrides {
+            color: self.color_map.clone(),
+            normal: self.normal_map.clone(),
+            specular: self.specular_map.clone(),
+            height: self.height_map.clone(),
+        };
+        let model = ModelChoice::parse(&self.model);
+        // The default scene shows what virtual texturing is for: the bundled sphere wears the
+        // procedural rock, a texture far larger than memory. `--material bricks` gives the
+        // thesis' look; without virtual textures the rock cannot be had, so bricks it is.
+        let default_scene = model == ModelChoice::Builtin(BuiltinModel::Sphere) && overrides == MapOverrides::default();
+        let material = match &self.material {
+            None if default_scene && self.vt == OnOff::On => Some(DEFAULT_SCENE_MATERIAL.to_string()),
+            m => m.clone(),
+        };
+        SceneSpec { model, material, overrides }
     }
 
     pub fn settings(&self) -> RenderSettings {

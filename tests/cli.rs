@@ -226,28 +226,23 @@ fn virtual_texture_settings_are_checked() {
     assert!(!Path::new(out).exists());
 }
 
+/// `tessera render ARGS --out NAME.png --stats NAME.json --force`, which must succeed; returns
+/// the stats.
+fn render_stats(name: &str, args: &[&str]) -> serde_json::Value {
+    let (out, stats) = (temp(&format!("{name}.png")), temp(&format!("{name}.json")));
+    let mut all = vec!["render", "--out", out.to_str().unwrap(), "--stats", stats.to_str().unwrap(), "--force"];
+    all.extend_from_slice(args);
+    let o = tessera(&all);
+    assert!(o.status.success(), "render {args:?}: {}", stderr(&o));
+    serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap()
+}
+
 #[test]
 fn render_stats_report_the_settled_virtual_texture() {
-    let out = temp("vt-stats.png");
-    let stats = temp("vt-stats.json");
-    let o = tessera(&[
-        "render",
-        "--material",
-        "procedural:4096",
-        "--vt-slots",
-        "8",
-        "--width",
-        "200",
-        "--height",
-        "150",
-        "--out",
-        out.to_str().unwrap(),
-        "--stats",
-        stats.to_str().unwrap(),
-        "--force",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let json = render_stats(
+        "vt-stats",
+        &["--material", "procedural:4096", "--vt-slots", "8", "--width", "200", "--height", "150"],
+    );
     let vt = &json["vt"];
     assert_eq!(vt["settled"], true, "{json}");
     let m = &vt["materials"][0];
@@ -398,23 +393,22 @@ fn a_model_with_more_materials_than_virtual_textures_take_renders_from_plain_tex
     }
     let model = dir.join("three.obj");
     std::fs::write(&model, obj).unwrap();
-    let (out, stats) = (dir.join("three.png"), dir.join("three.json"));
-    let o = tessera(&[
-        "render",
-        "--model",
-        model.to_str().unwrap(),
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--out",
-        out.to_str().unwrap(),
-        "--stats",
-        stats.to_str().unwrap(),
-        "--force",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let json = render_stats("three", &["--model", model.to_str().unwrap(), "--width", "160", "--height", "120"]);
     assert_eq!(json["materials"].as_array().unwrap().len(), 3, "{json}");
     assert_eq!(json["vt"]["materials"].as_array().unwrap().len(), 0, "{json}");
+}
+
+/// The default scene (the bundled sphere, no `--material`) shows the procedural rock through
+/// the virtual texture, and the bundled bricks without one.
+#[test]
+fn the_default_scene_wears_the_procedural_rock() {
+    let small = ["--width", "160", "--height", "120"];
+    let paged = render_stats("default-vt", &small);
+    assert_eq!(paged["model"], "sphere");
+    assert_eq!(paged["materials"][0], "procedural rock 131072²", "{paged}");
+    assert_eq!(paged["vt"]["settled"], true, "{paged}");
+    let direct = render_stats("default-direct", &[&small[..], &["--vt", "off"]].concat());
+    assert_eq!(direct["materials"][0], "bricks", "{direct}");
+    let cube = render_stats("default-cube", &[&small[..], &["--model", "cube"]].concat());
+    assert_eq!(cube["materials"][0], "bricks", "{cube}");
 }

@@ -231,7 +231,11 @@ impl Viewer {
             frame_limit: args.frames,
             screenshot_at_exit: args.screenshot.clone(),
             screenshot_next: false,
-            bundled_materials: crate::assets::bundled_material_names(),
+            bundled_materials: {
+                let mut names = crate::assets::bundled_material_names();
+                names.push(crate::cli::DEFAULT_SCENE_MATERIAL.to_string());
+                names
+            },
             cache_image,
             adapter: gpu.adapter_name(),
             notes: scene.notes(),
