@@ -128,7 +128,15 @@ struct Viewer {
     vt_default: crate::render::vt_gpu::VtConfig,
     /// The first virtual material's colour cache, registered with egui for the panel.
     cache_image: Option<egui::TextureId>,
+    /// Its page table as a picture, redrawn every `TABLE_IMAGE_PERIOD` while the panel shows.
+    table_image: Option<egui::TextureHandle>,
+    table_image_at: Instant,
 }
+
+/// How often the panel's page-table picture is redrawn (a 131072² texture has 1.4 M entries).
+const TABLE_IMAGE_PERIOD: std::time::Duration = std::time::Duration::from_millis(250);
+/// The widest the page-table picture is, in pixels; larger tables are shown in squares.
+const TABLE_IMAGE_WIDTH: u32 = 512;
 
 /// Registers the colour cache of `scene`'s first virtual material with egui (freeing `old`).
 fn register_cache_image(
@@ -237,6 +245,8 @@ impl Viewer {
                 names
             },
             cache_image,
+            table_image: None,
+            table_image_at: Instant::now(),
             adapter: gpu.adapter_name(),
             notes: scene.notes(),
             vt,
@@ -389,6 +399,7 @@ impl Viewer {
                 match uploaded {
                     Ok(s) => {
                         self.gpu_scene = s;
+                        self.table_image = None;
                         self.cache_image = register_cache_image(
                             &mut self.egui_renderer,
                             &self.gpu.device,
@@ -409,6 +420,27 @@ impl Viewer {
             Err(e) => {
                 log::error!("{e:#}");
                 self.panel.error = Some(format!("{e:#}"));
+            }
+        }
+    }
+
+    /// Redraws the page-table picture of the first virtual material when it is due.
+    fn update_table_image(&mut self, now: Instant) {
+        let Some(vm) = self.gpu_scene.virtual_materials.first() else {
+            self.table_image = None;
+            return;
+        };
+        if !self.panel.visible || (self.table_image.is_some() && now - self.table_image_at < TABLE_IMAGE_PERIOD) {
+            return;
+        }
+        self.table_image_at = now;
+        let t = vm.table_image(TABLE_IMAGE_WIDTH);
+        let image = egui::ColorImage::from_rgba_unmultiplied([t.width as usize, t.height as usize], &t.rgba);
+        match &mut self.table_image {
+            Some(handle) => handle.set(image, egui::TextureOptions::NEAREST),
+            None => {
+                self.table_image =
+                    Some(self.egui_ctx.load_texture("vt page table", image, egui::TextureOptions::NEAREST))
             }
         }
     }
@@ -453,6 +485,7 @@ impl Viewer {
         let model = self.scene.spec.model.label();
         let material = self.scene.spec.material.clone();
         let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats).collect();
+        self.update_table_image(now);
         let info = PanelInfo {
             adapter: &self.adapter,
             stats: self.last_stats,
@@ -465,6 +498,7 @@ impl Viewer {
             notes: &self.notes,
             vt: &vt_stats,
             cache_image: self.cache_image,
+            table_image: self.table_image.as_ref().map(|t| (t.id(), t.resolution_vec2())),
         };
         let mut actions = Vec::new();
         let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);

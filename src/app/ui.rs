@@ -77,6 +77,8 @@ pub struct PanelInfo<'a> {
     pub vt: &'a [crate::render::vt_gpu::VtStats],
     /// The first virtual material's colour cache as an egui image.
     pub cache_image: Option<egui::TextureId>,
+    /// Its page table as a picture, with its size.
+    pub table_image: Option<(egui::TextureId, egui::Vec2)>,
 }
 
 pub fn panel(
@@ -241,6 +243,13 @@ fn vt_section(ui: &mut egui::Ui, info: &PanelInfo, settings: &mut RenderSettings
         egui::CollapsingHeader::new("colour cache").show(ui, |ui| {
             let side = ui.available_width();
             ui.image((id, egui::vec2(side, side)));
+        });
+    }
+    if let Some((id, size)) = info.table_image {
+        egui::CollapsingHeader::new("page table").show(ui, |ui| {
+            ui.small("level 0 on top, coarser levels in the row below; colour: the level an entry leads to (as in the mip view), bright where its own page is resident, dark where it falls back");
+            let width = ui.available_width();
+            ui.image((id, egui::vec2(width, width * size.y / size.x.max(1.0))));
         });
     }
 }

@@ -11,7 +11,7 @@ use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
 use super::material_gpu::{gpu_bytes, map_format};
-use crate::vt::cache::{InsertError, Residency, plan_requests};
+use crate::vt::cache::{InsertError, Residency, TableImage, plan_requests};
 use crate::vt::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
 use crate::vt::source::{MAPS, PageData, PageSource, bytes_per_texel};
 use crate::vt::streamer::Streamer;
@@ -113,21 +113,6 @@ pub fn cache_sampler(device: &wgpu::Device) -> wgpu::Sampler {
     })
 }
 
-/// Where each level's page table lies in the one page-table texture: level 0 at the origin,
-/// the others in a row below it. Returns the origins and the texture size.
-fn table_layout(layout: &VtLayout) -> (Vec<(u32, u32)>, (u32, u32)) {
-    let (w0, h0) = layout.level_pages(0);
-    let mut origins = vec![(0, 0)];
-    let (mut x, mut below) = (0, 0);
-    for l in 1..layout.levels {
-        let (w, h) = layout.level_pages(l);
-        origins.push((x, h0));
-        x += w;
-        below = below.max(h);
-    }
-    (origins, (w0.max(x), h0 + below))
-}
-
 /// Counters for the panel and `--stats`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct VtStats {
@@ -223,7 +208,7 @@ impl VirtualMaterial {
                 texture
             })
             .collect();
-        let (table_origins, (tw, th)) = table_layout(&layout);
+        let (table_origins, (tw, th)) = layout.table_layout();
         let page_table = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("vt page table"),
             size: wgpu::Extent3d { width: tw, height: th, depth_or_array_layers: 1 },
@@ -327,6 +312,11 @@ impl VirtualMaterial {
             .collect();
         let (ox, oy) = self.table_origins[level as usize];
         write_region(queue, &self.page_table, (ox + x0, oy + y0), (x1 - x0, y1 - y0), &rows, 4);
+    }
+
+    /// The page table as a picture (see [`Residency::table_image`]), at most `max_width` wide.
+    pub fn table_image(&self, max_width: u32) -> TableImage {
+        self.residency.table_image(max_width)
     }
 
     /// The colour cache, for showing it as an image.

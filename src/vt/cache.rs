@@ -60,6 +60,26 @@ pub struct Residency {
     dirty: Vec<DirtyRect>,
 }
 
+/// The page table drawn for people: RGBA8, row-major.
+pub struct TableImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
+/// A colour per level, the same as the mip debug view's (`vt_debug_color` in
+/// shaders/material_vt.wgsl), so the two pictures can be read together.
+const LEVEL_COLORS: [[u8; 3]; 8] = [
+    [230, 26, 26],
+    [242, 140, 26],
+    [230, 230, 26],
+    [51, 204, 51],
+    [26, 204, 204],
+    [51, 77, 242],
+    [153, 51, 230],
+    [230, 230, 230],
+];
+
 /// Why a page could not be placed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum InsertError {
@@ -128,6 +148,43 @@ impl Residency {
     /// The table of one level, row-major, packed for the GPU.
     pub fn packed_level(&self, level: u32) -> Vec<u32> {
         self.table[level as usize].iter().map(|e| e.packed()).collect()
+    }
+
+    /// The page table as [`VtLayout::table_layout`] lays it out, one pixel per entry, or per
+    /// square of entries when the table is wider than `max_width`. A pixel takes the colour of
+    /// the level its entry leads to: bright where the page itself is resident, dark where it
+    /// falls back to an ancestor. A square shows its most resident entry (its own page before a
+    /// fallback, then the finer), so a few fine pages stay visible in a large table.
+    pub fn table_image(&self, max_width: u32) -> TableImage {
+        let (origins, (tw, th)) = self.layout.table_layout();
+        let f = tw.div_ceil(max_width.max(1)).max(1);
+        let (w, h) = (tw.div_ceil(f), th.div_ceil(f));
+        // Per pixel: 0 for no entry, else 1 + (own page resident) * 64 + (31 - level held).
+        let mut best = vec![0u8; (w * h) as usize];
+        for (level, entries) in self.table.iter().enumerate() {
+            let (pw, _) = self.layout.level_pages(level as u32);
+            let (ox, oy) = origins[level];
+            for (i, e) in entries.iter().enumerate() {
+                let (x, y) = (ox + i as u32 % pw, oy + i as u32 / pw);
+                let rank = 1 + u8::from(usize::from(e.level) == level) * 64 + (31 - e.level.min(31));
+                let b = &mut best[((y / f) * w + x / f) as usize];
+                *b = (*b).max(rank);
+            }
+        }
+        let rgba = best
+            .iter()
+            .flat_map(|&r| {
+                if r == 0 {
+                    return [0, 0, 0, 0];
+                }
+                let own = r > 64;
+                let level = 31 - (r - 1 - if own { 64 } else { 0 });
+                let c = LEVEL_COLORS[usize::from(level) % LEVEL_COLORS.len()];
+                let scale = |v: u8| if own { v } else { v / 4 };
+                [scale(c[0]), scale(c[1]), scale(c[2]), 255]
+            })
+            .collect();
+        TableImage { width: w, height: h, rgba }
     }
 
     /// Marks a resident page as used in `frame` (from the feedback), so LRU keeps it.
@@ -253,6 +310,39 @@ mod tests {
             let q = expect.expect("the pinned top level is resident");
             assert_eq!(r.entry(p), Entry { slot: r.slot_of(q).unwrap(), level: q.level }, "{p:?}");
         }
+    }
+
+    #[test]
+    fn the_table_image_shows_resident_pages_bright_and_fallbacks_dark() {
+        let mut r = setup(64);
+        let at = |img: &TableImage, x: u32, y: u32| {
+            let i = 4 * (y * img.width + x) as usize;
+            [img.rgba[i], img.rgba[i + 1], img.rgba[i + 2], img.rgba[i + 3]]
+        };
+        let img = r.table_image(1024);
+        // 2048×1024: level 0 is 16×8 pages, levels 1.. lie in a row below it, wider than 16.
+        let (tw, th) = r.layout().table_layout().1;
+        assert_eq!((img.width, img.height), (tw, th));
+        assert!(tw > 16);
+        let top = r.layout().levels - 1;
+        let (tx, ty) = r.layout().table_layout().0[top as usize];
+        let c = LEVEL_COLORS[top as usize % 8];
+        assert_eq!(at(&img, tx, ty), [c[0], c[1], c[2], 255], "the pinned top level is resident");
+        let fallback = at(&img, 0, 0);
+        let held = r.entry(PageId { level: 0, x: 0, y: 0 }).level as usize;
+        assert!(held > 0);
+        let c = LEVEL_COLORS[held % 8];
+        assert_eq!(fallback, [c[0] / 4, c[1] / 4, c[2] / 4, 255], "level 0 falls back to level {held}");
+        assert_eq!(at(&img, tw - 1, 0)[3], 0, "no entry right of level 0");
+
+        r.insert(PageId { level: 0, x: 0, y: 0 }, 1).unwrap();
+        let img = r.table_image(1024);
+        let c = LEVEL_COLORS[0];
+        assert_eq!(at(&img, 0, 0), [c[0], c[1], c[2], 255]);
+        // Halved, a square of four entries shows the resident one.
+        let half = r.table_image(tw / 2);
+        assert_eq!((half.width, half.height), (tw / 2, th / 2));
+        assert_eq!(at(&half, 0, 0), [c[0], c[1], c[2], 255]);
     }
 
     #[test]

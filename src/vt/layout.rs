@@ -78,6 +78,21 @@ impl VtLayout {
         (w.div_ceil(PAGE_PAYLOAD), h.div_ceil(PAGE_PAYLOAD))
     }
 
+    /// Where each level's page table lies in one 2D table: level 0 at the origin, the others
+    /// in a row below it. Returns the origins and the table's size, in entries.
+    pub fn table_layout(&self) -> (Vec<(u32, u32)>, (u32, u32)) {
+        let (w0, h0) = self.level_pages(0);
+        let mut origins = vec![(0, 0)];
+        let (mut x, mut below) = (0, 0);
+        for l in 1..self.levels {
+            let (w, h) = self.level_pages(l);
+            origins.push((x, h0));
+            x += w;
+            below = below.max(h);
+        }
+        (origins, (w0.max(x), h0 + below))
+    }
+
     /// Pages of all levels.
     pub fn page_count(&self) -> u64 {
         (0..self.levels).map(|l| self.level_pages(l)).map(|(x, y)| u64::from(x) * u64::from(y)).sum()
