@@ -10,9 +10,10 @@ fn main() {
         width: None,
         height: None,
         msaa: 4,
+        anisotropy: 8,
         json: None,
         force: false,
-        vt: false,
+        vt: tessera::bench::BenchVt::On,
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

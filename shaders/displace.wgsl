@@ -141,19 +141,19 @@ fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instan
 fn fs_displace(in: VertexOut) -> @location(0) vec4<f32> {
     let tbn = tangent_frame(in);
     let size = height_size();
-    let du = vec2<f32>(1.0 / size.x, 0.0);
-    let dv = vec2<f32>(0.0, 1.0 / size.y);
+    let h = height_cross(in.uv);
     // Height slopes per uv unit. The GPU's v runs down the image while the bitangent points up
     // it (towards the OBJ's +v), hence the sign of the v slope.
-    let dh_du = (height_sample(in.uv + du) - height_sample(in.uv - du)) * 0.5 * size.x;
-    let dh_dv = -(height_sample(in.uv + dv) - height_sample(in.uv - dv)) * 0.5 * size.y;
+    let dh_du = (h.x - h.y) * 0.5 * size.x;
+    let dh_dv = -(h.z - h.w) * 0.5 * size.y;
     // params.y: displace ratio (world units per unit of height); params.z: bump scale over the
     // mesh's world length per uv unit, so the default shades the displaced surface's own slope.
     let k = frame.params.y * frame.params.z;
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = safe_normalize(tbn[2] - k * (dh_du * tbn[0] + dh_dv * tbn[1]));
-    p.albedo = surface_albedo(in.uv);
-    p.specular = surface_specular(in.uv);
+    let t = material_texels(in.uv, false);
+    p.albedo = surface_albedo(t);
+    p.specular = t.specular;
     return shade(p);
 }

@@ -25,6 +25,17 @@ struct FrameUniforms {
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
+
+// What the material modules' `material_texels` returns: the fragment-stage maps at one uv,
+// looked up together so that the virtual texture finds its pages once for all of them.
+struct MaterialTexels {
+    // Linear colour (or a debug view's colour).
+    color: vec3<f32>,
+    // The stored normal-map texel (0..1 per channel); zero unless asked for.
+    normal: vec3<f32>,
+    // Specular albedo times the specular map.
+    specular: vec3<f32>,
+}
 @group(0) @binding(1) var material_sampler: sampler;
 
 

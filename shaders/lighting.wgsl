@@ -22,15 +22,8 @@ fn blinn_phong(p: SurfacePoint) -> vec3<f32> {
 }
 
 // The albedo a technique shades with: the colour map, or white with the texture switched off.
-fn surface_albedo(uv: vec2<f32>) -> vec3<f32> {
-    if color_texture_on() {
-        return color_sample(uv);
-    }
-    return vec3<f32>(1.0);
-}
-
-fn surface_specular(uv: vec2<f32>) -> vec3<f32> {
-    return specular_sample(uv);
+fn surface_albedo(t: MaterialTexels) -> vec3<f32> {
+    return select(vec3<f32>(1.0), t.color, color_texture_on());
 }
 
 // Shades a point, or shows its normal when that switch is on.

@@ -18,21 +18,26 @@ struct MaterialUniforms {
 @group(1) @binding(5) var height_atlas: texture_2d<f32>;
 
 // Fragment-stage lookups, filtered by the sampler from the screen-space derivatives of `uv`.
-fn color_sample(uv: vec2<f32>) -> vec3<f32> {
-    return textureSample(color_map, material_sampler, uv).rgb;
+// `with_normal` is a constant at every call, so the normal map is read only where shaded.
+fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
+    var t: MaterialTexels;
+    t.color = textureSample(color_map, material_sampler, uv).rgb;
+    if with_normal {
+        t.normal = textureSample(normal_map, material_sampler, uv).xyz;
+    }
+    t.specular = material.specular_color.rgb * textureSample(specular_map, material_sampler, uv).rgb;
+    return t;
 }
 
-// The stored normal-map texel (0..1 per channel).
-fn normal_sample(uv: vec2<f32>) -> vec3<f32> {
-    return textureSample(normal_map, material_sampler, uv).xyz;
-}
-
-fn specular_sample(uv: vec2<f32>) -> vec3<f32> {
-    return material.specular_color.rgb * textureSample(specular_map, material_sampler, uv).rgb;
-}
-
-fn height_sample(uv: vec2<f32>) -> f32 {
-    return textureSample(height_map, material_sampler, uv).r;
+// Heights one level-0 texel to either side of `uv`: (+u, −u, +v, −v), for bump mapping.
+fn height_cross(uv: vec2<f32>) -> vec4<f32> {
+    let d = 1.0 / height_size();
+    return vec4<f32>(
+        textureSample(height_map, material_sampler, uv + vec2<f32>(d.x, 0.0)).r,
+        textureSample(height_map, material_sampler, uv - vec2<f32>(d.x, 0.0)).r,
+        textureSample(height_map, material_sampler, uv + vec2<f32>(0.0, d.y)).r,
+        textureSample(height_map, material_sampler, uv - vec2<f32>(0.0, d.y)).r,
+    );
 }
 
 // Level-0 size of the height map in texels.

@@ -99,54 +99,100 @@ fn vt_grad(uv: vec2<f32>) -> VtGrad {
     return g;
 }
 
-// One bilinear tap of the page `hit` names (its level), at level 0 of the cache.
-fn vt_bilinear(cache: texture_2d<f32>, uv: vec2<f32>, hit: VtHit) -> vec4<f32> {
-    let t = uv * vec2<f32>(vt_level_size(hit.level)) - vec2<f32>(hit.page * VT_PAYLOAD);
-    let p = vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER);
-    return textureSampleLevel(cache, vt_sampler, p / vt.cache.xy, 0.0);
-}
-
-// Probes spread along the major axis, averaged: anisotropic filtering done here rather than
-// by the sampler, because neighbouring pixels may read pages in unrelated slots and a
-// sampler's own footprint logic (llvmpipe's) then reaches across slots. All probes use the
-// centre's page; one that would leave its border is held at the border's edge, which only
-// shortens the footprint of the most anisotropic lookups near page edges (no branch, so no
-// second lookup for every SIMD lane).
-fn vt_aniso(cache: texture_2d<f32>, uv: vec2<f32>, level: u32, g: VtGrad) -> vec4<f32> {
-    let hit = vt_find(uv, level);
-    if g.probes <= 1u {
-        return vt_bilinear(cache, uv, hit);
-    }
+// Where in the cache probe `i` of a lookup through `hit` reads: probes spread along the
+// footprint's major axis, averaged by the caller. Anisotropic filtering is done here rather
+// than by the sampler because neighbouring pixels may read pages in unrelated slots, and a
+// sampler's own footprint logic (llvmpipe's) then reaches across slots. Every probe uses the
+// page found for the centre; one that would leave its border is held at the border's edge,
+// which only shortens the footprint of the most anisotropic lookups near page edges (no
+// branch, so no second lookup for every SIMD lane).
+fn vt_probe(uv: vec2<f32>, hit: VtHit, g: VtGrad, i: u32) -> vec2<f32> {
     let size = vec2<f32>(vt_level_size(hit.level));
     let base = vec2<f32>(hit.page * VT_PAYLOAD);
     let reach = f32(VT_BORDER) - 0.5;
-    var sum = vec4<f32>(0.0);
-    for (var i = 0u; i < g.probes; i++) {
-        let probe = uv + g.axis * ((f32(i) + 0.5) / f32(g.probes) - 0.5);
-        let t = clamp(probe * size - base, vec2<f32>(-reach), vec2<f32>(f32(VT_PAYLOAD) + reach));
-        sum += vt_bilinear(cache, (base + t) / size, hit);
-    }
-    return sum / f32(g.probes);
+    let n = max(g.probes, 1u);
+    let probe = uv + g.axis * ((f32(i) + 0.5) / f32(n) - 0.5);
+    let t = clamp(probe * size - base, vec2<f32>(-reach), vec2<f32>(f32(VT_PAYLOAD) + reach));
+    return (vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER)) / vt.cache.xy;
 }
 
-fn vt_trilinear(cache: texture_2d<f32>, uv_in: vec2<f32>, g: VtGrad) -> vec4<f32> {
-    let uv = vt_wrap(uv_in);
+// The two mip levels a trilinear lookup blends: x the finer, y the coarser, z the coarser's
+// weight (0 when the finer alone will do).
+fn vt_levels(g: VtGrad) -> vec3<f32> {
     let last = f32(vt.size.z - 1u);
     let m = clamp(g.lod, 0.0, last);
     let l0 = floor(m);
-    let a = vt_aniso(cache, uv, u32(l0), g);
-    if l0 >= last || m - l0 < 1.0 / 256.0 {
-        return a;
-    }
-    return mix(a, vt_aniso(cache, uv, u32(l0) + 1u, g), m - l0);
+    let w = select(m - l0, 0.0, l0 >= last || m - l0 < 1.0 / 256.0);
+    return vec3<f32>(l0, min(l0 + 1.0, last), w);
 }
 
-fn color_sample(uv: vec2<f32>) -> vec3<f32> {
-    let g = vt_grad(uv);
-    if frame.flags.w != 0u {
-        return vt_debug_color(vt_wrap(uv), g);
+// One level of `material_texels`: one page lookup, then every map at each probe.
+fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> MaterialTexels {
+    let hit = vt_find(uv, level);
+    let n = max(g.probes, 1u);
+    var t: MaterialTexels;
+    for (var i = 0u; i < n; i++) {
+        let p = vt_probe(uv, hit, g, i);
+        t.color += textureSampleLevel(color_cache, vt_sampler, p, 0.0).rgb;
+        if with_normal {
+            t.normal += textureSampleLevel(normal_cache, vt_sampler, p, 0.0).xyz;
+        }
+        t.specular += textureSampleLevel(specular_cache, vt_sampler, p, 0.0).rgb;
     }
-    return vt_trilinear(color_cache, uv, g).rgb;
+    let k = 1.0 / f32(n);
+    t.color *= k;
+    t.normal *= k;
+    t.specular *= k;
+    return t;
+}
+
+// The fragment-stage maps at `uv`, trilinear and anisotropic, sharing the derivatives, the
+// levels and the page lookups (the maps share one slot layout). `with_normal` is a constant
+// at every call, so the normal cache is read only where shaded.
+fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
+    let g = vt_grad(uv_in);
+    let uv = vt_wrap(uv_in);
+    let l = vt_levels(g);
+    var t = vt_texels_at(uv, u32(l.x), g, with_normal);
+    if l.z > 0.0 {
+        let c = vt_texels_at(uv, u32(l.y), g, with_normal);
+        t.color = mix(t.color, c.color, l.z);
+        t.normal = mix(t.normal, c.normal, l.z);
+        t.specular = mix(t.specular, c.specular, l.z);
+    }
+    if frame.flags.w != 0u {
+        t.color = vt_debug_color(uv, g);
+    }
+    t.specular *= vt.specular_color.rgb;
+    return t;
+}
+
+// One level of `height_cross`: the centre's page serves all four taps, which lie within one
+// level-0 texel of it and so inside its border.
+fn vt_heights_at(uv: vec2<f32>, level: u32, g: VtGrad) -> vec4<f32> {
+    let hit = vt_find(uv, level);
+    let d = 1.0 / vec2<f32>(vt.size.xy);
+    let n = max(g.probes, 1u);
+    var h = vec4<f32>(0.0);
+    for (var i = 0u; i < n; i++) {
+        h.x += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv + vec2<f32>(d.x, 0.0), hit, g, i), 0.0).r;
+        h.y += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv - vec2<f32>(d.x, 0.0), hit, g, i), 0.0).r;
+        h.z += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv + vec2<f32>(0.0, d.y), hit, g, i), 0.0).r;
+        h.w += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv - vec2<f32>(0.0, d.y), hit, g, i), 0.0).r;
+    }
+    return h / f32(n);
+}
+
+// Heights one level-0 texel to either side of `uv`: (+u, −u, +v, −v), for bump mapping.
+fn height_cross(uv_in: vec2<f32>) -> vec4<f32> {
+    let g = vt_grad(uv_in);
+    let uv = vt_wrap(uv_in);
+    let l = vt_levels(g);
+    let a = vt_heights_at(uv, u32(l.x), g);
+    if l.z > 0.0 {
+        return mix(a, vt_heights_at(uv, u32(l.y), g), l.z);
+    }
+    return a;
 }
 
 // The debug views: a colour per mip level, or per page, of what the finer trilinear tap reads.
@@ -164,18 +210,6 @@ fn vt_debug_color(uv: vec2<f32>, g: VtGrad) -> vec3<f32> {
     h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
     h = h ^ (h >> 12u);
     return vec3<f32>(f32(h & 0xffu), f32((h >> 8u) & 0xffu), f32((h >> 16u) & 0xffu)) / 255.0 * 0.8 + 0.2;
-}
-
-fn normal_sample(uv: vec2<f32>) -> vec3<f32> {
-    return vt_trilinear(normal_cache, uv, vt_grad(uv)).xyz;
-}
-
-fn specular_sample(uv: vec2<f32>) -> vec3<f32> {
-    return vt.specular_color.rgb * vt_trilinear(specular_cache, uv, vt_grad(uv)).rgb;
-}
-
-fn height_sample(uv: vec2<f32>) -> f32 {
-    return vt_trilinear(height_cache, uv, vt_grad(uv)).r;
 }
 
 fn height_size() -> vec2<f32> {

@@ -43,21 +43,22 @@ fn vs_feedback_displaced(v: VertexIn, @location(4) corner_log2: f32) -> Feedback
 
 @fragment
 fn fs_blinn_phong(in: VertexOut) -> @location(0) vec4<f32> {
+    let t = material_texels(in.uv, false);
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = safe_normalize(in.normal);
-    p.albedo = surface_albedo(in.uv);
-    p.specular = surface_specular(in.uv);
+    p.albedo = surface_albedo(t);
+    p.specular = t.specular;
     return shade(p);
 }
 
 @fragment
 fn fs_normal_map(in: VertexOut) -> @location(0) vec4<f32> {
-    let texel = normal_sample(in.uv) * 2.0 - 1.0;
+    let t = material_texels(in.uv, true);
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
-    p.normal = safe_normalize(tangent_frame(in) * texel);
-    p.albedo = surface_albedo(in.uv);
-    p.specular = surface_specular(in.uv);
+    p.normal = safe_normalize(tangent_frame(in) * (t.normal * 2.0 - 1.0));
+    p.albedo = surface_albedo(t);
+    p.specular = t.specular;
     return shade(p);
 }

@@ -219,6 +219,8 @@ fn virtual_texture_settings_are_checked() {
     let out = out.to_str().unwrap();
     assert_bad_input(&["render", "--out", out, "--vt-slots", "1"], &["--vt-slots"]);
     assert_bad_input(&["render", "--out", out, "--vt", "maybe"], &["maybe"]);
+    assert_bad_input(&["bench", "--vt", "maybe"], &["maybe"]);
+    assert_bad_input(&["bench", "--anisotropy", "0"], &["--anisotropy"]);
     // 65536 slots need a 34816-texel cache, more than any GPU texture.
     assert_bad_input(&["render", "--out", out, "--vt-slots", "65536"], &["65536 slots"]);
     assert_bad_input(&["render", "--out", out, "--vt", "off", "--material", "procedural"], &["procedural", "--vt on"]);

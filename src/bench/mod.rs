@@ -15,6 +15,7 @@ use crate::assets::models::BuiltinModel;
 use crate::cli::refuse_overwrite;
 use crate::gpu::GpuContext;
 use crate::headless::HEADLESS_FORMAT;
+use crate::render::vt_gpu::VtConfig;
 use crate::render::{Frame, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -40,16 +41,28 @@ pub struct BenchArgs {
     /// MSAA samples wanted.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub msaa: u32,
+    /// Most anisotropic filtering taps (1: trilinear only), for both direct and virtual
+    /// textures.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u16).range(1..=16))]
+    pub anisotropy: u16,
     /// Write the results as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
     /// Overwrite an existing --json file.
     #[arg(long)]
     pub force: bool,
-    /// Instead of Table 7.1: virtual against direct textures on the same scenes, and a
-    /// fly-through over the procedural rock (fault latency, uploads, hit rate).
-    #[arg(long)]
-    pub vt: bool,
+    /// Table 7.1 through the virtual texture (`on`, the default) or plain textures (`off`);
+    /// `--vt` alone (or `compare`) instead runs virtual against direct textures on the same
+    /// scenes, and a fly-through over the procedural rock (fault latency, uploads, hit rate).
+    #[arg(long, value_enum, num_args = 0..=1, default_value_t = BenchVt::On, default_missing_value = "compare")]
+    pub vt: BenchVt,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchVt {
+    On,
+    Off,
+    Compare,
 }
 
 /// Table 7.1 of the thesis: fps on a GTX 660 Ti and a GTX 970, per model and test.
@@ -83,6 +96,8 @@ pub struct BenchReport {
     pub width: u32,
     pub height: u32,
     pub msaa: u32,
+    /// Whether materials went through the virtual texture.
+    pub virtual_textures: bool,
     pub frames: u32,
     pub runs: u32,
     pub cases: Vec<CaseResult>,
@@ -124,10 +139,19 @@ impl Bencher<'_> {
         Ok(total / f64::from(self.runs))
     }
 
-    fn case(&mut self, scene: &GpuScene, settings: &RenderSettings) -> Result<(f64, u64)> {
+    /// With virtual textures, the scene settles first and then updates every frame as the
+    /// viewer's does (feedback read, nothing left to stream).
+    fn case(&mut self, scene: &mut GpuScene, settings: &RenderSettings) -> Result<(f64, u64)> {
         let camera = Camera::default();
+        if scene.is_virtual() {
+            self.offscreen.settle(self.gpu, &mut self.renderer, scene, &camera, settings, 64)?;
+        }
         let mut triangles = 0;
+        let mut update = Ok(());
         let ms = self.time(|renderer, encoder, off| {
+            if update.is_ok() {
+                update = renderer.update_virtual_textures(self.gpu, scene, false);
+            }
             let stats = renderer.render(
                 self.gpu,
                 encoder,
@@ -137,6 +161,7 @@ impl Bencher<'_> {
             );
             triangles = stats.triangles;
         })?;
+        update?;
         Ok((ms, triangles))
     }
 }
@@ -153,12 +178,13 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
     let gpu = GpuContext::headless()?;
     let mut config = RendererConfig::new(HEADLESS_FORMAT);
     config.msaa = args.msaa;
+    config.anisotropy = args.anisotropy;
     let renderer = Renderer::new(&gpu, config)?;
     let raw = renderer.raw_pass(&gpu)?;
     let offscreen = Offscreen::new(&gpu, &renderer, width, height);
-    if args.vt {
+    if args.vt == BenchVt::Compare {
         eprintln!("tessera bench --vt on {}: {width}×{height}, {frames} frames a case", gpu.adapter_name());
-        let report = vt::run(args, &gpu, renderer, offscreen, frames * runs)?;
+        let report = vt::run(args, &gpu, renderer, offscreen, (frames, runs))?;
         println!("{}", vt::markdown(&report));
         if let Some(p) = &args.json {
             std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
@@ -168,15 +194,21 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
     }
     let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
     let adapter = gpu.adapter_name();
+    let virtual_textures = args.vt == BenchVt::On;
     eprintln!(
-        "tessera bench on {adapter}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case",
-        bench.renderer.samples
+        "tessera bench on {adapter}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case, {} textures",
+        bench.renderer.samples,
+        if virtual_textures { "virtual" } else { "plain" }
     );
 
     let mut cases = Vec::new();
     for (model, thesis) in THESIS {
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
-        let gpu_scene = bench.renderer.upload_scene(&gpu, &scene);
+        let mut gpu_scene = if virtual_textures {
+            bench.renderer.upload_scene_virtual(&gpu, &scene, VtConfig::default())?
+        } else {
+            bench.renderer.upload_scene(&gpu, &scene)
+        };
         if let Err(e) = &gpu_scene.displace {
             return Err(anyhow!("{e}"));
         }
@@ -187,7 +219,7 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
             } else {
                 RenderSettings { technique: Technique::Displacement, tess_level: level, ..Default::default() }
             };
-            let (ms, triangles) = bench.case(&gpu_scene, &settings)?;
+            let (ms, triangles) = bench.case(&mut gpu_scene, &settings)?;
             let fps = 1000.0 / ms;
             if level == 0 {
                 normal_fps = fps;
@@ -215,7 +247,8 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
             });
         }
     }
-    let report = BenchReport { adapter, width, height, msaa: bench.renderer.samples, frames, runs, cases };
+    let report =
+        BenchReport { adapter, width, height, msaa: bench.renderer.samples, virtual_textures, frames, runs, cases };
     println!("{}", markdown(&report));
     if let Some(p) = &args.json {
         std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
@@ -236,10 +269,16 @@ fn significant(v: f64) -> String {
 /// The report as Markdown: the table, then the sphere's summary lines.
 pub fn markdown(r: &BenchReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, {}× MSAA, {} frames × {} runs per case.\n\n\
+        "Adapter: {}, {}×{}, {}× MSAA, {} textures, {} frames × {} runs per case.\n\n\
          | model | test | triangles/frame | ms/frame | fps | vs normal mapping | thesis fps GTX 660 Ti (vs NM) | thesis fps GTX 970 (vs NM) |\n\
          |---|---|---:|---:|---:|---:|---:|---:|\n",
-        r.adapter, r.width, r.height, r.msaa, r.frames, r.runs
+        r.adapter,
+        r.width,
+        r.height,
+        r.msaa,
+        if r.virtual_textures { "virtual" } else { "plain" },
+        r.frames,
+        r.runs
     );
     for c in &r.cases {
         let thesis_nm = r.cases.iter().find(|n| n.model == c.model && n.level == 0);

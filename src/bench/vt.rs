@@ -21,8 +21,12 @@ use crate::settings::{RenderSettings, Technique};
 pub struct VtCase {
     pub model: String,
     pub technique: String,
+    /// Medians over the runs; direct and virtual runs alternate, so drift on a noisy machine
+    /// falls on both alike.
     pub direct_ms: f64,
     pub virtual_ms: f64,
+    pub direct_runs_ms: Vec<f64>,
+    pub virtual_runs_ms: Vec<f64>,
     /// Virtual fps over direct fps.
     pub fps_ratio: f64,
 }
@@ -51,7 +55,11 @@ pub struct VtReport {
     pub adapter: String,
     pub width: u32,
     pub height: u32,
+    /// Most anisotropic taps, on both paths.
+    pub anisotropy: u16,
+    /// Frames a run, and runs a case.
     pub frames: u32,
+    pub runs: u32,
     pub cases: Vec<VtCase>,
     pub fly_through: FlyThrough,
 }
@@ -84,6 +92,12 @@ fn run_frames(
     Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
+}
+
 fn percentile(sorted: &[u32], p: f64) -> u32 {
     if sorted.is_empty() {
         return 0;
@@ -96,7 +110,7 @@ pub fn run(
     gpu: &GpuContext,
     mut renderer: Renderer,
     off: Offscreen,
-    frames: u32,
+    (frames, runs): (u32, u32),
 ) -> Result<VtReport> {
     let (width, height) = (off.targets.width, off.targets.height);
     let config = VtConfig::default();
@@ -108,11 +122,32 @@ pub fn run(
             let camera = |_| Camera::default();
             let mut direct = renderer.upload_scene(gpu, &scene);
             run_frames(gpu, &mut renderer, &off, &mut direct, &settings, 1, camera, |_| {})?;
-            let direct_ms = run_frames(gpu, &mut renderer, &off, &mut direct, &settings, frames, camera, |_| {})?;
-            drop(direct);
             let mut paged = renderer.upload_scene_virtual(gpu, &scene, config)?;
             off.settle(gpu, &mut renderer, &mut paged, &Camera::default(), &settings, 64)?;
-            let virtual_ms = run_frames(gpu, &mut renderer, &off, &mut paged, &settings, frames, camera, |_| {})?;
+            let (mut direct_runs_ms, mut virtual_runs_ms) = (Vec::new(), Vec::new());
+            for _ in 0..runs.max(1) {
+                direct_runs_ms.push(run_frames(
+                    gpu,
+                    &mut renderer,
+                    &off,
+                    &mut direct,
+                    &settings,
+                    frames,
+                    camera,
+                    |_| {},
+                )?);
+                virtual_runs_ms.push(run_frames(
+                    gpu,
+                    &mut renderer,
+                    &off,
+                    &mut paged,
+                    &settings,
+                    frames,
+                    camera,
+                    |_| {},
+                )?);
+            }
+            let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
             let name = if technique == Technique::NormalMap {
                 "normal mapping".into()
             } else {
@@ -124,6 +159,8 @@ pub fn run(
                 technique: name,
                 direct_ms,
                 virtual_ms,
+                direct_runs_ms,
+                virtual_runs_ms,
                 fps_ratio: direct_ms / virtual_ms,
             });
         }
@@ -175,13 +212,22 @@ pub fn run(
         virtual_to_cache: virtual_texels / cache_texels,
         gpu_bytes: vm.stats.gpu_bytes,
     };
-    Ok(VtReport { adapter: gpu.adapter_name(), width, height, frames, cases, fly_through })
+    Ok(VtReport {
+        adapter: gpu.adapter_name(),
+        width,
+        height,
+        anisotropy: args.anisotropy,
+        frames,
+        runs,
+        cases,
+        fly_through,
+    })
 }
 
 pub fn markdown(r: &VtReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, {} frames a case.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps |\n|---|---|---:|---:|---:|\n",
-        r.adapter, r.width, r.height, r.frames
+        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps |\n|---|---|---:|---:|---:|\n",
+        r.adapter, r.width, r.height, r.anisotropy, r.runs, r.frames
     );
     for c in &r.cases {
         out += &format!(

@@ -27,7 +27,7 @@ pub const ENTRY_POINTS: &[&str] = &["surface.wgsl", "displace.wgsl", "tess_patte
 
 /// Which material module a surface shader is composed with: the same entry shader reads its
 /// maps as textures or through the virtual texture, because both modules give one set of
-/// functions (`color_sample`, `height_exact`, ...).
+/// functions (`material_texels`, `height_cross`, `height_exact`, ...).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MaterialVariant {
     Direct,
