@@ -248,13 +248,13 @@ fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
     return mix(a, vt_height_bilinear(uv, u32(l1)), m - l0);
 }
 
-// The feedback pass: the page this pixel's finest lookup wants, packed as
-// id (1 bit) | level (5) | row (13) | column (13); the clear value 0xffffffff means none.
+// The feedback pass: the page this pixel's finest lookup wants, packed as level (5 bits) |
+// row (13) | column (13), and the virtual texture's id; the clear value 0xffffffff means none.
 // Under displacement, one pixel of each 2×2 block asks instead for the page the vertex stage
 // reads heights from there and one for the next coarser level (its trilinear partner): those
 // lookups have no pixels of their own, and their mip can be finer than any the pixels want.
 @fragment
-fn fs_feedback(in: FeedbackOut) -> @location(0) u32 {
+fn fs_feedback(in: FeedbackOut) -> @location(0) vec2<u32> {
     let uv = vt_wrap(in.uv);
     let last = f32(vt.size.z - 1u);
     var level = u32(clamp(floor(vt_grad(in.uv).lod), 0.0, last));
@@ -263,5 +263,5 @@ fn fs_feedback(in: FeedbackOut) -> @location(0) u32 {
         level = u32(clamp(floor(in.height_mip + vt.cache.z) + f32(quad - 2u), 0.0, last));
     }
     let page = vt_page(uv, level);
-    return (vt.flags.y << 31u) | (level << 26u) | (page.y << 13u) | page.x;
+    return vec2<u32>((level << 26u) | (page.y << 13u) | page.x, vt.flags.y);
 }

@@ -373,12 +373,12 @@ fn bad_bake_input_is_one_clear_line() {
 }
 
 #[test]
-fn a_model_with_more_materials_than_virtual_textures_take_renders_from_plain_textures() {
+fn a_model_of_three_materials_pages_them_all() {
     let dir = temp("three-materials");
     std::fs::create_dir_all(&dir).unwrap();
     let mut mtl = String::new();
     for (i, rgb) in [[200u8, 30, 30], [30, 200, 30], [30, 30, 200]].iter().enumerate() {
-        image::RgbImage::from_pixel(8, 8, image::Rgb(*rgb)).save(dir.join(format!("c{i}.png"))).unwrap();
+        image::RgbImage::from_pixel(256, 256, image::Rgb(*rgb)).save(dir.join(format!("c{i}.png"))).unwrap();
         mtl += &format!("newmtl m{i}\nmap_Kd c{i}.png\n");
     }
     std::fs::write(dir.join("three.mtl"), mtl).unwrap();
@@ -395,9 +395,31 @@ fn a_model_with_more_materials_than_virtual_textures_take_renders_from_plain_tex
     }
     let model = dir.join("three.obj");
     std::fs::write(&model, obj).unwrap();
-    let json = render_stats("three", &["--model", model.to_str().unwrap(), "--width", "160", "--height", "120"]);
+    // 16 slots pin only the levels of 16² texels and less, so every material must stream the
+    // pages its triangle shows, found through its own id in the feedback.
+    let json = render_stats(
+        "three",
+        &["--model", model.to_str().unwrap(), "--width", "160", "--height", "120", "--vt-slots", "16"],
+    );
     assert_eq!(json["materials"].as_array().unwrap().len(), 3, "{json}");
-    assert_eq!(json["vt"]["materials"].as_array().unwrap().len(), 0, "{json}");
+    assert_eq!(json["vt"]["materials"].as_array().unwrap().len(), 3, "{json}");
+    assert_eq!(json["vt"]["settled"], true, "{json}");
+    for m in json["vt"]["materials"].as_array().unwrap() {
+        assert!(m["uploads_total"].as_u64().unwrap() > 0, "{m}");
+    }
+    // Red, green and blue triangles from left to right: each id found its own pages.
+    let img = image::open(temp("three.png")).unwrap().to_rgb8();
+    let mean_x = |c: usize| {
+        let xs: Vec<u32> = img
+            .enumerate_pixels()
+            .filter(|(_, _, p)| (0..3).all(|o| o == c || u32::from(p.0[c]) > 2 * u32::from(p.0[o]) + 20))
+            .map(|(x, _, _)| x)
+            .collect();
+        assert!(xs.len() > 10, "only {} pixels of material {c}", xs.len());
+        xs.iter().sum::<u32>() / xs.len() as u32
+    };
+    let (r, g, b) = (mean_x(0), mean_x(1), mean_x(2));
+    assert!(r < g && g < b, "materials at x {r}, {g}, {b}");
 }
 
 /// The default scene (the bundled sphere, no `--material`) shows the procedural rock through

@@ -1,7 +1,7 @@
 //! The virtual texture's feedback: the scene drawn again at a fraction of the resolution
-//! (depth-tested, so hidden surfaces ask for nothing) into an R32Uint target whose texels name
-//! the page each pixel's finest lookup wants (`fs_feedback` in shaders/material_vt.wgsl). It is
-//! copied into a ring of buffers mapped asynchronously, so reading it never stalls a frame.
+//! (depth-tested, so hidden surfaces ask for nothing) into an Rg32Uint target whose texels name
+//! the page each pixel's finest lookup wants and whose it is: (level | row | column, virtual
+//! texture id), written by `fs_feedback` in shaders/material_vt.wgsl. It is copied into a ring of buffers mapped asynchronously, so reading it never stalls a frame.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -9,7 +9,8 @@ use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::vt::layout::PageId;
 
-pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
+const TEXEL_BYTES: u32 = 8;
 const NONE: u32 = u32::MAX;
 const RING: usize = 3;
 
@@ -98,7 +99,8 @@ impl FeedbackPass {
     /// Copies the target just drawn into an idle ring buffer.
     pub fn copy_out(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
         let Some(t) = &self.target else { return };
-        let row_bytes = (t.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let row_bytes =
+            (t.width * TEXEL_BYTES).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let needed = u64::from(row_bytes) * u64::from(t.height);
         let idle = self.ring.iter().position(|s| s.state.load(Ordering::Acquire) == IDLE && s.buffer.size() >= needed);
         let index = match idle {
@@ -195,14 +197,15 @@ impl FeedbackPass {
                 return None;
             };
             for y in 0..slot.height as usize {
-                let row = &data[y * slot.row_bytes as usize..][..slot.width as usize * 4];
-                for texel in row.chunks_exact(4) {
+                let row = &data[y * slot.row_bytes as usize..][..(slot.width * TEXEL_BYTES) as usize];
+                for texel in row.chunks_exact(TEXEL_BYTES as usize) {
                     let v = u32::from_le_bytes([texel[0], texel[1], texel[2], texel[3]]);
                     if v == NONE {
                         continue;
                     }
+                    let id = u32::from_le_bytes([texel[4], texel[5], texel[6], texel[7]]);
                     let page = PageId { level: ((v >> 26) & 0x1f) as u8, x: v & 0x1fff, y: (v >> 13) & 0x1fff };
-                    *wanted.entry(v >> 31).or_default().entry(page).or_default() += 1;
+                    *wanted.entry(id).or_default().entry(page).or_default() += 1;
                 }
             }
         }

@@ -520,23 +520,9 @@ impl Renderer {
     }
 
     /// [`upload_scene`](Self::upload_scene) with every material read through a virtual
-    /// texture: from its own page source (a page file) or paged from its decoded maps. A scene
-    /// of more than 2 materials falls back to plain textures, with a warning.
+    /// texture: from its own page source (a page file or the procedural rock) or paged from its
+    /// decoded maps.
     pub fn upload_scene_virtual(&self, gpu: &GpuContext, scene: &Scene, config: VtConfig) -> Result<GpuScene> {
-        if scene.materials.len() > 2 {
-            if let Some(m) = scene.materials.iter().find(|m| m.virtual_only) {
-                anyhow::bail!(
-                    "material {}: it exists only as a virtual texture, and virtual textures take at most 2 materials a scene (this one has {})",
-                    m.name,
-                    scene.materials.len()
-                );
-            }
-            log::warn!(
-                "virtual textures take at most 2 materials a scene (the feedback's id has 1 bit); this one has {}: using plain textures",
-                scene.materials.len()
-            );
-            return Ok(self.upload_scene(gpu, scene));
-        }
         let virtual_materials = scene
             .materials
             .iter()
@@ -676,7 +662,12 @@ impl Renderer {
                         depth_slice: None,
                         resolve_target: None,
                         ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color { r: f64::from(u32::MAX), g: 0.0, b: 0.0, a: 0.0 }),
+                            load: wgpu::LoadOp::Clear(wgpu::Color {
+                                r: f64::from(u32::MAX),
+                                g: f64::from(u32::MAX),
+                                b: 0.0,
+                                a: 0.0,
+                            }),
                             store: wgpu::StoreOp::Store,
                         },
                     })],

@@ -59,6 +59,24 @@ fn gradient(x: u32, y: u32, octave: u32, seed: u32) -> (f32, f32) {
     GRADIENTS[(hash(x, y, octave, seed) >> 28) as usize]
 }
 
+/// The four lattice gradients of the cell an octave last evaluated. Neighbouring texels mostly
+/// share a cell, so a page hashes each cell once rather than once per texel.
+#[derive(Clone, Copy)]
+struct Cell {
+    key: (i64, i64),
+    gradients: [(f32, f32); 4],
+}
+
+/// One [`Cell`] per octave, for a run of nearby lookups.
+type Cells = [Option<Cell>; 32];
+
+/// `f64::floor`, which on baseline x86-64 is a call into libm, for the noise's lattice
+/// coordinates (finite, far inside the range of i64).
+fn floor(x: f64) -> i64 {
+    let i = x as i64;
+    i - i64::from(i as f64 > x)
+}
+
 fn fade(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
@@ -71,21 +89,33 @@ impl ProceduralRock {
         Ok(Self { layout, seed, octaves })
     }
 
-    /// Gradient noise of one octave at `(u, v)` in 0..1 of the texture, about -0.7..0.7.
-    fn noise(&self, u: f64, v: f64, octave: u32) -> f32 {
+    /// Gradient noise of one octave at `(u, v)` in 0..1 of the texture, about -0.7..0.7. The
+    /// cell's gradients come from `cell` when it holds them, and are left there.
+    fn noise(&self, u: f64, v: f64, octave: u32, cell: &mut Option<Cell>) -> f32 {
         let cells = BASE_CELLS << octave;
         let (x, y) = (u * f64::from(cells), v * f64::from(cells));
-        let (fx, fy) = (x.floor(), y.floor());
-        let (tx, ty) = ((x - fx) as f32, (y - fy) as f32);
-        let (ix, iy) =
-            ((fx as i64).rem_euclid(i64::from(cells)) as u32, (fy as i64).rem_euclid(i64::from(cells)) as u32);
-        let (jx, jy) = ((ix + 1) % cells, (iy + 1) % cells);
-        let dot = |cx: u32, cy: u32, dx: f32, dy: f32| {
-            let (gx, gy) = gradient(cx, cy, octave, self.seed);
-            gx * dx + gy * dy
+        let key = (floor(x), floor(y));
+        let (tx, ty) = ((x - key.0 as f64) as f32, (y - key.1 as f64) as f32);
+        let g = match cell {
+            Some(c) if c.key == key => c.gradients,
+            _ => {
+                let (ix, iy) = (key.0.rem_euclid(i64::from(cells)) as u32, key.1.rem_euclid(i64::from(cells)) as u32);
+                let (jx, jy) = ((ix + 1) % cells, (iy + 1) % cells);
+                let g = [ix, jx, ix, jx]
+                    .into_iter()
+                    .zip([iy, iy, jy, jy])
+                    .map(|(cx, cy)| gradient(cx, cy, octave, self.seed));
+                let mut gradients = [(0.0, 0.0); 4];
+                for (slot, v) in gradients.iter_mut().zip(g) {
+                    *slot = v;
+                }
+                *cell = Some(Cell { key, gradients });
+                gradients
+            }
         };
-        let (a, b) = (dot(ix, iy, tx, ty), dot(jx, iy, tx - 1.0, ty));
-        let (c, d) = (dot(ix, jy, tx, ty - 1.0), dot(jx, jy, tx - 1.0, ty - 1.0));
+        let dot = |(gx, gy): (f32, f32), dx: f32, dy: f32| gx * dx + gy * dy;
+        let (a, b) = (dot(g[0], tx, ty), dot(g[1], tx - 1.0, ty));
+        let (c, d) = (dot(g[2], tx, ty - 1.0), dot(g[3], tx - 1.0, ty - 1.0));
         let (sx, sy) = (fade(tx), fade(ty));
         let top = a + (b - a) * sx;
         let bottom = c + (d - c) * sx;
@@ -94,6 +124,11 @@ impl ProceduralRock {
 
     /// Height in 0..1 at `(u, v)`, band-limited for texels of `level`.
     pub fn height(&self, u: f64, v: f64, level: u32) -> f32 {
+        self.height_in(u, v, level, &mut [None; 32])
+    }
+
+    /// [`height`](Self::height), reusing the octaves' cells of the previous nearby lookup.
+    fn height_in(&self, u: f64, v: f64, level: u32, cells: &mut Cells) -> f32 {
         // Octave o's cells are size / (BASE_CELLS << o) level-0 texels wide; keep those at
         // least two texels of this level wide, and fade in the one that is one to two.
         let texel = 1u64 << level;
@@ -111,7 +146,7 @@ impl ProceduralRock {
             norm += amplitude;
             if weight > 0.0 {
                 // Ridged octaves above the first two give the rock its cracks.
-                let n = self.noise(u, v, o);
+                let n = self.noise(u, v, o, &mut cells[o as usize]);
                 let n = if o >= 2 { 0.7 - n.abs() * 2.0 } else { n };
                 sum += weight * amplitude * n;
             }
@@ -138,6 +173,7 @@ impl PageSource for ProceduralRock {
         // Heights with a one-texel apron, for the normals' central differences.
         let apron = n + 2;
         let mut heights = vec![0f32; apron * apron];
+        let mut cells: Cells = [None; 32];
         for ay in 0..apron {
             for ax in 0..apron {
                 let (x, y) = self.layout.source_texel(page, ax as u32, ay as u32);
@@ -146,7 +182,7 @@ impl PageSource for ProceduralRock {
                 let x = (i64::from(x) - 1).rem_euclid(i64::from(w));
                 let y = (i64::from(y) - 1).rem_euclid(i64::from(h));
                 let (u, v) = ((x as f64 + 0.5) / f64::from(w), (y as f64 + 0.5) / f64::from(h));
-                heights[ay * apron + ax] = self.height(u, v, level);
+                heights[ay * apron + ax] = self.height_in(u, v, level, &mut cells);
             }
         }
         let mut color = Vec::with_capacity(n * n * 4);
@@ -155,6 +191,7 @@ impl PageSource for ProceduralRock {
         let mut height = Vec::with_capacity(n * n * 2);
         // Relief: height units per level-0 texel that make a steep but plausible rock.
         let relief = 40.0 / (1u32 << level) as f32;
+        let mut tint_cell = None;
         for sy in 0..n {
             for sx in 0..n {
                 let at = |dx: usize, dy: usize| heights[(sy + dy) * apron + sx + dx];
@@ -170,7 +207,8 @@ impl PageSource for ProceduralRock {
                 let t = hc.clamp(0.0, 1.0);
                 let shade = t * t * (3.0 - 2.0 * t);
                 let (x, y) = self.layout.source_texel(page, sx as u32, sy as u32);
-                let tint = self.noise((f64::from(x) + 0.5) / f64::from(w), (f64::from(y) + 0.5) / f64::from(h), 0);
+                let (u, v) = ((f64::from(x) + 0.5) / f64::from(w), (f64::from(y) + 0.5) / f64::from(h));
+                let tint = self.noise(u, v, 0, &mut tint_cell);
                 let warmth = 1.0 + 0.25 * tint;
                 let base = [
                     (0.05 + 0.42 * shade) * warmth,
