@@ -29,7 +29,8 @@ struct VtUniforms {
 @group(1) @binding(2) var normal_cache: texture_2d<f32>;
 @group(1) @binding(3) var specular_cache: texture_2d<f32>;
 @group(1) @binding(4) var height_cache: texture_2d<f32>;
-// Entry per page and level: resident slot (low 24 bits) and the level of the page it holds.
+// Entry per page and level: the resident slot's column and row in the cache (12 bits each)
+// and, above them, the level of the page it holds.
 @group(1) @binding(5) var page_table: texture_2d<u32>;
 // Bilinear, clamped, no mips: filtering never leaves a slot because pages carry borders.
 @group(1) @binding(6) var vt_sampler: sampler;
@@ -70,8 +71,9 @@ fn vt_find(uv: vec2<f32>, level: u32) -> VtHit {
     return hit;
 }
 
+// A slot's column (low 12 bits) and row (next 12), as the page table stores them, to texels.
 fn vt_slot_origin(slot: u32) -> vec2<u32> {
-    return vec2<u32>(slot % vt.size.w, slot / vt.size.w) * VT_STORED;
+    return vec2<u32>(slot & 0xfffu, slot >> 12u) * VT_STORED;
 }
 
 // Screen-space derivatives of the virtual uv, and what an anisotropic filter makes of them:

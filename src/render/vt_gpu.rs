@@ -11,7 +11,7 @@ use anyhow::{Result, bail};
 use bytemuck::{Pod, Zeroable};
 
 use super::material_gpu::{gpu_bytes, map_format};
-use crate::vt::cache::{InsertError, Residency, TableImage, plan_requests};
+use crate::vt::cache::{Entry, InsertError, Residency, TableImage, plan_requests};
 use crate::vt::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
 use crate::vt::source::{MAPS, PageData, PageSource, bytes_per_texel};
 use crate::vt::streamer::Streamer;
@@ -306,9 +306,15 @@ impl VirtualMaterial {
 
     fn write_table(&self, queue: &wgpu::Queue, level: u32, (x0, y0, x1, y1): (u32, u32, u32, u32)) {
         let (pw, _) = self.layout.level_pages(level);
-        let packed = self.residency.packed_level(level);
+        let entries = self.residency.level_entries(level);
+        // The GPU's texel: the slot's column and row in the cache (12 bits each, so the shader
+        // needs no integer division to find it) and the level of the page it holds.
+        let spr = self.slots_per_row;
+        let texel = |e: &Entry| (e.slot % spr) | ((e.slot / spr) << 12) | (u32::from(e.level) << 24);
         let rows: Vec<u8> = (y0..y1)
-            .flat_map(|y| packed[(y * pw + x0) as usize..(y * pw + x1) as usize].iter().flat_map(|e| e.to_le_bytes()))
+            .flat_map(|y| {
+                entries[(y * pw + x0) as usize..(y * pw + x1) as usize].iter().flat_map(|e| texel(e).to_le_bytes())
+            })
             .collect();
         let (ox, oy) = self.table_origins[level as usize];
         write_region(queue, &self.page_table, (ox + x0, oy + y0), (x1 - x0, y1 - y0), &rows, 4);

@@ -24,13 +24,6 @@ pub struct Entry {
     pub level: u8,
 }
 
-impl Entry {
-    /// The GPU page table's texel: slot in the low 24 bits, level above.
-    pub fn packed(self) -> u32 {
-        self.slot | (u32::from(self.level) << 24)
-    }
-}
-
 #[derive(Clone, Copy, Debug)]
 struct Slot {
     page: Option<PageId>,
@@ -146,8 +139,9 @@ impl Residency {
     }
 
     /// The table of one level, row-major, packed for the GPU.
-    pub fn packed_level(&self, level: u32) -> Vec<u32> {
-        self.table[level as usize].iter().map(|e| e.packed()).collect()
+    /// One level's entries, row-major over its page grid.
+    pub fn level_entries(&self, level: u32) -> &[Entry] {
+        &self.table[level as usize]
     }
 
     /// The page table as [`VtLayout::table_layout`] lays it out, one pixel per entry, or per
