@@ -114,7 +114,8 @@ pub struct SceneArgs {
     /// The virtual texture's feedback pass renders this many times smaller on each side.
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub vt_feedback: u32,
-    /// Virtual texture cache slots (128² pages with borders; 900 is about 4096² texels a map).
+    /// Virtual texture cache slots (128² pages with borders; 900 is about 4096² texels a map),
+    /// shared out among the scene's materials (at least 16 each).
     #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(2..=65536))]
     pub vt_slots: u32,
     /// Read shaders from this folder instead of the built-in copies, and reload them when they

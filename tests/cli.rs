@@ -395,16 +395,18 @@ fn a_model_of_three_materials_pages_them_all() {
     }
     let model = dir.join("three.obj");
     std::fs::write(&model, obj).unwrap();
-    // 16 slots pin only the levels of 16² texels and less, so every material must stream the
-    // pages its triangle shows, found through its own id in the feedback.
+    // 48 slots, 16 a material: they pin only the levels of 16² texels and less, so every
+    // material must stream the pages its triangle shows, found through its own id in the
+    // feedback.
     let json = render_stats(
         "three",
-        &["--model", model.to_str().unwrap(), "--width", "160", "--height", "120", "--vt-slots", "16"],
+        &["--model", model.to_str().unwrap(), "--width", "160", "--height", "120", "--vt-slots", "48"],
     );
     assert_eq!(json["materials"].as_array().unwrap().len(), 3, "{json}");
     assert_eq!(json["vt"]["materials"].as_array().unwrap().len(), 3, "{json}");
     assert_eq!(json["vt"]["settled"], true, "{json}");
     for m in json["vt"]["materials"].as_array().unwrap() {
+        assert_eq!(m["capacity"], 16, "{m}");
         assert!(m["uploads_total"].as_u64().unwrap() > 0, "{m}");
     }
     // Red, green and blue triangles from left to right: each id found its own pages.

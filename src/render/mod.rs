@@ -154,6 +154,9 @@ impl GpuScene {
     }
 }
 
+/// The fewest cache slots a material gets when a scene's budget is shared out.
+pub const MIN_MATERIAL_SLOTS: u32 = 16;
+
 /// Which pass a draw is recorded for.
 #[derive(Clone, Copy)]
 enum PassKind<'a> {
@@ -521,8 +524,15 @@ impl Renderer {
 
     /// [`upload_scene`](Self::upload_scene) with every material read through a virtual
     /// texture: from its own page source (a page file or the procedural rock) or paged from its
-    /// decoded maps.
+    /// decoded maps. `config.slots` is the scene's budget, shared out among its materials (each
+    /// gets at least [`MIN_MATERIAL_SLOTS`]), so GPU memory stays fixed however many an OBJ
+    /// brings.
     pub fn upload_scene_virtual(&self, gpu: &GpuContext, scene: &Scene, config: VtConfig) -> Result<GpuScene> {
+        let n = scene.materials.len().max(1) as u32;
+        let config = VtConfig { slots: (config.slots / n).max(MIN_MATERIAL_SLOTS.min(config.slots)), ..config };
+        if n > 1 {
+            log::info!("virtual textures: {n} materials, {} cache slots each", config.slots);
+        }
         let virtual_materials = scene
             .materials
             .iter()
