@@ -13,7 +13,8 @@ const VT_STORED: u32 = 136u;
 struct VtUniforms {
     // rgb: specular albedo, multiplied by the specular map.
     specular_color: vec4<f32>,
-    // x, y: level-0 size in texels; z: levels; w: cache slots per row.
+    // x, y: level-0 size in texels; z: levels; w: cache slots per row (for the Rust side: page
+    // table entries already hold a slot's column and row).
     size: vec4<u32>,
     // x, y: cache texture size in texels; z: LOD bias.
     cache: vec4<f32>,
@@ -96,7 +97,8 @@ fn vt_grad(uv: vec2<f32>) -> VtGrad {
     let probes = min(ceil(major / minor), f32(vt.flags.z));
     var g: VtGrad;
     g.axis = select(dy, dx, lx >= ly);
-    g.probes = u32(probes);
+    // At least one, even where the derivatives are degenerate.
+    g.probes = max(u32(probes), 1u);
     g.lod = log2(major / probes) + vt.cache.z + frame.params.w;
     return g;
 }
@@ -112,8 +114,7 @@ fn vt_probe(uv: vec2<f32>, hit: VtHit, g: VtGrad, i: u32) -> vec2<f32> {
     let size = vec2<f32>(vt_level_size(hit.level));
     let base = vec2<f32>(hit.page * VT_PAYLOAD);
     let reach = f32(VT_BORDER) - 0.5;
-    let n = max(g.probes, 1u);
-    let probe = uv + g.axis * ((f32(i) + 0.5) / f32(n) - 0.5);
+    let probe = uv + g.axis * ((f32(i) + 0.5) / f32(g.probes) - 0.5);
     let t = clamp(probe * size - base, vec2<f32>(-reach), vec2<f32>(f32(VT_PAYLOAD) + reach));
     return (vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER)) / vt.cache.xy;
 }
@@ -131,9 +132,8 @@ fn vt_levels(g: VtGrad) -> vec3<f32> {
 // One level of `material_texels`: one page lookup, then every map at each probe.
 fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> MaterialTexels {
     let hit = vt_find(uv, level);
-    let n = max(g.probes, 1u);
     var t: MaterialTexels;
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < g.probes; i++) {
         let p = vt_probe(uv, hit, g, i);
         t.color += textureSampleLevel(color_cache, vt_sampler, p, 0.0).rgb;
         if with_normal {
@@ -141,7 +141,7 @@ fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> Mate
         }
         t.specular += textureSampleLevel(specular_cache, vt_sampler, p, 0.0).rgb;
     }
-    let k = 1.0 / f32(n);
+    let k = 1.0 / f32(g.probes);
     t.color *= k;
     t.normal *= k;
     t.specular *= k;
@@ -174,15 +174,14 @@ fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
 fn vt_heights_at(uv: vec2<f32>, level: u32, g: VtGrad) -> vec4<f32> {
     let hit = vt_find(uv, level);
     let d = 1.0 / vec2<f32>(vt.size.xy);
-    let n = max(g.probes, 1u);
     var h = vec4<f32>(0.0);
-    for (var i = 0u; i < n; i++) {
+    for (var i = 0u; i < g.probes; i++) {
         h.x += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv + vec2<f32>(d.x, 0.0), hit, g, i), 0.0).r;
         h.y += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv - vec2<f32>(d.x, 0.0), hit, g, i), 0.0).r;
         h.z += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv + vec2<f32>(0.0, d.y), hit, g, i), 0.0).r;
         h.w += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv - vec2<f32>(0.0, d.y), hit, g, i), 0.0).r;
     }
-    return h / f32(n);
+    return h / f32(g.probes);
 }
 
 // Heights one level-0 texel to either side of `uv`: (+u, −u, +v, −v), for bump mapping.

@@ -183,7 +183,10 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
     let raw = renderer.raw_pass(&gpu)?;
     let offscreen = Offscreen::new(&gpu, &renderer, width, height);
     if args.vt == BenchVt::Compare {
-        eprintln!("tessera bench --vt on {}: {width}×{height}, {frames} frames a case", gpu.adapter_name());
+        eprintln!(
+            "tessera bench --vt (virtual against direct) on {}: {width}×{height}, {runs} runs of {frames} frames a case",
+            gpu.adapter_name()
+        );
         let report = vt::run(args, &gpu, renderer, offscreen, (frames, runs))?;
         println!("{}", vt::markdown(&report));
         if let Some(p) = &args.json {

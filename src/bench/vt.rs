@@ -124,28 +124,13 @@ pub fn run(
             run_frames(gpu, &mut renderer, &off, &mut direct, &settings, 1, camera, |_| {})?;
             let mut paged = renderer.upload_scene_virtual(gpu, &scene, config)?;
             off.settle(gpu, &mut renderer, &mut paged, &Camera::default(), &settings, 64)?;
+            let timed = |renderer: &mut Renderer, scene: &mut GpuScene| {
+                run_frames(gpu, renderer, &off, scene, &settings, frames, camera, |_| {})
+            };
             let (mut direct_runs_ms, mut virtual_runs_ms) = (Vec::new(), Vec::new());
             for _ in 0..runs.max(1) {
-                direct_runs_ms.push(run_frames(
-                    gpu,
-                    &mut renderer,
-                    &off,
-                    &mut direct,
-                    &settings,
-                    frames,
-                    camera,
-                    |_| {},
-                )?);
-                virtual_runs_ms.push(run_frames(
-                    gpu,
-                    &mut renderer,
-                    &off,
-                    &mut paged,
-                    &settings,
-                    frames,
-                    camera,
-                    |_| {},
-                )?);
+                direct_runs_ms.push(timed(&mut renderer, &mut direct)?);
+                virtual_runs_ms.push(timed(&mut renderer, &mut paged)?);
             }
             let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
             let name = if technique == Technique::NormalMap {

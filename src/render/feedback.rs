@@ -1,7 +1,8 @@
 //! The virtual texture's feedback: the scene drawn again at a fraction of the resolution
 //! (depth-tested, so hidden surfaces ask for nothing) into an Rg32Uint target whose texels name
 //! the page each pixel's finest lookup wants and whose it is: (level | row | column, virtual
-//! texture id), written by `fs_feedback` in shaders/material_vt.wgsl. It is copied into a ring of buffers mapped asynchronously, so reading it never stalls a frame.
+//! texture id), written by `fs_feedback` in shaders/material_vt.wgsl. It is copied into a ring
+//! of buffers mapped asynchronously, so reading it never stalls a frame.
 
 use std::collections::HashMap;
 use std::sync::Arc;

@@ -101,14 +101,8 @@ impl ProceduralRock {
             _ => {
                 let (ix, iy) = (key.0.rem_euclid(i64::from(cells)) as u32, key.1.rem_euclid(i64::from(cells)) as u32);
                 let (jx, jy) = ((ix + 1) % cells, (iy + 1) % cells);
-                let g = [ix, jx, ix, jx]
-                    .into_iter()
-                    .zip([iy, iy, jy, jy])
-                    .map(|(cx, cy)| gradient(cx, cy, octave, self.seed));
-                let mut gradients = [(0.0, 0.0); 4];
-                for (slot, v) in gradients.iter_mut().zip(g) {
-                    *slot = v;
-                }
+                let gradients =
+                    [(ix, iy), (jx, iy), (ix, jy), (jx, jy)].map(|(cx, cy)| gradient(cx, cy, octave, self.seed));
                 *cell = Some(Cell { key, gradients });
                 gradients
             }
