@@ -14,6 +14,7 @@ fn main() {
         json: None,
         force: false,
         vt: tessera::bench::BenchVt::On,
+        models: Vec::new(),
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

@@ -138,7 +138,7 @@ fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instan
 // The thesis' fragment stage: the normal is bump-mapped from the height map by central
 // differences one texel apart, then lit with Blinn-Phong and the specular map.
 @fragment
-fn fs_displace(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let tbn = tangent_frame(in);
     let size = height_size();
     let h = height_cross(in.uv);
@@ -155,5 +155,5 @@ fn fs_displace(in: VertexOut) -> @location(0) vec4<f32> {
     let t = material_texels(in.uv, false);
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
-    return shade(p);
+    return facing_output(shade(p), front);
 }

@@ -22,6 +22,8 @@ struct FrameUniforms {
     // The feedback pass only. x: log2 of the tessellation level whose vertex-stage height
     // lookups it requests pages for; y: 1 when it does (the displaced technique), else 0.
     feedback: vec4<f32>,
+    // 1: back faces are drawn in the flag colour instead of shaded (crack tests).
+    flag_back_faces: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -51,6 +53,15 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     let lo = c / 12.92;
     let hi = pow((c + 0.055) / 1.055, vec3<f32>(2.4));
     return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// A fragment stage's output, or the flag colour (BACK_FACE_FLAG in src/settings.rs) on a back
+// face when the crack tests ask for it.
+fn facing_output(color: vec4<f32>, front: bool) -> vec4<f32> {
+    if frame.flag_back_faces != 0u && !front {
+        return vec4<f32>(0.0, 1.0, 0.0, 1.0);
+    }
+    return color;
 }
 
 // A raw value (such as a normal mapped to 0..1) that must reach the image unchanged.

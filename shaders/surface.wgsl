@@ -42,23 +42,23 @@ fn vs_feedback_displaced(v: VertexIn, @location(4) corner_log2: f32) -> Feedback
 }
 
 @fragment
-fn fs_blinn_phong(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_blinn_phong(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let t = material_texels(in.uv, false);
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = safe_normalize(in.normal);
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
-    return shade(p);
+    return facing_output(shade(p), front);
 }
 
 @fragment
-fn fs_normal_map(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_normal_map(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let t = material_texels(in.uv, true);
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = safe_normalize(tangent_frame(in) * (t.normal * 2.0 - 1.0));
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
-    return shade(p);
+    return facing_output(shade(p), front);
 }

@@ -1,5 +1,5 @@
 //! The command line: `tessera view` (the default), `tessera render`, `bench`, `bake`,
-//! `gen-assets`.
+//! `gen-assets`, `soak`.
 //! Every failure is one `error:` line on stderr and exit code 2.
 
 use std::path::PathBuf;
@@ -42,12 +42,28 @@ pub enum Command {
     /// Cut an image, a material or the procedural rock into a `.tvt` page file (every mip, in
     /// bordered 128² pages); `--material NAME.tvt` then loads it.
     Bake(crate::vt::bake::BakeArgs),
+    /// Run the renderer offscreen along a seeded random path and report what it survived.
+    ///
+    /// Every frame moves the camera; every few frames the technique, the tessellation level
+    /// and the target size change; every so often another model or material is loaded; each
+    /// scene reads its material through a 16-slot virtual texture, which the view overfills;
+    /// halfway, a broken edit lands in a temporary copy of the shaders, and its
+    /// reload must be refused while frames go on with the old shaders. The report gives wgpu
+    /// validation errors, resident memory at frame 100 and at the end, GPU texture and buffer
+    /// bytes, frames per second and page faults.
+    ///
+    /// Exits 2 on any wgpu validation error, a blank frame, a broken shader edit that the
+    /// reload took, or, in runs of 200 frames or more, memory growing more than 5 % from frame
+    /// 100 to the end: the heap's bytes in use where glibc reports them, resident memory
+    /// elsewhere (resident memory is always reported; shorter runs report the growth without
+    /// judging it). Runs under 24 frames skip the shader edit.
+    Soak(SoakArgs),
 }
 
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
     /// Model: cube, cylinder, sphere (the thesis' test models, bundled) or a path to an OBJ file.
-    #[arg(long, default_value = "sphere", value_name = "cube|cylinder|sphere|PATH.obj")]
+    #[arg(long, default_value = "sphere", value_name = "cube|cylinder|sphere|PATH.obj", value_parser = parse_model)]
     pub model: String,
     /// Material: a bundled name (bricks, cobblestone), `procedural[:SIZE]` (the paged rock,
     /// 131072² unless SIZE), a folder holding color, normal, specular and height images, or a
@@ -101,7 +117,7 @@ pub struct SceneArgs {
     pub displace_ratio: f32,
     /// Bump-mapping strength of the displacement technique, relative to the displaced
     /// surface's own slope (1 matches the geometry).
-    #[arg(long, default_value_t = 1.0, value_parser = parse_bump_scale)]
+    #[arg(long, default_value_t = 1.0, value_parser = parse_bump_scale, allow_negative_numbers = true)]
     pub bump_scale: f32,
     /// Sample every material through the virtual texture (a paged cache and a page table), or
     /// straight from textures.
@@ -147,6 +163,14 @@ fn parse_tess_level(s: &str) -> Result<f32, String> {
 fn parse_displace(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
     if v.is_finite() && v.abs() <= 10.0 { Ok(v) } else { Err(format!("{v} is not a finite ratio in -10..=10")) }
+}
+
+fn parse_model(s: &str) -> Result<String, String> {
+    if s.trim().is_empty() {
+        Err("the model is empty: name a bundled model or an OBJ file".into())
+    } else {
+        Ok(s.into())
+    }
 }
 
 fn parse_bump_scale(s: &str) -> Result<f32, String> {
@@ -242,6 +266,72 @@ pub struct RenderArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+pub struct SoakArgs {
+    /// Frames to render.
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(1..))]
+    pub frames: u64,
+    /// Seed of the path: equal seeds follow equal paths.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Shortest side of the offscreen target, which is resized every few frames.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub min_size: u32,
+    /// Longest side of the offscreen target.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub max_size: u32,
+    /// Virtual texture cache slots of each scene.
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(2..=65536))]
+    pub vt_slots: u32,
+    /// MSAA samples wanted.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub msaa: u32,
+    /// The most triangles a displaced frame may generate: the tessellation level is lowered
+    /// on the meshes that would exceed it (the sphere stops at level 8 by default).
+    #[arg(long, default_value_t = 500_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_triangles: u64,
+    /// Shaders to start from instead of the built-in ones. They are copied into a temporary
+    /// folder, where the broken edit is made; this folder is never written.
+    #[arg(long, value_name = "DIR")]
+    pub shader_dir: Option<PathBuf>,
+    /// Also write the report as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Overwrite an existing --json file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl SoakArgs {
+    /// Runs the soak, prints its report (and writes it with --json), and fails if it failed.
+    pub fn run(&self) -> Result<()> {
+        if let Some(path) = &self.json {
+            refuse_overwrite(path, self.force)?;
+        }
+        let config = crate::soak::SoakConfig {
+            frames: self.frames,
+            seed: self.seed,
+            min_size: self.min_size,
+            max_size: self.max_size,
+            vt_slots: self.vt_slots,
+            msaa: self.msaa,
+            max_triangles: self.max_triangles,
+            shader_dir: self.shader_dir.clone(),
+        };
+        let report = crate::soak::run(&config)?;
+        print!("{}", report.summary());
+        if let Some(path) = &self.json {
+            let json = serde_json::to_string_pretty(&report)?;
+            std::fs::write(path, json + "\n").map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
+        }
+        let failures = report.failures();
+        if !failures.is_empty() {
+            bail!("soak failed: {}", failures.join("; "));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Args, Debug, Clone)]
 pub struct GenAssetsArgs {
     /// Folder to write `models/` and `materials/` into.
     #[arg(long, default_value = "assets")]
@@ -262,6 +352,19 @@ pub fn refuse_overwrite(path: &std::path::Path, force: bool) -> Result<()> {
     Ok(())
 }
 
+/// clap's message as one line: its first line names the problem, and where that line ends in
+/// a colon ("the following required arguments were not provided:"), the lines up to the next
+/// blank one name the arguments.
+fn one_line(text: &str) -> String {
+    let mut lines = text.lines().skip_while(|l| l.trim().is_empty());
+    let Some(first) = lines.next() else { return "error: bad arguments".into() };
+    if !first.trim_end().ends_with(':') {
+        return first.to_string();
+    }
+    let rest: Vec<&str> = lines.take_while(|l| !l.trim().is_empty()).map(str::trim).collect();
+    format!("{} {}", first.trim_end(), rest.join(", "))
+}
+
 /// Parses the command line, runs it and returns the process exit code.
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
@@ -272,10 +375,7 @@ pub fn main() -> i32 {
             return 0;
         }
         Err(e) => {
-            // One line: clap's first line names the argument and the problem.
-            let text = e.render().to_string();
-            let line = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("error: bad arguments");
-            eprintln!("{line}");
+            eprintln!("{}", one_line(&e.render().to_string()));
             return EXIT_ERROR;
         }
     };
@@ -285,6 +385,7 @@ pub fn main() -> i32 {
         Some(Command::Render(args)) => crate::headless::run_render(&args).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::run(&args).map(|_| ()),
         Some(Command::Bake(args)) => crate::vt::bake::run(&args),
+        Some(Command::Soak(args)) => args.run(),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());
         }),

@@ -62,24 +62,47 @@ pub fn check_scene_fits(scene: &Scene, settings: &RenderSettings, virtual_textur
     Ok(())
 }
 
+/// Fails when `path` names a folder or lies in a folder that does not exist: checked before
+/// the scene loads and the GPU starts, so such an output is refused at once, not after the frame.
+fn check_output_path(path: &std::path::Path) -> Result<()> {
+    if path.is_dir() {
+        bail!("{}: a folder, not a file to write", path.display());
+    }
+    let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !folder.is_dir() {
+        bail!("{}: cannot write there: the folder {} does not exist", path.display(), folder.display());
+    }
+    Ok(())
+}
+
 pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
     let start = Instant::now();
-    refuse_overwrite(&args.out, args.force)?;
-    if let Some(s) = &args.stats {
-        refuse_overwrite(s, args.force)?;
+    for path in std::iter::once(&args.out).chain(&args.stats) {
+        check_output_path(path)?;
+        refuse_overwrite(path, args.force)?;
     }
     let spec = args.scene.scene_spec();
     let settings = args.scene.settings();
     let scene = Scene::load(&spec)?;
     check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
     let gpu = GpuContext::headless()?;
+    // Before any pipeline or target exists: a frame too large for the adapter or the memory
+    // budget is one error line, not a validation error or an allocation failure.
+    crate::render::targets::check_frame_size(
+        &gpu,
+        HEADLESS_FORMAT,
+        args.scene.msaa,
+        args.scene.width,
+        args.scene.height,
+        true,
+    )?;
     let mut renderer = Renderer::new(&gpu, args.scene.renderer_config(HEADLESS_FORMAT))?;
     let vt = args.scene.vt_config();
     let mut gpu_scene = match vt {
         Some(config) => renderer.upload_scene_virtual(&gpu, &scene, config)?,
         None => renderer.upload_scene(&gpu, &scene),
     };
-    let offscreen = Offscreen::new(&gpu, &renderer, args.scene.width, args.scene.height);
+    let offscreen = Offscreen::try_new(&gpu, &renderer, args.scene.width, args.scene.height)?;
     let camera = Camera::default();
     let frames_to_settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
     let vt = vt.map(|_| VtReport {
@@ -90,6 +113,15 @@ pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
     let (image, frame): (_, FrameStats) =
         offscreen.render(&gpu, &mut renderer, &Frame { scene: &gpu_scene, camera: &camera, settings: &settings })?;
     gpu.check_errors()?;
+    if frame.tess_clamped {
+        log::warn!(
+            "--tess {}: {} would exceed the displacement's budget of {} triangles; drawn at level {}",
+            settings.tess_level,
+            spec.model.label(),
+            crate::tess::TRIANGLE_BUDGET,
+            frame.tess_level
+        );
+    }
     let elapsed = start.elapsed().as_secs_f64() * 1000.0;
     image
         .to_image()

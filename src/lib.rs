@@ -9,5 +9,6 @@ pub mod headless;
 pub mod render;
 pub mod scene;
 pub mod settings;
+pub mod soak;
 pub mod tess;
 pub mod vt;

@@ -88,7 +88,14 @@ pub struct RenderSettings {
     pub watertight: bool,
     /// A virtual texture debug view in place of the colour map (unlit).
     pub vt_debug: VtDebug,
+    /// Draw back faces in [`BACK_FACE_FLAG`] instead of shading them. Seen from outside, a
+    /// closed surface shows only front faces, so every flagged pixel is a look through a crack
+    /// at the inside of the far surface (the crack tests count them).
+    pub flag_back_faces: bool,
 }
+
+/// The colour `flag_back_faces` draws back faces in (8-bit sRGB, as it reads back).
+pub const BACK_FACE_FLAG: [u8; 3] = [0, 255, 0];
 
 /// What a virtual-textured surface shows instead of its colour.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -133,6 +140,7 @@ impl Default for RenderSettings {
             displace_ratio: DEFAULT_DISPLACE_RATIO,
             bump_scale: 1.0,
             watertight: true,
+            flag_back_faces: false,
         }
     }
 }

@@ -47,6 +47,7 @@ fn out_of_range_values_are_rejected() {
     assert_bad_input(&["render", "--out", out, "--height", "99999"], &["--height"]);
     assert_bad_input(&["render", "--out", out, "--technique", "raytracing"], &["raytracing"]);
     assert_bad_input(&["render", "--out", out, "--specular-power", "NaN"], &["specular-power"]);
+    assert_bad_input(&["render", "--out", out, "--model", ""], &["--model", "empty"]);
     assert!(!Path::new(out).exists());
 }
 
@@ -437,4 +438,41 @@ fn the_default_scene_wears_the_procedural_rock() {
     assert_eq!(direct["materials"][0], "bricks", "{direct}");
     let cube = render_stats("default-cube", &[&small[..], &["--model", "cube"]].concat());
     assert_eq!(cube["materials"][0], "bricks", "{cube}");
+}
+
+#[test]
+fn bench_quick_reports_every_case_of_its_models() {
+    let json = temp("bench.json");
+    let _ = std::fs::remove_file(&json);
+    let args = ["bench", "--quick", "--models", "cube", "--width", "64", "--height", "36", "--json"];
+    let o = tessera(&[&args[..], &[json.to_str().unwrap()]].concat());
+    assert_ok(&o, "bench");
+    // The Markdown table: one row per test of the cube, as Table 7.1 has.
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| cube |")).collect();
+    assert_eq!(rows.len(), 4, "{stdout}");
+    assert!(!stdout.lines().any(|l| l.starts_with("| sphere |") || l.starts_with("| cylinder |")), "{stdout}");
+
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!((report["width"].as_u64(), report["height"].as_u64()), (Some(64), Some(36)), "{report}");
+    assert_eq!((report["frames"].as_u64(), report["runs"].as_u64()), (Some(1), Some(1)), "{report}");
+    assert_eq!(report["virtual_textures"], true);
+    let cases = report["cases"].as_array().unwrap();
+    let levels: Vec<u64> = cases.iter().map(|c| c["level"].as_u64().unwrap()).collect();
+    assert_eq!(levels, [0, 1, 32, 64]);
+    for c in cases {
+        let level = c["level"].as_u64().unwrap() as u32;
+        let per_patch = if level == 0 { 1 } else { u64::from(tessera::tess::triangle_count(level)) };
+        assert_eq!(c["triangles_per_frame"].as_u64(), Some(12 * per_patch), "{c}");
+        let (ms, fps) = (c["ms_per_frame"].as_f64().unwrap(), c["fps"].as_f64().unwrap());
+        assert!(ms > 0.0 && ms.is_finite() && (fps * ms - 1000.0).abs() < 1e-6, "{c}");
+        // The raw-triangle yardstick is drawn beside the level-64 case only.
+        assert_eq!(c["raw_ms_per_frame"].as_f64().is_some_and(|r| r > 0.0), level == 64, "{c}");
+    }
+    assert_eq!(cases[0]["ratio_to_normal_mapping"].as_f64(), Some(1.0));
+
+    // The report is the user's: a second run does not overwrite it.
+    let before = std::fs::read(&json).unwrap();
+    assert_bad_input(&[&args[..], &[json.to_str().unwrap()]].concat(), &["bench.json", "--force"]);
+    assert_eq!(std::fs::read(&json).unwrap(), before);
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{H, Harness, W, check_reference, covered, flip_mean};
+use common::{H, Harness, W, check_references, covered, flip_mean};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::GpuContext;
@@ -93,6 +93,10 @@ fn the_gpu_pre_pass_builds_the_cpu_reference_pattern_at_every_level() {
     h.assert_no_errors();
 }
 
+/// Tessellation at ratio 0 moves nothing. Measured: at most 0.00016 (sphere, level 16); the
+/// negative case below, the same comparison at a ratio of 0.02, lands above the bar.
+const FLAT_FLIP: f32 = 0.002;
+
 #[test]
 fn ratio_zero_at_any_level_renders_like_level_one() {
     let mut h = Harness::new();
@@ -103,8 +107,14 @@ fn ratio_zero_at_any_level_renders_like_level_one() {
             let img = h.render(&s, &Camera::default(), &displaced(level, 0.0), W, H);
             let e = flip_mean(&flat, &img);
             eprintln!("{} level {level}: mean FLIP {e:.5} against level 1", model.name());
-            assert!(e < 0.01, "{} level {level}: mean FLIP {e}", model.name());
+            assert!(e < FLAT_FLIP, "{} level {level}: mean FLIP {e}", model.name());
         }
+        // The negative case: a small displacement, which level 1 (corners only) cannot show.
+        let coarse = h.render(&s, &Camera::default(), &displaced(1, 0.02), W, H);
+        let fine = h.render(&s, &Camera::default(), &displaced(16, 0.02), W, H);
+        let e = flip_mean(&coarse, &fine);
+        eprintln!("{} ratio 0.02: level 16 against level 1, mean FLIP {e:.5}", model.name());
+        assert!(e > FLAT_FLIP, "{}: a displacement of 0.02 changed the frame by only {e}", model.name());
     }
 }
 
@@ -121,6 +131,9 @@ fn positive_ratios_grow_the_silhouette_and_negative_ones_shrink_it() {
         };
         let (zero, out, inward) = (count(&mut h, 0.0), count(&mut h, 0.15), count(&mut h, -0.15));
         eprintln!("{}: covered pixels {inward} (−0.15) < {zero} (0) < {out} (+0.15)", model.name());
+        // Measured: the smallest change is 3.7 % (the cylinder and sphere inwards), the largest
+        // 27 %; a bar of 2 % keeps about half of the smallest, and a displacement that is not
+        // applied (no change at all) fails it.
         assert!(out > zero + zero / 50 && inward + zero / 50 < zero, "{}: {inward} {zero} {out}", model.name());
     }
 }
@@ -167,53 +180,131 @@ fn crack_views() -> Vec<Camera> {
 /// culling on, a large ratio folds the strip between a hard edge and the face interior over
 /// itself, and a culled fold shows the background without any crack.)
 const CRACK_RATIOS: [f32; 3] = [0.0, 0.1, -0.06];
+const CRACK_LEVELS: [u32; 2] = [3, 8];
+
+/// Where a front and a back face share a silhouette edge (the model's outline, or a brick's
+/// edge beyond which its side faces away), the rasteriser's tie rule can hand a pixel centre
+/// on that edge to the back face. Such pixels come alone or in short diagonal runs: at most 3
+/// 8-connected ones over all the watertight cases below, against hundreds per view (253 to
+/// 1844) where the thesis-style cube cracks.
+const TIE_RUN: usize = 3;
+
+/// Pixels of back faces drawn in the flag colour, in runs longer than [`TIE_RUN`]. A closed
+/// surface seen from outside shows front faces only, so such a run is a look through a crack
+/// at the inside of the far surface, including a notch at the silhouette's edge, which the
+/// enclosed-background count cannot see because its background reaches the border.
+fn back_face_pixels(img: &tessera::gpu::ReadbackImage) -> usize {
+    let (w, h) = (img.width as usize, img.height as usize);
+    let flag = tessera::settings::BACK_FACE_FLAG;
+    let mut flagged: Vec<bool> = img.rgba.chunks_exact(4).map(|p| p[..3] == flag).collect();
+    let mut total = 0;
+    for start in 0..w * h {
+        if !flagged[start] {
+            continue;
+        }
+        flagged[start] = false;
+        let (mut stack, mut run) = (vec![start], 0);
+        while let Some(i) = stack.pop() {
+            run += 1;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h {
+                    let n = ny as usize * w + nx as usize;
+                    if flagged[n] {
+                        flagged[n] = false;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        if run > TIE_RUN {
+            total += run;
+        }
+    }
+    total
+}
+
+/// Crack pixels of `model` in each of the crack views: background enclosed by the silhouette,
+/// plus back faces seen through the surface.
+fn crack_counts(h: &mut Harness, model: BuiltinModel, level: u32, ratio: f32, watertight: bool) -> Vec<usize> {
+    let s = scene(model);
+    crack_views()
+        .iter()
+        .enumerate()
+        .map(|(v, camera)| {
+            let settings = RenderSettings {
+                clear_color: MAGENTA,
+                cull_back_faces: false,
+                flag_back_faces: true,
+                watertight,
+                ..displaced(level, ratio)
+            };
+            let img = h.render(&s, camera, &settings, 200, 200);
+            let holes = enclosed_background(&img) + back_face_pixels(&img);
+            if holes > 0 {
+                let name = format!("crack-{}-{level}-{ratio}-{v}-watertight-{watertight}.png", model.name());
+                common::save(&img, &common::output_dir().join(name));
+            }
+            holes
+        })
+        .collect()
+}
 
 #[test]
 fn displaced_meshes_are_watertight() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
+    let mut cracked = Vec::new();
     for model in BuiltinModel::ALL {
-        let s = scene(model);
-        for (level, &ratio) in [3, 8].into_iter().flat_map(|l| CRACK_RATIOS.iter().map(move |r| (l, r))) {
-            let mut counts = Vec::new();
-            for (v, camera) in crack_views().iter().enumerate() {
-                let settings =
-                    RenderSettings { clear_color: MAGENTA, cull_back_faces: false, ..displaced(level, ratio) };
-                let img = h.render(&s, camera, &settings, 200, 200);
-                let holes = enclosed_background(&img);
-                if holes > 0 {
-                    let name = format!("crack-{}-{level}-{ratio}-{v}.png", model.name());
-                    common::save(&img, &common::output_dir().join(name));
+        for level in CRACK_LEVELS {
+            for ratio in CRACK_RATIOS {
+                let counts = crack_counts(&mut h, model, level, ratio, true);
+                eprintln!("{} level {level} ratio {ratio}: crack pixels per view {counts:?}", model.name());
+                if counts.iter().any(|&c| c > 0) {
+                    cracked.push(format!("{} level {level} ratio {ratio}: {counts:?}", model.name()));
                 }
-                counts.push(holes);
             }
-            eprintln!("{} level {level} ratio {ratio}: enclosed magenta pixels per view {counts:?}", model.name());
-            assert!(counts.iter().all(|&c| c == 0), "{} level {level} ratio {ratio}: {counts:?}", model.name());
+        }
+    }
+    assert!(cracked.is_empty(), "{cracked:#?}");
+}
+
+#[test]
+fn the_thesis_displacement_cracks_and_the_crack_test_sees_it() {
+    // The very loop of the crack test, with shared edge data off: the cube's faces move apart
+    // along their own normals at every non-zero ratio, so every such case must show cracks.
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    for level in CRACK_LEVELS {
+        for ratio in CRACK_RATIOS.into_iter().filter(|r| *r != 0.0) {
+            let counts = crack_counts(&mut h, BuiltinModel::Cube, level, ratio, false);
+            eprintln!("thesis-style cube, level {level} ratio {ratio}: crack pixels per view {counts:?}");
+            assert!(counts.iter().sum::<usize>() > 0, "level {level} ratio {ratio}: no crack seen");
         }
     }
 }
 
 #[test]
-fn the_thesis_displacement_cracks_and_the_crack_test_sees_it() {
-    // Without shared edge data, the cube's faces move apart along their own normals: the crack
-    // test above must be able to see that.
+fn back_faces_seen_through_the_surface_are_counted() {
+    // From inside the sphere every visible face is a back face: all of it must be flagged.
     let mut h = Harness::with_config(|c| c.msaa = 1);
-    let s = scene(BuiltinModel::Cube);
-    let settings =
-        RenderSettings { clear_color: MAGENTA, watertight: false, cull_back_faces: false, ..displaced(8, 0.25) };
-    let holes: usize = crack_views().iter().map(|c| enclosed_background(&h.render(&s, c, &settings, 200, 200))).sum();
-    eprintln!("thesis-style displacement: {holes} magenta pixels inside the cube's silhouettes");
-    assert!(holes > 20, "{holes}");
+    let inside = Camera::looking_at(Vec3::ZERO, Vec3::X, 1.0);
+    let settings = RenderSettings { cull_back_faces: false, flag_back_faces: true, ..displaced(3, 0.0) };
+    let img = h.render(&scene(BuiltinModel::Sphere), &inside, &settings, 64, 64);
+    assert_eq!(back_face_pixels(&img), 64 * 64);
 }
 
 #[test]
 fn displacement_matches_its_references() {
     let mut h = Harness::new();
-    for (model, level, ratio) in
+    let bg = common::background(&mut h, &RenderSettings::default());
+    let mut cases: Vec<_> =
         [(BuiltinModel::Cube, 16, 0.1), (BuiltinModel::Sphere, 8, 0.06), (BuiltinModel::Cylinder, 4, -0.08)]
-    {
-        let img = h.render(&scene(model), &Camera::default(), &displaced(level, ratio), W, H);
-        check_reference(&format!("{}-displacement-{level}", model.name()), &img, common::REFERENCE_FLIP);
-    }
+            .into_iter()
+            .map(|(model, level, ratio)| {
+                let img = h.render(&scene(model), &Camera::default(), &displaced(level, ratio), W, H);
+                (format!("{}-displacement-{level}", model.name()), img)
+            })
+            .collect();
     let wire = h.render(
         &scene(BuiltinModel::Cube),
         &Camera::default(),
@@ -221,7 +312,8 @@ fn displacement_matches_its_references() {
         W,
         H,
     );
-    check_reference("cube-displacement-6-wireframe", &wire, common::REFERENCE_FLIP);
+    cases.push(("cube-displacement-6-wireframe".to_string(), wire));
+    check_references(&cases, bg, common::REFERENCE_FLIP);
 }
 
 #[test]
@@ -231,13 +323,23 @@ fn the_sphere_at_level_64_renders_without_errors() {
     let s = scene(BuiltinModel::Sphere);
     let gpu_scene = h.renderer.upload_scene(&h.gpu, &s);
     let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, 24, 24);
-    let settings = displaced(64, 0.06);
-    let (img, stats) = off
-        .render(&h.gpu, &mut h.renderer, &Frame { scene: &gpu_scene, camera: &Camera::default(), settings: &settings })
-        .unwrap();
+    let mut render = |level| {
+        let settings = displaced(level, 0.06);
+        let frame = Frame { scene: &gpu_scene, camera: &Camera::default(), settings: &settings };
+        off.render(&h.gpu, &mut h.renderer, &frame).unwrap()
+    };
+    let (img, stats) = render(64);
+    let (reference, _) = render(8);
     h.assert_no_errors();
     assert_eq!(stats.triangles, 31_457_280);
     assert!(!stats.tess_clamped);
+    // The same sphere as at level 8: the silhouettes of the two levels differ by a few edge
+    // pixels at this size, a dropped or misplaced draw by the whole sphere.
     let bg = img.pixel(0, 0);
-    assert!(covered(&img, bg).iter().filter(|c| **c).count() > 20);
+    let (a, b) = (covered(&img, bg), covered(&reference, bg));
+    let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    let n = b.iter().filter(|c| **c).count();
+    eprintln!("level 64 against level 8 at 24×24: {differ} of {n} covered pixels differ");
+    // Measured: 120 covered pixels, 0 differing.
+    assert!(n > 60 && differ * 10 < n, "{differ} of {n} pixels differ");
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{H, Harness, W, background, check_reference, covered, flip_mean, flip_mean_masked};
+use common::{H, Harness, W, background, check_references, covered, flip_mean, flip_mean_masked};
 use tessera::assets::models::BuiltinModel;
 use tessera::scene::camera::Camera;
 use tessera::scene::material::MapOverrides;
@@ -25,18 +25,41 @@ fn settings(technique: Technique) -> RenderSettings {
 #[test]
 fn every_model_and_technique_matches_its_reference() {
     let mut h = Harness::new();
+    let bg = background(&mut h, &RenderSettings::default());
     // Displacement has references of its own, at several levels (tests/displacement.rs).
+    let cases: Vec<_> = BuiltinModel::ALL
+        .into_iter()
+        .flat_map(|model| [Technique::BlinnPhong, Technique::NormalMap].map(move |t| (model, t)))
+        .map(|(model, t)| (format!("{}-{}", model.name(), t.name()), h.render_spec(&spec(model, None), &settings(t))))
+        .collect();
+    check_references(&cases, bg, common::REFERENCE_FLIP);
+}
+
+/// How far above the reference threshold the closest wrong technique must land: the check
+/// has to tell the techniques apart with room to spare, not by a hair.
+const NEGATIVE_MARGIN: f32 = 3.0;
+
+#[test]
+fn the_reference_check_tells_blinn_phong_from_normal_mapping() {
+    // The negative control of the test above: on every model, normal mapping and Blinn-Phong
+    // differ by only a few levels on the model's pixels; the check must still reject one
+    // technique's render against the other's reference.
+    let mut h = Harness::new();
+    let bg = background(&mut h, &RenderSettings::default());
     for model in BuiltinModel::ALL {
-        for technique in [Technique::BlinnPhong, Technique::NormalMap] {
-            let img = h.render_spec(&spec(model, None), &settings(technique));
-            check_reference(&format!("{}-{}", model.name(), technique.name()), &img, common::REFERENCE_FLIP);
-        }
+        let reference = format!("tests/references/{}-blinn-phong.png", model.name());
+        let bp = common::load_png(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(reference));
+        let nm = h.render_spec(&spec(model, None), &settings(Technique::NormalMap));
+        let e = common::flip_over_model(&bp, &nm, bg);
+        eprintln!("{}: normal mapping against the Blinn-Phong reference, FLIP over the model {e:.5}", model.name());
+        assert!(e > NEGATIVE_MARGIN * common::REFERENCE_FLIP, "{}: only {e}", model.name());
     }
 }
 
 #[test]
 fn switches_match_their_references() {
     let mut h = Harness::new();
+    let bg = background(&mut h, &RenderSettings::default());
     let sphere = spec(BuiltinModel::Sphere, Some("cobblestone"));
     let cases = [
         ("sphere-cobblestone-normal-map", RenderSettings::default()),
@@ -44,10 +67,8 @@ fn switches_match_their_references() {
         ("sphere-cobblestone-no-color-texture", RenderSettings { color_texture: false, ..Default::default() }),
         ("sphere-cobblestone-wireframe", RenderSettings { wireframe: true, ..Default::default() }),
     ];
-    for (name, s) in cases {
-        let img = h.render_spec(&sphere, &s);
-        check_reference(name, &img, common::REFERENCE_FLIP);
-    }
+    let cases: Vec<_> = cases.into_iter().map(|(name, s)| (name.to_string(), h.render_spec(&sphere, &s))).collect();
+    check_references(&cases, bg, common::REFERENCE_FLIP);
 }
 
 #[test]
@@ -143,9 +164,12 @@ fn show_normals_writes_unit_normals_facing_the_camera() {
 #[test]
 fn line_list_wireframe_matches_polygon_mode_wireframe() {
     let mut poly = Harness::new();
-    if poly.renderer.wireframe_mode != tessera::render::WireframeMode::PolygonLine {
-        eprintln!("adapter has no POLYGON_MODE_LINE: only the fallback can be drawn");
-    }
+    // Without POLYGON_MODE_LINE both sides would be the fallback, compared with itself.
+    assert_eq!(
+        poly.renderer.wireframe_mode,
+        tessera::render::WireframeMode::PolygonLine,
+        "this adapter has no POLYGON_MODE_LINE, so the line-list fallback has nothing to be checked against"
+    );
     let mut lines = Harness::with_config(|c| c.force_line_list_wireframe = true);
     assert_eq!(lines.renderer.wireframe_mode, tessera::render::WireframeMode::LineList);
     let s = RenderSettings { wireframe: true, cull_back_faces: false, ..Default::default() };

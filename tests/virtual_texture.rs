@@ -5,8 +5,11 @@
 mod common;
 
 use common::{Harness, flip_mean};
+use std::collections::HashSet;
+
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
+use tessera::render::FeedbackFault;
 use tessera::render::vt_gpu::VtConfig;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
@@ -57,8 +60,54 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
     }
 }
 
+/// Close views along the sphere's equator, a little apart: each fits the cache, all of them
+/// do not (each shows other parts of the finest level).
+fn around_views() -> Vec<Camera> {
+    (0..6)
+        .map(|i| {
+            let a = i as f32 * 0.35;
+            let dir = Vec3::new(a.sin(), 0.2, a.cos()).normalize();
+            Camera::looking_at(dir * 1.3, dir * 0.9, 50f32.to_radians())
+        })
+        .collect()
+}
+
 #[test]
-fn an_oversubscribed_cache_keeps_rendering_settles_and_stays_within_its_memory() {
+fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
+    // Anisotropy 1, so the direct render is the same filter and VT_FLIP holds.
+    let mut h = Harness::with_config(|c| c.anisotropy = 1);
+    let s = scene(BuiltinModel::Sphere);
+    let settings = RenderSettings::default();
+    let slots = 24;
+    let mut gpu_scene =
+        h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig { slots, ..Default::default() }).expect("virtual scene");
+    let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, SIZE.0, SIZE.1);
+    for (v, camera) in around_views().iter().enumerate() {
+        let frames = off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings, 64).unwrap();
+        let frame = tessera::render::Frame { scene: &gpu_scene, camera, settings: &settings };
+        let (paged, _) = off.render(&h.gpu, &mut h.renderer, &frame).unwrap();
+        let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
+        let st = gpu_scene.virtual_materials[0].stats;
+        let e = flip_mean(&direct, &paged);
+        eprintln!(
+            "{slots}-slot cache, view {v}: FLIP {e:.5} after {frames} frames; {} resident, {} uploaded, {} evicted, LOD bias {}",
+            st.resident_pages, st.uploads_total, st.evictions_total, st.lod_bias
+        );
+        assert!(frames < 64, "view {v}: did not settle");
+        assert!(st.resident_pages <= slots as usize);
+        assert_eq!(st.lod_bias, 0.0, "view {v}: one view must fit the cache at full detail");
+        assert!(e <= VT_FLIP, "view {v}: FLIP {e} > {VT_FLIP}");
+    }
+    let st = gpu_scene.virtual_materials[0].stats;
+    assert!(st.evictions_total > 0, "nothing was evicted: the path fits the cache");
+    assert!(st.uploads_total > u64::from(slots), "{} uploads fit {slots} slots", st.uploads_total);
+    h.assert_no_errors();
+}
+
+#[test]
+fn a_view_larger_than_the_cache_raises_the_lod_bias_and_settles() {
+    // 16 slots cannot hold the close view at full detail: the LOD bias must rise until the
+    // working set fits, and the texture settle within its 16 slots.
     let mut h = Harness::new();
     let s = scene(BuiltinModel::Cube);
     let config = VtConfig { slots: 16, ..Default::default() };
@@ -72,9 +121,15 @@ fn an_oversubscribed_cache_keeps_rendering_settles_and_stays_within_its_memory()
     );
     assert!(frames < 64, "did not settle");
     assert!(st.resident_pages <= 16);
+    assert!(st.lod_bias > 0.0, "the view fitted 16 slots: the test no longer oversubscribes");
     assert_eq!(st.uploads_last_frame, 0);
-    let colours: std::collections::HashSet<&[u8]> = img.rgba.chunks_exact(4).collect();
-    assert!(colours.len() > 100);
+    // Still textured, not a flat fallback colour: the lit cube alone (white albedo) has some
+    // colours of its own from the lighting, the textured one many more.
+    let colours = |img: &tessera::gpu::ReadbackImage| img.rgba.chunks_exact(4).collect::<HashSet<&[u8]>>().len();
+    let lit = RenderSettings { color_texture: false, ..settings };
+    let untextured = h.render(&s, camera, &lit, 320, 240);
+    eprintln!("colours: {} textured, {} from the lighting alone", colours(&img), colours(&untextured));
+    assert!(colours(&img) > 2 * colours(&untextured));
 }
 
 /// Pixels on either side of a page border: where the page debug view changes colour between
@@ -109,8 +164,9 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
             let s = scene(model);
             for (c, camera) in cameras().iter().enumerate() {
                 let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
-                let (paged, _, _) = h.render_virtual(&s, camera, &settings, SIZE, config);
-                let (pages, _, _) = h.render_virtual(&s, camera, &debug, SIZE, config);
+                let (paged, frames, _) = h.render_virtual(&s, camera, &settings, SIZE, config);
+                let (pages, debug_frames, _) = h.render_virtual(&s, camera, &debug, SIZE, config);
+                assert!(frames < 64 && debug_frames < 64, "{} view {c}: did not settle", model.name());
                 let (border, surface) = page_border_mask(&pages, bg);
                 let elsewhere: Vec<bool> = surface.iter().zip(&border).map(|(s, b)| *s && !*b).collect();
                 let n = border.iter().filter(|b| **b).count();
@@ -128,34 +184,103 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
 /// Displacement reads heights in the vertex stage at the mip its tessellation needs, which can
 /// be finer than any mip the pixels ask for: seen from afar through a cache that pins only
 /// the coarsest levels, the displaced silhouette matches the direct render only if those
-/// vertex-stage lookups request their pages too.
+/// vertex-stage lookups request their pages too. With those requests switched off
+/// ([`FeedbackFault::NoVertexHeightRequests`]) the same check must fail.
 #[test]
 fn displaced_heights_request_their_own_pages() {
-    let mut h = Harness::with_config(|c| c.anisotropy = 1);
-    // 32 slots: levels 2 and 3 of the 1024² bricks pinned, levels 0 and 1 streamed. At level
-    // 16 the vertex stage reads the sphere's heights at mips 1.6 to 2.4, the pixels at 3.
-    let config = VtConfig { slots: 32, ..Default::default() };
-    let s = scene(BuiltinModel::Sphere);
-    let far = Camera::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50f32.to_radians());
-    let settings = RenderSettings {
-        technique: Technique::Displacement,
-        tess_level: 16,
-        displace_ratio: 0.3,
-        color_texture: false,
-        ..Default::default()
-    };
-    let bg = common::background(&mut h, &settings);
-    let direct = h.render(&s, &far, &settings, SIZE.0, SIZE.1);
-    let (paged, frames, stats) = h.render_virtual(&s, &far, &settings, SIZE, config);
-    common::save(&paged, &common::output_dir().join("vt-vertex-heights.png"));
-    let (a, b) = (common::covered(&direct, bg), common::covered(&paged, bg));
-    let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
-    let e = flip_mean(&direct, &paged);
-    eprintln!(
-        "displaced sphere from afar: FLIP {e:.5}, {differ} silhouette pixels differ, settled in {frames} frames, {:?}",
-        stats[0]
-    );
-    assert!(frames < 64, "did not settle");
-    assert!(e <= VT_FLIP, "FLIP {e} > {VT_FLIP}");
-    assert!(differ <= 4, "{differ} pixels inside one silhouette and outside the other");
+    for fault in [None, Some(FeedbackFault::NoVertexHeightRequests)] {
+        let mut h = Harness::with_config(|c| {
+            c.anisotropy = 1;
+            c.feedback_fault = fault;
+        });
+        // 32 slots: levels 2 and 3 of the 1024² bricks pinned, levels 0 and 1 streamed. At
+        // level 16 the vertex stage reads the sphere's heights at mips 1.6 to 2.4, the pixels
+        // at 3.
+        let config = VtConfig { slots: 32, ..Default::default() };
+        let s = scene(BuiltinModel::Sphere);
+        let far = Camera::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50f32.to_radians());
+        let settings = RenderSettings {
+            technique: Technique::Displacement,
+            tess_level: 16,
+            displace_ratio: 0.3,
+            color_texture: false,
+            ..Default::default()
+        };
+        let bg = common::background(&mut h, &settings);
+        let direct = h.render(&s, &far, &settings, SIZE.0, SIZE.1);
+        let (paged, frames, stats) = h.render_virtual(&s, &far, &settings, SIZE, config);
+        common::save(&paged, &common::output_dir().join(format!("vt-vertex-heights-{fault:?}.png")));
+        let (a, b) = (common::covered(&direct, bg), common::covered(&paged, bg));
+        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+        let e = flip_mean(&direct, &paged);
+        eprintln!(
+            "displaced sphere from afar, fault {fault:?}: FLIP {e:.5}, {differ} silhouette pixels differ, settled in {frames} frames, {:?}",
+            stats[0]
+        );
+        assert!(frames < 64, "did not settle");
+        // The silhouette moves by whole pixels where a height is read a mip too coarse; 4
+        // pixels allow for rounding at the silhouette's edge, and the fault moves 12.
+        let passes = e <= VT_FLIP && differ <= 4;
+        match fault {
+            None => assert!(passes, "FLIP {e} (limit {VT_FLIP}), {differ} pixels inside one silhouette only"),
+            Some(_) => assert!(!passes, "the check did not see the missing vertex-stage requests"),
+        }
+    }
+}
+
+/// Three triangles side by side, each with its own material: a checker of 16-texel squares
+/// in its own colour, whose detail is lost at the pinned levels (16² and coarser) alone.
+fn three_material_scene() -> Scene {
+    let dir = std::env::temp_dir().join(format!("tessera-vt-three-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut mtl = String::new();
+    let mut obj = String::from("mtllib three.mtl\nvt 0 0\nvt 1 0\nvt 0 1\n");
+    for (i, rgb) in [[220u8, 40, 40], [40, 220, 40], [40, 40, 220]].into_iter().enumerate() {
+        let checker = image::RgbImage::from_fn(256, 256, |x, y| {
+            if (x / 16 + y / 16) % 2 == 0 { image::Rgb(rgb) } else { image::Rgb([20, 20, 20]) }
+        });
+        checker.save(dir.join(format!("c{i}.png"))).unwrap();
+        mtl += &format!("newmtl m{i}\nmap_Kd c{i}.png\n");
+        let x = i as f32 * 1.1;
+        let v = 3 * i + 1;
+        obj += &format!("v {x} 0 0\nv {} 0 0\nv {x} 1 0\nusemtl m{i}\nf {v}/1 {}/2 {}/3\n", x + 1.0, v + 1, v + 2);
+    }
+    std::fs::write(dir.join("three.mtl"), mtl).unwrap();
+    std::fs::write(dir.join("three.obj"), obj).unwrap();
+    let spec = SceneSpec { model: ModelChoice::File(dir.join("three.obj")), ..Default::default() };
+    Scene::load(&spec).unwrap()
+}
+
+/// Every material of a scene streams the pages its own pixels ask for, found by its id in the
+/// feedback. With every id zeroed ([`FeedbackFault::TextureIdZeroed`]) the second and third
+/// materials never stream, and the same check must fail.
+#[test]
+fn every_material_streams_its_own_pages() {
+    let s = three_material_scene();
+    let camera = Camera::looking_at(Vec3::new(0.0, 0.0, 2.6), Vec3::ZERO, 50f32.to_radians());
+    let settings = RenderSettings { technique: Technique::BlinnPhong, ..Default::default() };
+    for fault in [None, Some(FeedbackFault::TextureIdZeroed)] {
+        let mut h = Harness::with_config(|c| {
+            c.anisotropy = 1;
+            c.feedback_fault = fault;
+        });
+        // 48 slots, 16 a material: each pins only its levels of 16² texels and less.
+        let config = VtConfig { slots: 48, ..Default::default() };
+        let bg = common::background(&mut h, &settings);
+        let direct = h.render(&s, &camera, &settings, SIZE.0, SIZE.1);
+        let (paged, frames, stats) = h.render_virtual(&s, &camera, &settings, SIZE, config);
+        common::save(&paged, &common::output_dir().join(format!("vt-three-{fault:?}.png")));
+        let e = common::flip_over_model(&direct, &paged, bg);
+        let uploads: Vec<u64> = stats.iter().map(|st| st.uploads_total).collect();
+        eprintln!(
+            "three materials, fault {fault:?}: FLIP over the model {e:.5} against direct, {frames} frames, uploads {uploads:?}"
+        );
+        assert_eq!(stats.len(), 3);
+        assert!(frames < 64, "did not settle");
+        let passes = e <= VT_FLIP && uploads.iter().all(|u| *u > 0);
+        match fault {
+            None => assert!(passes, "FLIP {e} (limit {VT_FLIP}), uploads {uploads:?}"),
+            Some(_) => assert!(!passes, "the check did not see the zeroed texture ids"),
+        }
+    }
 }

@@ -1,45 +1,103 @@
-//! The viewer in a real window: under the X server in DISPLAY (CI starts Xvfb), or under an
-//! Xvfb this test starts itself when DISPLAY is unset.
+//! The viewer in a real window: under an Xvfb X server of the test's own, with the openbox
+//! window manager and an XSETTINGS daemon where a test needs them (to minimise, to change the
+//! scale factor), driven as a user would, through the X server (xdotool sends real key presses
+//! and window requests).
 
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-struct Xvfb(Child);
+/// Child processes killed when the test ends, however it ends.
+struct Kill(Vec<Child>);
 
-impl Drop for Xvfb {
+impl Drop for Kill {
     fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
     }
 }
 
-/// The display to use, and the Xvfb started for it if there was none.
-fn display() -> (String, Option<Xvfb>) {
-    if let Ok(d) = std::env::var("DISPLAY")
-        && !d.is_empty()
-    {
-        return (d, None);
-    }
-    let number = 90 + std::process::id() % 100;
-    let name = format!(":{number}");
-    let child = Command::new("Xvfb")
-        .args([name.as_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+fn spawn(program: &str, args: &[&str], display: &str, why: &str) -> Child {
+    Command::new(program)
+        .args(args)
+        .env("DISPLAY", display)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
-        .expect("DISPLAY is unset and Xvfb could not be started (apt-get install xvfb)");
+        .unwrap_or_else(|e| panic!("cannot start {program} ({why}): {e}"))
+}
+
+/// An X server of this test's own (`slot` keeps the tests of this file apart), with openbox
+/// on it when `window_manager` is set.
+fn x_server(slot: u32, window_manager: bool) -> (String, Kill) {
+    let number = 100 + (std::process::id() % 400) * 2 + slot;
+    let display = format!(":{number}");
+    let _ = std::fs::remove_file(format!("/tmp/.X11-unix/X{number}"));
+    let xvfb = spawn(
+        "Xvfb",
+        &[display.as_str(), "-screen", "0", "1600x1200x24", "-nolisten", "tcp"],
+        &display,
+        "apt-get install xvfb",
+    );
+    let mut children = Kill(vec![xvfb]);
     let socket = format!("/tmp/.X11-unix/X{number}");
+    wait_for(Duration::from_secs(10), &format!("Xvfb on {display}"), || Path::new(&socket).exists());
+    if window_manager {
+        children.0.push(spawn("openbox", &[], &display, "apt-get install openbox"));
+        // _NET_NUMBER_OF_DESKTOPS is set by a window manager once it manages the screen.
+        wait_for(Duration::from_secs(10), "openbox", || xdotool(&display, &["get_num_desktops"]).is_some());
+    }
+    (display, children)
+}
+
+fn wait_for(limit: Duration, what: &str, mut done: impl FnMut() -> bool) {
     let start = Instant::now();
-    while !std::path::Path::new(&socket).exists() {
-        assert!(start.elapsed() < Duration::from_secs(10), "Xvfb did not come up on {name}");
+    while !done() {
+        assert!(start.elapsed() < limit, "{what}: not within {limit:?}");
         std::thread::sleep(Duration::from_millis(50));
     }
-    (name, Some(Xvfb(child)))
+}
+
+/// Runs xdotool; its standard output when it succeeded.
+fn xdotool(display: &str, args: &[&str]) -> Option<String> {
+    let o = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run xdotool (apt-get install xdotool): {e}"));
+    o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
+}
+
+/// A screenshot that shows the viewer, not a blank or half-drawn frame: the model (right of
+/// the panel) and the panel (left) both differ from the clear colour, and the frame has the
+/// many colours of lit, textured bricks and the panel's anti-aliased text. Measured at 480×320:
+/// 14 000 to 16 000 distinct colours with the panel, about 5 000 with the panel hidden; a
+/// frame of the clear colour alone has 1.
+fn assert_not_blank(img: &image::RgbImage, what: &str) {
+    let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    assert!(distinct.len() > 1000, "{what}: only {} colours", distinct.len());
+    let clear = img.get_pixel(img.width() - 2, 2).0;
+    let model =
+        (img.height() / 3..img.height() * 2 / 3).filter(|&y| img.get_pixel(img.width() * 5 / 8, y).0 != clear).count();
+    assert!(model as u32 > img.height() / 6, "{what}: no model in the middle of the view");
+    let panel_pixels = (0..img.height()).filter(|&y| img.get_pixel(40, y).0 != clear).count();
+    assert!(panel_pixels as u32 > img.height() / 2, "{what}: no panel on the left");
+}
+
+fn load_when_written(path: &Path) -> image::RgbImage {
+    let mut img = None;
+    wait_for(Duration::from_secs(30), &format!("screenshot {}", path.display()), || {
+        img = image::open(path).ok().map(|i| i.to_rgb8());
+        img.is_some()
+    });
+    img.unwrap()
 }
 
 #[test]
 fn viewer_runs_frames_and_saves_a_screenshot() {
-    let (display, _xvfb) = display();
+    let (display, _x) = x_server(0, false);
     let shot = std::env::temp_dir().join(format!("tessera-window-{}.png", std::process::id()));
     let _ = std::fs::remove_file(&shot);
     let start = Instant::now();
@@ -55,15 +113,7 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
 
     let img = image::open(&shot).unwrap().to_rgb8();
     assert_eq!((img.width(), img.height()), (480, 320));
-    // Not blank: the panel's text and the lit model give many distinct colours, and the model
-    // (right of the panel) and the panel (left) both differ from the clear colour.
-    let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 200, "only {} colours", distinct.len());
-    let clear = img.get_pixel(img.width() - 2, 2).0;
-    let model = img.get_pixel(img.width() * 5 / 8, img.height() / 2).0;
-    assert_ne!(model, clear, "no model in the middle of the view");
-    let panel_pixels = (0..img.height()).filter(|&y| img.get_pixel(40, y).0 != clear).count();
-    assert!(panel_pixels as u32 > img.height() / 2, "no panel on the left");
+    assert_not_blank(&img, "30th frame");
 
     // Refuses to overwrite the screenshot without --force.
     let again = Command::new(env!("CARGO_BIN_EXE_tessera"))
@@ -72,4 +122,136 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
         .output()
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
+}
+
+/// The viewer's log so far.
+fn log(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_default()
+}
+
+struct Session {
+    display: String,
+    window: String,
+    dir: PathBuf,
+    log: PathBuf,
+    shots: u32,
+}
+
+impl Session {
+    fn wait_log(&self, needle: &str, count: usize) {
+        wait_for(Duration::from_secs(20), &format!("log line {needle:?} ×{count}"), || {
+            log(&self.log).matches(needle).count() >= count
+        });
+    }
+
+    /// Presses F12 and returns the screenshot it wrote.
+    fn screenshot(&mut self, what: &str) -> image::RgbImage {
+        self.shots += 1;
+        xdotool(&self.display, &["windowactivate", "--sync", &self.window, "key", "F12"])
+            .unwrap_or_else(|| panic!("{what}: cannot press F12"));
+        let img = load_when_written(&self.dir.join(format!("tessera-{:04}.png", self.shots)));
+        assert_not_blank(&img, what);
+        img
+    }
+}
+
+#[test]
+fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
+    let (display, mut children) = x_server(1, true);
+    let dir = std::env::temp_dir().join(format!("tessera-window-ops-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let log_path = dir.join("viewer.log");
+    // An XSETTINGS daemon at 96 dpi (Xft/DPI is in 1024ths), whose settings change later.
+    let xsettings = dir.join("xsettingsd.conf");
+    std::fs::write(&xsettings, "Xft/DPI 98304\n").unwrap();
+    let daemon_log = dir.join("xsettingsd.log");
+    let daemon = Command::new("xsettingsd")
+        .args(["-c", xsettings.to_str().unwrap()])
+        .env("DISPLAY", &display)
+        .stderr(std::fs::File::create(&daemon_log).unwrap())
+        .spawn()
+        .expect("cannot start xsettingsd (apt-get install xsettingsd)");
+    let settingsd = daemon.id();
+    children.0.push(daemon);
+    // It says so once it owns the settings selection, which the viewer must find at start.
+    wait_for(Duration::from_secs(10), "xsettingsd", || log(&daemon_log).contains("Took ownership"));
+    let viewer = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["view", "--width", "480", "--height", "320", "--model", "cube", "--material", "bricks"])
+        .current_dir(&dir)
+        .env("DISPLAY", &display)
+        .env("RUST_LOG", "info")
+        .env_remove("WAYLAND_DISPLAY")
+        .stderr(std::fs::File::create(&log_path).unwrap())
+        .spawn()
+        .unwrap();
+    children.0.push(viewer);
+    let mut window = None;
+    wait_for(Duration::from_secs(60), "the viewer's window", || {
+        window = xdotool(&display, &["search", "--name", "^tessera$"]).and_then(|w| w.lines().next().map(String::from));
+        window.is_some()
+    });
+    let mut s = Session { display: display.clone(), window: window.unwrap(), dir, log: log_path, shots: 0 };
+    s.screenshot("first frames");
+
+    // Minimised: rendering pauses, and resumes when the window is back.
+    xdotool(&display, &["windowminimize", "--sync", &s.window]).expect("minimise");
+    s.wait_log("rendering paused", 1);
+    xdotool(&display, &["windowactivate", "--sync", &s.window]).expect("restore");
+    s.wait_log("rendering resumed", 1);
+    s.screenshot("after minimising and restoring");
+
+    // 100 resizes in one burst of requests; the frame then has the last size.
+    let sizes: Vec<(u32, u32)> = (0..100).map(|i| (300 + (i * 37) % 400, 220 + (i * 53) % 300)).collect();
+    let mut burst = Vec::new();
+    for (w, h) in &sizes {
+        burst.extend(["windowsize".to_string(), s.window.clone(), w.to_string(), h.to_string()]);
+    }
+    let burst: Vec<&str> = burst.iter().map(String::as_str).collect();
+    xdotool(&display, &burst).expect("resize burst");
+    let last = *sizes.last().unwrap();
+    let mut img = s.screenshot("after 100 resizes");
+    for _ in 0..20 {
+        if (img.width(), img.height()) == last {
+            break;
+        }
+        // The window manager may still be handing out the last sizes: look again.
+        std::thread::sleep(Duration::from_millis(200));
+        img = s.screenshot("after 100 resizes");
+    }
+    assert_eq!((img.width(), img.height()), last, "the frame does not follow the window");
+
+    // A new Xft/DPI from the XSETTINGS daemon, as a desktop's display settings send it,
+    // doubles the scale factor.
+    std::fs::write(&xsettings, "Xft/DPI 196608\n").unwrap();
+    let hup = Command::new("kill").args(["-HUP", &settingsd.to_string()]).status().unwrap();
+    assert!(hup.success());
+    s.wait_log("scale factor: 2", 1);
+    // The panel follows (egui draws at 2 pixels a point), and the window doubles its size.
+    s.wait_log("panel scale: 2 pixels per point", 1);
+    let mut scaled = s.screenshot("after the scale factor changed");
+    for _ in 0..20 {
+        if (scaled.width(), scaled.height()) == (2 * last.0, 2 * last.1) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+        scaled = s.screenshot("after the scale factor changed");
+    }
+    assert_eq!((scaled.width(), scaled.height()), (2 * last.0, 2 * last.1), "the window did not follow the scale");
+
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "Escape"]).expect("Esc");
+    let viewer = children.0.last_mut().unwrap();
+    let mut status = None;
+    wait_for(Duration::from_secs(20), "the viewer to quit on Esc", || {
+        status = viewer.try_wait().unwrap();
+        status.is_some()
+    });
+    let text = log(&s.log);
+    assert!(status.unwrap().success(), "viewer failed ({status:?}):\n{text}");
+    assert!(!text.contains("panicked") && !text.contains("ERROR"), "{text}");
+    eprintln!(
+        "surface configured again {} times, created again {} times",
+        text.matches("surface out of date").count(),
+        text.matches("surface lost").count()
+    );
 }

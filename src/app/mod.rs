@@ -46,6 +46,26 @@ pub fn run(args: ViewArgs) -> Result<()> {
     }
 }
 
+/// Loads `spec` and uploads it as the viewer does when the panel picks a model or material
+/// (with virtual textures when `vt` is set): the new scene, or the error the panel shows while
+/// the viewer keeps the scene it had.
+pub fn load_scene(
+    gpu: &GpuContext,
+    renderer: &Renderer,
+    spec: &SceneSpec,
+    vt: Option<crate::render::vt_gpu::VtConfig>,
+) -> Result<(Scene, GpuScene)> {
+    let scene = Scene::load(spec)?;
+    if let (None, Some(m)) = (vt, scene.materials.iter().find(|m| m.virtual_only)) {
+        anyhow::bail!("material {}: it exists only as a virtual texture; turn the virtual texture on", m.name);
+    }
+    let gpu_scene = match vt {
+        Some(c) => renderer.upload_scene_virtual(gpu, &scene, c)?,
+        None => renderer.upload_scene(gpu, &scene),
+    };
+    Ok((scene, gpu_scene))
+}
+
 struct App {
     args: ViewArgs,
     pending: Option<(Scene, RenderSettings)>,
@@ -84,9 +104,53 @@ impl ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(v) = &self.viewer {
+    fn new_events(&mut self, _event_loop: &ActiveEventLoop, cause: winit::event::StartCause) {
+        // While paused, the timer set below wakes the loop to look at the window again.
+        if let (Some(v), winit::event::StartCause::ResumeTimeReached { .. }) = (&self.viewer, cause) {
             v.window.request_redraw();
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(v) = &self.viewer else { return };
+        if v.paused {
+            // A minimised window is looked at ten times a second, not redrawn in a busy loop
+            // (and never asked for a surface texture, which can block while it is unmapped).
+            event_loop.set_control_flow(winit::event_loop::ControlFlow::wait_duration(PAUSED_POLL));
+        } else {
+            event_loop.set_control_flow(winit::event_loop::ControlFlow::Wait);
+            v.window.request_redraw();
+        }
+    }
+}
+
+/// How often a paused (minimised) viewer checks whether its window is back.
+const PAUSED_POLL: Duration = Duration::from_millis(100);
+
+/// What to do with the result of asking the surface for the next frame.
+#[derive(Debug, PartialEq, Eq)]
+enum SurfaceAction {
+    /// Draw into the texture.
+    Draw,
+    /// Draw into it, then configure the surface again (it no longer matches the window).
+    DrawThenReconfigure,
+    /// Configure the surface again and skip this frame.
+    Reconfigure,
+    /// Create the surface anew, configure it, and skip this frame.
+    Recreate,
+    /// Skip this frame and try again with the next.
+    Skip,
+}
+
+impl SurfaceAction {
+    fn of(result: &wgpu::CurrentSurfaceTexture) -> Self {
+        use wgpu::CurrentSurfaceTexture as C;
+        match result {
+            C::Success(_) => SurfaceAction::Draw,
+            C::Suboptimal(_) => SurfaceAction::DrawThenReconfigure,
+            C::Outdated => SurfaceAction::Reconfigure,
+            C::Lost => SurfaceAction::Recreate,
+            C::Timeout | C::Occluded | C::Validation => SurfaceAction::Skip,
         }
     }
 }
@@ -131,6 +195,14 @@ struct Viewer {
     /// Its page table as a picture, redrawn every `TABLE_IMAGE_PERIOD` while the panel shows.
     table_image: Option<egui::TextureHandle>,
     table_image_at: Instant,
+    /// Rendering is paused while the window is minimised (or has no area).
+    paused: bool,
+    /// The surface no longer matches the window: configure it after this frame's present.
+    reconfigure_after_present: bool,
+    /// egui's pixels per point in the last frame, to log when the scale factor moves it.
+    panel_scale: f32,
+    /// The scale factor the last ScaleFactorChanged event gave.
+    scale_factor: f64,
 }
 
 /// How often the panel's page-table picture is redrawn (a 131072² texture has 1.4 M entries).
@@ -194,6 +266,15 @@ impl Viewer {
             view_formats: if scene_format != format { vec![scene_format] } else { vec![] },
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
+        // A window larger than the adapter's textures or the target budget is one error line.
+        crate::render::targets::check_frame_size(
+            &gpu,
+            scene_format,
+            args.scene.msaa,
+            surface_config.width,
+            surface_config.height,
+            false,
+        )?;
         surface.configure(&gpu.device, &surface_config);
 
         let renderer = Renderer::new(&gpu, args.scene.renderer_config(scene_format))?;
@@ -204,8 +285,11 @@ impl Viewer {
         };
         let targets = FrameTargets::new(&gpu.device, &renderer, surface_config.width, surface_config.height);
 
+        let scale_factor = window.scale_factor();
         let egui_ctx = egui::Context::default();
         egui_ctx.set_fonts(panel_fonts());
+        // The zoom factor follows the window's scale factor (`follow_scale_factor`).
+        egui_ctx.options_mut(|o| o.zoom_with_keyboard = false);
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
             egui::ViewportId::ROOT,
@@ -247,6 +331,10 @@ impl Viewer {
             cache_image,
             table_image: None,
             table_image_at: Instant::now(),
+            paused: false,
+            reconfigure_after_present: false,
+            panel_scale: 0.0,
+            scale_factor,
             adapter: gpu.adapter_name(),
             notes: scene.notes(),
             vt,
@@ -271,6 +359,11 @@ impl Viewer {
                 return Ok(Flow::Exit);
             }
             WindowEvent::Resized(size) => self.resize(size.width, size.height),
+            // The window's new size follows as a Resized event.
+            WindowEvent::ScaleFactorChanged { scale_factor, .. } => {
+                self.scale_factor = scale_factor;
+                log::info!("scale factor: {scale_factor}");
+            }
             WindowEvent::Focused(false) => self.input.clear(),
             WindowEvent::KeyboardInput { event, .. } => {
                 if let PhysicalKey::Code(code) = event.physical_key {
@@ -342,18 +435,19 @@ impl Viewer {
 
     fn resize(&mut self, width: u32, height: u32) {
         // Minimised windows report 0×0; keep the old configuration until they come back.
-        if width == 0 || height == 0 {
+        if width == 0 || height == 0 || (width, height) == (self.surface_config.width, self.surface_config.height) {
             return;
         }
         self.surface_config.width = width;
         self.surface_config.height = height;
         self.surface.configure(&self.gpu.device, &self.surface_config);
         self.targets = FrameTargets::new(&self.gpu.device, &self.renderer, width, height);
-        log::info!("window resized to {width}×{height}");
+        log::debug!("window resized to {width}×{height}");
     }
 
     fn apply(&mut self, action: PanelAction) {
         let mut spec = self.scene.spec.clone();
+        let mut vt = self.vt;
         match action {
             PanelAction::ResetCamera => {
                 let fov = self.camera.fov_y;
@@ -364,64 +458,41 @@ impl Viewer {
             PanelAction::LoadModel(name) => spec.model = ModelChoice::parse(&name),
             PanelAction::LoadMaterial(m) => spec.material = m,
             PanelAction::VirtualTextures(on) => {
-                self.vt = on.then_some(self.vt_default);
+                vt = on.then_some(self.vt_default);
                 log::info!("virtual texture: {}", if on { "on" } else { "off" });
             }
         }
-        self.load_scene(spec);
+        self.load_scene(spec, vt);
     }
 
-    fn load_scene(&mut self, spec: SceneSpec) {
+    /// Replaces the scene, or keeps it and shows the error in the panel: nothing changes
+    /// unless the new scene loads and uploads.
+    fn load_scene(&mut self, spec: SceneSpec, vt: Option<crate::render::vt_gpu::VtConfig>) {
         log::info!(
             "loading model {} with material {}",
             spec.model.label(),
             spec.material.as_deref().unwrap_or("(from the MTL)")
         );
-        match Scene::load(&spec) {
-            Ok(scene) => {
-                if !scene.mesh.has_uvs && self.settings.technique.needs_uvs() {
-                    self.settings.technique = Technique::BlinnPhong;
-                    log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
-                }
-                if let (None, Some(m)) = (self.vt, scene.materials.iter().find(|m| m.virtual_only)) {
-                    let e = format!(
-                        "material {}: it exists only as a virtual texture; turn the virtual texture on",
-                        m.name
-                    );
-                    log::error!("{e}");
-                    self.panel.error = Some(e);
-                    return;
-                }
-                let uploaded = match self.vt {
-                    Some(c) => self.renderer.upload_scene_virtual(&self.gpu, &scene, c),
-                    None => Ok(self.renderer.upload_scene(&self.gpu, &scene)),
-                };
-                match uploaded {
-                    Ok(s) => {
-                        self.gpu_scene = s;
-                        self.table_image = None;
-                        self.cache_image = register_cache_image(
-                            &mut self.egui_renderer,
-                            &self.gpu.device,
-                            &self.gpu_scene,
-                            self.cache_image,
-                        );
-                    }
-                    Err(e) => {
-                        log::error!("{e:#}");
-                        self.panel.error = Some(format!("{e:#}"));
-                        return;
-                    }
-                }
-                self.notes = scene.notes();
-                self.scene = scene;
-                self.panel.error = None;
-            }
+        let (scene, gpu_scene) = match load_scene(&self.gpu, &self.renderer, &spec, vt) {
+            Ok(loaded) => loaded,
             Err(e) => {
                 log::error!("{e:#}");
                 self.panel.error = Some(format!("{e:#}"));
+                return;
             }
+        };
+        if !scene.mesh.has_uvs && self.settings.technique.needs_uvs() {
+            self.settings.technique = Technique::BlinnPhong;
+            log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
         }
+        self.vt = vt;
+        self.gpu_scene = gpu_scene;
+        self.table_image = None;
+        self.cache_image =
+            register_cache_image(&mut self.egui_renderer, &self.gpu.device, &self.gpu_scene, self.cache_image);
+        self.notes = scene.notes();
+        self.scene = scene;
+        self.panel.error = None;
     }
 
     /// Redraws the page-table picture of the first virtual material when it is due.
@@ -455,20 +526,11 @@ impl Viewer {
             self.last_shader_poll = now;
             self.renderer.reload_shaders_if_changed(&self.gpu);
         }
-        if self.surface_config.width == 0 || self.window.is_minimized() == Some(true) {
+        if self.pause_while_hidden() {
             return Ok(Flow::Continue);
         }
-
-        let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.gpu.device, &self.surface_config);
-                return Ok(Flow::Continue);
-            }
-            other => {
-                log::debug!("no frame this time: {other:?}");
-                return Ok(Flow::Continue);
-            }
+        let Some(frame) = self.acquire_frame()? else {
+            return Ok(Flow::Continue);
         };
         let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
             format: Some(self.renderer.color_format),
@@ -477,6 +539,7 @@ impl Viewer {
         let ui_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
 
         // The panel runs before the scene is drawn so that this frame already shows its edits.
+        self.follow_scale_factor();
         let raw_input = self.egui_state.take_egui_input(&self.window);
         let wireframe_by = match self.renderer.wireframe_mode {
             WireframeMode::PolygonLine => "polygon mode",
@@ -508,6 +571,10 @@ impl Viewer {
             }
         });
         self.egui_state.handle_platform_output(&self.window, full.platform_output);
+        if full.pixels_per_point != self.panel_scale {
+            self.panel_scale = full.pixels_per_point;
+            log::info!("panel scale: {} pixels per point", full.pixels_per_point);
+        }
         let paint_jobs = self.egui_ctx.tessellate(full.shapes, full.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [self.surface_config.width, self.surface_config.height],
@@ -546,6 +613,9 @@ impl Viewer {
         self.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
         self.window.pre_present_notify();
         self.gpu.queue.present(frame);
+        if std::mem::take(&mut self.reconfigure_after_present) {
+            self.surface.configure(&self.gpu.device, &self.surface_config);
+        }
         self.renderer.end_frame(&self.gpu.queue);
         self.renderer.update_virtual_textures(&self.gpu, &mut self.gpu_scene, false)?;
         for id in textures.free.drain() {
@@ -575,6 +645,66 @@ impl Viewer {
             return Ok(Flow::Exit);
         }
         Ok(Flow::Continue)
+    }
+
+    /// winit's X11 backend announces a new scale factor (a changed Xft/DPI) in its event but
+    /// keeps the old one in `Window::scale_factor` until the window next moves, and egui-winit
+    /// reads the latter for the panel's scale and for pointer positions alike. egui's zoom
+    /// factor makes up the difference, which keeps both right, and returns to 1 once winit
+    /// catches up.
+    fn follow_scale_factor(&self) {
+        let zoom = (self.scale_factor / self.window.scale_factor()) as f32;
+        if zoom.is_finite() && zoom > 0.0 && zoom != self.egui_ctx.zoom_factor() {
+            self.egui_ctx.set_zoom_factor(zoom);
+        }
+    }
+
+    /// Pauses rendering while the window is minimised or has no area, and resumes it when
+    /// the window is back; returns whether it is paused.
+    fn pause_while_hidden(&mut self) -> bool {
+        let hidden = self.window.is_minimized() == Some(true) || {
+            let size = self.window.inner_size();
+            size.width == 0 || size.height == 0
+        };
+        if hidden != self.paused {
+            self.paused = hidden;
+            log::info!(
+                "{}",
+                if hidden { "window hidden: rendering paused" } else { "window shown: rendering resumed" }
+            );
+        }
+        hidden
+    }
+
+    /// The surface's next texture, or `None` for a frame to skip, after mending the surface
+    /// where it has gone out of date or been lost.
+    fn acquire_frame(&mut self) -> Result<Option<wgpu::SurfaceTexture>> {
+        let result = self.surface.get_current_texture();
+        let action = SurfaceAction::of(&result);
+        match action {
+            SurfaceAction::Reconfigure => {
+                log::info!("surface out of date: configured again");
+                self.surface.configure(&self.gpu.device, &self.surface_config);
+            }
+            SurfaceAction::Recreate => {
+                log::warn!("surface lost: created again");
+                self.surface = self
+                    .gpu
+                    .instance
+                    .create_surface(self.window.clone())
+                    .context("cannot create the window's surface again")?;
+                self.surface.configure(&self.gpu.device, &self.surface_config);
+            }
+            SurfaceAction::DrawThenReconfigure => self.reconfigure_after_present = true,
+            SurfaceAction::Draw | SurfaceAction::Skip => {}
+        }
+        Ok(match result {
+            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
+            other => {
+                log::debug!("no frame this time: {other:?}");
+                None
+            }
+        })
     }
 
     fn draw_egui(
@@ -624,4 +754,19 @@ pub fn next_screenshot_path(dir: &Path) -> PathBuf {
         .map(|i| dir.join(format!("tessera-{i:04}.png")))
         .find(|p| !p.exists())
         .expect("some screenshot number is free")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SurfaceAction;
+    use wgpu::CurrentSurfaceTexture as C;
+
+    #[test]
+    fn a_surface_out_of_date_is_configured_and_a_lost_one_created_again() {
+        assert_eq!(SurfaceAction::of(&C::Outdated), SurfaceAction::Reconfigure);
+        assert_eq!(SurfaceAction::of(&C::Lost), SurfaceAction::Recreate);
+        for skipped in [C::Timeout, C::Occluded, C::Validation] {
+            assert_eq!(SurfaceAction::of(&skipped), SurfaceAction::Skip);
+        }
+    }
 }

@@ -56,6 +56,23 @@ pub struct BenchArgs {
     /// scenes, and a fly-through over the procedural rock (fault latency, uploads, hit rate).
     #[arg(long, value_enum, num_args = 0..=1, default_value_t = BenchVt::On, default_missing_value = "compare")]
     pub vt: BenchVt,
+    /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
+    #[arg(long, value_delimiter = ',', value_parser = parse_model)]
+    pub models: Vec<BuiltinModel>,
+}
+
+impl BenchArgs {
+    /// Whether `--models` keeps this model's rows.
+    pub fn includes(&self, model: BuiltinModel) -> bool {
+        self.models.is_empty() || self.models.contains(&model)
+    }
+}
+
+fn parse_model(s: &str) -> Result<BuiltinModel, String> {
+    BuiltinModel::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = BuiltinModel::ALL.iter().map(|m| m.name()).collect();
+        format!("'{s}' is not a bundled model ({})", names.join(", "))
+    })
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -205,7 +222,7 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
     );
 
     let mut cases = Vec::new();
-    for (model, thesis) in THESIS {
+    for (model, thesis) in THESIS.into_iter().filter(|(m, _)| args.includes(*m)) {
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
         let mut gpu_scene = if virtual_textures {
             bench.renderer.upload_scene_virtual(&gpu, &scene, VtConfig::default())?

@@ -115,7 +115,7 @@ pub fn run(
     let (width, height) = (off.targets.width, off.targets.height);
     let config = VtConfig::default();
     let mut cases = Vec::new();
-    for model in BuiltinModel::ALL {
+    for model in BuiltinModel::ALL.into_iter().filter(|m| args.includes(*m)) {
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
         for (technique, level) in [(Technique::NormalMap, 1), (Technique::Displacement, 16)] {
             let settings = RenderSettings { technique, tess_level: level, ..Default::default() };

@@ -53,6 +53,19 @@ pub struct RendererConfig {
     /// Anisotropic filtering of material maps, 1 (off) to 16: the direct path's sampler and
     /// the virtual texture's own probes both take it.
     pub anisotropy: u16,
+    /// A known failure of the virtual textures' feedback, switched on by tests to show that
+    /// the checks guarding against it fail; `None` in normal use.
+    pub feedback_fault: Option<FeedbackFault>,
+}
+
+/// Ways the virtual textures' feedback has been wrong before, kept as switches so that the
+/// tests that catch them can be shown to fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FeedbackFault {
+    /// Displacement's vertex-stage height lookups request no pages of their own.
+    NoVertexHeightRequests,
+    /// Every material's requests name texture 0, so only the first material streams.
+    TextureIdZeroed,
 }
 
 impl RendererConfig {
@@ -65,6 +78,7 @@ impl RendererConfig {
             gpu_timers: true,
             feedback_scale: 8,
             anisotropy: 8,
+            feedback_fault: None,
         }
     }
 }
@@ -116,6 +130,18 @@ pub struct Frame<'a> {
     pub scene: &'a GpuScene,
     pub camera: &'a Camera,
     pub settings: &'a RenderSettings,
+}
+
+impl Frame<'_> {
+    /// Fails where displacement is asked of a mesh that cannot have it. The window falls back
+    /// to normal mapping and says so in the panel; a headless frame (a test, `tessera render`)
+    /// must not pass off the fallback as displacement.
+    pub fn require_displacement(&self) -> Result<()> {
+        match (&self.scene.displace, self.settings.technique) {
+            (Err(why), Technique::Displacement) => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// One scene's GPU resources.
@@ -217,6 +243,7 @@ pub struct Renderer {
     cache_sampler: wgpu::Sampler,
     pub feedback: feedback::FeedbackPass,
     anisotropy: u16,
+    feedback_fault: Option<FeedbackFault>,
     pipelines: Pipelines,
     displace: DisplacePass,
     has_16bit_norm: bool,
@@ -332,6 +359,7 @@ impl Renderer {
             cache_sampler: vt_gpu::cache_sampler(device),
             feedback: feedback::FeedbackPass::new(config.feedback_scale),
             anisotropy: config.anisotropy.clamp(1, 16),
+            feedback_fault: config.feedback_fault,
             pipelines: Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() },
             displace,
             has_16bit_norm: gpu.has_feature(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
@@ -554,6 +582,12 @@ impl Renderer {
                     (i as u32, self.anisotropy),
                     self.has_16bit_norm,
                 )
+                .map(|mut vm| {
+                    if self.feedback_fault == Some(FeedbackFault::TextureIdZeroed) {
+                        vm.set_feedback_id(&gpu.queue, 0);
+                    }
+                    vm
+                })
             })
             .collect::<Result<Vec<_>>>()?;
         let (mesh, displace) = self.upload_geometry(gpu, scene);
@@ -660,7 +694,7 @@ impl Renderer {
         }
         if scene.is_virtual() {
             uniforms.params[3] = self.feedback.lod_offset();
-            if displaced.is_some() {
+            if displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests) {
                 uniforms.feedback = [(stats.tess_level as f32).log2(), 1.0, 0.0, 0.0];
             }
             gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));

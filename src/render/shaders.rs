@@ -49,18 +49,38 @@ impl MaterialVariant {
 /// The entry shaders that include a material module, and so exist in both variants.
 pub const MATERIAL_SHADERS: &[&str] = &["surface.wgsl", "displace.wgsl"];
 
+/// The deepest `#include` nesting the composer follows; deeper is an error, not a stack
+/// overflow (every file is included once, so only a chain of this many distinct files gets
+/// here).
+pub const MAX_INCLUDE_DEPTH: usize = 64;
+
 #[derive(Clone, Debug, Default)]
 pub struct ShaderSource {
-    /// `None`: the embedded sources.
+    /// `None`: the embedded sources (or the in-memory files of [`ShaderSource::from_memory`]).
     pub dir: Option<PathBuf>,
+    /// Files given in memory, by name: a shader folder without the folder.
+    memory: Option<std::sync::Arc<Vec<(String, String)>>>,
 }
 
 impl ShaderSource {
     pub fn from_dir(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: Some(dir.into()) }
+        Self { dir: Some(dir.into()), memory: None }
+    }
+
+    /// A shader folder's files given in memory, as (file name, text): what `--shader-dir`
+    /// reads, composed and validated by the same code. A name given twice takes its first text.
+    pub fn from_memory(files: impl IntoIterator<Item = (String, String)>) -> Self {
+        Self { dir: None, memory: Some(std::sync::Arc::new(files.into_iter().collect())) }
     }
 
     fn read(&self, name: &str) -> Result<String> {
+        if let Some(files) = &self.memory {
+            return files
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, s)| s.clone())
+                .ok_or_else(|| anyhow!("{name}: cannot read shader: no such file"));
+        }
         match &self.dir {
             Some(dir) => {
                 let path = dir.join(name);
@@ -94,7 +114,7 @@ impl ShaderSource {
         let mut seen = HashSet::new();
         let mut files = Vec::new();
         let mut out = String::new();
-        self.append(name, variant, &mut seen, &mut files, &mut out)?;
+        self.append(name, variant, 0, &mut seen, &mut files, &mut out)?;
         Ok((out, files))
     }
 
@@ -102,6 +122,7 @@ impl ShaderSource {
         &self,
         name: &str,
         variant: MaterialVariant,
+        depth: usize,
         seen: &mut HashSet<String>,
         files: &mut Vec<String>,
         out: &mut String,
@@ -119,7 +140,10 @@ impl ShaderSource {
                     if target.is_empty() || Path::new(target).components().count() != 1 {
                         bail!("{name}:{}: bad #include line: {line}", i + 1);
                     }
-                    self.append(target, variant, seen, files, out)?;
+                    if depth >= MAX_INCLUDE_DEPTH {
+                        bail!("{name}:{}: #include nested deeper than {MAX_INCLUDE_DEPTH} files", i + 1);
+                    }
+                    self.append(target, variant, depth + 1, seen, files, out)?;
                 }
                 None => {
                     out.push_str(line);
@@ -139,8 +163,34 @@ impl ShaderSource {
     /// [`load_validated`](Self::load_validated) with the material module of `variant`.
     pub fn load_variant(&self, name: &str, variant: MaterialVariant) -> Result<String> {
         let source = self.compose_with_files(name, variant)?.0;
-        validate_wgsl(name, &source)?;
+        let module = validate_wgsl(name, &source)?;
+        if self.dir.is_some() || self.memory.is_some() {
+            self.check_entry_points(name, variant, &module)?;
+        }
         Ok(source)
+    }
+
+    /// A shader read from a folder must keep the entry points of its built-in copy, which the
+    /// pipelines name: valid WGSL without one (an emptied file, an include cycle that leaves
+    /// only helpers) would otherwise fail later, as wgpu errors at pipeline creation.
+    fn check_entry_points(&self, name: &str, variant: MaterialVariant, module: &naga::Module) -> Result<()> {
+        let Ok((builtin, _)) = ShaderSource::default().compose_with_files(name, variant) else {
+            return Ok(());
+        };
+        let Ok(builtin) = naga::front::wgsl::parse_str(&builtin) else {
+            return Ok(());
+        };
+        let missing: Vec<&str> = builtin
+            .entry_points
+            .iter()
+            .filter(|e| !module.entry_points.iter().any(|m| m.name == e.name && m.stage == e.stage))
+            .map(|e| e.name.as_str())
+            .collect();
+        if !missing.is_empty() {
+            let file = self.dir.as_ref().map_or_else(|| name.to_string(), |d| d.join(name).display().to_string());
+            bail!("{file}: no entry point {} (tessera's pipelines need it)", missing.join(", "));
+        }
+        Ok(())
     }
 }
 
@@ -204,6 +254,31 @@ mod tests {
     }
 
     #[test]
+    fn files_in_memory_compose_as_a_folder_does() {
+        let files =
+            |list: &[(&str, &str)]| ShaderSource::from_memory(list.iter().map(|(n, t)| (n.to_string(), t.to_string())));
+        // A cycle resolves: each file once, where it is first included.
+        let src = files(&[
+            ("a.wgsl", "#include \"b.wgsl\"\nfn a() {}\n"),
+            ("b.wgsl", "#include \"a.wgsl\"\n#include \"b.wgsl\"\nfn b() {}\n"),
+        ]);
+        assert_eq!(src.compose("a.wgsl").unwrap(), "fn b() {}\nfn a() {}\n");
+        assert!(src.modified("a.wgsl").is_none());
+        let err = format!("{:#}", files(&[("a.wgsl", "#include \"gone.wgsl\"\n")]).compose("a.wgsl").unwrap_err());
+        assert!(err.contains("gone.wgsl") && err.contains("cannot read shader"), "{err}");
+        // A chain of distinct files deeper than the cap is an error, not a stack overflow.
+        let chain = |n: usize| {
+            ShaderSource::from_memory((0..=n).map(|i| {
+                let text = if i < n { format!("#include \"f{}.wgsl\"\n", i + 1) } else { String::new() };
+                (format!("f{i}.wgsl"), text)
+            }))
+        };
+        assert!(chain(MAX_INCLUDE_DEPTH).compose("f0.wgsl").is_ok());
+        let err = format!("{:#}", chain(MAX_INCLUDE_DEPTH + 1).compose("f0.wgsl").unwrap_err());
+        assert!(err.contains("deeper than 64"), "{err}");
+    }
+
+    #[test]
     fn includes_resolve_once_and_bad_ones_fail() {
         let dir = std::env::temp_dir().join(format!("tessera-shaders-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -217,5 +292,23 @@ mod tests {
         assert!(src.compose("missing.wgsl").is_err());
         let err = format!("{:#}", src.load_validated("d.wgsl").unwrap_err());
         assert!(err.contains("d.wgsl"), "{err}");
+    }
+
+    #[test]
+    fn a_folder_shader_must_keep_the_built_in_entry_points() {
+        // Valid WGSL, but the pipelines would find no `build_pattern` in it (wgpu errors).
+        let src = ShaderSource::from_memory([
+            ("tess_pattern.wgsl".to_string(), "#include \"a.wgsl\"\n".to_string()),
+            ("a.wgsl".to_string(), "#include \"tess_pattern.wgsl\"\nfn a() {}\n".to_string()),
+        ]);
+        let err = format!("{:#}", src.load_validated("tess_pattern.wgsl").unwrap_err());
+        assert!(err.contains("tess_pattern.wgsl") && err.contains("no entry point build_pattern"), "{err}");
+        // The built-in files themselves, read as a folder, pass.
+        let real = ShaderSource::from_memory(EMBEDDED.iter().map(|(n, t)| (n.to_string(), t.to_string())));
+        for name in ENTRY_POINTS {
+            for v in MaterialVariant::ALL {
+                real.load_variant(name, v).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+            }
+        }
     }
 }

@@ -1,10 +1,77 @@
 //! The per-size attachments a frame needs (depth, MSAA colour), and an offscreen colour target
 //! for headless frames, screenshots and tests.
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 
 use super::{DEPTH_FORMAT, Frame, FrameStats, Renderer};
 use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
+
+/// The most bytes one frame's targets may take together: the colour target, the MSAA colour
+/// attachment and the depth buffer (both at the sample count), and for a frame that is read
+/// back, the readback buffer and its copy on the CPU. 4 GiB lets a 16384² frame through
+/// without MSAA (exactly 4 GiB with its readback), and 8192² with 4× MSAA (2.75 GiB).
+pub const MAX_TARGET_BYTES: u64 = 4 << 30;
+
+/// The bytes of a `width` × `height` frame's targets at `samples`, as [`MAX_TARGET_BYTES`]
+/// counts them.
+pub fn target_bytes(color_format: wgpu::TextureFormat, samples: u32, width: u32, height: u32, readback: bool) -> u64 {
+    let texels = u64::from(width) * u64::from(height);
+    let colour = u64::from(color_format.block_copy_size(None).unwrap_or(4));
+    let depth = u64::from(DEPTH_FORMAT.block_copy_size(Some(wgpu::TextureAspect::DepthOnly)).unwrap_or(4));
+    let samples = u64::from(samples);
+    let msaa = if samples > 1 { colour * samples } else { 0 };
+    let read = if readback { readback_bytes(width, height) + texels * 4 } else { 0 };
+    texels * (colour + msaa + depth * samples) + read
+}
+
+/// The readback buffer of an RGBA8 frame: rows padded as copies need them.
+fn readback_bytes(width: u32, height: u32) -> u64 {
+    let align = u64::from(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    (u64::from(width) * 4).div_ceil(align) * align * u64::from(height)
+}
+
+/// Refuses, before any target exists, a frame the adapter cannot make (a side longer than its
+/// `max_texture_dimension_2d`, a readback buffer larger than its `max_buffer_size`) or whose
+/// targets would exceed [`MAX_TARGET_BYTES`]. `msaa` is the sample count asked for; the check
+/// uses the count the renderer will take (the largest supported up to it).
+pub fn check_frame_size(
+    gpu: &GpuContext,
+    color_format: wgpu::TextureFormat,
+    msaa: u32,
+    width: u32,
+    height: u32,
+    readback: bool,
+) -> Result<()> {
+    let samples = gpu.supported_samples(color_format, DEPTH_FORMAT, msaa);
+    let limits = gpu.device.limits();
+    let side = limits.max_texture_dimension_2d;
+    if width > side || height > side {
+        bail!("a {width}×{height} frame is larger than this GPU adapter's textures ({side} texels a side)");
+    }
+    let msaa_note = if samples == msaa {
+        format!("{samples}× MSAA")
+    } else {
+        format!("{samples}× MSAA (--msaa {msaa} on this adapter)")
+    };
+    let need = target_bytes(color_format, samples, width, height, readback);
+    if need > MAX_TARGET_BYTES {
+        bail!(
+            "a {width}×{height} frame with {msaa_note} needs {:.1} GiB of render targets, more than the {} GiB \
+             this tessera allows; lower --width/--height or --msaa",
+            need as f64 / f64::from(1u32 << 30),
+            MAX_TARGET_BYTES >> 30
+        );
+    }
+    if readback && readback_bytes(width, height) > limits.max_buffer_size {
+        bail!(
+            "a {width}×{height} frame needs a readback buffer of {} bytes, \
+             larger than this GPU adapter's buffers ({} bytes)",
+            readback_bytes(width, height),
+            limits.max_buffer_size
+        );
+    }
+    Ok(())
+}
 
 pub struct FrameTargets {
     pub width: u32,
@@ -85,6 +152,14 @@ pub struct Offscreen {
 }
 
 impl Offscreen {
+    /// [`new`](Self::new) after [`check_frame_size`] (with a readback): a size the adapter or
+    /// the memory budget refuses is an error instead of a wgpu validation error or an
+    /// allocation failure.
+    pub fn try_new(gpu: &GpuContext, renderer: &Renderer, width: u32, height: u32) -> Result<Self> {
+        check_frame_size(gpu, renderer.color_format, renderer.samples, width, height, true)?;
+        Ok(Self::new(gpu, renderer, width, height))
+    }
+
     pub fn new(gpu: &GpuContext, renderer: &Renderer, width: u32, height: u32) -> Self {
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),
@@ -116,6 +191,7 @@ impl Offscreen {
         settings: &crate::settings::RenderSettings,
         max_frames: u32,
     ) -> Result<u32> {
+        Frame { scene, camera, settings }.require_displacement()?;
         if !scene.is_virtual() {
             return Ok(0);
         }
@@ -141,6 +217,7 @@ impl Offscreen {
         renderer: &mut Renderer,
         frame: &Frame,
     ) -> Result<(ReadbackImage, FrameStats)> {
+        frame.require_displacement()?;
         let mut encoder =
             gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("offscreen frame") });
         let stats = renderer.render(gpu, &mut encoder, frame, &self.targets, &self.view);
@@ -148,5 +225,23 @@ impl Offscreen {
         renderer.end_frame(&gpu.queue);
         let image = read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?;
         Ok((image, stats))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn target_bytes_count_every_attachment() {
+        let f = wgpu::TextureFormat::Rgba8UnormSrgb;
+        // 16384² without MSAA: colour, depth, readback buffer and its CPU copy, 1 GiB each.
+        assert_eq!(target_bytes(f, 1, 16384, 16384, true), 4 << 30);
+        assert!(target_bytes(f, 1, 16384, 16384, true) <= MAX_TARGET_BYTES);
+        // With 4× MSAA the colour and depth attachments are 4 GiB each: refused.
+        assert_eq!(target_bytes(f, 4, 16384, 16384, true), 11 << 30);
+        assert!(target_bytes(f, 4, 8192, 8192, true) <= MAX_TARGET_BYTES);
+        // Readback rows are padded to 256 bytes.
+        assert_eq!(target_bytes(f, 1, 1, 1, true), 4 + 4 + 256 + 4);
     }
 }

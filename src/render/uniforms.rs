@@ -19,6 +19,9 @@ pub struct FrameUniforms {
     pub flags: [u32; 4],
     /// Set by the feedback pass alone (see `frame.wgsl`).
     pub feedback: [f32; 4],
+    /// 1: back faces are drawn in the flag colour (`RenderSettings::flag_back_faces`).
+    pub flag_back_faces: u32,
+    pub _pad: [u32; 3],
 }
 
 impl FrameUniforms {
@@ -48,6 +51,8 @@ impl FrameUniforms {
                 settings.vt_debug as u32,
             ],
             feedback: [0.0; 4],
+            flag_back_faces: u32::from(settings.flag_back_faces),
+            _pad: [0; 3],
         }
     }
 }

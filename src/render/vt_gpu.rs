@@ -123,6 +123,8 @@ pub struct VtStats {
     pub uploads_last_frame: usize,
     pub faults_total: u64,
     pub uploads_total: u64,
+    /// Resident pages replaced to make room for others.
+    pub evictions_total: u64,
     /// Of the pages the last feedback wanted, the share already resident.
     pub hit_rate: f64,
     pub lod_bias: f32,
@@ -159,6 +161,13 @@ pub struct VirtualMaterial {
 }
 
 impl VirtualMaterial {
+    /// Makes the feedback name this texture `id` instead of its own (a known fault that
+    /// tests switch on, see `FeedbackFault::TextureIdZeroed`).
+    pub fn set_feedback_id(&mut self, queue: &wgpu::Queue, id: u32) {
+        self.uniforms.flags[1] = id;
+        queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(&self.uniforms));
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &wgpu::Device,
@@ -387,7 +396,8 @@ impl VirtualMaterial {
                 }
             };
             match self.residency.insert(page, frame) {
-                Ok((slot, _)) => {
+                Ok((slot, evicted)) => {
+                    self.stats.evictions_total += u64::from(evicted.is_some());
                     self.upload(queue, slot, &data);
                     uploads += 1;
                     bytes += data.maps.iter().flatten().map(Vec::len).sum::<usize>();

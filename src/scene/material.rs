@@ -57,6 +57,9 @@ impl MaterialSpec {
         }
         let as_path = Path::new(name_or_dir);
         if as_path.extension().is_some_and(|e| e.eq_ignore_ascii_case("tvt")) {
+            if as_path.is_dir() {
+                bail!("{name_or_dir}: a folder, not a page file");
+            }
             if !as_path.is_file() {
                 bail!("{name_or_dir}: no such page file");
             }
@@ -78,31 +81,54 @@ impl MaterialSpec {
         Self::from_dir(&dir)
     }
 
-    /// A folder holding images whose stems are `color`, `normal`, `specular`, `height`.
+    /// A folder holding images whose stems are `color` (or `colour`), `normal`, `specular`,
+    /// `height`. Two images for one map (`color.png` and `color.jpg`) are an error, as is a
+    /// folder named like a map: which one was meant cannot be guessed.
     pub fn from_dir(dir: &Path) -> Result<Self> {
-        let find = |stem: &str| -> Option<PathBuf> {
-            let entries = std::fs::read_dir(dir).ok()?;
-            let mut hits: Vec<PathBuf> = entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
+        let entries: Vec<PathBuf> = match std::fs::read_dir(dir) {
+            Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+            Err(e) => bail!("{}: cannot read the material folder: {e}", dir.display()),
+        };
+        let find = |stems: &[&str], label: &str| -> Result<Option<PathBuf>> {
+            let mut hits: Vec<&PathBuf> = entries
+                .iter()
                 .filter(|p| {
-                    p.file_stem().and_then(|s| s.to_str()).is_some_and(|s| s.eq_ignore_ascii_case(stem))
+                    p.file_stem()
+                        .and_then(|s| s.to_str())
+                        .is_some_and(|s| stems.iter().any(|stem| s.eq_ignore_ascii_case(stem)))
                         && p.extension()
                             .and_then(|e| e.to_str())
                             .is_some_and(|e| IMAGE_EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
                 })
                 .collect();
             hits.sort();
-            hits.into_iter().next()
+            match hits.as_slice() {
+                [] => Ok(None),
+                [one] if one.is_dir() => {
+                    bail!("{}: a folder, not an image; the {label} map must be a PNG or JPEG file", one.display())
+                }
+                [one] => Ok(Some(one.to_path_buf())),
+                several => bail!(
+                    "{}: the material folder has {} {label} maps ({}); keep one",
+                    dir.display(),
+                    several.len(),
+                    several
+                        .iter()
+                        .map(|p| p.file_name().unwrap_or_default().to_string_lossy())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }
         };
         let spec = Self {
             name: dir
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| dir.display().to_string()),
-            color: find("color").or_else(|| find("colour")),
-            normal: find("normal"),
-            specular: find("specular"),
-            height: find("height"),
+            color: find(&["color", "colour"], "colour")?,
+            normal: find(&["normal"], "normal")?,
+            specular: find(&["specular"], "specular")?,
+            height: find(&["height"], "height")?,
             page_file: None,
             procedural: None,
         };
@@ -155,14 +181,15 @@ impl MaterialSpec {
         let Some(color_path) = &self.color else {
             bail!("material {}: no colour map", self.name);
         };
-        let color = TextureData::load(color_path, MapKind::Color)?;
+        let mut warnings = Vec::new();
+        let color = load_map(color_path, MapKind::Color, &mut warnings)?;
         let height = match &self.height {
-            Some(p) => Some(TextureData::load(p, MapKind::Height)?),
+            Some(p) => Some(load_map(p, MapKind::Height, &mut warnings)?),
             None => None,
         };
         let mut notes = Vec::new();
         let normal = match (&self.normal, &height) {
-            (Some(p), _) => TextureData::load(p, MapKind::Normal)?,
+            (Some(p), _) => load_map(p, MapKind::Normal, &mut warnings)?,
             (None, Some(h)) => {
                 notes.push("no normal map: derived from the height map".to_string());
                 derive_normal(h)
@@ -173,7 +200,7 @@ impl MaterialSpec {
             }
         };
         let specular = match &self.specular {
-            Some(p) => TextureData::load(p, MapKind::Specular)?,
+            Some(p) => load_map(p, MapKind::Specular, &mut warnings)?,
             None => {
                 notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
                 TextureData::constant_rgba(
@@ -189,6 +216,10 @@ impl MaterialSpec {
         for n in &notes {
             log::info!("material {}: {n}", self.name);
         }
+        for w in &warnings {
+            log::warn!("material {}: {w}", self.name);
+        }
+        notes.extend(warnings);
         Ok(Material {
             name: self.name.clone(),
             color,
@@ -200,6 +231,98 @@ impl MaterialSpec {
             virtual_only: false,
         })
     }
+}
+
+/// Decodes one map. A look at the file's header first catches what the decoder would let
+/// through: a JPEG cut short (it would fill the rest with grey) is an error; a CMYK JPEG
+/// (converted to RGB without its colour profile) and a 16-bit greyscale colour map (most
+/// likely a height map given as the colour map) load, with a warning in `warnings`.
+fn load_map(path: &Path, kind: MapKind, warnings: &mut Vec<String>) -> Result<TextureData> {
+    match sniff_image(path) {
+        Sniffed::JpegTruncated => bail!(
+            "{}: cannot decode {} map: the JPEG is truncated (its image data ends without the end-of-image marker)",
+            path.display(),
+            kind.label()
+        ),
+        Sniffed::JpegCmyk => warnings.push(format!(
+            "{}: a CMYK JPEG as the {} map: converted to RGB without its colour profile, so its colours may be off",
+            path.display(),
+            kind.label()
+        )),
+        Sniffed::PngGrey16 if kind == MapKind::Color => warnings.push(format!(
+            "{}: a 16-bit greyscale image as the colour map (is it a height map?): shown as 8-bit grey",
+            path.display()
+        )),
+        _ => {}
+    }
+    TextureData::load(path, kind)
+}
+
+/// What the first bytes (for a JPEG, the markers) of an image file tell.
+#[derive(Debug, PartialEq)]
+enum Sniffed {
+    /// Nothing of note, or a file the decoder will refuse and name itself.
+    Other,
+    PngGrey16,
+    JpegCmyk,
+    JpegTruncated,
+}
+
+fn sniff_image(path: &Path) -> Sniffed {
+    use std::io::Read;
+    let Ok(mut file) = std::fs::File::open(path) else { return Sniffed::Other };
+    let mut head = Vec::with_capacity(26);
+    if (&mut file).take(26).read_to_end(&mut head).is_err() {
+        return Sniffed::Other;
+    }
+    if head.len() >= 26 && head.starts_with(b"\x89PNG\r\n\x1a\n") && &head[12..16] == b"IHDR" {
+        // IHDR: bit depth at byte 24, colour type at 25 (0 grey, 4 grey with alpha).
+        return if head[24] == 16 && matches!(head[25], 0 | 4) { Sniffed::PngGrey16 } else { Sniffed::Other };
+    }
+    if !head.starts_with(&[0xFF, 0xD8]) || file.read_to_end(&mut head).is_err() {
+        return Sniffed::Other;
+    }
+    sniff_jpeg(&head)
+}
+
+/// Walks a JPEG's markers to its first scan: the frame header gives the number of colour
+/// components (4: CMYK or YCCK), and the end-of-image marker must follow the scan data (marker
+/// bytes inside entropy-coded data are escaped, so FF D9 there is the end).
+fn sniff_jpeg(b: &[u8]) -> Sniffed {
+    let mut components = 0;
+    let mut i = 2;
+    while i + 4 <= b.len() {
+        if b[i] != 0xFF {
+            // Not at a marker: a damaged file, which the decoder reports.
+            return Sniffed::Other;
+        }
+        let marker = b[i + 1];
+        if marker == 0xFF {
+            i += 1;
+            continue;
+        }
+        if matches!(marker, 0x01 | 0xD0..=0xD7) {
+            i += 2;
+            continue;
+        }
+        let length = usize::from(u16::from_be_bytes([b[i + 2], b[i + 3]]));
+        if matches!(marker, 0xC0..=0xCF) && !matches!(marker, 0xC4 | 0xC8 | 0xCC) {
+            components = b.get(i + 9).copied().unwrap_or(0);
+        }
+        if marker == 0xDA {
+            let data = b.get(i + 2 + length..).unwrap_or_default();
+            return if !data.windows(2).any(|w| w == [0xFF, 0xD9]) {
+                Sniffed::JpegTruncated
+            } else if components == 4 {
+                Sniffed::JpegCmyk
+            } else {
+                Sniffed::Other
+            };
+        }
+        i += 2 + length;
+    }
+    // The markers end before the image data: the decoder reports it.
+    Sniffed::Other
 }
 
 fn derive_normal(height: &TextureData) -> TextureData {
@@ -276,6 +399,67 @@ mod tests {
     fn unknown_names_list_the_bundled_materials() {
         let err = format!("{:#}", MaterialSpec::resolve("no-such-material").unwrap_err());
         assert!(err.contains("no-such-material") && err.contains("bricks"), "{err}");
+    }
+
+    #[test]
+    fn two_images_for_one_map_or_a_folder_named_like_one_are_errors() {
+        let dir = temp_dir("twocolour");
+        image::RgbImage::new(2, 2).save(dir.join("color.png")).unwrap();
+        image::RgbImage::new(2, 2).save(dir.join("Colour.jpg")).unwrap();
+        let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());
+        assert!(err.contains("2 colour maps") && err.contains("color.png") && err.contains("Colour.jpg"), "{err}");
+        let dir = temp_dir("twonormal");
+        image::RgbImage::new(2, 2).save(dir.join("color.png")).unwrap();
+        image::RgbImage::new(2, 2).save(dir.join("normal.png")).unwrap();
+        image::RgbImage::new(2, 2).save(dir.join("NORMAL.jpeg")).unwrap();
+        let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());
+        assert!(err.contains("2 normal maps"), "{err}");
+        let dir = temp_dir("folder");
+        std::fs::create_dir_all(dir.join("color.png")).unwrap();
+        let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());
+        assert!(err.contains("a folder, not an image") && err.contains("color.png"), "{err}");
+    }
+
+    fn jpeg_bytes() -> Vec<u8> {
+        let mut bytes = Vec::new();
+        image::RgbImage::from_fn(16, 16, |x, y| image::Rgb([(x * 16) as u8, (y * 16) as u8, 7]))
+            .write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Jpeg)
+            .unwrap();
+        bytes
+    }
+
+    #[test]
+    fn a_jpeg_cut_in_its_image_data_is_an_error() {
+        let bytes = jpeg_bytes();
+        assert_eq!(sniff_jpeg(&bytes), Sniffed::Other);
+        let dir = temp_dir("truncjpeg");
+        let path = dir.join("color.jpg");
+        std::fs::write(&path, &bytes[..bytes.len() - 8]).unwrap();
+        // (The decoder alone, in its lenient mode, would fill the missing part with grey.)
+        let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap().load().err().expect("a truncated JPEG loaded"));
+        assert!(err.contains("color.jpg") && err.contains("truncated"), "{err}");
+    }
+
+    #[test]
+    fn cmyk_jpegs_and_16_bit_grey_colour_maps_load_with_a_warning() {
+        // The frame header of a 4-component JPEG, then a scan and the end marker.
+        let mut cmyk = vec![0xFF, 0xD8, 0xFF, 0xC0, 0, 20, 8, 0, 8, 0, 8, 4];
+        cmyk.extend_from_slice(&[1, 0x11, 0, 2, 0x11, 0, 3, 0x11, 0, 4, 0x11, 0]);
+        cmyk.extend_from_slice(&[0xFF, 0xDA, 0, 2, 0x12, 0xFF, 0x00, 0x34, 0xFF, 0xD9]);
+        assert_eq!(sniff_jpeg(&cmyk), Sniffed::JpegCmyk);
+        assert_eq!(sniff_jpeg(&cmyk[..cmyk.len() - 2]), Sniffed::JpegTruncated);
+
+        let dir = temp_dir("grey16");
+        image::ImageBuffer::<image::Luma<u16>, _>::from_pixel(4, 4, image::Luma([40000u16]))
+            .save(dir.join("color.png"))
+            .unwrap();
+        image::ImageBuffer::<image::Luma<u16>, _>::from_pixel(4, 4, image::Luma([40000u16]))
+            .save(dir.join("height.png"))
+            .unwrap();
+        let m = MaterialSpec::from_dir(&dir).unwrap().load().unwrap();
+        let warnings: Vec<&String> = m.notes.iter().filter(|n| n.contains("16-bit greyscale")).collect();
+        assert_eq!(warnings.len(), 1, "{:?}", m.notes);
+        assert!(warnings[0].contains("color.png") && warnings[0].contains("colour map"), "{warnings:?}");
     }
 
     #[test]

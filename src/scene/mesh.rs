@@ -7,12 +7,13 @@
 //! normal-map convention that common bakers write; then v is flipped once, `v' = 1 - v`, so the
 //! GPU samples images exactly as they are stored, without flipping any texture.
 
+use std::io::{BufRead, Read, Seek};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 /// One GPU vertex; the layout is shared with `shaders/mesh.wgsl`.
 #[repr(C)]
@@ -59,43 +60,257 @@ pub struct Mesh {
     pub warnings: Vec<String>,
 }
 
+/// The most bytes an OBJ file may have. Reading is streamed, but a file this large is already
+/// beyond any mesh the caps below let through.
+pub const MAX_OBJ_BYTES: u64 = 1 << 30;
+/// The longest line an OBJ file may have (a polygon of about two million corners).
+pub const MAX_OBJ_LINE_BYTES: u64 = 16 << 20;
+/// The most triangles (after fan triangulation) an OBJ file may hold: 2²³ = 8 388 608, 1600
+/// times the thesis' sphere, and 32 times fewer than the displacement's triangle budget
+/// (`tess::TRIANGLE_BUDGET`), so even level 1 of the largest mesh fits it.
+pub const MAX_OBJ_TRIANGLES: u64 = 1 << 23;
+/// The most face statements (`f`, and `l`, which tobj parses alike): tobj keeps each one (about
+/// 100 bytes) until its object ends, points and lines included.
+pub const MAX_OBJ_FACES: u64 = 1 << 23;
+/// The most `v`, `vt` and `vn` statements, each.
+pub const MAX_OBJ_VERTICES: u64 = 1 << 24;
+/// The most parts (objects, groups or material changes with faces): one draw call each.
+pub const MAX_OBJ_PARTS: u64 = 1 << 16;
+/// The most bytes of MTL text one OBJ file may load, over all its `mtllib` statements.
+pub const MAX_MTL_BYTES: u64 = 4 << 20;
+
+/// How many failed material libraries a mesh's warnings name; the rest are counted.
+const MTL_PROBLEMS_NAMED: usize = 8;
+
+/// What the pre-scan counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ObjCounts {
+    pub bytes: u64,
+    pub lines: u64,
+    pub positions: u64,
+    pub texcoords: u64,
+    pub normals: u64,
+    pub faces: u64,
+    pub triangles: u64,
+    pub parts: u64,
+}
+
+/// A streaming pass over OBJ text before tobj sees it: it counts what tobj would store and
+/// refuses a file over the caps above while it holds only one line, and it refuses face
+/// indices that tobj's arithmetic cannot take (a relative index before the first element,
+/// which tobj wraps to a huge one, or an index past any count the caps allow). Lines and words
+/// are split as tobj splits them (`BufRead::lines`, `str::split_whitespace`).
+pub fn scan_obj(reader: &mut impl BufRead, path: &Path) -> Result<ObjCounts> {
+    let name = path.display();
+    let mut c = ObjCounts::default();
+    let mut faces_in_part = 0u64;
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        let n = reader
+            .by_ref()
+            .take(MAX_OBJ_LINE_BYTES + 1)
+            .read_until(b'\n', &mut line)
+            .with_context(|| format!("{name}: cannot read OBJ file"))?;
+        if n == 0 {
+            break;
+        }
+        c.bytes += n as u64;
+        c.lines += 1;
+        if c.bytes > MAX_OBJ_BYTES {
+            bail!("{name}: the OBJ file is larger than {MAX_OBJ_BYTES} bytes, the most this tessera reads");
+        }
+        if line.len() as u64 > MAX_OBJ_LINE_BYTES {
+            bail!("{name}: line {} is longer than {MAX_OBJ_LINE_BYTES} bytes, the most this tessera reads", c.lines);
+        }
+        let text = std::str::from_utf8(&line)
+            .map_err(|_| anyhow::anyhow!("{name}: cannot read OBJ file: stream did not contain valid UTF-8"))?;
+        let mut words = text.split_whitespace();
+        let (counter, what) = match words.next() {
+            Some("v") => (&mut c.positions, "vertex positions (v)"),
+            Some("vt") => (&mut c.texcoords, "texture coordinates (vt)"),
+            Some("vn") => (&mut c.normals, "normals (vn)"),
+            Some("o" | "g" | "usemtl") => {
+                if faces_in_part > 0 {
+                    c.parts += 1;
+                    faces_in_part = 0;
+                }
+                continue;
+            }
+            Some("f" | "l") => {
+                let mut corners = 0u64;
+                for word in words {
+                    corners += 1;
+                    check_face_word(word, &c).map_err(|e| anyhow::anyhow!("{name}: line {}: {e}", c.lines))?;
+                }
+                c.faces += 1;
+                faces_in_part += 1;
+                c.triangles += corners.saturating_sub(2);
+                if c.triangles > MAX_OBJ_TRIANGLES {
+                    bail!(
+                        "{name}: the OBJ file has more than {MAX_OBJ_TRIANGLES} triangles (at line {}), \
+                         the most this tessera loads",
+                        c.lines
+                    );
+                }
+                if c.faces > MAX_OBJ_FACES {
+                    bail!(
+                        "{name}: the OBJ file has more than {MAX_OBJ_FACES} faces (at line {}), \
+                         the most this tessera loads",
+                        c.lines
+                    );
+                }
+                continue;
+            }
+            _ => continue,
+        };
+        *counter += 1;
+        if *counter > MAX_OBJ_VERTICES {
+            bail!(
+                "{name}: the OBJ file has more than {MAX_OBJ_VERTICES} {what} (at line {}), \
+                 the most this tessera loads",
+                c.lines
+            );
+        }
+    }
+    if faces_in_part > 0 {
+        c.parts += 1;
+    }
+    if c.parts > MAX_OBJ_PARTS {
+        bail!(
+            "{name}: the OBJ file has {} parts (objects, groups or material changes), \
+             more than the {MAX_OBJ_PARTS} this tessera draws",
+            c.parts
+        );
+    }
+    Ok(c)
+}
+
+/// One corner of a face statement, `v`, `v/vt`, `v//vn` or `v/vt/vn`, against the counts so far.
+/// Parts that are not numbers, or a fourth part, are left to tobj, which refuses them.
+fn check_face_word(word: &str, c: &ObjCounts) -> std::result::Result<(), String> {
+    let kinds = [("vertex", c.positions), ("texture coordinate", c.texcoords), ("normal", c.normals)];
+    for (part, (kind, count)) in word.split('/').zip(kinds) {
+        let Ok(i) = part.parse::<i64>() else { continue };
+        if i < 0 && i.unsigned_abs() > count {
+            return Err(format!("relative {kind} index {i} reaches before the first {kind} ({count} so far)"));
+        }
+        if i > 0 && i.unsigned_abs() > MAX_OBJ_VERTICES {
+            return Err(format!("{kind} index {i} is out of range"));
+        }
+    }
+    Ok(())
+}
+
+/// What tobj's MTL parser cannot take without panicking, refused before it sees the text: a
+/// colour statement (`Ka`, `Kd`, `Ks`, `Ke`) with fewer than three words, which tobj unwraps
+/// into an array of three (tobj 4.0.5, `parse_float3`). Lines and words are split as tobj splits
+/// them; a line that is not UTF-8 is left to tobj, which refuses it.
+fn check_mtl(text: &[u8]) -> std::result::Result<(), String> {
+    for (n, line) in text.split(|&b| b == b'\n').enumerate() {
+        let Ok(line) = std::str::from_utf8(line) else { return Ok(()) };
+        let mut words = line.split_whitespace();
+        if let Some(word @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+            && words.count() < 3
+        {
+            return Err(format!("line {}: {word} needs three numbers", n + 1));
+        }
+    }
+    Ok(())
+}
+
+/// Reads the MTL files an OBJ names: given the MTL's full path and a byte limit, the file's
+/// bytes, of which reading more than `limit` is pointless (the caller refuses them). Keeps the
+/// MTL files of one OBJ within [`MAX_MTL_BYTES`] together.
+pub type MtlReader<'a> = dyn Fn(&Path, u64) -> std::io::Result<Vec<u8>> + 'a;
+
+/// Reads an MTL file from disk, at most `limit` bytes and one beyond (to tell that it is over).
+pub fn read_mtl_file(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(limit.saturating_add(1)).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
 impl Mesh {
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }
 
+    /// Loads an OBJ file and the MTL files it names beside it. The file is scanned first
+    /// ([`scan_obj`]) and parsed in a second pass, so a file over the caps is refused while
+    /// one line of it is in memory.
     pub fn load(path: &Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("{}: cannot read OBJ file", path.display()))?;
-        Self::from_obj_text(&text, path)
+        let cannot = || format!("{}: cannot read OBJ file", path.display());
+        let file = std::fs::File::open(path).with_context(cannot)?;
+        let mut reader = std::io::BufReader::new(file);
+        let counts = scan_obj(&mut reader, path)?;
+        reader.rewind().with_context(cannot)?;
+        // What was scanned is all that is parsed, even if the file grew in between.
+        let mut reader = reader.take(counts.bytes);
+        Self::parse_obj(&mut reader, path, &read_mtl_file)
     }
 
-    /// Parses OBJ text; `path` names the file in messages and anchors relative MTL paths.
+    /// Parses OBJ text; `path` names the file in messages and anchors relative MTL paths, which
+    /// are read from disk.
     pub fn from_obj_text(text: &str, path: &Path) -> Result<Self> {
+        Self::from_obj_with_mtl(text, path, &read_mtl_file)
+    }
+
+    /// Parses OBJ text whose MTL files come from `mtl` (given the MTL's full path: the OBJ's
+    /// folder joined with the `mtllib` name). This is [`Mesh::load`] without the file.
+    pub fn from_obj_with_mtl(text: &str, path: &Path, mtl: &MtlReader<'_>) -> Result<Self> {
+        scan_obj(&mut text.as_bytes(), path)?;
+        Self::parse_obj(&mut text.as_bytes(), path, mtl)
+    }
+
+    fn parse_obj(reader: &mut impl BufRead, path: &Path, mtl: &MtlReader<'_>) -> Result<Self> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let options =
             tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-        let mtl_problem = std::cell::RefCell::new(None);
-        let (models, materials) = tobj::load_obj_buf(&mut std::io::Cursor::new(text.as_bytes()), &options, |mtl| {
-            let full = dir.join(mtl);
-            let r = tobj::load_mtl(&full);
-            if let Err(e) = &r {
-                *mtl_problem.borrow_mut() = Some(format!("{}: {e}", full.display()));
-            }
-            r
+        // Which material libraries failed, the first few by name (an OBJ may name thousands).
+        let mtl_problems = std::cell::RefCell::new((Vec::new(), 0usize));
+        let mtl_left = std::cell::Cell::new(MAX_MTL_BYTES);
+        let (models, materials) = tobj::load_obj_buf(reader, &options, |name| {
+            let full = dir.join(name);
+            let left = mtl_left.get();
+            let over = || format!("more than {MAX_MTL_BYTES} bytes of material libraries; not read");
+            let r = if left == 0 {
+                Err(over())
+            } else {
+                match mtl(&full, left) {
+                    Ok(bytes) if bytes.len() as u64 > left => Err(over()),
+                    Ok(bytes) => {
+                        mtl_left.set(left - bytes.len() as u64);
+                        check_mtl(&bytes)
+                            .and_then(|()| tobj::load_mtl_buf(&mut bytes.as_slice()).map_err(|e| e.to_string()))
+                    }
+                    Err(e) => Err(e.to_string()),
+                }
+            };
+            r.map_err(|e| {
+                let mut problems = mtl_problems.borrow_mut();
+                if problems.0.len() < MTL_PROBLEMS_NAMED {
+                    problems.0.push(format!("{}: {e}", full.display()));
+                }
+                problems.1 += 1;
+                tobj::LoadError::OpenFileFailed
+            })
         })
         .map_err(|e| anyhow::anyhow!("{}: malformed OBJ: {e}", path.display()))?;
-
         let mut warnings = Vec::new();
-        let materials = match materials {
-            Ok(m) => m,
-            Err(_) => {
-                if let Some(p) = mtl_problem.into_inner() {
-                    warnings.push(format!("material library {p}; using the default material"));
-                }
-                Vec::new()
-            }
+        let (named, failed) = mtl_problems.into_inner();
+        // tobj keeps the materials of the libraries that loaded; only when none did is the result
+        // an error, and every part takes the default material.
+        let (materials, consequence) = match materials {
+            Ok(m) => (m, "its materials are missing"),
+            Err(_) => (Vec::new(), "using the default material"),
         };
+        for p in &named {
+            warnings.push(format!("material library {p}; {consequence}"));
+        }
+        if failed > named.len() {
+            warnings.push(format!("{} more material libraries could not be read", failed - named.len()));
+        }
         let materials: Vec<MtlMaterial> = materials.iter().map(|m| mtl_material(m, &dir, &mut warnings)).collect();
 
         let mut mesh = Mesh {
@@ -273,17 +488,19 @@ fn compute_tangents(vertices: &mut [Vertex], indices: &[u32]) {
     }
 }
 
-/// Centres the mesh and scales it uniformly so its largest extent spans [-1, 1].
+/// Centres the mesh and scales it uniformly so its largest extent spans [-1, 1]. Worked out in
+/// f64: with coordinates near f32's largest, the f32 sum of the bounds (for the centre) or
+/// their difference (the extent) would overflow and leave positions infinite.
 fn fit_unit_box(vertices: &mut [Vertex]) {
-    let (lo, hi) = vertices.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), v| {
-        let p = Vec3::from(v.position);
+    let (lo, hi) = vertices.iter().fold((DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)), |(lo, hi), v| {
+        let p = Vec3::from(v.position).as_dvec3();
         (lo.min(p), hi.max(p))
     });
     let centre = (lo + hi) * 0.5;
     let extent = (hi - lo).max_element();
     let scale = if extent > 0.0 && extent.is_finite() { 2.0 / extent } else { 1.0 };
     for v in vertices {
-        v.position = ((Vec3::from(v.position) - centre) * scale).into();
+        v.position = ((Vec3::from(v.position).as_dvec3() - centre) * scale).as_vec3().into();
     }
 }
 
@@ -426,6 +643,82 @@ f 5/5 6/6 7/7 8/8 9/9
         }
         let missing = format!("{:#}", Mesh::load(Path::new("/nonexistent/x.obj")).unwrap_err());
         assert!(missing.contains("/nonexistent/x.obj"), "{missing}");
+    }
+
+    #[test]
+    fn indices_tobj_cannot_take_are_refused_by_the_pre_scan() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n";
+        for (face, needle) in [
+            ("f 1/-2 2/1 3/1", "relative texture coordinate index -2"),
+            ("f 1/-9223372036854775808 2/1 3/1", "reaches before the first"),
+            ("f 1//-5 2//1 3//1", "relative normal index -5"),
+            ("f -4 -3 -2", "relative vertex index -4"),
+            ("f 1//6148914691236517206 2//1 3//1", "normal index 6148914691236517206 is out of range"),
+            ("f 1/9223372036854775807 2/1 3/1", "out of range"),
+        ] {
+            let err = format!("{:#}", load(&format!("{tri}{face}\n")).unwrap_err());
+            assert!(err.contains(needle) && err.contains("test.obj") && err.contains("line 6"), "{face}: {err}");
+        }
+        // Relative indices that stay in range, and forward references tobj resolves, still load.
+        assert!(load(&format!("{tri}f -3/-1/-1 -2/-1/-1 -1/-1/-1\n")).is_ok());
+        assert!(load("f 1/1 2/1 3/1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\n").is_ok());
+    }
+
+    #[test]
+    fn the_pre_scan_counts_what_tobj_would_store() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\no a\nf 1 2 3 4\nl 1 2\nusemtl m\n\
+                    g b\nf 1 2 3\nf\u{3000}1 2 3\r\n";
+        let c = scan_obj(&mut text.as_bytes(), Path::new("t.obj")).unwrap();
+        assert_eq!((c.positions, c.texcoords, c.normals), (4, 1, 1));
+        assert_eq!((c.faces, c.triangles, c.parts, c.lines), (4, 4, 2, 13));
+        assert_eq!(c.bytes, text.len() as u64);
+    }
+
+    #[test]
+    fn coordinates_near_f32_max_still_fit_the_unit_box() {
+        let mesh =
+            load("v 3.4e38 3.4e38 3.4e38\nv -3.4e38 3.4e38 -3.4e38\nv 3.4e38 -3.4e38 0\nvt 0 0\nf 1/1 2/1 3/1\n")
+                .unwrap();
+        for v in &mesh.vertices {
+            assert!(v.position.iter().all(|c| c.is_finite() && c.abs() <= 1.0), "{v:?}");
+        }
+    }
+
+    #[test]
+    fn material_libraries_are_read_within_their_byte_cap() {
+        let obj = "mtllib a.mtl\nmtllib b.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n";
+        let asked = std::cell::RefCell::new(Vec::new());
+        let big = |p: &Path, limit: u64| -> std::io::Result<Vec<u8>> {
+            asked.borrow_mut().push((p.file_name().unwrap().to_owned(), limit));
+            let mut text = b"newmtl m\nKd 1 1 1\n".to_vec();
+            text.resize(3 << 20, b'\n');
+            Ok(text)
+        };
+        let mesh = Mesh::from_obj_with_mtl(obj, Path::new("dir/test.obj"), &big).unwrap();
+        // The first 3 MiB fit the 4 MiB cap, the second do not: a warning, and only the first
+        // library's materials.
+        assert_eq!(asked.borrow()[0].1, MAX_MTL_BYTES);
+        assert_eq!(asked.borrow()[1].1, MAX_MTL_BYTES - (3 << 20));
+        assert!(
+            mesh.warnings.iter().any(|w| w.contains("b.mtl") && w.contains("bytes of material libraries")),
+            "{:?}",
+            mesh.warnings
+        );
+        assert_eq!(mesh.materials.len(), 1);
+        assert_eq!(mesh.parts[0].material, Some(0));
+    }
+
+    #[test]
+    fn a_colour_of_two_numbers_in_an_mtl_is_a_warning_not_a_panic() {
+        // Found by fuzzing (tests/fuzz_regressions/obj_scene/crash-mtl-kd-of-two-numbers.obj):
+        // tobj 4.0.5 panics on it.
+        let obj = "mtllib a.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n";
+        for mtl in ["newmtl m\nKd 1 1\n", "newmtl m\nKa\n", "newmtl m\r\nKs 1\u{3000}1\r\n"] {
+            let read = |_: &Path, _: u64| Ok(mtl.as_bytes().to_vec());
+            let mesh = Mesh::from_obj_with_mtl(obj, Path::new("test.obj"), &read).unwrap();
+            assert!(mesh.warnings.iter().any(|w| w.contains("a.mtl") && w.contains("needs three numbers")), "{mtl:?}");
+            assert_eq!(mesh.parts[0].material, None);
+        }
     }
 
     #[test]

@@ -75,7 +75,12 @@ impl Scene {
     }
 
     pub fn load(spec: &SceneSpec) -> Result<Self> {
-        let mesh = Mesh::load(&spec.model.path())?;
+        Self::with_mesh(spec, Mesh::load(&spec.model.path())?)
+    }
+
+    /// The scene of `spec` around a mesh already loaded (the spec's model is not read again):
+    /// each part gets its MTL material or the spec's, and every material is decoded.
+    pub fn with_mesh(spec: &SceneSpec, mesh: Mesh) -> Result<Self> {
         let mut specs: Vec<MaterialSpec> = Vec::new();
         let mut part_materials = Vec::with_capacity(mesh.parts.len());
         let default_spec = || -> Result<MaterialSpec> {

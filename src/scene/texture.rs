@@ -2,9 +2,15 @@
 //! any size. Images are kept in their stored orientation (row 0 = top); the one vertical flip
 //! between OBJ and GPU conventions happens on the UVs in `mesh.rs`.
 
+use std::io::{BufRead, Seek};
 use std::path::Path;
 
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
+
+/// The most texels a map may have: 16384², the largest 2D texture most GPUs (and lavapipe)
+/// take. Such a map is 1 GiB as RGBA8 and a third more with its mips; the decoder's own buffer
+/// is held to the `image` crate's default limit of 512 MiB besides.
+pub const MAX_TEXELS: u64 = 1 << 28;
 
 /// What a map holds decides its pixel format and how its mips are filtered.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,13 +57,82 @@ impl TextureData {
     }
 
     pub fn load(path: &Path, kind: MapKind) -> Result<Self> {
-        let reader = image::ImageReader::open(path)
-            .map_err(|e| anyhow!("{}: cannot open {} map: {e}", path.display(), kind.label()))?
-            .with_guessed_format()
-            .map_err(|e| anyhow!("{}: cannot read {} map: {e}", path.display(), kind.label()))?;
-        let img =
-            reader.decode().map_err(|e| anyhow!("{}: cannot decode {} map: {e}", path.display(), kind.label()))?;
-        Ok(Self::from_image(&img, kind))
+        let file = std::fs::File::open(path)
+            .map_err(|e| anyhow!("{}: cannot open {} map: {e}", path.display(), kind.label()))?;
+        Self::from_reader(std::io::BufReader::new(file), kind, path)
+    }
+
+    /// [`load`](Self::load) from bytes in memory; `path` names them in messages.
+    pub fn from_bytes(bytes: &[u8], kind: MapKind, path: &Path) -> Result<Self> {
+        Self::from_reader(std::io::Cursor::new(bytes), kind, path)
+    }
+
+    /// Decodes a PNG or JPEG (the format told by its first bytes, else by `path`'s
+    /// extension). The size in its header is checked before anything is decoded: against
+    /// [`MAX_TEXELS`], and against the most texels the reader's length can hold. The decoder's
+    /// own buffer is checked against the `image` crate's default allocation limit (512 MiB), as
+    /// `ImageReader::decode` checks it.
+    pub fn from_reader<R: BufRead + Seek>(mut reader: R, kind: MapKind, path: &Path) -> Result<Self> {
+        use image::ImageDecoder as _;
+        let fail =
+            |what: &str, e: &dyn std::fmt::Display| anyhow!("{}: {what} {} map: {e}", path.display(), kind.label());
+        let start = reader.stream_position().map_err(|e| fail("cannot read", &e))?;
+        let bytes = reader.seek(std::io::SeekFrom::End(0)).map_err(|e| fail("cannot read", &e))? - start;
+        reader.seek(std::io::SeekFrom::Start(start)).map_err(|e| fail("cannot read", &e))?;
+        let mut reader = image::ImageReader::new(reader);
+        // As `ImageReader::open` does: the extension names the format unless the bytes tell.
+        if let Ok(format) = image::ImageFormat::from_path(path) {
+            reader.set_format(format);
+        }
+        let reader = reader.with_guessed_format().map_err(|e| fail("cannot read", &e))?;
+        let format = reader.format();
+        let mut decoder = reader.into_decoder().map_err(|e| fail("cannot decode", &e))?;
+        let (width, height) = decoder.dimensions();
+        if width == 0 || height == 0 {
+            bail!("{}: the {} map is {width}×{height} texels, an empty image", path.display(), kind.label());
+        }
+        if u64::from(width) * u64::from(height) > MAX_TEXELS {
+            bail!(
+                "{}: the {} map is {width}×{height} texels, more than the {MAX_TEXELS} (16384²) this tessera loads",
+                path.display(),
+                kind.label()
+            );
+        }
+        // A small file claiming a large image would still be decoded, into a buffer of the
+        // claimed size: JPEG decoders fill in what the data lacks. No file holds more texels per
+        // byte than these: a Huffman-coded JPEG spends at least a bit on each 8×8 block, and
+        // deflate (PNG) compresses at most 1032:1, on 1-bit texels.
+        let most_per_byte = match format {
+            Some(image::ImageFormat::Jpeg) => 512,
+            _ => 8 * 1032,
+        };
+        if u64::from(width) * u64::from(height) > bytes.saturating_mul(most_per_byte) {
+            bail!(
+                "{}: the {} map claims {width}×{height} texels, more than {bytes} bytes of {} can hold; \
+                 the file is truncated or damaged",
+                path.display(),
+                kind.label(),
+                format.and_then(|f| f.extensions_str().first().copied()).unwrap_or("image"),
+            );
+        }
+        // As `ImageReader::decode` does (`into_decoder` does not): the decoded buffer must fit
+        // the allocation limit.
+        let mut limits = image::Limits::default();
+        limits.reserve(decoder.total_bytes()).map_err(|e| fail("cannot decode", &e))?;
+        decoder.set_limits(limits).map_err(|e| fail("cannot decode", &e))?;
+        let img = image::DynamicImage::from_decoder(decoder).map_err(|e| fail("cannot decode", &e))?;
+        Ok(Self::from_owned_image(img, kind))
+    }
+
+    /// [`from_image`](Self::from_image) that consumes the image, so an image already in the
+    /// map's layout is not copied.
+    pub fn from_owned_image(img: image::DynamicImage, kind: MapKind) -> Self {
+        let (width, height) = (img.width(), img.height());
+        let base = match kind {
+            MapKind::Height => img.into_luma16().as_raw().iter().flat_map(|h| h.to_le_bytes()).collect(),
+            _ => img.into_rgba8().into_raw(),
+        };
+        Self::with_mips(kind, width, height, base)
     }
 
     pub fn from_image(img: &image::DynamicImage, kind: MapKind) -> Self {
@@ -250,6 +325,55 @@ mod tests {
         img.save(&path).unwrap();
         let t = TextureData::load(&path, MapKind::Color).unwrap();
         assert_eq!((t.width, t.height), (16, 8));
+    }
+
+    /// A PNG of `w` × `h` 8-bit grey texels whose IDAT holds an empty zlib stream.
+    fn png_header(w: u32, h: u32) -> Vec<u8> {
+        fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+            out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+            let start = out.len();
+            out.extend_from_slice(kind);
+            out.extend_from_slice(data);
+            let crc = crc32fast::hash(&out[start..]);
+            out.extend_from_slice(&crc.to_be_bytes());
+        }
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        let ihdr: Vec<u8> = [w.to_be_bytes(), h.to_be_bytes()].concat().into_iter().chain([8, 0, 0, 0, 0]).collect();
+        chunk(&mut png, b"IHDR", &ihdr);
+        chunk(&mut png, b"IDAT", &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01]);
+        chunk(&mut png, b"IEND", &[]);
+        png
+    }
+
+    #[test]
+    fn sizes_over_the_caps_are_refused_from_the_header() {
+        let err = format!(
+            "{:#}",
+            TextureData::from_bytes(&png_header(100_000, 100_000), MapKind::Color, Path::new("h.png")).unwrap_err()
+        );
+        assert!(err.contains("h.png") && err.contains("100000×100000") && err.contains("colour"), "{err}");
+        let err = format!(
+            "{:#}",
+            TextureData::from_bytes(&png_header(16385, 16384), MapKind::Height, Path::new("h.png")).unwrap_err()
+        );
+        assert!(err.contains("16385×16384"), "{err}");
+        // 16384² is allowed by the cap, but not from 60-odd bytes: no PNG holds that many texels.
+        let err = format!(
+            "{:#}",
+            TextureData::from_bytes(&png_header(16384, 16384), MapKind::Height, Path::new("h.png")).unwrap_err()
+        );
+        assert!(err.contains("16384×16384") && err.contains("truncated or damaged"), "{err}");
+    }
+
+    #[test]
+    fn bytes_in_memory_load_as_the_file_does() {
+        let img = image::RgbaImage::from_fn(5, 3, |x, y| image::Rgba([x as u8 * 40, y as u8 * 70, 9, 255]));
+        let path = temp("mem.png");
+        img.save(&path).unwrap();
+        let from_file = TextureData::load(&path, MapKind::Normal).unwrap();
+        let from_bytes = TextureData::from_bytes(&std::fs::read(&path).unwrap(), MapKind::Normal, &path).unwrap();
+        assert_eq!(from_file, from_bytes);
+        assert_eq!(from_file, TextureData::from_image(&image::DynamicImage::ImageRgba8(img), MapKind::Normal));
     }
 
     #[test]

@@ -78,11 +78,15 @@ fn u64_at(b: &[u8], at: usize) -> u64 {
     u64::from_le_bytes(b[at..at + 8].try_into().expect("8 bytes"))
 }
 
+/// What a page file is read from: the file, or its bytes in memory.
+trait Backing: Read + Seek + Send {}
+impl<T: Read + Seek + Send> Backing for T {}
+
 /// An open page file. Pages are read with positioned reads under a lock, so several streaming
 /// threads can share it.
 pub struct PageFile {
     path: PathBuf,
-    file: Mutex<File>,
+    file: Mutex<Box<dyn Backing>>,
     layout: VtLayout,
     constants: [Option<[u8; 4]>; 4],
     /// Which maps have pages, in `MAPS` order.
@@ -93,8 +97,23 @@ pub struct PageFile {
 impl PageFile {
     pub fn open(path: &Path) -> Result<Self> {
         let fail = |what: String| anyhow!("{}: {what}", path.display());
-        let mut file = File::open(path).map_err(|e| fail(format!("cannot open page file: {e}")))?;
+        let file = File::open(path).map_err(|e| fail(format!("cannot open page file: {e}")))?;
         let file_len = file.metadata().map_err(|e| fail(format!("cannot read: {e}")))?.len();
+        Self::from_backing(Box::new(file), file_len, path)
+    }
+
+    /// [`open`](Self::open) on the bytes of a page file in memory; `path` names them in
+    /// messages.
+    pub fn from_bytes(bytes: Vec<u8>, path: &Path) -> Result<Self> {
+        let len = bytes.len() as u64;
+        Self::from_backing(Box::new(std::io::Cursor::new(bytes)), len, path)
+    }
+
+    /// Checks the header and the index of `file_len` bytes read from `file`'s start. Nothing
+    /// is allocated by what the header claims until the claim is checked against the file's
+    /// length and [`MAX_INDEX_BYTES`].
+    fn from_backing(mut file: Box<dyn Backing>, file_len: u64, path: &Path) -> Result<Self> {
+        let fail = |what: String| anyhow!("{}: {what}", path.display());
         let mut h = [0u8; HEADER_BYTES];
         if file_len < HEADER_BYTES as u64 {
             return Err(fail(format!("truncated page file: {file_len} bytes, shorter than its header")));
@@ -128,11 +147,28 @@ impl PageFile {
         let constants =
             [0, 1, 2, 3].map(|i| (h[40 + 5 * i] != 0).then(|| h[41 + 5 * i..45 + 5 * i].try_into().unwrap()));
         let paged: Vec<usize> = (0..4).filter(|&i| constants[i].is_none()).collect();
+        // A source's layout is its largest map's size, and a map is constant only at 1×1: a
+        // file of constants only is 1×1. A larger one is damage that would claim any number of
+        // pages (each of them empty) from 64 bytes.
+        if paged.is_empty() && (layout.width, layout.height) != (1, 1) {
+            return Err(fail(format!(
+                "corrupt page file: every map is constant, but its size is {}×{}",
+                layout.width, layout.height
+            )));
+        }
 
         let entries = layout.page_count() * paged.len() as u64;
         let index_bytes = entries * ENTRY_BYTES as u64;
         if index_bytes > MAX_INDEX_BYTES {
-            return Err(fail(format!("page index of {index_bytes} bytes is larger than this tessera reads")));
+            let data: u64 = paged.iter().map(|&m| page_bytes(MAPS[m]) as u64).sum::<u64>() * layout.page_count();
+            return Err(fail(format!(
+                "a {}×{} page file needs a page index of {index_bytes} bytes ({} pages, {:.1} TB of page data), \
+                 larger than the {MAX_INDEX_BYTES} bytes this tessera reads",
+                layout.width,
+                layout.height,
+                layout.page_count(),
+                data as f64 / 1e12
+            )));
         }
         if HEADER_BYTES as u64 + index_bytes + 4 > file_len {
             return Err(fail(format!("truncated page file: {file_len} bytes, shorter than its index")));
@@ -352,6 +388,44 @@ mod tests {
             "text.tvt",
             "wrong magic",
         );
+    }
+
+    #[test]
+    fn bytes_in_memory_open_as_the_file_does() {
+        let (src, path) = baked("memory.tvt");
+        let file = PageFile::from_bytes(std::fs::read(&path).unwrap(), &path).unwrap();
+        assert_eq!(file.layout(), src.layout());
+        for p in src.layout().pages() {
+            assert_eq!(file.page(p).unwrap(), src.page(p).unwrap(), "{p:?}");
+        }
+    }
+
+    #[test]
+    fn a_header_claiming_terabytes_is_refused_before_its_index_is_read() {
+        let layout = VtLayout::new(1 << 20, 1 << 20, Wrap::Repeat).unwrap();
+        let header = header_bytes(&layout, &[None; 4]);
+        let err = format!("{:#}", PageFile::from_bytes(header.to_vec(), Path::new("huge.tvt")).err().unwrap());
+        assert!(
+            err.contains("huge.tvt") && err.contains("1048576×1048576") && err.contains("TB of page data"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_file_of_constants_only_must_be_one_texel() {
+        // Found by fuzzing (tests/fuzz_regressions/page_file/timeout-constants-only-1048576-square.tvt):
+        // 64 bytes opened as 89 million empty pages.
+        let layout = VtLayout::new(1 << 20, 1 << 20, Wrap::Repeat).unwrap();
+        let constant = Some([1, 2, 3, 4]);
+        let header = header_bytes(&layout, &[constant; 4]);
+        let mut bytes = header.to_vec();
+        bytes.extend_from_slice(&crc32fast::hash(&[]).to_le_bytes());
+        let err = format!("{:#}", PageFile::from_bytes(bytes, Path::new("flat.tvt")).err().unwrap());
+        assert!(err.contains("every map is constant") && err.contains("1048576×1048576"), "{err}");
+        let one = VtLayout::new(1, 1, Wrap::Repeat).unwrap();
+        let mut bytes = header_bytes(&one, &[constant; 4]).to_vec();
+        bytes.extend_from_slice(&crc32fast::hash(&[]).to_le_bytes());
+        assert!(PageFile::from_bytes(bytes, Path::new("flat.tvt")).is_ok());
     }
 
     #[test]

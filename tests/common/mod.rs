@@ -13,12 +13,15 @@ use tessera::settings::RenderSettings;
 /// Frame tests render this small: lavapipe is a CPU rasteriser.
 pub const W: u32 = 160;
 pub const H: u32 = 120;
-/// Mean FLIP allowed against a reference made on lavapipe. The same driver reproduces its
-/// frames exactly (measured error 0); the margin absorbs other Mesa/LLVM versions, whose
-/// rasteriser and texture filtering round differently at edges, without letting a wrong
-/// normal, texture or light (errors of 0.05 and up) through.
-pub const REFERENCE_FLIP: f32 = 0.02;
-/// Set to 1 to rewrite the reference PNGs under tests/references/ from this machine's renders.
+/// Mean FLIP over the model's pixels allowed against a reference made on lavapipe. The same
+/// driver reproduces its frames exactly (measured error 0); the margin absorbs other Mesa/LLVM
+/// versions, whose rasteriser and texture filtering round differently at edges. The closest
+/// wrong technique lands at 0.038 to 0.061 (normal mapping against the Blinn-Phong
+/// references), which `the_reference_check_tells_blinn_phong_from_normal_mapping` holds above
+/// three times this.
+pub const REFERENCE_FLIP: f32 = 0.01;
+/// Set to 1 to rewrite the reference PNGs under tests/references/ from this machine's renders;
+/// the tests that wrote them then fail, and under `CI` the variable is refused.
 pub const UPDATE_ENV: &str = "TESSERA_UPDATE_REFERENCES";
 
 pub struct Harness {
@@ -124,23 +127,52 @@ pub fn load_png(path: &Path) -> ReadbackImage {
     ReadbackImage { width: img.width(), height: img.height(), rgba: img.into_raw() }
 }
 
-/// Compares `img` with `tests/references/NAME.png` by mean FLIP and fails above `threshold`;
-/// the render is kept under the target folder for a look. With `TESSERA_UPDATE_REFERENCES=1`
-/// the reference is rewritten instead. Returns the measured error.
-pub fn check_reference(name: &str, img: &ReadbackImage, threshold: f32) -> f32 {
-    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references").join(format!("{name}.png"));
-    let actual = output_dir().join(format!("{name}.png"));
-    save(img, &actual);
-    if std::env::var(UPDATE_ENV).is_ok_and(|v| v == "1") {
-        save(img, &reference);
-        eprintln!("{name}: reference rewritten");
-        return 0.0;
+/// Compares each `(name, image)` with `tests/references/NAME.png` by mean FLIP over the model's
+/// pixels (those that differ from `background` in either image: the background is the same in
+/// both and would dilute the mean) and fails if any exceeds `threshold`. Renders are kept under
+/// the target folder for a look. With `TESSERA_UPDATE_REFERENCES=1` the references are
+/// rewritten and the test then fails, so a run that only rewrote references never passes; under
+/// `CI` that is refused. Returns the measured errors.
+pub fn check_references(cases: &[(String, ReadbackImage)], background: [u8; 4], threshold: f32) -> Vec<f32> {
+    let path = |name: &str| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references").join(format!("{name}.png"));
+    for (name, img) in cases {
+        save(img, &output_dir().join(format!("{name}.png")));
     }
-    assert!(reference.exists(), "{}: no reference; run with {UPDATE_ENV}=1 to create it", reference.display());
-    let error = flip_mean(&load_png(&reference), img);
-    eprintln!("{name}: mean FLIP {error:.5} (threshold {threshold})");
-    assert!(error <= threshold, "{name}: mean FLIP {error} > {threshold}; render at {}", actual.display());
-    error
+    if std::env::var(UPDATE_ENV).is_ok_and(|v| v == "1") {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "{UPDATE_ENV}=1 is refused under CI: references are reviewed and committed by hand"
+        );
+        for (name, img) in cases {
+            save(img, &path(name));
+        }
+        let names: Vec<&str> = cases.iter().map(|(n, _)| n.as_str()).collect();
+        panic!("rewrote references {names:?}: review them, then run again without {UPDATE_ENV}");
+    }
+    let mut failed = Vec::new();
+    let errors = cases
+        .iter()
+        .map(|(name, img)| {
+            let reference = path(name);
+            assert!(reference.exists(), "{}: no reference; run with {UPDATE_ENV}=1 to create it", reference.display());
+            let error = flip_over_model(&load_png(&reference), img, background);
+            eprintln!("{name}: mean FLIP over the model {error:.5} (threshold {threshold})");
+            if error > threshold {
+                failed.push(format!("{name}: {error}"));
+            }
+            error
+        })
+        .collect();
+    assert!(failed.is_empty(), "above FLIP {threshold}: {failed:?}; renders in {}", output_dir().display());
+    errors
+}
+
+/// Mean FLIP over the pixels that differ from `background` in either image.
+pub fn flip_over_model(reference: &ReadbackImage, test: &ReadbackImage, background: [u8; 4]) -> f32 {
+    let mask: Vec<bool> =
+        covered(reference, background).iter().zip(covered(test, background)).map(|(a, b)| *a || b).collect();
+    assert!(mask.iter().any(|m| *m), "neither image shows the model");
+    flip_mean_masked(reference, test, &mask)
 }
 
 /// Pixels that differ from the clear colour.

@@ -1,0 +1,2 @@
+#include "b.wgsl"
+fn a() {}

@@ -1,0 +1,3 @@
+fn broken( -> f32 {
+    return 1.0
+}

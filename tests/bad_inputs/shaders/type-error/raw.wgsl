@@ -1,0 +1,3 @@
+fn wrong() -> f32 {
+    return 1u;
+}
