@@ -72,9 +72,9 @@ fn xdotool(display: &str, args: &[&str]) -> Option<String> {
 
 /// A screenshot that shows the viewer, not a blank or half-drawn frame: the model (right of
 /// the panel) and the panel (left) both differ from the clear colour, and the frame has the
-/// many colours of lit, textured bricks and the panel's anti-aliased text. Measured at 480×320:
-/// 14 000 to 16 000 distinct colours with the panel, about 5 000 with the panel hidden; a
-/// frame of the clear colour alone has 1.
+/// many colours of a lit, textured model and the panel's anti-aliased text. Measured: 2266
+/// (363×367, after the resizes) to 17 591 (726×734 at scale 2) distinct colours with the panel,
+/// 4933 at 480×320 with the panel hidden; a frame of the clear colour alone has 1.
 fn assert_not_blank(img: &image::RgbImage, what: &str) {
     let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
     assert!(distinct.len() > 1000, "{what}: only {} colours", distinct.len());
