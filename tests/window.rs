@@ -1,7 +1,8 @@
 //! The viewer in a real window: under an Xvfb X server of the test's own, with the openbox
 //! window manager and an XSETTINGS daemon where a test needs them (to minimise, to change the
 //! scale factor), driven as a user would, through the X server (xdotool sends real key presses
-//! and window requests).
+//! and window requests). Surface faults, which no X server makes on request, are injected
+//! through `TESSERA_SURFACE_FAULTS`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -86,6 +87,36 @@ fn assert_not_blank(img: &image::RgbImage, what: &str) {
     assert!(panel_pixels as u32 > img.height() / 2, "{what}: no panel on the left");
 }
 
+/// The window's pixels as the X server holds them (`xwd`): what the surface last presented,
+/// where an F12 screenshot draws the frame again offscreen.
+fn grab_window(display: &str, window: &str) -> image::RgbImage {
+    let o = Command::new("xwd")
+        .args(["-silent", "-id", window])
+        .env("DISPLAY", display)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run xwd (apt-get install x11-apps): {e}"));
+    assert!(o.status.success(), "xwd failed: {}", String::from_utf8_lossy(&o.stderr));
+    decode_xwd(&o.stdout)
+}
+
+/// An XWD file of a 24- or 32-bit TrueColor window. The header is 25 big-endian words
+/// (X11's XWDFileHeader) and the window name; 12-byte colour map entries follow, then the
+/// rows, in the byte order the header names.
+fn decode_xwd(bytes: &[u8]) -> image::RgbImage {
+    let word = |i: usize| u32::from_be_bytes(bytes[i * 4..i * 4 + 4].try_into().unwrap());
+    let (header_size, width, height) = (word(0) as usize, word(4), word(5));
+    let (lsb_first, bits_per_pixel, bytes_per_line) = (word(7) == 0, word(11), word(12) as usize);
+    let masks = [word(14), word(15), word(16)];
+    assert!(bits_per_pixel == 32 && word(13) == 4, "xwd: {bits_per_pixel} bits a pixel, visual class {}", word(13));
+    let pixels = &bytes[header_size + word(19) as usize * 12..];
+    image::RgbImage::from_fn(width, height, |x, y| {
+        let at = y as usize * bytes_per_line + x as usize * 4;
+        let raw: [u8; 4] = pixels[at..at + 4].try_into().unwrap();
+        let p = if lsb_first { u32::from_le_bytes(raw) } else { u32::from_be_bytes(raw) };
+        image::Rgb(masks.map(|m| ((p & m) >> m.trailing_zeros()) as u8))
+    })
+}
+
 fn load_when_written(path: &Path) -> image::RgbImage {
     let mut img = None;
     wait_for(Duration::from_secs(30), &format!("screenshot {}", path.display()), || {
@@ -122,6 +153,17 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
         .output()
         .unwrap();
     assert_eq!(again.status.code(), Some(2));
+
+    // A fault list that cannot be read is one error line, before any window opens.
+    let bad = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["view", "--frames", "1"])
+        .env("DISPLAY", &display)
+        .env("TESSERA_SURFACE_FAULTS", "gone@3")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{text}");
+    assert!(text.contains("error: TESSERA_SURFACE_FAULTS: \"gone@3\""), "{text}");
 }
 
 /// The viewer's log so far.
@@ -144,13 +186,15 @@ impl Session {
         });
     }
 
-    /// Presses F12 and returns the screenshot it wrote.
+    /// Presses F12 and returns the screenshot it wrote, after checking it and what the
+    /// window shows (the presented frame) for blankness.
     fn screenshot(&mut self, what: &str) -> image::RgbImage {
         self.shots += 1;
         xdotool(&self.display, &["windowactivate", "--sync", &self.window, "key", "F12"])
             .unwrap_or_else(|| panic!("{what}: cannot press F12"));
         let img = load_when_written(&self.dir.join(format!("tessera-{:04}.png", self.shots)));
         assert_not_blank(&img, what);
+        assert_not_blank(&grab_window(&self.display, &self.window), &format!("{what}, in the window"));
         img
     }
 }
@@ -181,6 +225,8 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
         .current_dir(&dir)
         .env("DISPLAY", &display)
         .env("RUST_LOG", "info")
+        // The surface goes out of date, then is lost, in the first frames.
+        .env("TESSERA_SURFACE_FAULTS", "outdated@10,lost@20")
         .env_remove("WAYLAND_DISPLAY")
         .stderr(std::fs::File::create(&log_path).unwrap())
         .spawn()
@@ -192,7 +238,11 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
         window.is_some()
     });
     let mut s = Session { display: display.clone(), window: window.unwrap(), dir, log: log_path, shots: 0 };
-    s.screenshot("first frames");
+    // Out of date: configured again; lost: created again. Frames go on after both (and every
+    // later step is presented through the surface made again).
+    s.wait_log("surface out of date: configured again", 1);
+    s.wait_log("surface lost: created again", 1);
+    s.screenshot("after the surface was out of date, then lost");
 
     // Minimised: rendering pauses, and resumes when the window is back.
     xdotool(&display, &["windowminimize", "--sync", &s.window]).expect("minimise");

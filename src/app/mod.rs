@@ -2,6 +2,7 @@
 //! only turns events into camera moves and settings, and hands frames to the renderer.
 
 pub mod input;
+mod surface;
 pub mod ui;
 
 use std::path::{Path, PathBuf};
@@ -23,6 +24,7 @@ use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
 use input::FlyInput;
+use surface::WindowSurface;
 use ui::{PanelAction, PanelInfo, PanelState};
 
 const SHADER_POLL: Duration = Duration::from_millis(500);
@@ -35,6 +37,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
     let spec = args.scene.scene_spec();
     let settings = args.scene.settings();
     let scene = Scene::load(&spec)?;
+    surface::faults_from_env()?;
     check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
     let event_loop =
         EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
@@ -127,34 +130,6 @@ impl ApplicationHandler for App {
 /// How often a paused (minimised) viewer checks whether its window is back.
 const PAUSED_POLL: Duration = Duration::from_millis(100);
 
-/// What to do with the result of asking the surface for the next frame.
-#[derive(Debug, PartialEq, Eq)]
-enum SurfaceAction {
-    /// Draw into the texture.
-    Draw,
-    /// Draw into it, then configure the surface again (it no longer matches the window).
-    DrawThenReconfigure,
-    /// Configure the surface again and skip this frame.
-    Reconfigure,
-    /// Create the surface anew, configure it, and skip this frame.
-    Recreate,
-    /// Skip this frame and try again with the next.
-    Skip,
-}
-
-impl SurfaceAction {
-    fn of(result: &wgpu::CurrentSurfaceTexture) -> Self {
-        use wgpu::CurrentSurfaceTexture as C;
-        match result {
-            C::Success(_) => SurfaceAction::Draw,
-            C::Suboptimal(_) => SurfaceAction::DrawThenReconfigure,
-            C::Outdated => SurfaceAction::Reconfigure,
-            C::Lost => SurfaceAction::Recreate,
-            C::Timeout | C::Occluded | C::Validation => SurfaceAction::Skip,
-        }
-    }
-}
-
 enum Flow {
     Continue,
     Exit,
@@ -162,8 +137,7 @@ enum Flow {
 
 struct Viewer {
     window: Arc<Window>,
-    surface: wgpu::Surface<'static>,
-    surface_config: wgpu::SurfaceConfiguration,
+    surface: WindowSurface,
     gpu: GpuContext,
     renderer: Renderer,
     scene: Scene,
@@ -197,8 +171,6 @@ struct Viewer {
     table_image_at: Instant,
     /// Rendering is paused while the window is minimised (or has no area).
     paused: bool,
-    /// The surface no longer matches the window: configure it after this frame's present.
-    reconfigure_after_present: bool,
     /// egui's pixels per point in the last frame, to log when the scale factor moves it.
     panel_scale: f32,
     /// The scale factor the last ScaleFactorChanged event gave.
@@ -234,56 +206,15 @@ impl Viewer {
             Err(_) if std::env::var_os("WGPU_BACKEND").is_none() => Self::gpu_for_window(&window, true)?,
             r => r?,
         };
-        let caps = surface.get_capabilities(&gpu.adapter);
-        // The scene is shaded in linear light and wants the hardware's sRGB encoding; egui
-        // blends in gamma space, as it is designed to. So the swapchain is a plain format seen
-        // through an sRGB view for the scene, where the adapter allows surface view formats.
-        let view_formats_ok =
-            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::SURFACE_VIEW_FORMATS);
-        let plain = caps.formats.iter().copied().find(|f| !f.is_srgb() && f.add_srgb_suffix() != *f);
-        let (format, scene_format) = match plain {
-            Some(f) if view_formats_ok => (f, f.add_srgb_suffix()),
-            _ => {
-                let f = caps
-                    .formats
-                    .iter()
-                    .copied()
-                    .find(wgpu::TextureFormat::is_srgb)
-                    .or_else(|| caps.formats.first().copied())
-                    .ok_or_else(|| anyhow!("the window surface supports no format on {}", gpu.adapter_name()))?;
-                (f, f)
-            }
-        };
-        let size = window.inner_size();
-        let surface_config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
-            desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
-            view_formats: if scene_format != format { vec![scene_format] } else { vec![] },
-            color_space: wgpu::SurfaceColorSpace::Auto,
-        };
-        // A window larger than the adapter's textures or the target budget is one error line.
-        crate::render::targets::check_frame_size(
-            &gpu,
-            scene_format,
-            args.scene.msaa,
-            surface_config.width,
-            surface_config.height,
-            false,
-        )?;
-        surface.configure(&gpu.device, &surface_config);
-
+        let surface = WindowSurface::new(window.clone(), surface, &gpu, args.scene.msaa)?;
+        let (scene_format, format) = (surface.scene_format, surface.config.format);
         let renderer = Renderer::new(&gpu, args.scene.renderer_config(scene_format))?;
         let vt = args.scene.vt_config();
         let gpu_scene = match vt {
             Some(c) => renderer.upload_scene_virtual(&gpu, &scene, c)?,
             None => renderer.upload_scene(&gpu, &scene),
         };
-        let targets = FrameTargets::new(&gpu.device, &renderer, surface_config.width, surface_config.height);
+        let targets = FrameTargets::new(&gpu.device, &renderer, surface.config.width, surface.config.height);
 
         let scale_factor = window.scale_factor();
         let egui_ctx = egui::Context::default();
@@ -300,12 +231,11 @@ impl Viewer {
         );
         let mut egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         let cache_image = register_cache_image(&mut egui_renderer, &gpu.device, &gpu_scene, None);
-        log::info!("viewer: {}×{} {:?}", surface_config.width, surface_config.height, format);
+        log::info!("viewer: {}×{} {:?}", surface.config.width, surface.config.height, format);
         gpu.check_errors()?;
         Ok(Self {
             window,
             surface,
-            surface_config,
             renderer,
             gpu_scene,
             targets,
@@ -332,7 +262,6 @@ impl Viewer {
             table_image: None,
             table_image_at: Instant::now(),
             paused: false,
-            reconfigure_after_present: false,
             panel_scale: 0.0,
             scale_factor,
             adapter: gpu.adapter_name(),
@@ -434,13 +363,9 @@ impl Viewer {
     }
 
     fn resize(&mut self, width: u32, height: u32) {
-        // Minimised windows report 0×0; keep the old configuration until they come back.
-        if width == 0 || height == 0 || (width, height) == (self.surface_config.width, self.surface_config.height) {
+        if !self.surface.resize(&self.gpu.device, width, height) {
             return;
         }
-        self.surface_config.width = width;
-        self.surface_config.height = height;
-        self.surface.configure(&self.gpu.device, &self.surface_config);
         self.targets = FrameTargets::new(&self.gpu.device, &self.renderer, width, height);
         log::debug!("window resized to {width}×{height}");
     }
@@ -529,7 +454,7 @@ impl Viewer {
         if self.pause_while_hidden() {
             return Ok(Flow::Continue);
         }
-        let Some(frame) = self.acquire_frame()? else {
+        let Some(frame) = self.surface.acquire(&self.gpu, self.frames)? else {
             return Ok(Flow::Continue);
         };
         let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
@@ -577,7 +502,7 @@ impl Viewer {
         }
         let paint_jobs = self.egui_ctx.tessellate(full.shapes, full.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [self.surface_config.width, self.surface_config.height],
+            size_in_pixels: [self.surface.config.width, self.surface.config.height],
             pixels_per_point: full.pixels_per_point,
         };
         let mut textures = full.textures_delta;
@@ -599,10 +524,10 @@ impl Viewer {
         // A screenshot draws the same frame, panel included, a second time into a texture that
         // can be read back: surface textures often cannot be copied from.
         let capture = if self.screenshot_next || (last && self.screenshot_at_exit.is_some()) {
-            let off = Offscreen::new(&self.gpu, &self.renderer, self.surface_config.width, self.surface_config.height);
+            let off = Offscreen::new(&self.gpu, &self.renderer, self.surface.config.width, self.surface.config.height);
             self.renderer.render(&self.gpu, &mut encoder, &frame_input, &off.targets, &off.view);
             let off_ui = off.texture.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(self.surface_config.format),
+                format: Some(self.surface.config.format),
                 ..Default::default()
             });
             self.draw_egui(&mut encoder, &off_ui, &paint_jobs, &screen);
@@ -611,11 +536,7 @@ impl Viewer {
             None
         };
         self.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
-        self.window.pre_present_notify();
-        self.gpu.queue.present(frame);
-        if std::mem::take(&mut self.reconfigure_after_present) {
-            self.surface.configure(&self.gpu.device, &self.surface_config);
-        }
+        self.surface.present(&self.gpu, frame);
         self.renderer.end_frame(&self.gpu.queue);
         self.renderer.update_virtual_textures(&self.gpu, &mut self.gpu_scene, false)?;
         for id in textures.free.drain() {
@@ -676,37 +597,6 @@ impl Viewer {
         hidden
     }
 
-    /// The surface's next texture, or `None` for a frame to skip, after mending the surface
-    /// where it has gone out of date or been lost.
-    fn acquire_frame(&mut self) -> Result<Option<wgpu::SurfaceTexture>> {
-        let result = self.surface.get_current_texture();
-        let action = SurfaceAction::of(&result);
-        match action {
-            SurfaceAction::Reconfigure => {
-                log::info!("surface out of date: configured again");
-                self.surface.configure(&self.gpu.device, &self.surface_config);
-            }
-            SurfaceAction::Recreate => {
-                log::warn!("surface lost: created again");
-                self.surface = self
-                    .gpu
-                    .instance
-                    .create_surface(self.window.clone())
-                    .context("cannot create the window's surface again")?;
-                self.surface.configure(&self.gpu.device, &self.surface_config);
-            }
-            SurfaceAction::DrawThenReconfigure => self.reconfigure_after_present = true,
-            SurfaceAction::Draw | SurfaceAction::Skip => {}
-        }
-        Ok(match result {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => Some(f),
-            other => {
-                log::debug!("no frame this time: {other:?}");
-                None
-            }
-        })
-    }
-
     fn draw_egui(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -754,19 +644,4 @@ pub fn next_screenshot_path(dir: &Path) -> PathBuf {
         .map(|i| dir.join(format!("tessera-{i:04}.png")))
         .find(|p| !p.exists())
         .expect("some screenshot number is free")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::SurfaceAction;
-    use wgpu::CurrentSurfaceTexture as C;
-
-    #[test]
-    fn a_surface_out_of_date_is_configured_and_a_lost_one_created_again() {
-        assert_eq!(SurfaceAction::of(&C::Outdated), SurfaceAction::Reconfigure);
-        assert_eq!(SurfaceAction::of(&C::Lost), SurfaceAction::Recreate);
-        for skipped in [C::Timeout, C::Occluded, C::Validation] {
-            assert_eq!(SurfaceAction::of(&skipped), SurfaceAction::Skip);
-        }
-    }
 }

@@ -1,0 +1,227 @@
+//! The window's surface: its format, its configuration, and what to do when it goes out of
+//! date or is lost.
+
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow, bail};
+use winit::window::Window;
+
+use crate::gpu::GpuContext;
+
+/// The environment variable that injects surface faults (`outdated@5,lost@10`: at the given
+/// frame the viewer acts as if the surface had reported the fault). X servers do not lose
+/// surfaces on request, so this is how the window test drives the real recovery path.
+pub const FAULTS_VAR: &str = "TESSERA_SURFACE_FAULTS";
+
+/// A fault the surface can report instead of a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SurfaceFault {
+    Outdated,
+    Lost,
+}
+
+/// `outdated@5,lost@10` → the faults and the frames they are injected at.
+pub fn parse_faults(text: &str) -> Result<Vec<(u64, SurfaceFault)>> {
+    let fault = |item: &str| -> Option<(u64, SurfaceFault)> {
+        let (name, frame) = item.trim().split_once('@')?;
+        let fault = match name {
+            "outdated" => SurfaceFault::Outdated,
+            "lost" => SurfaceFault::Lost,
+            _ => return None,
+        };
+        Some((frame.parse().ok()?, fault))
+    };
+    text.split(',')
+        .filter(|item| !item.trim().is_empty())
+        .map(|item| fault(item).ok_or_else(|| anyhow!("{FAULTS_VAR}: {item:?} is not outdated@FRAME or lost@FRAME")))
+        .collect()
+}
+
+/// What to do with the result of asking the surface for the next frame.
+enum SurfaceAction {
+    /// Draw into the texture.
+    Draw(wgpu::SurfaceTexture),
+    /// Draw into it, then configure the surface again (it no longer matches the window).
+    DrawThenReconfigure(wgpu::SurfaceTexture),
+    /// Configure the surface again and skip this frame.
+    Reconfigure,
+    /// Create the surface anew, configure it, and skip this frame.
+    Recreate,
+    /// Skip this frame and try again with the next.
+    Skip(&'static str),
+}
+
+impl SurfaceAction {
+    fn of(result: wgpu::CurrentSurfaceTexture) -> Self {
+        use wgpu::CurrentSurfaceTexture as C;
+        match result {
+            C::Success(f) => SurfaceAction::Draw(f),
+            C::Suboptimal(f) => SurfaceAction::DrawThenReconfigure(f),
+            C::Outdated => SurfaceAction::Reconfigure,
+            C::Lost => SurfaceAction::Recreate,
+            C::Timeout => SurfaceAction::Skip("timeout"),
+            C::Occluded => SurfaceAction::Skip("occluded"),
+            C::Validation => SurfaceAction::Skip("validation"),
+        }
+    }
+
+    fn of_fault(fault: SurfaceFault) -> Self {
+        match fault {
+            SurfaceFault::Outdated => SurfaceAction::Reconfigure,
+            SurfaceFault::Lost => SurfaceAction::Recreate,
+        }
+    }
+}
+
+/// The window's surface, kept configured to the window's size.
+pub struct WindowSurface {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    pub config: wgpu::SurfaceConfiguration,
+    /// The format the scene is drawn in: the surface's format seen through an sRGB view
+    /// where the adapter allows it.
+    pub scene_format: wgpu::TextureFormat,
+    /// The surface no longer matches the window: configure it after this frame's present.
+    reconfigure_after_present: bool,
+    /// Faults still to inject, by frame (`FAULTS_VAR`).
+    faults: Vec<(u64, SurfaceFault)>,
+}
+
+impl WindowSurface {
+    /// Picks the formats, checks that a frame of the window's size fits the adapter, and
+    /// configures the surface.
+    pub fn new(window: Arc<Window>, surface: wgpu::Surface<'static>, gpu: &GpuContext, msaa: u32) -> Result<Self> {
+        let faults = faults_from_env()?;
+        let caps = surface.get_capabilities(&gpu.adapter);
+        // The scene is shaded in linear light and wants the hardware's sRGB encoding; egui
+        // blends in gamma space, as it is designed to. So the swapchain is a plain format seen
+        // through an sRGB view for the scene, where the adapter allows surface view formats.
+        let view_formats_ok =
+            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::SURFACE_VIEW_FORMATS);
+        let plain = caps.formats.iter().copied().find(|f| !f.is_srgb() && f.add_srgb_suffix() != *f);
+        let (format, scene_format) = match plain {
+            Some(f) if view_formats_ok => (f, f.add_srgb_suffix()),
+            _ => {
+                let f = caps
+                    .formats
+                    .iter()
+                    .copied()
+                    .find(wgpu::TextureFormat::is_srgb)
+                    .or_else(|| caps.formats.first().copied())
+                    .ok_or_else(|| anyhow!("the window surface supports no format on {}", gpu.adapter_name()))?;
+                (f, f)
+            }
+        };
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: if scene_format != format { vec![scene_format] } else { vec![] },
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        // A window larger than the adapter's textures or the target budget is one error line.
+        crate::render::targets::check_frame_size(gpu, scene_format, msaa, config.width, config.height, false)?;
+        surface.configure(&gpu.device, &config);
+        Ok(Self { window, surface, config, scene_format, reconfigure_after_present: false, faults })
+    }
+
+    /// Configures the surface for a new window size; false when nothing changed. Minimised
+    /// windows report 0×0: the old configuration stays until they come back.
+    pub fn resize(&mut self, device: &wgpu::Device, width: u32, height: u32) -> bool {
+        if width == 0 || height == 0 || (width, height) == (self.config.width, self.config.height) {
+            return false;
+        }
+        self.config.width = width;
+        self.config.height = height;
+        self.surface.configure(device, &self.config);
+        true
+    }
+
+    /// The surface's next texture, or `None` for a frame to skip, after mending the surface
+    /// where it has gone out of date or been lost.
+    pub fn acquire(&mut self, gpu: &GpuContext, frame: u64) -> Result<Option<wgpu::SurfaceTexture>> {
+        let action = match self.faults.iter().position(|&(at, _)| at <= frame) {
+            Some(i) => {
+                let (_, fault) = self.faults.remove(i);
+                log::info!("injected surface fault at frame {frame}: {fault:?}");
+                SurfaceAction::of_fault(fault)
+            }
+            None => SurfaceAction::of(self.surface.get_current_texture()),
+        };
+        Ok(match action {
+            SurfaceAction::Draw(f) => Some(f),
+            SurfaceAction::DrawThenReconfigure(f) => {
+                self.reconfigure_after_present = true;
+                Some(f)
+            }
+            SurfaceAction::Reconfigure => {
+                log::info!("surface out of date: configured again");
+                self.surface.configure(&gpu.device, &self.config);
+                None
+            }
+            SurfaceAction::Recreate => {
+                log::warn!("surface lost: created again");
+                self.surface = gpu
+                    .instance
+                    .create_surface(self.window.clone())
+                    .context("cannot create the window's surface again")?;
+                self.surface.configure(&gpu.device, &self.config);
+                None
+            }
+            SurfaceAction::Skip(why) => {
+                log::debug!("no frame this time: {why}");
+                None
+            }
+        })
+    }
+
+    /// Presents `frame`, and configures the surface again where it no longer matched.
+    pub fn present(&mut self, gpu: &GpuContext, frame: wgpu::SurfaceTexture) {
+        self.window.pre_present_notify();
+        gpu.queue.present(frame);
+        if std::mem::take(&mut self.reconfigure_after_present) {
+            self.surface.configure(&gpu.device, &self.config);
+        }
+    }
+}
+
+/// The faults `FAULTS_VAR` asks for; none when it is not set.
+pub fn faults_from_env() -> Result<Vec<(u64, SurfaceFault)>> {
+    match std::env::var(FAULTS_VAR) {
+        Ok(text) => parse_faults(&text),
+        Err(std::env::VarError::NotPresent) => Ok(Vec::new()),
+        Err(e) => bail!("{FAULTS_VAR}: {e}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{SurfaceAction, SurfaceFault, parse_faults};
+    use wgpu::CurrentSurfaceTexture as C;
+
+    #[test]
+    fn a_surface_out_of_date_is_configured_and_a_lost_one_created_again() {
+        assert!(matches!(SurfaceAction::of(C::Outdated), SurfaceAction::Reconfigure));
+        assert!(matches!(SurfaceAction::of(C::Lost), SurfaceAction::Recreate));
+        for skipped in [C::Timeout, C::Occluded, C::Validation] {
+            assert!(matches!(SurfaceAction::of(skipped), SurfaceAction::Skip(_)));
+        }
+        assert!(matches!(SurfaceAction::of_fault(SurfaceFault::Lost), SurfaceAction::Recreate));
+        assert!(matches!(SurfaceAction::of_fault(SurfaceFault::Outdated), SurfaceAction::Reconfigure));
+    }
+
+    #[test]
+    fn injected_faults_are_read_and_bad_ones_refused() {
+        let faults = parse_faults("outdated@5, lost@10,").unwrap();
+        assert_eq!(faults, vec![(5, SurfaceFault::Outdated), (10, SurfaceFault::Lost)]);
+        for bad in ["lost", "gone@3", "lost@x", "lost@-1"] {
+            let e = parse_faults(bad).unwrap_err().to_string();
+            assert!(e.contains("TESSERA_SURFACE_FAULTS") && e.contains(bad), "{e}");
+        }
+    }
+}
