@@ -7,14 +7,13 @@
 #include "varyings.wgsl"
 #include "tess_common.wgsl"
 
+// Rust twin: `render::displace::PartUniforms`.
 struct PartUniforms {
     // The part's first triangle: instance i draws triangle base_triangle + i.
     base_triangle: u32,
     // 0: displace as the thesis does (interpolated normal, own UV), which cracks at hard edges
     // and UV seams; kept to show the cracks the watertight path closes.
     watertight: u32,
-    pad0: u32,
-    pad1: u32,
 }
 
 @group(2) @binding(0) var<uniform> part: PartUniforms;
@@ -111,7 +110,7 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
     let tri = part.base_triangle + instance;
     let idx = array<u32, 3>(mesh_indices[3u * tri], mesh_indices[3u * tri + 1u], mesh_indices[3u * tri + 2u]);
     let pt = pattern[slot];
-    let b = pt.bary.xyz;
+    let b = pt.bary;
     let d = displace_input(pt, idx, tri, b);
 
     // The mip whose texels are as far apart as the pattern's points, so that height detail
@@ -119,7 +118,7 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
     let size = height_size();
     let mip = max(d.log2_uv_step + log2(max(size.x, size.y)), 0.0);
     let h = height_exact(d.uv, mip);
-    let displaced = d.position + d.direction * (h * frame.params.y);
+    let displaced = d.position + d.direction * (h * frame.displace_ratio);
 
     let normal = b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]);
     let tangent = b.x * vertex_tangent(idx[0]) + b.y * vertex_tangent(idx[1]) + b.z * vertex_tangent(idx[2]);
@@ -148,7 +147,7 @@ fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     let dh_dv = -(h.z - h.w) * 0.5 * size.y;
     // params.y: displace ratio (world units per unit of height); params.z: bump scale over the
     // mesh's world length per uv unit, so the default shades the displaced surface's own slope.
-    let k = frame.params.y * frame.params.z;
+    let k = frame.displace_ratio * frame.bump_factor;
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = safe_normalize(tbn[2] - k * (dh_du * tbn[0] + dh_dv * tbn[1]));

@@ -1,29 +1,39 @@
-// Per-frame resources shared by every surface technique. The Rust mirror is `FrameUniforms` in
-// src/render/uniforms.rs: keep them in step. Materials (group 1) come from material_direct.wgsl
+// Per-frame resources shared by every surface technique. The Rust twin is `FrameUniforms` in
+// src/render/uniforms.rs (the tests check that the two agree). Materials (group 1) come from material_direct.wgsl
 // or material_vt.wgsl, which give the same functions.
 
 struct FrameUniforms {
     view_proj: mat4x4<f32>,
     model: mat4x4<f32>,
-    // Inverse transpose of the model matrix's upper 3×3, padded to a mat4 for alignment.
+    // Inverse transpose of the model matrix's upper 3×3, as a mat4 for alignment.
     normal_matrix: mat4x4<f32>,
-    camera_pos: vec4<f32>,
-    // xyz: unit vector towards the light.
-    light_dir: vec4<f32>,
-    // rgb: light colour; a: ambient intensity.
-    light_color: vec4<f32>,
-    // x: specular power, y: displace ratio, z: bump factor, w: lod offset of this pass (the
-    // virtual texture's feedback pass renders smaller, so its derivatives are larger).
-    params: vec4<f32>,
-    // x: colour texture on, y: show normals, z: the target stores sRGB (so raw values such as
-    // normals are pre-linearised to come out unchanged), w: virtual texture debug view (0 off,
-    // 1 mip level, 2 page).
-    flags: vec4<u32>,
-    // The feedback pass only. x: log2 of the tessellation level whose vertex-stage height
-    // lookups it requests pages for; y: 1 when it does (the displaced technique), else 0.
-    feedback: vec4<f32>,
+    camera_pos: vec3<f32>,
+    specular_power: f32,
+    // Unit vector towards the light.
+    light_dir: vec3<f32>,
+    ambient: f32,
+    light_color: vec3<f32>,
+    displace_ratio: f32,
+    // Bump scale over the mesh's world length per uv unit.
+    bump_factor: f32,
+    // Mip offset of this pass: the feedback pass renders smaller, so its derivatives are
+    // larger by this many levels.
+    lod_offset: f32,
+    // Mip bias of every material lookup.
+    lod_bias: f32,
+    color_texture: u32,
+    show_normals: u32,
+    // 1 when the target stores sRGB, so raw values such as normals are pre-linearised to
+    // come out unchanged.
+    target_srgb: u32,
+    // The virtual texture's debug view: 0 off, 1 mip level, 2 page.
+    vt_debug: u32,
     // 1: back faces are drawn in the flag colour instead of shaded (crack tests).
     flag_back_faces: u32,
+    // The feedback pass only: log2 of the tessellation level whose vertex-stage height
+    // lookups it requests pages for, where `feedback_vertex_heights` is 1 (displacement).
+    feedback_tess_log2: f32,
+    feedback_vertex_heights: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -42,11 +52,11 @@ struct MaterialTexels {
 
 
 fn color_texture_on() -> bool {
-    return frame.flags.x != 0u;
+    return frame.color_texture != 0u;
 }
 
 fn show_normals_on() -> bool {
-    return frame.flags.y != 0u;
+    return frame.show_normals != 0u;
 }
 
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
@@ -66,7 +76,7 @@ fn facing_output(color: vec4<f32>, front: bool) -> vec4<f32> {
 
 // A raw value (such as a normal mapped to 0..1) that must reach the image unchanged.
 fn raw_output(v: vec3<f32>) -> vec4<f32> {
-    if frame.flags.z != 0u {
+    if frame.target_srgb != 0u {
         return vec4<f32>(srgb_to_linear(v), 1.0);
     }
     return vec4<f32>(v, 1.0);

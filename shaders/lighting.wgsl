@@ -10,15 +10,15 @@ struct SurfacePoint {
 }
 
 fn blinn_phong(p: SurfacePoint) -> vec3<f32> {
-    let l = normalize(frame.light_dir.xyz);
-    let v = normalize(frame.camera_pos.xyz - p.world_pos);
+    let l = normalize(frame.light_dir);
+    let v = normalize(frame.camera_pos - p.world_pos);
     let h = normalize(l + v);
     let n_dot_l = max(dot(p.normal, l), 0.0);
-    let ambient = frame.light_color.a * p.albedo;
+    let ambient = frame.ambient * p.albedo;
     let diffuse = n_dot_l * p.albedo;
     // No highlight on faces turned from the light, where N·H can still be positive.
-    let spec = select(0.0, pow(max(dot(p.normal, h), 0.0), frame.params.x), n_dot_l > 0.0);
-    return ambient + frame.light_color.rgb * (diffuse + spec * p.specular);
+    let spec = select(0.0, pow(max(dot(p.normal, h), 0.0), frame.specular_power), n_dot_l > 0.0);
+    return ambient + frame.light_color * (diffuse + spec * p.specular);
 }
 
 // The albedo a technique shades with: the colour map, or white with the texture switched off.
@@ -32,7 +32,7 @@ fn shade(p: SurfacePoint) -> vec4<f32> {
         return raw_output(p.normal * 0.5 + 0.5);
     }
     // A debug view's colours are shown as they are, unlit.
-    if frame.flags.w != 0u {
+    if frame.vt_debug != 0u {
         return raw_output(p.albedo);
     }
     return vec4<f32>(blinn_phong(p), 1.0);

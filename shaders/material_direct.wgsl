@@ -2,11 +2,15 @@
 // through the virtual texture; shaders call only these, never the textures themselves.
 // Rust side: src/render/material_gpu.rs.
 
+// Rust twin: `render::uniforms::MaterialUniforms`.
 struct MaterialUniforms {
-    // rgb: specular albedo, multiplied by the specular map.
-    specular_color: vec4<f32>,
-    // The height pyramid in `height_atlas`: first level stored, level count, level-0 size.
-    height_atlas: vec4<u32>,
+    // Multiplied by the specular map.
+    specular_color: vec3<f32>,
+    // The height pyramid in `height_atlas`: the finest level stored, the level-0 size, and
+    // the pyramid's level count.
+    height_first_level: u32,
+    height_size: vec2<u32>,
+    height_levels: u32,
 }
 
 @group(1) @binding(0) var<uniform> material: MaterialUniforms;
@@ -17,15 +21,26 @@ struct MaterialUniforms {
 // Every mip of `height_map` in one level (src/render/height_atlas.rs), read with texel loads.
 @group(1) @binding(5) var height_atlas: texture_2d<f32>;
 
-// Fragment-stage lookups, filtered by the sampler from the screen-space derivatives of `uv`.
+// A fragment-stage lookup, filtered by the sampler from the screen-space derivatives of `uv`
+// and biased by `frame.lod_bias`, as the virtual texture's are. Without a bias, the plain
+// sample: lavapipe's textureSampleBias with 0 is not textureSample to the bit (the displaced
+// references move by a FLIP of 0.013).
+fn sample_biased(t: texture_2d<f32>, uv: vec2<f32>) -> vec4<f32> {
+    if frame.lod_bias == 0.0 {
+        return textureSample(t, material_sampler, uv);
+    }
+    return textureSampleBias(t, material_sampler, uv, frame.lod_bias);
+}
+
+// Fragment-stage lookups.
 // `with_normal` is a constant at every call, so the normal map is read only where shaded.
 fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
     var t: MaterialTexels;
-    t.color = textureSample(color_map, material_sampler, uv).rgb;
+    t.color = sample_biased(color_map, uv).rgb;
     if with_normal {
-        t.normal = textureSample(normal_map, material_sampler, uv).xyz;
+        t.normal = sample_biased(normal_map, uv).xyz;
     }
-    t.specular = material.specular_color.rgb * textureSample(specular_map, material_sampler, uv).rgb;
+    t.specular = material.specular_color * sample_biased(specular_map, uv).rgb;
     return t;
 }
 
@@ -33,25 +48,25 @@ fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
 fn height_cross(uv: vec2<f32>) -> vec4<f32> {
     let d = 1.0 / height_size();
     return vec4<f32>(
-        textureSample(height_map, material_sampler, uv + vec2<f32>(d.x, 0.0)).r,
-        textureSample(height_map, material_sampler, uv - vec2<f32>(d.x, 0.0)).r,
-        textureSample(height_map, material_sampler, uv + vec2<f32>(0.0, d.y)).r,
-        textureSample(height_map, material_sampler, uv - vec2<f32>(0.0, d.y)).r,
+        sample_biased(height_map, uv + vec2<f32>(d.x, 0.0)).r,
+        sample_biased(height_map, uv - vec2<f32>(d.x, 0.0)).r,
+        sample_biased(height_map, uv + vec2<f32>(0.0, d.y)).r,
+        sample_biased(height_map, uv - vec2<f32>(0.0, d.y)).r,
     );
 }
 
 // Level-0 size of the height map in texels.
 fn height_size() -> vec2<f32> {
-    return vec2<f32>(material.height_atlas.zw);
+    return vec2<f32>(material.height_size);
 }
 
 fn height_level_size(level: u32) -> vec2<u32> {
-    return max(material.height_atlas.zw >> vec2<u32>(level), vec2<u32>(1u));
+    return max(material.height_size >> vec2<u32>(level), vec2<u32>(1u));
 }
 
 // Mirror of `AtlasLayout` in src/render/height_atlas.rs.
 fn height_atlas_origin(level: u32) -> vec2<u32> {
-    let first = material.height_atlas.x;
+    let first = material.height_first_level;
     let base = height_level_size(first);
     let wide = base.x >= base.y;
     var along = 0u;
@@ -84,9 +99,9 @@ fn height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
 // Trilinear height at a fractional mip, filtered by hand from level-0 loads of the atlas, so
 // that every invocation evaluating a shared point gets the same bits (see height_atlas.rs).
 fn height_exact(uv: vec2<f32>, mip: f32) -> f32 {
-    let first = f32(material.height_atlas.x);
-    let last = f32(material.height_atlas.y - 1u);
-    let m = clamp(mip, first, last);
+    let first = f32(material.height_first_level);
+    let last = f32(material.height_levels - 1u);
+    let m = clamp(mip + frame.lod_bias, first, last);
     let l0 = floor(m);
     let l1 = min(l0 + 1.0, last);
     return mix(height_bilinear(uv, u32(l0)), height_bilinear(uv, u32(l1)), m - l0);

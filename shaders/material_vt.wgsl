@@ -10,19 +10,47 @@ const VT_PAYLOAD: u32 = 128u;
 const VT_BORDER: u32 = 4u;
 const VT_STORED: u32 = 136u;
 
+// Levels `table` holds: `render::vt_gpu::TABLE_LEVELS`.
+const VT_TABLE_LEVELS: u32 = 24u;
+// A page-table entry: the slot's column and row in the cache (VT_TABLE_SLOT_BITS each) and,
+// from VT_TABLE_LEVEL_SHIFT up, the level of the page the slot holds.
+// `render::vt_gpu::{TABLE_SLOT_BITS, TABLE_LEVEL_SHIFT}`.
+const VT_TABLE_SLOT_BITS: u32 = 12u;
+const VT_TABLE_LEVEL_SHIFT: u32 = 24u;
+// A feedback texel: the page's column and row (VT_FEEDBACK_PAGE_BITS each) and, from
+// VT_FEEDBACK_LEVEL_SHIFT up, its level. `render::feedback::{PAGE_BITS, LEVEL_SHIFT}`.
+const VT_FEEDBACK_PAGE_BITS: u32 = 13u;
+const VT_FEEDBACK_LEVEL_SHIFT: u32 = 26u;
+
+// Where one level's page table lies in `page_table`, and its page grid. Rust twin:
+// `render::vt_gpu::VtTableLevel`.
+struct VtTableLevel {
+    origin: vec2<u32>,
+    pages: vec2<u32>,
+}
+
+// Rust twin: `render::vt_gpu::VtUniforms`.
 struct VtUniforms {
-    // rgb: specular albedo, multiplied by the specular map.
-    specular_color: vec4<f32>,
-    // x, y: level-0 size in texels; z: levels; w: cache slots per row (for the Rust side: page
-    // table entries already hold a slot's column and row).
-    size: vec4<u32>,
-    // x, y: cache texture size in texels; z: LOD bias.
-    cache: vec4<f32>,
-    // x: 1 when the texture clamps at its edges (else it repeats); y: its id in the feedback;
-    // z: the most anisotropic probes a lookup takes.
-    flags: vec4<u32>,
-    // Per level: where its page table lies in `page_table` (xy) and its page grid (zw).
-    table: array<vec4<u32>, 24>,
+    // Multiplied by the specular map.
+    specular_color: vec3<f32>,
+    // Mip levels added to every lookup while the working set exceeds the cache.
+    lod_bias: f32,
+    // Level-0 size in texels.
+    size: vec2<u32>,
+    levels: u32,
+    // Cache slots per row (for the Rust side: page-table entries hold a slot's column and
+    // row already).
+    slots_per_row: u32,
+    // The cache textures' size in texels.
+    cache_size: vec2<f32>,
+    // 1 when the texture clamps at its edges; else it repeats.
+    clamp_edges: u32,
+    // This texture's id in the feedback.
+    feedback_id: u32,
+    // The most anisotropic probes a lookup takes.
+    max_probes: u32,
+    // Uniform arrays of structs start on 16 bytes.
+    @align(16) table: array<VtTableLevel, VT_TABLE_LEVELS>,
 }
 
 @group(1) @binding(0) var<uniform> vt: VtUniforms;
@@ -37,11 +65,11 @@ struct VtUniforms {
 @group(1) @binding(6) var vt_sampler: sampler;
 
 fn vt_level_size(level: u32) -> vec2<u32> {
-    return max(vt.size.xy >> vec2<u32>(level), vec2<u32>(1u));
+    return max(vt.size >> vec2<u32>(level), vec2<u32>(1u));
 }
 
 fn vt_wrap(uv: vec2<f32>) -> vec2<f32> {
-    if vt.flags.x != 0u {
+    if vt.clamp_edges != 0u {
         return clamp(uv, vec2<f32>(0.0), vec2<f32>(0.99999994));
     }
     return uv - floor(uv);
@@ -50,7 +78,7 @@ fn vt_wrap(uv: vec2<f32>) -> vec2<f32> {
 // The page under `uv` at `level`, by its page grid.
 fn vt_page(uv: vec2<f32>, level: u32) -> vec2<u32> {
     let p = vec2<u32>(uv * vec2<f32>(vt_level_size(level)) / f32(VT_PAYLOAD));
-    return min(p, vt.table[level].zw - 1u);
+    return min(p, vt.table[level].pages - 1u);
 }
 
 struct VtHit {
@@ -64,17 +92,17 @@ struct VtHit {
 // One lookup: the slot holding `uv` at `level`, or its nearest resident ancestor.
 fn vt_find(uv: vec2<f32>, level: u32) -> VtHit {
     let page = vt_page(uv, level);
-    let e = textureLoad(page_table, vec2<i32>(vt.table[level].xy + page), 0).r;
+    let e = textureLoad(page_table, vec2<i32>(vt.table[level].origin + page), 0).r;
     var hit: VtHit;
-    hit.slot = e & 0xffffffu;
-    hit.level = max(e >> 24u, level);
+    hit.slot = e & ((1u << VT_TABLE_LEVEL_SHIFT) - 1u);
+    hit.level = max(e >> VT_TABLE_LEVEL_SHIFT, level);
     hit.page = page >> vec2<u32>(hit.level - level);
     return hit;
 }
 
-// A slot's column (low 12 bits) and row (next 12), as the page table stores them, to texels.
+// A slot's column and row, as the page table stores them, to texels.
 fn vt_slot_origin(slot: u32) -> vec2<u32> {
-    return vec2<u32>(slot & 0xfffu, slot >> 12u) * VT_STORED;
+    return vec2<u32>(slot & ((1u << VT_TABLE_SLOT_BITS) - 1u), slot >> VT_TABLE_SLOT_BITS) * VT_STORED;
 }
 
 // Screen-space derivatives of the virtual uv, and what an anisotropic filter makes of them:
@@ -89,17 +117,17 @@ struct VtGrad {
 fn vt_grad(uv: vec2<f32>) -> VtGrad {
     let dx = dpdx(uv);
     let dy = dpdy(uv);
-    let size = vec2<f32>(vt.size.xy);
+    let size = vec2<f32>(vt.size);
     let lx = length(dx * size);
     let ly = length(dy * size);
     let major = max(max(lx, ly), 1e-6);
     let minor = max(min(lx, ly), 1e-6);
-    let probes = min(ceil(major / minor), f32(vt.flags.z));
+    let probes = min(ceil(major / minor), f32(vt.max_probes));
     var g: VtGrad;
     g.axis = select(dy, dx, lx >= ly);
     // At least one, even where the derivatives are degenerate.
     g.probes = max(u32(probes), 1u);
-    g.lod = log2(major / probes) + vt.cache.z + frame.params.w;
+    g.lod = log2(major / probes) + vt.lod_bias + frame.lod_offset + frame.lod_bias;
     return g;
 }
 
@@ -116,13 +144,13 @@ fn vt_probe(uv: vec2<f32>, hit: VtHit, g: VtGrad, i: u32) -> vec2<f32> {
     let reach = f32(VT_BORDER) - 0.5;
     let probe = uv + g.axis * ((f32(i) + 0.5) / f32(g.probes) - 0.5);
     let t = clamp(probe * size - base, vec2<f32>(-reach), vec2<f32>(f32(VT_PAYLOAD) + reach));
-    return (vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER)) / vt.cache.xy;
+    return (vec2<f32>(vt_slot_origin(hit.slot)) + t + f32(VT_BORDER)) / vt.cache_size;
 }
 
 // The two mip levels a trilinear lookup blends: x the finer, y the coarser, z the coarser's
 // weight (0 when the finer alone will do).
 fn vt_levels(g: VtGrad) -> vec3<f32> {
-    let last = f32(vt.size.z - 1u);
+    let last = f32(vt.levels - 1u);
     let m = clamp(g.lod, 0.0, last);
     let l0 = floor(m);
     let w = select(m - l0, 0.0, l0 >= last || m - l0 < 1.0 / 256.0);
@@ -162,10 +190,10 @@ fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
         t.normal = mix(t.normal, c.normal, l.z);
         t.specular = mix(t.specular, c.specular, l.z);
     }
-    if frame.flags.w != 0u {
+    if frame.vt_debug != 0u {
         t.color = vt_debug_color(uv, g);
     }
-    t.specular *= vt.specular_color.rgb;
+    t.specular *= vt.specular_color;
     return t;
 }
 
@@ -173,7 +201,7 @@ fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
 // level-0 texel of it and so inside its border.
 fn vt_heights_at(uv: vec2<f32>, level: u32, g: VtGrad) -> vec4<f32> {
     let hit = vt_find(uv, level);
-    let d = 1.0 / vec2<f32>(vt.size.xy);
+    let d = 1.0 / vec2<f32>(vt.size);
     var h = vec4<f32>(0.0);
     for (var i = 0u; i < g.probes; i++) {
         h.x += textureSampleLevel(height_cache, vt_sampler, vt_probe(uv + vec2<f32>(d.x, 0.0), hit, g, i), 0.0).r;
@@ -198,9 +226,9 @@ fn height_cross(uv_in: vec2<f32>) -> vec4<f32> {
 
 // The debug views: a colour per mip level, or per page, of what the finer trilinear tap reads.
 fn vt_debug_color(uv: vec2<f32>, g: VtGrad) -> vec3<f32> {
-    let level = u32(clamp(floor(g.lod), 0.0, f32(vt.size.z - 1u)));
+    let level = u32(clamp(floor(g.lod), 0.0, f32(vt.levels - 1u)));
     let hit = vt_find(uv, level);
-    if frame.flags.w == 1u {
+    if frame.vt_debug == 1u {
         let palette = array<vec3<f32>, 8>(
             vec3<f32>(0.9, 0.1, 0.1), vec3<f32>(0.95, 0.55, 0.1), vec3<f32>(0.9, 0.9, 0.1), vec3<f32>(0.2, 0.8, 0.2),
             vec3<f32>(0.1, 0.8, 0.8), vec3<f32>(0.2, 0.3, 0.95), vec3<f32>(0.6, 0.2, 0.9), vec3<f32>(0.9, 0.9, 0.9),
@@ -214,7 +242,7 @@ fn vt_debug_color(uv: vec2<f32>, g: VtGrad) -> vec3<f32> {
 }
 
 fn height_size() -> vec2<f32> {
-    return vec2<f32>(vt.size.xy);
+    return vec2<f32>(vt.size);
 }
 
 // A level-`hit.level` height texel by index; indices one past the page's payload land in its
@@ -237,32 +265,32 @@ fn vt_height_bilinear(uv: vec2<f32>, level: u32) -> f32 {
 }
 
 // Vertex-stage height at an explicit mip, filtered by hand from texel loads so that every
-// invocation evaluating a shared point gets the same bits. The LOD bias coarsens it too, so
+// invocation evaluating a shared point gets the same bits. The LOD biases coarsen it too, so
 // that an oversubscribed cache sheds geometric detail as well as texture detail.
 fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
     let uv = vt_wrap(uv_in);
-    let last = f32(vt.size.z - 1u);
-    let m = clamp(mip + vt.cache.z, 0.0, last);
+    let last = f32(vt.levels - 1u);
+    let m = clamp(mip + vt.lod_bias + frame.lod_bias, 0.0, last);
     let l0 = floor(m);
     let a = vt_height_bilinear(uv, u32(l0));
     let l1 = min(l0 + 1.0, last);
     return mix(a, vt_height_bilinear(uv, u32(l1)), m - l0);
 }
 
-// The feedback pass: the page this pixel's finest lookup wants, packed as level (5 bits) |
-// row (13) | column (13), and the virtual texture's id; the clear value 0xffffffff means none.
+// The feedback pass: the page this pixel's finest lookup wants, packed as level | row |
+// column, and the virtual texture's id; the clear value 0xffffffff means none.
 // Under displacement, one pixel of each 2×2 block asks instead for the page the vertex stage
 // reads heights from there and one for the next coarser level (its trilinear partner): those
 // lookups have no pixels of their own, and their mip can be finer than any the pixels want.
 @fragment
 fn fs_feedback(in: FeedbackOut) -> @location(0) vec2<u32> {
     let uv = vt_wrap(in.uv);
-    let last = f32(vt.size.z - 1u);
+    let last = f32(vt.levels - 1u);
     var level = u32(clamp(floor(vt_grad(in.uv).lod), 0.0, last));
     let quad = (u32(in.clip.x) & 1u) | ((u32(in.clip.y) & 1u) << 1u);
-    if frame.feedback.y != 0.0 && quad >= 2u {
-        level = u32(clamp(floor(in.height_mip + vt.cache.z) + f32(quad - 2u), 0.0, last));
+    if frame.feedback_vertex_heights != 0u && quad >= 2u {
+        level = u32(clamp(floor(in.height_mip + vt.lod_bias + frame.lod_bias) + f32(quad - 2u), 0.0, last));
     }
     let page = vt_page(uv, level);
-    return vec2<u32>((level << 26u) | (page.y << 13u) | page.x, vt.flags.y);
+    return vec2<u32>((level << VT_FEEDBACK_LEVEL_SHIFT) | (page.y << VT_FEEDBACK_PAGE_BITS) | page.x, vt.feedback_id);
 }

@@ -2,13 +2,13 @@
 // lighting, laid as a grid over a square of the screen, to measure the adapter's raw triangle
 // rate beside the displaced draw of the same number of triangles.
 
+// Rust twin: `render::raw::RawParams`.
 struct RawParams {
     // Grid cells per row; each cell holds two triangles.
     columns: u32,
     rows: u32,
     // The square's half size in clip space.
     half_size: f32,
-    pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> raw: RawParams;

@@ -38,7 +38,7 @@ fn vs_feedback(v: VertexIn) -> FeedbackOut {
 @vertex
 fn vs_feedback_displaced(v: VertexIn, @location(4) corner_log2: f32) -> FeedbackOut {
     let size = height_size();
-    return feedback_vertex(v, max(corner_log2 - frame.feedback.x + log2(max(size.x, size.y)), 0.0));
+    return feedback_vertex(v, max(corner_log2 - frame.feedback_tess_log2 + log2(max(size.x, size.y)), 0.0));
 }
 
 @fragment

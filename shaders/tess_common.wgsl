@@ -1,5 +1,5 @@
 // The tessellation pattern as the compute pre-pass writes it and the displaced draw reads it.
-// Rust mirror: `tess::gpu::PatternPointGpu`.
+// Rust twin: `render::displace::PatternPoint` (the tests check that the two agree).
 
 const POINT_CORNER: u32 = 0u;
 const POINT_EDGE: u32 = 1u;
@@ -12,6 +12,6 @@ struct PatternPoint {
     index: u32,
     step: u32,
     level: u32,
-    // Weights of patch corners 0, 1, 2 (gl_TessCoord); w unused.
-    bary: vec4<f32>,
+    // Weights of patch corners 0, 1, 2 (gl_TessCoord).
+    bary: vec3<f32>,
 }

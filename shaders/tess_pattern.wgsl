@@ -3,6 +3,7 @@
 // rules and the CPU reference this must equal). The displaced draw then runs it once per patch.
 #include "tess_common.wgsl"
 
+// Rust twin: `render::displace::TessParams`.
 struct TessParams {
     level: u32,
     // Points and triangles in one patch at `level`.
@@ -47,12 +48,12 @@ fn make_point(n: u32, p: u32) -> PatternPoint {
         pt.index = p;
         var e = vec3<f32>(0.0);
         e[p] = 1.0;
-        pt.bary = vec4<f32>(e, 0.0);
+        pt.bary = e;
         return pt;
     }
     if n % 2u == 0u && p == params.points - 1u {
         pt.kind = POINT_INTERIOR;
-        pt.bary = vec4<f32>(vec3<f32>(1.0 / 3.0), 0.0);
+        pt.bary = vec3<f32>(1.0 / 3.0);
         return pt;
     }
     var r = 0u;
@@ -68,13 +69,13 @@ fn make_point(n: u32, p: u32) -> PatternPoint {
     let j = local % m;
     let a = ring_corner(n, r, side);
     let b = ring_corner(n, r, (side + 1u) % 3u);
-    pt.bary = vec4<f32>(a + (b - a) * (f32(j) / f32(m)), 0.0);
+    pt.bary = a + (b - a) * (f32(j) / f32(m));
     if r == 0u && j == 0u {
         pt.kind = POINT_CORNER;
         pt.index = side;
         var e = vec3<f32>(0.0);
         e[side] = 1.0;
-        pt.bary = vec4<f32>(e, 0.0);
+        pt.bary = e;
     } else if r == 0u {
         pt.kind = POINT_EDGE;
         pt.index = side;

@@ -119,6 +119,9 @@ pub struct SceneArgs {
     /// surface's own slope (1 matches the geometry).
     #[arg(long, default_value_t = 1.0, value_parser = parse_bump_scale, allow_negative_numbers = true)]
     pub bump_scale: f32,
+    /// Mip levels added to every texture lookup, -4..=4 (negative: sharper, more aliased).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_lod_bias, value_name = "LEVELS", allow_negative_numbers = true)]
+    pub lod_bias: f32,
     /// Sample every material through the virtual texture (a paged cache and a page table), or
     /// straight from textures.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
@@ -178,6 +181,12 @@ fn parse_bump_scale(s: &str) -> Result<f32, String> {
     if v.is_finite() && (0.0..=100.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 0..=100")) }
 }
 
+fn parse_lod_bias(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    let max = crate::settings::MAX_LOD_BIAS;
+    if v.is_finite() && v.abs() <= max { Ok(v) } else { Err(format!("{v} is not in -{max}..={max}")) }
+}
+
 impl SceneArgs {
     pub fn scene_spec(&self) -> SceneSpec {
         let overrides = MapOverrides {
@@ -209,6 +218,7 @@ impl SceneArgs {
             displace_ratio: self.displace_ratio,
             bump_scale: self.bump_scale,
             vt_debug: self.vt_debug,
+            lod_bias: self.lod_bias,
             ..Default::default()
         }
     }

@@ -92,6 +92,9 @@ pub struct RenderSettings {
     /// closed surface shows only front faces, so every flagged pixel is a look through a crack
     /// at the inside of the far surface (the crack tests count them).
     pub flag_back_faces: bool,
+    /// Mip levels added to every material lookup, direct or virtual (negative: sharper).
+    /// The virtual texture adds its own bias while its cache is oversubscribed.
+    pub lod_bias: f32,
 }
 
 /// The colour `flag_back_faces` draws back faces in (8-bit sRGB, as it reads back).
@@ -123,6 +126,8 @@ impl VtDebug {
 /// The thesis' figures use displace ratios of 0.06 and 0.30.
 pub const DEFAULT_DISPLACE_RATIO: f32 = 0.06;
 pub const DEFAULT_TESS_LEVEL: u32 = 16;
+/// The LOD bias a user may set, either way.
+pub const MAX_LOD_BIAS: f32 = 4.0;
 
 impl Default for RenderSettings {
     fn default() -> Self {
@@ -141,6 +146,7 @@ impl Default for RenderSettings {
             bump_scale: 1.0,
             watertight: true,
             flag_back_faces: false,
+            lod_bias: 0.0,
         }
     }
 }

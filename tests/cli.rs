@@ -48,6 +48,7 @@ fn out_of_range_values_are_rejected() {
     assert_bad_input(&["render", "--out", out, "--technique", "raytracing"], &["raytracing"]);
     assert_bad_input(&["render", "--out", out, "--specular-power", "NaN"], &["specular-power"]);
     assert_bad_input(&["render", "--out", out, "--model", ""], &["--model", "empty"]);
+    assert_bad_input(&["render", "--out", out, "--lod-bias", "-4.5"], &["--lod-bias", "-4.5"]);
     assert!(!Path::new(out).exists());
 }
 

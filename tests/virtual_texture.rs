@@ -5,7 +5,6 @@
 mod common;
 
 use common::{Harness, flip_mean};
-use std::collections::HashSet;
 
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
@@ -105,10 +104,11 @@ fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
 }
 
 #[test]
-fn a_view_larger_than_the_cache_raises_the_lod_bias_and_settles() {
+fn a_view_larger_than_the_cache_raises_the_lod_bias_settles_and_matches_the_direct_render_at_that_bias() {
     // 16 slots cannot hold the close view at full detail: the LOD bias must rise until the
-    // working set fits, and the texture settle within its 16 slots.
-    let mut h = Harness::new();
+    // working set fits, and the texture settle within its 16 slots. Anisotropy 1, so that the
+    // direct render, biased as much (`RenderSettings::lod_bias`), is the same filter.
+    let mut h = Harness::with_config(|c| c.anisotropy = 1);
     let s = scene(BuiltinModel::Cube);
     let config = VtConfig { slots: 16, ..Default::default() };
     let camera = &cameras()[1];
@@ -123,13 +123,13 @@ fn a_view_larger_than_the_cache_raises_the_lod_bias_and_settles() {
     assert!(st.resident_pages <= 16);
     assert!(st.lod_bias > 0.0, "the view fitted 16 slots: the test no longer oversubscribes");
     assert_eq!(st.uploads_last_frame, 0);
-    // Still textured, not a flat fallback colour: the lit cube alone (white albedo) has some
-    // colours of its own from the lighting, the textured one many more.
-    let colours = |img: &tessera::gpu::ReadbackImage| img.rgba.chunks_exact(4).collect::<HashSet<&[u8]>>().len();
-    let lit = RenderSettings { color_texture: false, ..settings };
-    let untextured = h.render(&s, camera, &lit, 320, 240);
-    eprintln!("colours: {} textured, {} from the lighting alone", colours(&img), colours(&untextured));
-    assert!(colours(&img) > 2 * colours(&untextured));
+    let biased = RenderSettings { lod_bias: st.lod_bias, ..settings };
+    let e = flip_mean(&h.render(&s, camera, &biased, 320, 240), &img);
+    // The negative control: the direct render at full detail must be told apart.
+    let unbiased = flip_mean(&h.render(&s, camera, &settings, 320, 240), &img);
+    eprintln!("FLIP against direct at LOD bias {}: {e:.5}; at bias 0: {unbiased:.5}", st.lod_bias);
+    assert!(e <= VT_FLIP, "FLIP {e} > {VT_FLIP} against the direct render at the same bias");
+    assert!(unbiased > 3.0 * VT_FLIP, "FLIP {unbiased} at bias 0: the comparison cannot see the bias");
 }
 
 /// Pixels on either side of a page border: where the page debug view changes colour between

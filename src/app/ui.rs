@@ -135,6 +135,10 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     {
         log::info!("specular power: {:.1}", settings.specular_power);
     }
+    let max_bias = crate::settings::MAX_LOD_BIAS;
+    if ui.add(egui::Slider::new(&mut settings.lod_bias, -max_bias..=max_bias).text("texture LOD bias")).changed() {
+        log::info!("texture LOD bias: {:.2}", settings.lod_bias);
+    }
     ui.add_enabled_ui(settings.technique == Technique::Displacement, |ui| {
         if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
             log::info!("tessellation level: {}", settings.tess_level);

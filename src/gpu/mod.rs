@@ -1,6 +1,7 @@
 //! The GPU context: instance, adapter, device and queue, with every uncaptured wgpu error
 //! recorded so that tests (and the CLI) can fail on it instead of only logging it.
 
+pub mod layout;
 mod readback;
 
 pub use readback::{ReadbackImage, read_texture_rgba8};

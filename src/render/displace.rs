@@ -21,24 +21,40 @@ use crate::gpu::GpuContext;
 use crate::scene::Scene;
 use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
 
-/// Bytes of one `PatternPoint` (shaders/tess_common.wgsl).
-const POINT_BYTES: u64 = 32;
 const WORKGROUP: u32 = 64;
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct TessParams {
-    level: u32,
-    points: u32,
-    triangles: u32,
-    indices_per_triangle: u32,
+
+crate::gpu_struct! {
+    /// The pre-pass's parameters: one patch's pattern at `level`.
+    pub struct TessParams {
+        pub level: u32,
+        /// Points and triangles in one patch at `level`.
+        pub points: u32,
+        pub triangles: u32,
+        /// 3 for triangles, 6 for the line-list wireframe (each triangle's three edges).
+        pub indices_per_triangle: u32,
+    }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct PartUniforms {
-    base_triangle: u32,
-    watertight: u32,
-    pad: [u32; 2],
+crate::gpu_struct! {
+    /// One mesh part's draw: its first triangle, and whether it displaces watertight.
+    pub struct PartUniforms {
+        pub base_triangle: u32,
+        pub watertight: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// One point of the tessellation pattern, as the pre-pass writes it (`tess::PatternPoint`
+    /// is the CPU reference). The CPU never reads these: the struct gives their size.
+    pub struct PatternPoint {
+        /// `POINT_CORNER`, `POINT_EDGE` or `POINT_INTERIOR` (tess_common.wgsl).
+        pub kind: u32,
+        pub index: u32,
+        pub step: u32,
+        pub level: u32,
+        pub bary: [f32; 3],
+        pub _pad: u32,
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -136,7 +152,7 @@ impl DisplacePass {
         });
         let pattern = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tess pattern points"),
-            size: u64::from(vertex_count(MAX_LEVEL)) * POINT_BYTES,
+            size: u64::from(vertex_count(MAX_LEVEL)) * std::mem::size_of::<PatternPoint>() as u64,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
@@ -275,7 +291,7 @@ impl DisplacePass {
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         for (i, (base, _, _)) in scene.parts.iter().enumerate() {
-            let u = PartUniforms { base_triangle: *base, watertight: u32::from(watertight), pad: [0; 2] };
+            let u = PartUniforms { base_triangle: *base, watertight: u32::from(watertight) };
             gpu.queue.write_buffer(&scene.part_uniforms, i as u64 * self.part_stride, bytemuck::bytes_of(&u));
         }
         pass.set_pipeline(&self.compute);

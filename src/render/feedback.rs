@@ -10,6 +10,16 @@ use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::vt::layout::PageId;
 
+/// A feedback texel's first word: the page's column and row (`PAGE_BITS` each) and, from
+/// `LEVEL_SHIFT` up, its level (`VT_FEEDBACK_*` in material_vt.wgsl).
+pub const PAGE_BITS: u32 = 13;
+pub const LEVEL_SHIFT: u32 = 26;
+
+fn decode_page(v: u32) -> PageId {
+    let page_mask = (1 << PAGE_BITS) - 1;
+    PageId { level: (v >> LEVEL_SHIFT) as u8, x: v & page_mask, y: (v >> PAGE_BITS) & page_mask }
+}
+
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 const TEXEL_BYTES: u32 = 8;
 const NONE: u32 = u32::MAX;
@@ -205,7 +215,7 @@ impl FeedbackPass {
                         continue;
                     }
                     let id = u32::from_le_bytes([texel[4], texel[5], texel[6], texel[7]]);
-                    let page = PageId { level: ((v >> 26) & 0x1f) as u8, x: v & 0x1fff, y: (v >> 13) & 0x1fff };
+                    let page = decode_page(v);
                     *wanted.entry(id).or_default().entry(page).or_default() += 1;
                 }
             }

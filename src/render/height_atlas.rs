@@ -60,12 +60,6 @@ impl AtlasLayout {
         };
         Self { first_level, levels, width: aw, height: ah, origins }
     }
-
-    /// What the shader needs to find the levels: [first level, level count, level-0 width,
-    /// level-0 height] (the origins follow from these).
-    pub fn uniform(&self, width: u32, height: u32) -> [u32; 4] {
-        [self.first_level, self.levels, width, height]
-    }
 }
 
 #[cfg(test)]

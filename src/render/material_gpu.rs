@@ -6,12 +6,9 @@ use wgpu::util::DeviceExt;
 
 use super::height_atlas::AtlasLayout;
 
-use super::uniforms::MaterialUniforms;
+use super::uniforms::{MaterialUniforms, SPECULAR_COLOR};
 use crate::scene::material::Material;
 use crate::scene::texture::{MapKind, TextureData};
-
-/// Specular albedo; the specular map scales it.
-const SPECULAR_COLOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
 
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let texture = |binding| wgpu::BindGroupLayoutEntry {
@@ -193,7 +190,10 @@ impl GpuMaterial {
             label: Some("material uniforms"),
             contents: bytemuck::bytes_of(&MaterialUniforms {
                 specular_color: SPECULAR_COLOR,
-                height_atlas: atlas.uniform(material.height.width, material.height.height),
+                height_first_level: atlas.first_level,
+                height_size: [material.height.width, material.height.height],
+                height_levels: atlas.levels,
+                _pad: 0,
             }),
             usage: wgpu::BufferUsages::UNIFORM,
         });

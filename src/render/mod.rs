@@ -5,6 +5,7 @@
 
 pub mod displace;
 pub mod feedback;
+pub mod gpu_interface;
 pub mod height_atlas;
 pub mod material_gpu;
 pub mod mesh_gpu;
@@ -693,9 +694,10 @@ impl Renderer {
             p.end_query(encoder, q);
         }
         if scene.is_virtual() {
-            uniforms.params[3] = self.feedback.lod_offset();
+            uniforms.lod_offset = self.feedback.lod_offset();
             if displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests) {
-                uniforms.feedback = [(stats.tess_level as f32).log2(), 1.0, 0.0, 0.0];
+                uniforms.feedback_tess_log2 = (stats.tess_level as f32).log2();
+                uniforms.feedback_vertex_heights = 1;
             }
             gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));
             if let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) {

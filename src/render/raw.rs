@@ -5,6 +5,16 @@ use wgpu::util::DeviceExt;
 
 use super::{FrameTargets, depth_state};
 
+crate::gpu_struct! {
+    /// The raw grid: `columns` × `rows` cells of two triangles over a square of `half_size`
+    /// (clip units) about the view's centre.
+    pub struct RawParams {
+        pub columns: u32,
+        pub rows: u32,
+        pub half_size: f32,
+    }
+}
+
 pub struct RawPass {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
@@ -64,10 +74,10 @@ impl RawPass {
         let cells = triangles.div_ceil(2);
         let columns = (cells as f64).sqrt().ceil() as u32;
         let rows = (cells.div_ceil(u64::from(columns))) as u32;
-        let params: [u32; 4] = [columns, rows, half_size.to_bits(), 0];
+        let params = RawParams { columns, rows, half_size };
         let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("raw params"),
-            contents: bytemuck::cast_slice(&params),
+            contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {

@@ -1,27 +1,46 @@
-//! Rust mirrors of the uniform structs in `shaders/frame.wgsl`.
+//! The uniform structs of `shaders/frame.wgsl` and `shaders/material_direct.wgsl`, with their
+//! WGSL twins checked by `gpu::layout`.
 
-use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4};
 
 use crate::scene::camera::Camera;
 use crate::settings::RenderSettings;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct FrameUniforms {
-    pub view_proj: [[f32; 4]; 4],
-    pub model: [[f32; 4]; 4],
-    pub normal_matrix: [[f32; 4]; 4],
-    pub camera_pos: [f32; 4],
-    pub light_dir: [f32; 4],
-    pub light_color: [f32; 4],
-    pub params: [f32; 4],
-    pub flags: [u32; 4],
-    /// Set by the feedback pass alone (see `frame.wgsl`).
-    pub feedback: [f32; 4],
-    /// 1: back faces are drawn in the flag colour (`RenderSettings::flag_back_faces`).
-    pub flag_back_faces: u32,
-    pub _pad: [u32; 3],
+crate::gpu_struct! {
+    /// The per-pass uniforms every surface shader reads (`FrameUniforms` in frame.wgsl).
+    pub struct FrameUniforms {
+        pub view_proj: [[f32; 4]; 4],
+        pub model: [[f32; 4]; 4],
+        /// Inverse transpose of the model matrix's upper 3×3, as a mat4 for alignment.
+        pub normal_matrix: [[f32; 4]; 4],
+        pub camera_pos: [f32; 3],
+        pub specular_power: f32,
+        /// Unit vector towards the light.
+        pub light_dir: [f32; 3],
+        pub ambient: f32,
+        pub light_color: [f32; 3],
+        pub displace_ratio: f32,
+        /// Bump scale over the mesh's world length per uv unit.
+        pub bump_factor: f32,
+        /// Mip offset of this pass: the feedback pass renders smaller, so its derivatives are
+        /// larger by this many levels.
+        pub lod_offset: f32,
+        /// Mip bias of every material lookup (`RenderSettings::lod_bias`).
+        pub lod_bias: f32,
+        pub color_texture: u32,
+        pub show_normals: u32,
+        /// 1 when the target stores sRGB, so raw values such as normals are pre-linearised.
+        pub target_srgb: u32,
+        /// `VtDebug` as a number: 0 off, 1 mip level, 2 page.
+        pub vt_debug: u32,
+        /// 1: back faces are drawn in the flag colour (`RenderSettings::flag_back_faces`).
+        pub flag_back_faces: u32,
+        /// The feedback pass only: log2 of the tessellation level whose vertex-stage height
+        /// lookups it requests pages for, where `feedback_vertex_heights` is 1.
+        pub feedback_tess_log2: f32,
+        pub feedback_vertex_heights: u32,
+        pub _pad: [u32; 2],
+    }
 }
 
 impl FrameUniforms {
@@ -40,27 +59,40 @@ impl FrameUniforms {
             view_proj: camera.view_projection(aspect).to_cols_array_2d(),
             model: model.to_cols_array_2d(),
             normal_matrix: normal.to_cols_array_2d(),
-            camera_pos: camera.position.extend(1.0).into(),
-            light_dir: light.direction.normalize_or_zero().extend(0.0).into(),
-            light_color: light.color.extend(light.ambient).into(),
-            params: [settings.specular_power, settings.displace_ratio, bump, 0.0],
-            flags: [
-                u32::from(settings.color_texture),
-                u32::from(settings.show_normals),
-                u32::from(target_is_srgb),
-                settings.vt_debug as u32,
-            ],
-            feedback: [0.0; 4],
+            camera_pos: camera.position.into(),
+            specular_power: settings.specular_power,
+            light_dir: light.direction.normalize_or_zero().into(),
+            ambient: light.ambient,
+            light_color: light.color.into(),
+            displace_ratio: settings.displace_ratio,
+            bump_factor: bump,
+            lod_offset: 0.0,
+            lod_bias: settings.lod_bias,
+            color_texture: u32::from(settings.color_texture),
+            show_normals: u32::from(settings.show_normals),
+            target_srgb: u32::from(target_is_srgb),
+            vt_debug: settings.vt_debug as u32,
             flag_back_faces: u32::from(settings.flag_back_faces),
-            _pad: [0; 3],
+            feedback_tess_log2: 0.0,
+            feedback_vertex_heights: 0,
+            _pad: [0; 2],
         }
     }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct MaterialUniforms {
-    pub specular_color: [f32; 4],
-    /// See `height_atlas::AtlasLayout::uniform`.
-    pub height_atlas: [u32; 4],
+/// Every material's specular albedo, which its specular map multiplies.
+pub const SPECULAR_COLOR: [f32; 3] = [1.0, 1.0, 1.0];
+
+crate::gpu_struct! {
+    /// A directly textured material's uniforms (`MaterialUniforms` in material_direct.wgsl).
+    pub struct MaterialUniforms {
+        /// Multiplied by the specular map.
+        pub specular_color: [f32; 3],
+        /// The height pyramid in the atlas (`height_atlas::AtlasLayout`): the finest level
+        /// stored, the level-0 size, and the pyramid's level count.
+        pub height_first_level: u32,
+        pub height_size: [u32; 2],
+        pub height_levels: u32,
+        pub _pad: u32,
+    }
 }

@@ -8,26 +8,55 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Result, bail};
-use bytemuck::{Pod, Zeroable};
 
 use super::material_gpu::{gpu_bytes, map_format};
+use super::uniforms::SPECULAR_COLOR;
 use crate::vt::cache::{Entry, InsertError, Residency, TableImage, plan_requests};
 use crate::vt::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
 use crate::vt::source::{MAPS, PageData, PageSource, bytes_per_texel};
 use crate::vt::streamer::Streamer;
 
-/// Levels the shader's page-table array holds (a 2^20 texture has 21).
-const TABLE_LEVELS: usize = 24;
-const SPECULAR_COLOR: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
+/// Levels the shader's page-table array holds (a 2^20 texture has 21): `VT_TABLE_LEVELS` in
+/// material_vt.wgsl.
+pub const TABLE_LEVELS: usize = 24;
+/// A page-table entry: the slot's column and row (`TABLE_SLOT_BITS` each) and, from
+/// `TABLE_LEVEL_SHIFT` up, the level of the page the slot holds (`VT_TABLE_*` in
+/// material_vt.wgsl).
+pub const TABLE_SLOT_BITS: u32 = 12;
+pub const TABLE_LEVEL_SHIFT: u32 = 2 * TABLE_SLOT_BITS;
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct VtUniforms {
-    specular_color: [f32; 4],
-    size: [u32; 4],
-    cache: [f32; 4],
-    flags: [u32; 4],
-    table: [[u32; 4]; TABLE_LEVELS],
+crate::gpu_struct! {
+    /// Where one level's page table lies in the page-table texture, and its page grid.
+    pub struct VtTableLevel {
+        pub origin: [u32; 2],
+        pub pages: [u32; 2],
+    }
+}
+
+crate::gpu_struct! {
+    /// A virtual material's uniforms (`VtUniforms` in material_vt.wgsl).
+    pub struct VtUniforms {
+        /// Multiplied by the specular map.
+        pub specular_color: [f32; 3],
+        /// Mip levels added to every lookup while the working set exceeds the cache.
+        pub lod_bias: f32,
+        /// Level-0 size in texels.
+        pub size: [u32; 2],
+        pub levels: u32,
+        /// Cache slots per row (for the Rust side: page-table entries hold a slot's column
+        /// and row already).
+        pub slots_per_row: u32,
+        /// The cache textures' size in texels.
+        pub cache_size: [f32; 2],
+        /// 1 when the texture clamps at its edges; else it repeats.
+        pub clamp_edges: u32,
+        /// This texture's id in the feedback.
+        pub feedback_id: u32,
+        /// The most anisotropic probes a lookup takes.
+        pub max_probes: u32,
+        pub _pad: [u32; 3],
+        pub table: [VtTableLevel; TABLE_LEVELS],
+    }
 }
 
 /// How a virtual texture is sized and fed; the panel and the CLI set these.
@@ -164,7 +193,7 @@ impl VirtualMaterial {
     /// Makes the feedback name this texture `id` instead of its own (a known fault that
     /// tests switch on, see `FeedbackFault::TextureIdZeroed`).
     pub fn set_feedback_id(&mut self, queue: &wgpu::Queue, id: u32) {
-        self.uniforms.flags[1] = id;
+        self.uniforms.feedback_id = id;
         queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(&self.uniforms));
     }
 
@@ -228,17 +257,23 @@ impl VirtualMaterial {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        let mut table = [[0u32; 4]; TABLE_LEVELS];
+        let mut table = [VtTableLevel { origin: [0; 2], pages: [0; 2] }; TABLE_LEVELS];
         for l in 0..layout.levels {
             let (x, y) = table_origins[l as usize];
             let (pw, ph) = layout.level_pages(l);
-            table[l as usize] = [x, y, pw, ph];
+            table[l as usize] = VtTableLevel { origin: [x, y], pages: [pw, ph] };
         }
         let uniforms = VtUniforms {
             specular_color: SPECULAR_COLOR,
-            size: [layout.width, layout.height, layout.levels, slots_per_row],
-            cache: [cw as f32, ch as f32, 0.0, 0.0],
-            flags: [u32::from(layout.wrap == Wrap::Clamp), id, u32::from(anisotropy.max(1)), 0],
+            lod_bias: 0.0,
+            size: [layout.width, layout.height],
+            levels: layout.levels,
+            slots_per_row,
+            cache_size: [cw as f32, ch as f32],
+            clamp_edges: u32::from(layout.wrap == Wrap::Clamp),
+            feedback_id: id,
+            max_probes: u32::from(anisotropy.max(1)),
+            _pad: [0; 3],
             table,
         };
         let uniform_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -316,10 +351,12 @@ impl VirtualMaterial {
     fn write_table(&self, queue: &wgpu::Queue, level: u32, (x0, y0, x1, y1): (u32, u32, u32, u32)) {
         let (pw, _) = self.layout.level_pages(level);
         let entries = self.residency.level_entries(level);
-        // The GPU's texel: the slot's column and row in the cache (12 bits each, so the shader
-        // needs no integer division to find it) and the level of the page it holds.
+        // The GPU's texel: the slot's column and row in the cache (so the shader needs no
+        // integer division to find it) and the level of the page it holds.
         let spr = self.slots_per_row;
-        let texel = |e: &Entry| (e.slot % spr) | ((e.slot / spr) << 12) | (u32::from(e.level) << 24);
+        let texel = |e: &Entry| {
+            (e.slot % spr) | ((e.slot / spr) << TABLE_SLOT_BITS) | (u32::from(e.level) << TABLE_LEVEL_SHIFT)
+        };
         let rows: Vec<u8> = (y0..y1)
             .flat_map(|y| {
                 entries[(y * pw + x0) as usize..(y * pw + x1) as usize].iter().flat_map(|e| texel(e).to_le_bytes())
@@ -344,7 +381,7 @@ impl VirtualMaterial {
     }
 
     pub fn lod_bias(&self) -> f32 {
-        self.uniforms.cache[2]
+        self.uniforms.lod_bias
     }
 
     /// One frame's bookkeeping after its feedback arrived (`wanted`: page → pixels, or `None`
@@ -444,7 +481,7 @@ impl VirtualMaterial {
         };
         if new != bias {
             log::info!("{}: LOD bias {bias} → {new} ({working_set} pages wanted, {capacity} slots)", self.name);
-            self.uniforms.cache[2] = new;
+            self.uniforms.lod_bias = new;
             queue.write_buffer(&self.uniform_buffer, 0, bytemuck::bytes_of(&self.uniforms));
         }
     }
