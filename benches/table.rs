@@ -3,7 +3,7 @@
 
 fn main() {
     // `cargo bench` passes `--bench`; the table takes no other arguments here.
-    let args = tessera::bench::BenchArgs {
+    let args = tessera::bench::BenchOptions {
         frames: None,
         runs: None,
         quick: true,

@@ -8,12 +8,10 @@ use anyhow::{Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use crate::assets::models::BuiltinModel;
+use crate::output::refuse_overwrite;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
-use crate::settings::{RenderSettings, Technique};
-
-/// The material of the default scene (the bundled sphere) with virtual textures on.
-pub const DEFAULT_SCENE_MATERIAL: &str = "procedural";
+use crate::settings::{RenderSettings, Technique, VtDebug};
 
 /// Exit code for every error: bad input, a missing GPU, a failed render.
 pub const EXIT_ERROR: i32 = 2;
@@ -36,12 +34,12 @@ pub enum Command {
     Render(RenderArgs),
     /// Reproduce the thesis' Table 7.1 headless: fps of normal mapping and displacement at
     /// levels 1, 32 and 64 on the three test models, beside the thesis' own figures.
-    Bench(crate::bench::BenchArgs),
+    Bench(BenchArgs),
     /// Write the bundled models and materials again from their procedural generators.
     GenAssets(GenAssetsArgs),
     /// Cut an image, a material or the procedural rock into a `.tvt` page file (every mip, in
     /// bordered 128² pages); `--material NAME.tvt` then loads it.
-    Bake(crate::vt::bake::BakeArgs),
+    Bake(BakeArgs),
     /// Run the renderer offscreen along a seeded random path and report what it survived.
     ///
     /// Every frame moves the camera; every few frames the technique, the tessellation level
@@ -85,8 +83,8 @@ pub struct SceneArgs {
     #[arg(long, value_name = "FILE")]
     pub height_map: Option<PathBuf>,
     /// Shading technique.
-    #[arg(long, value_enum, default_value_t = Technique::NormalMap)]
-    pub technique: Technique,
+    #[arg(long, value_enum, default_value_t = TechniqueArg::NormalMap)]
+    pub technique: TechniqueArg,
     /// Width in pixels of the window or image.
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
@@ -128,8 +126,8 @@ pub struct SceneArgs {
     pub vt: OnOff,
     /// A virtual texture debug view instead of the colour map: each pixel coloured by the mip
     /// level or the page it reads (unlit).
-    #[arg(long, value_enum, default_value_t = crate::settings::VtDebug::Off)]
-    pub vt_debug: crate::settings::VtDebug,
+    #[arg(long, value_enum, default_value_t = VtDebugArg::Off)]
+    pub vt_debug: VtDebugArg,
     /// The virtual texture's feedback pass renders this many times smaller on each side.
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub vt_feedback: u32,
@@ -141,6 +139,42 @@ pub struct SceneArgs {
     /// change (the viewer checks twice a second).
     #[arg(long, value_name = "DIR")]
     pub shader_dir: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TechniqueArg {
+    BlinnPhong,
+    NormalMap,
+    Displacement,
+}
+
+impl From<TechniqueArg> for Technique {
+    fn from(t: TechniqueArg) -> Self {
+        match t {
+            TechniqueArg::BlinnPhong => Technique::BlinnPhong,
+            TechniqueArg::NormalMap => Technique::NormalMap,
+            TechniqueArg::Displacement => Technique::Displacement,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum VtDebugArg {
+    Off,
+    /// A colour per mip level of the page each pixel reads (after fallback).
+    Mip,
+    /// A colour per page each pixel reads.
+    Page,
+}
+
+impl From<VtDebugArg> for VtDebug {
+    fn from(v: VtDebugArg) -> Self {
+        match v {
+            VtDebugArg::Off => VtDebug::Off,
+            VtDebugArg::Mip => VtDebug::Mip,
+            VtDebugArg::Page => VtDebug::Page,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -201,7 +235,7 @@ impl SceneArgs {
         // thesis' look; without virtual textures the rock cannot be had, so bricks it is.
         let default_scene = model == ModelChoice::Builtin(BuiltinModel::Sphere) && overrides == MapOverrides::default();
         let material = match &self.material {
-            None if default_scene && self.vt == OnOff::On => Some(DEFAULT_SCENE_MATERIAL.to_string()),
+            None if default_scene && self.vt == OnOff::On => Some(crate::scene::DEFAULT_SCENE_MATERIAL.to_string()),
             m => m.clone(),
         };
         SceneSpec { model, material, overrides }
@@ -209,7 +243,7 @@ impl SceneArgs {
 
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
-            technique: self.technique,
+            technique: self.technique.into(),
             color_texture: !self.no_color_texture,
             show_normals: self.show_normals,
             wireframe: self.wireframe,
@@ -217,7 +251,7 @@ impl SceneArgs {
             tess_level: crate::tess::effective_level(self.tess_level),
             displace_ratio: self.displace_ratio,
             bump_scale: self.bump_scale,
-            vt_debug: self.vt_debug,
+            vt_debug: self.vt_debug.into(),
             lod_bias: self.lod_bias,
             ..Default::default()
         }
@@ -240,6 +274,18 @@ impl SceneArgs {
     pub fn shader_source(&self) -> crate::render::ShaderSource {
         self.shader_dir.clone().map(crate::render::ShaderSource::from_dir).unwrap_or_default()
     }
+
+    /// The scene, settings and sizes these options ask for.
+    pub fn setup(&self) -> crate::render::load::SceneSetup {
+        crate::render::load::SceneSetup {
+            spec: self.scene_spec(),
+            settings: self.settings(),
+            vt: self.vt_config(),
+            width: self.width,
+            height: self.height,
+            renderer: self.renderer_config(crate::render::HEADLESS_FORMAT),
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -260,6 +306,18 @@ pub struct ViewArgs {
     pub no_panel: bool,
 }
 
+impl ViewArgs {
+    pub fn options(&self) -> crate::app::ViewerOptions {
+        crate::app::ViewerOptions {
+            setup: self.scene.setup(),
+            frames: self.frames,
+            screenshot: self.screenshot.clone(),
+            force: self.force,
+            no_panel: self.no_panel,
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
     #[command(flatten)]
@@ -273,6 +331,17 @@ pub struct RenderArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+}
+
+impl RenderArgs {
+    pub fn options(&self) -> crate::headless::RenderOptions {
+        crate::headless::RenderOptions {
+            setup: self.scene.setup(),
+            out: self.out.clone(),
+            stats: self.stats.clone(),
+            force: self.force,
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -342,6 +411,130 @@ impl SoakArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Frames per run (the thesis: 10240).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub frames: Option<u32>,
+    /// Runs per case, averaged (the thesis: 10).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub runs: Option<u32>,
+    /// A fast pass: 1 frame, 1 run, 320×180.
+    #[arg(long)]
+    pub quick: bool,
+    /// Frame width (default 640, or 320 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub width: Option<u32>,
+    /// Frame height (default 360, or 180 with --quick).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    pub height: Option<u32>,
+    /// MSAA samples wanted.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub msaa: u32,
+    /// Most anisotropic filtering taps (1: trilinear only), for both direct and virtual
+    /// textures.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u16).range(1..=16))]
+    pub anisotropy: u16,
+    /// Write the results as JSON here.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Overwrite an existing --json file.
+    #[arg(long)]
+    pub force: bool,
+    /// Table 7.1 through the virtual texture (`on`, the default) or plain textures (`off`);
+    /// `--vt` alone (or `compare`) instead runs virtual against direct textures on the same
+    /// scenes, and a fly-through over the procedural rock (fault latency, uploads, hit rate).
+    #[arg(long, value_enum, num_args = 0..=1, default_value_t = BenchVtArg::On, default_missing_value = "compare")]
+    pub vt: BenchVtArg,
+    /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
+    #[arg(long, value_delimiter = ',', value_parser = parse_builtin_model)]
+    pub models: Vec<BuiltinModel>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchVtArg {
+    On,
+    Off,
+    Compare,
+}
+
+fn parse_builtin_model(s: &str) -> Result<BuiltinModel, String> {
+    BuiltinModel::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = BuiltinModel::ALL.iter().map(|m| m.name()).collect();
+        format!("'{s}' is not a bundled model ({})", names.join(", "))
+    })
+}
+
+impl BenchArgs {
+    fn options(&self) -> crate::bench::BenchOptions {
+        use crate::bench::BenchVt;
+        crate::bench::BenchOptions {
+            frames: self.frames,
+            runs: self.runs,
+            quick: self.quick,
+            width: self.width,
+            height: self.height,
+            msaa: self.msaa,
+            anisotropy: self.anisotropy,
+            json: self.json.clone(),
+            force: self.force,
+            vt: match self.vt {
+                BenchVtArg::On => BenchVt::On,
+                BenchVtArg::Off => BenchVt::Off,
+                BenchVtArg::Compare => BenchVt::Compare,
+            },
+            models: self.models.clone(),
+        }
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct BakeArgs {
+    /// An image (it becomes the colour map), a material folder or bundled material name, or
+    /// `procedural:SIZE` for the procedural rock at SIZE² texels.
+    #[arg(value_name = "IMAGE|DIR|NAME|procedural:SIZE")]
+    pub input: String,
+    /// The page file to write.
+    #[arg(long, value_name = "NAME.tvt")]
+    pub out: PathBuf,
+    /// Overwrite an existing page file.
+    #[arg(long)]
+    pub force: bool,
+    /// What the borders of edge pages show: the opposite edge (tiling materials) or the edge
+    /// texel.
+    #[arg(long, value_enum, default_value_t = WrapArg::Repeat)]
+    pub wrap: WrapArg,
+    /// Refuse inputs whose decoded maps would need more memory than this (GiB).
+    #[arg(long, default_value_t = 4.0, value_parser = parse_memory)]
+    pub max_memory: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum WrapArg {
+    Repeat,
+    Clamp,
+}
+
+fn parse_memory(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v > 0.0 && v <= 1024.0 { Ok(v) } else { Err(format!("{v} is not in (0, 1024] GiB")) }
+}
+
+impl BakeArgs {
+    fn options(&self) -> crate::bake::BakeOptions {
+        crate::bake::BakeOptions {
+            input: self.input.clone(),
+            out: self.out.clone(),
+            force: self.force,
+            wrap: match self.wrap {
+                WrapArg::Repeat => crate::vt::layout::Wrap::Repeat,
+                WrapArg::Clamp => crate::vt::layout::Wrap::Clamp,
+            },
+            max_memory: self.max_memory,
+        }
+    }
+}
+
+#[derive(Args, Debug, Clone)]
 pub struct GenAssetsArgs {
     /// Folder to write `models/` and `materials/` into.
     #[arg(long, default_value = "assets")]
@@ -352,14 +545,6 @@ pub struct GenAssetsArgs {
     /// Overwrite existing files.
     #[arg(long)]
     pub force: bool,
-}
-
-/// Fails if `path` exists and `force` is off: nothing a user made is overwritten silently.
-pub fn refuse_overwrite(path: &std::path::Path, force: bool) -> Result<()> {
-    if path.exists() && !force {
-        bail!("{}: already exists; pass --force to overwrite it", path.display());
-    }
-    Ok(())
 }
 
 /// clap's message as one line: its first line names the problem, and where that line ends in
@@ -390,11 +575,11 @@ pub fn main() -> i32 {
         }
     };
     let result = match cli.command {
-        None => crate::app::run(cli.view),
-        Some(Command::View(args)) => crate::app::run(args),
-        Some(Command::Render(args)) => crate::headless::run_render(&args).map(|_| ()),
-        Some(Command::Bench(args)) => crate::bench::run(&args).map(|_| ()),
-        Some(Command::Bake(args)) => crate::vt::bake::run(&args),
+        None => crate::app::run(cli.view.options()),
+        Some(Command::View(args)) => crate::app::run(args.options()),
+        Some(Command::Render(args)) => crate::headless::run_render(&args.options()).map(|_| ()),
+        Some(Command::Bench(args)) => crate::bench::run(&args.options()).map(|_| ()),
+        Some(Command::Bake(args)) => crate::bake::run(&args.options()),
         Some(Command::Soak(args)) => args.run(),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());

@@ -2,18 +2,15 @@
 
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::cli::{RenderArgs, refuse_overwrite};
 use crate::gpu::GpuContext;
-use crate::render::{Frame, FrameStats, Offscreen, Renderer};
+use crate::output::{check_output_path, refuse_overwrite};
+use crate::render::load::SceneSetup;
+use crate::render::{Frame, FrameStats, HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, upload_scene};
 use crate::scene::Scene;
 use crate::scene::camera::Camera;
-use crate::settings::RenderSettings;
-
-/// The colour format of headless frames: sRGB, so PNGs hold display-ready values.
-pub const HEADLESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
 #[derive(Serialize, Debug)]
 pub struct RenderStats {
@@ -46,63 +43,43 @@ pub struct VtReport {
 /// Frames `render --vt on` waits at most for the virtual textures to settle.
 pub const SETTLE_FRAMES: u32 = 64;
 
-/// Refuses a technique the mesh cannot feed (normal mapping needs UVs), and a material that
-/// exists only as pages without the virtual texture.
-pub fn check_scene_fits(scene: &Scene, settings: &RenderSettings, virtual_textures: bool) -> Result<()> {
-    if let Some(m) = scene.materials.iter().find(|m| m.virtual_only && !virtual_textures) {
-        bail!("material {}: it exists only as a virtual texture; use --vt on", m.name);
-    }
-    if !scene.mesh.has_uvs && settings.technique.needs_uvs() {
-        bail!(
-            "{}: the model has no texture coordinates (vt lines), which {} needs; use --technique blinn-phong",
-            scene.mesh.source.display(),
-            settings.technique.name()
-        );
-    }
-    Ok(())
+/// What `tessera render` draws and where it writes it.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    pub setup: SceneSetup,
+    /// The PNG to write.
+    pub out: std::path::PathBuf,
+    /// Also write what the frame did as JSON.
+    pub stats: Option<std::path::PathBuf>,
+    /// Overwrite existing output files.
+    pub force: bool,
 }
 
-/// Fails when `path` names a folder or lies in a folder that does not exist: checked before
-/// the scene loads and the GPU starts, so such an output is refused at once, not after the frame.
-fn check_output_path(path: &std::path::Path) -> Result<()> {
-    if path.is_dir() {
-        bail!("{}: a folder, not a file to write", path.display());
-    }
-    let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    if !folder.is_dir() {
-        bail!("{}: cannot write there: the folder {} does not exist", path.display(), folder.display());
-    }
-    Ok(())
-}
-
-pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
+pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let start = Instant::now();
     for path in std::iter::once(&args.out).chain(&args.stats) {
         check_output_path(path)?;
         refuse_overwrite(path, args.force)?;
     }
-    let spec = args.scene.scene_spec();
-    let settings = args.scene.settings();
-    let scene = Scene::load(&spec)?;
-    check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
+    let setup = &args.setup;
+    let (spec, settings) = (&setup.spec, setup.settings);
+    let scene = Scene::load(spec)?;
+    check_scene_fits(&scene, Some(settings.technique), setup.vt.is_some())?;
     let gpu = GpuContext::headless()?;
     // Before any pipeline or target exists: a frame too large for the adapter or the memory
     // budget is one error line, not a validation error or an allocation failure.
     crate::render::targets::check_frame_size(
         &gpu,
         HEADLESS_FORMAT,
-        args.scene.msaa,
-        args.scene.width,
-        args.scene.height,
+        setup.renderer.msaa,
+        setup.width,
+        setup.height,
         true,
     )?;
-    let mut renderer = Renderer::new(&gpu, args.scene.renderer_config(HEADLESS_FORMAT))?;
-    let vt = args.scene.vt_config();
-    let mut gpu_scene = match vt {
-        Some(config) => renderer.upload_scene_virtual(&gpu, &scene, config)?,
-        None => renderer.upload_scene(&gpu, &scene),
-    };
-    let offscreen = Offscreen::try_new(&gpu, &renderer, args.scene.width, args.scene.height)?;
+    let mut renderer = Renderer::new(&gpu, setup.renderer_config(HEADLESS_FORMAT))?;
+    let vt = setup.vt;
+    let mut gpu_scene = upload_scene(&gpu, &renderer, &scene, vt)?;
+    let offscreen = Offscreen::try_new(&gpu, &renderer, setup.width, setup.height)?;
     let camera = Camera::default();
     let frames_to_settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
     let vt = vt.map(|_| VtReport {
@@ -132,8 +109,8 @@ pub fn run_render(args: &RenderArgs) -> Result<RenderStats> {
         draw_calls: frame.draw_calls,
         technique: settings.technique.name().to_string(),
         adapter: gpu.adapter_name(),
-        width: args.scene.width,
-        height: args.scene.height,
+        width: setup.width,
+        height: setup.height,
         msaa: renderer.samples,
         model: spec.model.label(),
         materials: scene.materials.iter().map(|m| m.name.clone()).collect(),

@@ -2,13 +2,16 @@
 
 pub mod app;
 pub mod assets;
+pub mod bake;
 pub mod bench;
 pub mod cli;
 pub mod gpu;
 pub mod headless;
+pub mod output;
 pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod soak;
 pub mod tess;
+pub mod texture;
 pub mod vt;

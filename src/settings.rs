@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Technique {
     /// Blinn-Phong with the colour texture (thesis pipeline 1).
     BlinnPhong,
@@ -101,7 +101,7 @@ pub struct RenderSettings {
 pub const BACK_FACE_FLAG: [u8; 3] = [0, 255, 0];
 
 /// What a virtual-textured surface shows instead of its colour.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum VtDebug {
     #[default]
     Off,

@@ -21,10 +21,9 @@ use serde::Serialize;
 
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
-use crate::headless::{HEADLESS_FORMAT, check_scene_fits};
 use crate::render::shaders::{EMBEDDED, MaterialVariant};
 use crate::render::vt_gpu::VtConfig;
-use crate::render::{Frame, GpuScene, Offscreen, Renderer, RendererConfig, ShaderSource};
+use crate::render::{Frame, GpuScene, HEADLESS_FORMAT, Offscreen, Renderer, RendererConfig, ShaderSource};
 use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -1026,10 +1025,7 @@ fn load_scene(
         material: Some(step.material.to_string()),
         overrides: MapOverrides::default(),
     };
-    let scene = Scene::load(&spec)?;
-    check_scene_fits(&scene, settings, true)?;
-    let gpu_scene = renderer.upload_scene_virtual(gpu, &scene, vt)?;
-    Ok((scene, gpu_scene))
+    crate::render::load_scene(gpu, renderer, &spec, Some(vt), Some(settings.technique))
 }
 
 fn settings_of(step: &Step) -> RenderSettings {

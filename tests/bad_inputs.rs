@@ -366,14 +366,14 @@ fn draw(h: &mut common::Harness, scene: &GpuScene, settings: &RenderSettings) ->
     image
 }
 
-/// The viewer's own load path (`tessera::app::load_scene`, which the panel's model and
-/// material pickers call): the new scene or the error the panel shows.
+/// The viewer's own load path (`tessera::render::load_scene` with no technique to refuse, as
+/// the panel's model and material pickers call it): the new scene or the error the panel shows.
 fn viewer_reload(
     h: &common::Harness,
     spec: &SceneSpec,
     vt: Option<tessera::render::vt_gpu::VtConfig>,
 ) -> anyhow::Result<(Scene, GpuScene)> {
-    tessera::app::load_scene(&h.gpu, &h.renderer, spec, vt)
+    tessera::render::load_scene(&h.gpu, &h.renderer, spec, vt, None)
 }
 
 /// The scene a case's arguments name, as the binary builds it.

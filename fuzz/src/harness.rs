@@ -10,7 +10,7 @@
 //! |---|---|---|
 //! | `obj_scene` | OBJ text, optionally followed by [`MTL_SEPARATOR`] and MTL text | `Mesh::from_obj_with_mtl`, `Scene::with_mesh` |
 //! | `texture` | image file bytes (PNG, JPEG) | `TextureData::from_bytes`, each map kind |
-//! | `page_file` | `.tvt` bytes, tried as given and with every checksum made right | `PageFile::from_bytes`, `PageSource::page` for every page, `assemble_material` |
+//! | `page_file` | `.tvt` bytes, tried as given and with every checksum made right | `PageFile::from_bytes`, `PageSource::page` for every page, `assemble_maps` |
 //! | `shaders` | files of a shader folder, each begun by a line `//@ NAME` | `ShaderSource::from_memory`, `load_variant` for every file and entry point |
 
 use std::path::{Path, PathBuf};
@@ -18,11 +18,11 @@ use std::sync::OnceLock;
 
 use tessera::render::shaders::{ENTRY_POINTS, MaterialVariant, ShaderSource};
 use tessera::scene::mesh::Mesh;
-use tessera::scene::texture::{MapKind, TextureData};
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
+use tessera::texture::{MapKind, TextureData};
 use tessera::vt::layout::{VtLayout, Wrap};
 use tessera::vt::page_file::PageFile;
-use tessera::vt::source::{MAPS, PageSource, assemble_material, page_bytes};
+use tessera::vt::source::{MAPS, PageSource, assemble_maps, page_bytes};
 
 /// A target's body: the loader's verdict on one input.
 pub type Target = fn(&[u8]) -> Result<(), String>;
@@ -205,9 +205,9 @@ fn open_and_read(bytes: Vec<u8>) -> Result<(), String> {
     }
     // What `--material FILE.tvt` does next; small layouts only, to keep each input fast.
     if layout.width <= 1024 && layout.height <= 1024 {
-        match assemble_material(&file, "fuzz") {
-            Ok(m) => {
-                for t in [&m.color, &m.normal, &m.specular, &m.height] {
+        match assemble_maps(&file) {
+            Ok(maps) => {
+                for t in &maps {
                     check_texture(t);
                 }
             }

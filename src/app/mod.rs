@@ -16,9 +16,9 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
-use crate::cli::{ViewArgs, refuse_overwrite};
 use crate::gpu::{GpuContext, read_texture_rgba8};
-use crate::headless::check_scene_fits;
+use crate::output::refuse_overwrite;
+use crate::render::load::SceneSetup;
 use crate::render::{Frame, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -29,16 +29,29 @@ use ui::{PanelAction, PanelInfo, PanelState};
 
 const SHADER_POLL: Duration = Duration::from_millis(500);
 
-pub fn run(args: ViewArgs) -> Result<()> {
+/// What the viewer opens with.
+#[derive(Clone, Debug)]
+pub struct ViewerOptions {
+    pub setup: SceneSetup,
+    /// Run this many frames, then exit.
+    pub frames: Option<u64>,
+    /// With `frames`: save the last frame (panel included) to this PNG.
+    pub screenshot: Option<PathBuf>,
+    /// Overwrite an existing `screenshot`.
+    pub force: bool,
+    /// Start with the panel hidden.
+    pub no_panel: bool,
+}
+
+pub fn run(args: ViewerOptions) -> Result<()> {
     if let Some(path) = &args.screenshot {
         refuse_overwrite(path, args.force)?;
     }
     // Load the scene before opening a window, so bad input fails fast and without one.
-    let spec = args.scene.scene_spec();
-    let settings = args.scene.settings();
-    let scene = Scene::load(&spec)?;
+    let settings = args.setup.settings;
+    let scene = Scene::load(&args.setup.spec)?;
     surface::faults_from_env()?;
-    check_scene_fits(&scene, &settings, args.scene.vt_config().is_some())?;
+    crate::render::check_scene_fits(&scene, Some(settings.technique), args.setup.vt.is_some())?;
     let event_loop =
         EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
     let mut app = App { args, pending: Some((scene, settings)), viewer: None, error: None };
@@ -49,28 +62,8 @@ pub fn run(args: ViewArgs) -> Result<()> {
     }
 }
 
-/// Loads `spec` and uploads it as the viewer does when the panel picks a model or material
-/// (with virtual textures when `vt` is set): the new scene, or the error the panel shows while
-/// the viewer keeps the scene it had.
-pub fn load_scene(
-    gpu: &GpuContext,
-    renderer: &Renderer,
-    spec: &SceneSpec,
-    vt: Option<crate::render::vt_gpu::VtConfig>,
-) -> Result<(Scene, GpuScene)> {
-    let scene = Scene::load(spec)?;
-    if let (None, Some(m)) = (vt, scene.materials.iter().find(|m| m.virtual_only)) {
-        anyhow::bail!("material {}: it exists only as a virtual texture; turn the virtual texture on", m.name);
-    }
-    let gpu_scene = match vt {
-        Some(c) => renderer.upload_scene_virtual(gpu, &scene, c)?,
-        None => renderer.upload_scene(gpu, &scene),
-    };
-    Ok((scene, gpu_scene))
-}
-
 struct App {
-    args: ViewArgs,
+    args: ViewerOptions,
     pending: Option<(Scene, RenderSettings)>,
     viewer: Option<Viewer>,
     error: Option<anyhow::Error>,
@@ -197,23 +190,20 @@ fn register_cache_image(
 }
 
 impl Viewer {
-    fn new(event_loop: &ActiveEventLoop, args: &ViewArgs, scene: Scene, settings: RenderSettings) -> Result<Self> {
+    fn new(event_loop: &ActiveEventLoop, args: &ViewerOptions, scene: Scene, settings: RenderSettings) -> Result<Self> {
         let attrs = Window::default_attributes()
             .with_title("tessera")
-            .with_inner_size(winit::dpi::PhysicalSize::new(args.scene.width, args.scene.height));
+            .with_inner_size(winit::dpi::PhysicalSize::new(args.setup.width, args.setup.height));
         let window = Arc::new(event_loop.create_window(attrs).context("cannot create the window")?);
         let (gpu, surface) = match Self::gpu_for_window(&window, false) {
             Err(_) if std::env::var_os("WGPU_BACKEND").is_none() => Self::gpu_for_window(&window, true)?,
             r => r?,
         };
-        let surface = WindowSurface::new(window.clone(), surface, &gpu, args.scene.msaa)?;
+        let surface = WindowSurface::new(window.clone(), surface, &gpu, args.setup.renderer.msaa)?;
         let (scene_format, format) = (surface.scene_format, surface.config.format);
-        let renderer = Renderer::new(&gpu, args.scene.renderer_config(scene_format))?;
-        let vt = args.scene.vt_config();
-        let gpu_scene = match vt {
-            Some(c) => renderer.upload_scene_virtual(&gpu, &scene, c)?,
-            None => renderer.upload_scene(&gpu, &scene),
-        };
+        let renderer = Renderer::new(&gpu, args.setup.renderer_config(scene_format))?;
+        let vt = args.setup.vt;
+        let gpu_scene = crate::render::upload_scene(&gpu, &renderer, &scene, vt)?;
         let targets = FrameTargets::new(&gpu.device, &renderer, surface.config.width, surface.config.height);
 
         let scale_factor = window.scale_factor();
@@ -255,7 +245,7 @@ impl Viewer {
             screenshot_next: false,
             bundled_materials: {
                 let mut names = crate::assets::bundled_material_names();
-                names.push(crate::cli::DEFAULT_SCENE_MATERIAL.to_string());
+                names.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
                 names
             },
             cache_image,
@@ -398,7 +388,7 @@ impl Viewer {
             spec.model.label(),
             spec.material.as_deref().unwrap_or("(from the MTL)")
         );
-        let (scene, gpu_scene) = match load_scene(&self.gpu, &self.renderer, &spec, vt) {
+        let (scene, gpu_scene) = match crate::render::load_scene(&self.gpu, &self.renderer, &spec, vt, None) {
             Ok(loaded) => loaded,
             Err(e) => {
                 log::error!("{e:#}");

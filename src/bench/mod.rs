@@ -12,70 +12,53 @@ use anyhow::{Context, Result, anyhow};
 use serde::Serialize;
 
 use crate::assets::models::BuiltinModel;
-use crate::cli::refuse_overwrite;
 use crate::gpu::GpuContext;
-use crate::headless::HEADLESS_FORMAT;
+use crate::output::refuse_overwrite;
 use crate::render::vt_gpu::VtConfig;
 use crate::render::{Frame, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
 
-#[derive(clap::Args, Debug, Clone)]
-pub struct BenchArgs {
+/// What `tessera bench` runs (the command line's `bench` options).
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
     /// Frames per run (the thesis: 10240).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: Option<u32>,
     /// Runs per case, averaged (the thesis: 10).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub runs: Option<u32>,
     /// A fast pass: 1 frame, 1 run, 320×180.
-    #[arg(long)]
     pub quick: bool,
     /// Frame width (default 640, or 320 with --quick).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub width: Option<u32>,
     /// Frame height (default 360, or 180 with --quick).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(16..=8192))]
     pub height: Option<u32>,
     /// MSAA samples wanted.
-    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub msaa: u32,
     /// Most anisotropic filtering taps (1: trilinear only), for both direct and virtual
     /// textures.
-    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u16).range(1..=16))]
     pub anisotropy: u16,
     /// Write the results as JSON here.
-    #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
     /// Overwrite an existing --json file.
-    #[arg(long)]
     pub force: bool,
     /// Table 7.1 through the virtual texture (`on`, the default) or plain textures (`off`);
     /// `--vt` alone (or `compare`) instead runs virtual against direct textures on the same
     /// scenes, and a fly-through over the procedural rock (fault latency, uploads, hit rate).
-    #[arg(long, value_enum, num_args = 0..=1, default_value_t = BenchVt::On, default_missing_value = "compare")]
     pub vt: BenchVt,
     /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
-    #[arg(long, value_delimiter = ',', value_parser = parse_model)]
     pub models: Vec<BuiltinModel>,
 }
 
-impl BenchArgs {
+impl BenchOptions {
     /// Whether `--models` keeps this model's rows.
     pub fn includes(&self, model: BuiltinModel) -> bool {
         self.models.is_empty() || self.models.contains(&model)
     }
 }
 
-fn parse_model(s: &str) -> Result<BuiltinModel, String> {
-    BuiltinModel::from_name(s).ok_or_else(|| {
-        let names: Vec<&str> = BuiltinModel::ALL.iter().map(|m| m.name()).collect();
-        format!("'{s}' is not a bundled model ({})", names.join(", "))
-    })
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// Which table: through the virtual texture, through plain textures, or the two compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BenchVt {
     On,
     Off,
@@ -184,7 +167,7 @@ impl Bencher<'_> {
 }
 
 /// Runs the benchmark; returns Table 7.1's report (`None` for `--vt`, which prints its own).
-pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
+pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     if let Some(p) = &args.json {
         refuse_overwrite(p, args.force)?;
     }
@@ -193,7 +176,7 @@ pub fn run(args: &BenchArgs) -> Result<Option<BenchReport>> {
     let width = args.width.unwrap_or(if args.quick { 320 } else { 640 });
     let height = args.height.unwrap_or(if args.quick { 180 } else { 360 });
     let gpu = GpuContext::headless()?;
-    let mut config = RendererConfig::new(HEADLESS_FORMAT);
+    let mut config = RendererConfig::new(crate::render::targets::HEADLESS_FORMAT);
     config.msaa = args.msaa;
     config.anisotropy = args.anisotropy;
     let renderer = Renderer::new(&gpu, config)?;

@@ -8,7 +8,7 @@ use anyhow::{Result, anyhow};
 use glam::Vec3;
 use serde::Serialize;
 
-use super::BenchArgs;
+use super::BenchOptions;
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::render::vt_gpu::VtConfig;
@@ -106,7 +106,7 @@ fn percentile(sorted: &[u32], p: f64) -> u32 {
 }
 
 pub fn run(
-    args: &BenchArgs,
+    args: &BenchOptions,
     gpu: &GpuContext,
     mut renderer: Renderer,
     off: Offscreen,

@@ -9,7 +9,7 @@
 //! by hand from texel loads at level 0 and every invocation computes the same bits. (This is
 //! also how a virtual texture's physical cache is read: one level, the mip chosen by address.)
 //!
-//! Layout, mirrored by `height_atlas_origin` in `shaders/displace.wgsl`: the first stored level
+//! Layout, mirrored by `height_atlas_origin` in `shaders/material_direct.wgsl`: the first stored level
 //! at (0, 0); the following levels in a row along the first level's longer side, next to it
 //! (below a wide level, right of a tall one). Along the longer side the levels halve without
 //! reaching 1 before the chain ends, so the row is never longer than the first level.

@@ -8,7 +8,7 @@ use super::height_atlas::AtlasLayout;
 
 use super::uniforms::{MaterialUniforms, SPECULAR_COLOR};
 use crate::scene::material::Material;
-use crate::scene::texture::{MapKind, TextureData};
+use crate::texture::{MapKind, TextureData};
 
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let texture = |binding| wgpu::BindGroupLayoutEntry {

@@ -7,6 +7,7 @@ pub mod displace;
 pub mod feedback;
 pub mod gpu_interface;
 pub mod height_atlas;
+pub mod load;
 pub mod material_gpu;
 pub mod mesh_gpu;
 pub mod raw;
@@ -26,10 +27,11 @@ use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, Technique};
 use crate::tess::{budgeted_level, triangle_count};
 use displace::{DisplacePass, DisplaceScene, DrawKey};
+pub use load::{check_scene_fits, load_scene, upload_scene};
 use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
 pub use shaders::{MaterialVariant, ShaderSource};
-pub use targets::{FrameTargets, Offscreen};
+pub use targets::{FrameTargets, HEADLESS_FORMAT, Offscreen};
 use uniforms::FrameUniforms;
 use vt_gpu::{VirtualMaterial, VtConfig};
 
@@ -569,9 +571,11 @@ impl Renderer {
             .map(|(i, m)| {
                 let source: std::sync::Arc<dyn crate::vt::source::PageSource> = match &m.source {
                     Some(s) => s.clone(),
-                    None => {
-                        std::sync::Arc::new(crate::vt::source::MemorySource::new(m, crate::vt::layout::Wrap::Repeat)?)
-                    }
+                    None => std::sync::Arc::new(crate::vt::source::MemorySource::new(
+                        &m.name,
+                        m.maps(),
+                        crate::vt::layout::Wrap::Repeat,
+                    )?),
                 };
                 VirtualMaterial::new(
                     &gpu.device,

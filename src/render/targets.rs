@@ -10,6 +10,9 @@ use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
 /// attachment and the depth buffer (both at the sample count), and for a frame that is read
 /// back, the readback buffer and its copy on the CPU. 4 GiB lets a 16384² frame through
 /// without MSAA (exactly 4 GiB with its readback), and 8192² with 4× MSAA (2.75 GiB).
+/// The colour format of headless frames: sRGB, so PNGs hold display-ready values.
+pub const HEADLESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
 pub const MAX_TARGET_BYTES: u64 = 4 << 30;
 
 /// The bytes of a `width` × `height` frame's targets at `samples`, as [`MAX_TARGET_BYTES`]

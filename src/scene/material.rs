@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
-use super::texture::{MapKind, TextureData};
 use crate::assets::materials::{NORMAL_STRENGTH, normal_from_height};
+use crate::texture::{MapKind, TextureData};
 
 /// The material used where nothing else is named.
 pub const DEFAULT_MATERIAL: &str = "bricks";
@@ -174,9 +174,17 @@ impl MaterialSpec {
                 bail!("{}: a page file's maps cannot be replaced one by one; bake a new one", path.display());
             }
             let file = std::sync::Arc::new(crate::vt::page_file::PageFile::open(path)?);
-            let mut material = crate::vt::source::assemble_material(file.as_ref(), &self.name)?;
-            material.source = Some(file);
-            return Ok(material);
+            let [color, normal, specular, height] = crate::vt::source::assemble_maps(file.as_ref())?;
+            return Ok(Material {
+                name: self.name.clone(),
+                color,
+                normal,
+                specular,
+                height,
+                notes: Vec::new(),
+                source: Some(file),
+                virtual_only: false,
+            });
         }
         let Some(color_path) = &self.color else {
             bail!("material {}: no colour map", self.name);
@@ -351,6 +359,13 @@ pub struct Material {
     pub source: Option<std::sync::Arc<dyn crate::vt::source::PageSource>>,
     /// The maps above are stand-ins: the material exists only as pages.
     pub virtual_only: bool,
+}
+
+impl Material {
+    /// The maps in the virtual texture's order (`vt::source::MAPS`).
+    pub fn maps(&self) -> [&TextureData; 4] {
+        [&self.color, &self.normal, &self.specular, &self.height]
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,6 @@
 pub mod camera;
 pub mod material;
 pub mod mesh;
-pub mod texture;
 
 use std::path::PathBuf;
 
@@ -13,6 +12,9 @@ use anyhow::Result;
 use crate::assets::models::BuiltinModel;
 use material::{DEFAULT_MATERIAL, MapOverrides, Material, MaterialSpec};
 use mesh::Mesh;
+
+/// The material of the default scene (the bundled sphere) with virtual textures on.
+pub const DEFAULT_SCENE_MATERIAL: &str = "procedural";
 
 /// Which model to load: a bundled one by name or any OBJ file.
 #[derive(Clone, Debug, PartialEq)]

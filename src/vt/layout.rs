@@ -18,7 +18,7 @@ pub const PAGE_STORED: u32 = PAGE_PAYLOAD + 2 * PAGE_BORDER;
 pub const MAX_VIRTUAL_SIZE: u32 = 1 << 20;
 
 /// What lies beyond the texture's edges, for the borders of the edge pages.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Wrap {
     Repeat,
     Clamp,

@@ -2,7 +2,6 @@
 //! (`layout`), come from a source (`source`: memory, a `.tvt` page file, a generator), and are
 //! placed in a fixed set of cache slots whose page table `cache` keeps.
 
-pub mod bake;
 pub mod cache;
 pub mod layout;
 pub mod page_file;

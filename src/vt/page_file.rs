@@ -312,23 +312,20 @@ pub fn write(source: &dyn PageSource, path: &Path, threads: usize, mut progress:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::texture::{MapKind, TextureData};
+    use crate::texture::{MapKind, TextureData};
     use crate::vt::source::MemorySource;
 
-    fn material(w: u32, h: u32) -> crate::scene::material::Material {
+    /// Colour, normal, specular and height maps of a `w` × `h` test material.
+    fn maps(w: u32, h: u32) -> [TextureData; 4] {
         let color: Vec<u8> =
             (0..w * h).flat_map(|i| [(i % 251) as u8, (i / 7 % 253) as u8, (i % 13) as u8, 255]).collect();
         let height: Vec<u8> = (0..w * h).flat_map(|i| ((i * 37 % 65521) as u16).to_le_bytes()).collect();
-        crate::scene::material::Material {
-            name: "test".into(),
-            color: TextureData::with_mips(MapKind::Color, w, h, color),
-            normal: TextureData::constant_rgba(MapKind::Normal, [128, 128, 255, 255]),
-            specular: TextureData::constant_rgba(MapKind::Specular, [40, 40, 40, 255]),
-            height: TextureData::with_mips(MapKind::Height, w, h, height),
-            notes: vec![],
-            source: None,
-            virtual_only: false,
-        }
+        [
+            TextureData::with_mips(MapKind::Color, w, h, color),
+            TextureData::constant_rgba(MapKind::Normal, [128, 128, 255, 255]),
+            TextureData::constant_rgba(MapKind::Specular, [40, 40, 40, 255]),
+            TextureData::with_mips(MapKind::Height, w, h, height),
+        ]
     }
 
     fn temp(name: &str) -> PathBuf {
@@ -338,7 +335,7 @@ mod tests {
     }
 
     fn baked(name: &str) -> (MemorySource, PathBuf) {
-        let src = MemorySource::new(&material(300, 170), Wrap::Repeat).unwrap();
+        let src = MemorySource::new("test", maps(300, 170).each_ref(), Wrap::Repeat).unwrap();
         let path = temp(name);
         write(&src, &path, 2, |_| {}).unwrap();
         (src, path)

@@ -4,8 +4,7 @@
 use anyhow::Result;
 
 use super::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
-use crate::scene::material::Material;
-use crate::scene::texture::{MapKind, TextureData};
+use crate::texture::{MapKind, TextureData};
 
 /// The maps of a virtual material, in this order everywhere: page file, cache, shaders.
 pub const MAPS: [MapKind; 4] = [MapKind::Color, MapKind::Normal, MapKind::Specular, MapKind::Height];
@@ -53,11 +52,12 @@ pub struct MemorySource {
 }
 
 impl MemorySource {
-    pub fn new(material: &Material, wrap: Wrap) -> Result<Self> {
-        let maps = [&material.color, &material.normal, &material.specular, &material.height].map(Clone::clone);
+    /// `maps` in `MAPS` order: colour, normal, specular, height.
+    pub fn new(name: &str, maps: [&TextureData; 4], wrap: Wrap) -> Result<Self> {
+        let maps = maps.map(Clone::clone);
         let width = maps.iter().map(|m| m.width).max().unwrap_or(1);
         let height = maps.iter().map(|m| m.height).max().unwrap_or(1);
-        Ok(Self { name: material.name.clone(), layout: VtLayout::new(width, height, wrap)?, maps })
+        Ok(Self { name: name.to_string(), layout: VtLayout::new(width, height, wrap)?, maps })
     }
 }
 
@@ -104,14 +104,14 @@ impl PageSource for MemorySource {
     }
 }
 
-/// The largest virtual texture [`assemble_material`] turns into ordinary textures.
+/// The largest virtual texture [`assemble_maps`] turns into ordinary textures.
 pub const MAX_ASSEMBLED_SIZE: u32 = 8192;
 
-/// A source read back whole as an ordinary material: level 0 of each map from the pages'
-/// payloads, its mips made again as for any loaded image (so a material baked and assembled
-/// again is the material it was). Every page is read, so every checksum is verified. This is
-/// how `--material NAME.tvt` reaches direct textures.
-pub fn assemble_material(source: &dyn PageSource, name: &str) -> Result<Material> {
+/// A source read back whole as ordinary maps, in `MAPS` order: level 0 of each map from the
+/// pages' payloads, its mips made again as for any loaded image (so a material baked and
+/// assembled again is the material it was). Every page is read, so every checksum is
+/// verified. This is how `--material NAME.tvt` reaches direct textures.
+pub fn assemble_maps(source: &dyn PageSource) -> Result<[TextureData; 4]> {
     use super::layout::{PAGE_BORDER, PAGE_PAYLOAD};
     let layout = source.layout();
     let (w, h) = (layout.width, layout.height);
@@ -144,22 +144,12 @@ pub fn assemble_material(source: &dyn PageSource, name: &str) -> Result<Material
     for page in layout.pages().filter(|p| p.level > 0) {
         source.page(page)?;
     }
-    let [color, normal, specular, height] = [0, 1, 2, 3].map(|m| {
+    Ok([0, 1, 2, 3].map(|m| {
         let kind = MAPS[m];
         match constants[m] {
             Some(t) if kind == MapKind::Height => TextureData::constant_height(u16::from_le_bytes([t[0], t[1]])),
             Some(t) => TextureData::constant_rgba(kind, t),
             None => TextureData::with_mips(kind, w, h, std::mem::take(&mut levels[m])),
         }
-    });
-    Ok(Material {
-        name: name.to_string(),
-        color,
-        normal,
-        specular,
-        height,
-        notes: Vec::new(),
-        source: None,
-        virtual_only: false,
-    })
+    }))
 }

@@ -5,37 +5,26 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 
-use super::layout::Wrap;
-use super::page_file;
-use super::procedural::ProceduralRock;
-use super::source::{MemorySource, PageSource};
-use crate::cli::refuse_overwrite;
+use crate::output::refuse_overwrite;
 use crate::scene::material::MaterialSpec;
+use crate::vt::layout::Wrap;
+use crate::vt::page_file;
+use crate::vt::procedural::ProceduralRock;
+use crate::vt::source::{MemorySource, PageSource};
 
-#[derive(clap::Args, Debug, Clone)]
-pub struct BakeArgs {
+/// What `tessera bake` does: `input` into the page file `out`.
+#[derive(Debug, Clone)]
+pub struct BakeOptions {
     /// An image (it becomes the colour map), a material folder or bundled material name, or
     /// `procedural:SIZE` for the procedural rock at SIZE² texels.
-    #[arg(value_name = "IMAGE|DIR|NAME|procedural:SIZE")]
     pub input: String,
-    /// The page file to write.
-    #[arg(long, value_name = "NAME.tvt")]
     pub out: PathBuf,
     /// Overwrite an existing page file.
-    #[arg(long)]
     pub force: bool,
-    /// What the borders of edge pages show: the opposite edge (tiling materials) or the edge
-    /// texel.
-    #[arg(long, value_enum, default_value_t = Wrap::Repeat)]
+    /// What the borders of edge pages show.
     pub wrap: Wrap,
     /// Refuse inputs whose decoded maps would need more memory than this (GiB).
-    #[arg(long, default_value_t = 4.0, value_parser = parse_memory)]
     pub max_memory: f64,
-}
-
-fn parse_memory(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && v > 0.0 && v <= 1024.0 { Ok(v) } else { Err(format!("{v} is not in (0, 1024] GiB")) }
 }
 
 /// Bytes the decoded maps of a `w` × `h` image take while baking: RGBA8 plus its mips, and
@@ -82,10 +71,11 @@ pub fn source_for(input: &str, wrap: Wrap, max_gib: f64) -> Result<Box<dyn PageS
     for p in [&spec.color, &spec.normal, &spec.specular, &spec.height].into_iter().flatten() {
         check_image(p, max_gib)?;
     }
-    Ok(Box::new(MemorySource::new(&spec.load()?, wrap)?))
+    let material = spec.load()?;
+    Ok(Box::new(MemorySource::new(&material.name, material.maps(), wrap)?))
 }
 
-pub fn run(args: &BakeArgs) -> Result<()> {
+pub fn run(args: &BakeOptions) -> Result<()> {
     refuse_overwrite(&args.out, args.force)?;
     let source = source_for(&args.input, args.wrap, args.max_memory)?;
     let layout = source.layout();
