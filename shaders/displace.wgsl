@@ -2,8 +2,8 @@
 // tessellation stages, so the vertex stage plays the evaluation shader: instance = patch
 // (mesh triangle), vertex = pattern point. Rust side: src/render/displace.rs.
 #include "frame.wgsl"
-#include "material_direct.wgsl"
-#include "lighting.wgsl"
+#include <material>
+#include "shading.wgsl"
 #include "varyings.wgsl"
 #include "tess_common.wgsl"
 

@@ -1,6 +1,7 @@
 // Per-frame resources shared by every surface technique. The Rust twin is `FrameUniforms` in
-// src/render/uniforms.rs (the tests check that the two agree). Materials (group 1) come from material_direct.wgsl
-// or material_vt.wgsl, which give the same functions.
+// src/render/uniforms.rs (the tests check that the two agree). Materials (group 1) come from
+// material_direct.wgsl or material_vt.wgsl (the `<material>` slot), which give the same
+// functions.
 
 struct FrameUniforms {
     view_proj: mat4x4<f32>,

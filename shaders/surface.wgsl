@@ -1,7 +1,7 @@
 // The mesh techniques: one vertex stage, one fragment entry point per technique.
 #include "frame.wgsl"
-#include "material_direct.wgsl"
-#include "lighting.wgsl"
+#include <material>
+#include "shading.wgsl"
 #include "varyings.wgsl"
 
 struct VertexIn {

@@ -85,6 +85,9 @@ pub struct SceneArgs {
     /// Shading technique.
     #[arg(long, value_enum, default_value_t = TechniqueArg::NormalMap)]
     pub technique: TechniqueArg,
+    /// Lighting model (each is a WGSL file under shaders/lighting/).
+    #[arg(long, default_value = "blinn-phong", value_parser = parse_lighting, value_name = "NAME")]
+    pub lighting: crate::settings::LightingModel,
     /// Width in pixels of the window or image.
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
@@ -215,6 +218,13 @@ fn parse_bump_scale(s: &str) -> Result<f32, String> {
     if v.is_finite() && (0.0..=100.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 0..=100")) }
 }
 
+fn parse_lighting(s: &str) -> Result<crate::settings::LightingModel, String> {
+    crate::render::lighting::by_name(s).ok_or_else(|| {
+        let names: Vec<&str> = crate::render::lighting::MODELS.iter().map(|m| m.name).collect();
+        format!("'{s}' is not a lighting model ({})", names.join(", "))
+    })
+}
+
 fn parse_lod_bias(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
     let max = crate::settings::MAX_LOD_BIAS;
@@ -244,6 +254,7 @@ impl SceneArgs {
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
             technique: self.technique.into(),
+            lighting: self.lighting,
             color_texture: !self.no_color_texture,
             show_normals: self.show_normals,
             wireframe: self.wireframe,

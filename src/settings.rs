@@ -61,9 +61,26 @@ impl Default for Light {
     }
 }
 
+/// A lighting model, as an entry of the renderer's list (`render::lighting::MODELS`; the
+/// first, Blinn-Phong, is the default). Only that list makes them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct LightingModel(usize);
+
+impl LightingModel {
+    pub fn from_index(index: usize) -> Self {
+        Self(index)
+    }
+
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
     pub technique: Technique,
+    /// How a shaded point is lit.
+    pub lighting: LightingModel,
     /// Off: a white albedo, to judge the lighting alone.
     pub color_texture: bool,
     /// Output the shading normal as colour (n * 0.5 + 0.5).
@@ -133,6 +150,7 @@ impl Default for RenderSettings {
     fn default() -> Self {
         Self {
             technique: Technique::NormalMap,
+            lighting: LightingModel::default(),
             color_texture: true,
             show_normals: false,
             wireframe: false,

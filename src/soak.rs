@@ -21,7 +21,7 @@ use serde::Serialize;
 
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
-use crate::render::shaders::{EMBEDDED, MaterialVariant};
+use crate::render::shaders::{Composition, embedded};
 use crate::render::vt_gpu::VtConfig;
 use crate::render::{Frame, GpuScene, HEADLESS_FORMAT, Offscreen, Renderer, RendererConfig, ShaderSource};
 use crate::scene::camera::Camera;
@@ -55,11 +55,12 @@ const BASE_MATERIAL: &str = "procedural";
 const BASE_TECHNIQUE: Technique = Technique::NormalMap;
 /// Shader files the broken edit may land in: each reaches an entry shader whose change the
 /// renderer's reload check sees (`surface.wgsl`, `displace.wgsl` or `tess_pattern.wgsl`).
-const BREAKABLE: [&str; 7] = [
+const BREAKABLE: [&str; 8] = [
     "surface.wgsl",
     "displace.wgsl",
     "tess_pattern.wgsl",
-    "lighting.wgsl",
+    "shading.wgsl",
+    "lighting/blinn_phong.wgsl",
     "frame.wgsl",
     "material_vt.wgsl",
     "tess_common.wgsl",
@@ -872,7 +873,7 @@ impl ShaderCopy {
             .expect("a free folder name");
         std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create the shader copy", dir.display()))?;
         let copy = Self { dir, base_time };
-        for (name, embedded) in EMBEDDED {
+        for (name, embedded) in embedded() {
             let text = match from {
                 Some(src) => {
                     let path = src.join(name);
@@ -887,6 +888,9 @@ impl ShaderCopy {
 
     fn write(&self, name: &str, text: &str, modified: SystemTime) -> Result<()> {
         let path = self.dir.join(name);
+        if let Some(folder) = path.parent() {
+            std::fs::create_dir_all(folder).with_context(|| format!("{}: cannot create", folder.display()))?;
+        }
         std::fs::write(&path, text).with_context(|| format!("{}: cannot write", path.display()))?;
         std::fs::File::options()
             .write(true)
@@ -910,7 +914,7 @@ impl Drop for ShaderCopy {
 /// Whether naga refuses some entry shader the reload builds, in either material variant.
 fn sources_invalid(dir: &Path) -> bool {
     let src = ShaderSource::from_dir(dir);
-    RELOADED_ENTRIES.iter().any(|e| MaterialVariant::ALL.iter().any(|v| src.load_variant(e, *v).is_err()))
+    RELOADED_ENTRIES.iter().any(|e| Composition::all().any(|c| src.load_composed(e, c).is_err()))
 }
 
 /// Reads a `kB` field of `/proc/self/status` as bytes.
@@ -1379,7 +1383,7 @@ mod tests {
         };
         let edit = ShaderEditReport {
             frame: 10,
-            file: "lighting.wgsl".into(),
+            file: "shading.wgsl".into(),
             breakage: "type error".into(),
             edit_invalid: true,
             reload_refused: true,
@@ -1399,7 +1403,7 @@ mod tests {
         let short = SoakReport { memory_growth: MemoryGrowth { checked: false, ..grown }, ..ok.clone() };
         assert!(short.failures().is_empty());
         let taken = SoakReport { shader_edit: Some(ShaderEditReport { reload_refused: false, ..edit }), ..ok.clone() };
-        assert!(taken.failures()[0].contains("took the broken lighting.wgsl"));
+        assert!(taken.failures()[0].contains("took the broken shading.wgsl"));
         let blank = SoakReport { blank_frames: vec![7], ..ok };
         assert!(blank.failures()[0].contains("[7]"));
         assert!(blank.summary().contains("FAILED"));

@@ -435,6 +435,8 @@ fn copy_dir_files(from: &Path, to: &Path) {
         let p = e.unwrap().path();
         if p.is_file() {
             std::fs::copy(&p, to.join(p.file_name().unwrap())).unwrap();
+        } else if p.is_dir() {
+            copy_dir_files(&p, &to.join(p.file_name().unwrap()));
         }
     }
 }

@@ -49,6 +49,7 @@ fn out_of_range_values_are_rejected() {
     assert_bad_input(&["render", "--out", out, "--specular-power", "NaN"], &["specular-power"]);
     assert_bad_input(&["render", "--out", out, "--model", ""], &["--model", "empty"]);
     assert_bad_input(&["render", "--out", out, "--lod-bias", "-4.5"], &["--lod-bias", "-4.5"]);
+    assert_bad_input(&["render", "--out", out, "--lighting", "phong"], &["--lighting", "phong", "blinn-phong"]);
     assert!(!Path::new(out).exists());
 }
 

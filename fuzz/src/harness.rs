@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use tessera::render::shaders::{ENTRY_POINTS, MaterialVariant, ShaderSource};
+use tessera::render::shaders::{Composition, ENTRY_POINTS, ShaderSource};
 use tessera::scene::mesh::Mesh;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::texture::{MapKind, TextureData};
@@ -260,8 +260,8 @@ pub fn with_checksums_fixed(data: &[u8]) -> Vec<u8> {
 }
 
 /// A shader folder's files composed and validated, as `--shader-dir` loads them: every file
-/// given and every entry point, with both material modules. The verdict is the first file's,
-/// composed with the direct material module.
+/// given and every entry point, in every composition (both material modules, every lighting
+/// model). The verdict is the first file's, in the default composition.
 pub fn shaders(data: &[u8]) -> Result<(), String> {
     setup();
     let text = String::from_utf8_lossy(data);
@@ -289,8 +289,8 @@ pub fn shaders(data: &[u8]) -> Result<(), String> {
     }
     let mut verdict = None;
     for name in names {
-        for variant in MaterialVariant::ALL {
-            let r = source.load_variant(name, variant);
+        for composition in Composition::all() {
+            let r = source.load_composed(name, composition);
             if let Ok(composed) = &r {
                 assert!(!composed.lines().any(|l| l.trim().starts_with("#include")), "{name}: an #include is left");
             }

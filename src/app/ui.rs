@@ -120,6 +120,15 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
             log::info!("technique: {}", t.name());
         }
     }
+    let current = crate::render::lighting::LightingInfo::of(settings.lighting);
+    egui::ComboBox::from_label("lighting").selected_text(current.label).show_ui(ui, |ui| {
+        for model in crate::render::lighting::all() {
+            let info = crate::render::lighting::LightingInfo::of(model);
+            if ui.selectable_value(&mut settings.lighting, model, info.label).changed() {
+                log::info!("lighting: {}", info.name);
+            }
+        }
+    });
     for (value, label) in [
         (&mut settings.color_texture, "Colour texture"),
         (&mut settings.show_normals, "Show normals"),

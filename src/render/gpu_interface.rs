@@ -1,8 +1,78 @@
-//! What the Rust side and the WGSL side share, listed once: the structs both lay out, and the
-//! constants both use. The test below reflects every composed shader with naga and holds each
-//! to its Rust twin (`gpu::layout`).
+//! What the Rust side and the WGSL side share, listed once: the structs both lay out, the
+//! constants both use, and the functions every material module and lighting model must offer.
+//! The composer checks the functions of every shader it loads; the tests below reflect every
+//! composed shader with naga and hold each struct and constant to its Rust twin
+//! (`gpu::layout`).
+
+use anyhow::{Result, bail};
 
 use crate::gpu::layout::RustLayout;
+
+/// A function an interchangeable WGSL module offers: its name, parameter types and result
+/// type, as WGSL spells them.
+#[derive(Debug, Clone, Copy)]
+pub struct WgslFunction {
+    pub name: &'static str,
+    pub params: &'static [&'static str],
+    pub result: &'static str,
+}
+
+/// What the surface shaders call in the `<material>` slot (material_direct.wgsl,
+/// material_vt.wgsl).
+pub const MATERIAL_FUNCTIONS: &[WgslFunction] = &[
+    // Colour, normal (when asked) and specular at one uv, found together.
+    WgslFunction { name: "material_texels", params: &["vec2<f32>", "bool"], result: "MaterialTexels" },
+    // Heights one level-0 texel to either side: (+u, −u, +v, −v).
+    WgslFunction { name: "height_cross", params: &["vec2<f32>"], result: "vec4<f32>" },
+    // Level-0 size of the height map in texels.
+    WgslFunction { name: "height_size", params: &[], result: "vec2<f32>" },
+    // The vertex stage's height at a fractional mip, the same bits in every invocation.
+    WgslFunction { name: "height_exact", params: &["vec2<f32>", "f32"], result: "f32" },
+];
+
+/// What shading.wgsl calls in the `<lighting>` slot (each file under lighting/): the lit
+/// colour of a surface point, linear RGB.
+pub const LIGHTING_FUNCTIONS: &[WgslFunction] =
+    &[WgslFunction { name: "lighting_model", params: &["SurfacePoint"], result: "vec3<f32>" }];
+
+/// A naga type as WGSL spells it (structs by name).
+fn wgsl_type(module: &naga::Module, ty: naga::Handle<naga::Type>) -> String {
+    let scalar = |s: naga::Scalar| match (s.kind, s.width) {
+        (naga::ScalarKind::Float, 4) => "f32".to_string(),
+        (naga::ScalarKind::Uint, 4) => "u32".to_string(),
+        (naga::ScalarKind::Sint, 4) => "i32".to_string(),
+        (naga::ScalarKind::Bool, _) => "bool".to_string(),
+        (kind, width) => format!("{kind:?}{}", u32::from(width) * 8),
+    };
+    let t = &module.types[ty];
+    match &t.inner {
+        naga::TypeInner::Scalar(s) => scalar(*s),
+        naga::TypeInner::Vector { size, scalar: s } => format!("vec{}<{}>", *size as u8, scalar(*s)),
+        naga::TypeInner::Matrix { columns, rows, scalar: s } => {
+            format!("mat{}x{}<{}>", *columns as u8, *rows as u8, scalar(*s))
+        }
+        _ => t.name.clone().unwrap_or_else(|| format!("{:?}", t.inner)),
+    }
+}
+
+/// Whether `module` defines every function of `functions` with its signature.
+pub fn check_functions(module: &naga::Module, functions: &[WgslFunction]) -> Result<()> {
+    for want in functions {
+        let Some((_, f)) = module.functions.iter().find(|(_, f)| f.name.as_deref() == Some(want.name)) else {
+            bail!("no function {} (its interface: {})", want.name, signature(want));
+        };
+        let params: Vec<String> = f.arguments.iter().map(|a| wgsl_type(module, a.ty)).collect();
+        let result = f.result.as_ref().map_or_else(|| "()".to_string(), |r| wgsl_type(module, r.ty));
+        if params != want.params || result != want.result {
+            bail!("{} is fn({}) -> {result}; its interface is {}", want.name, params.join(", "), signature(want));
+        }
+    }
+    Ok(())
+}
+
+fn signature(f: &WgslFunction) -> String {
+    format!("fn {}({}) -> {}", f.name, f.params.join(", "), f.result)
+}
 
 /// Every struct with a WGSL twin of the same name.
 pub fn shared_structs() -> Vec<RustLayout> {
@@ -37,21 +107,57 @@ pub fn shared_constants() -> Vec<(&'static str, i64)> {
 mod tests {
     use super::*;
     use crate::gpu::layout::{check_layout, wgsl_constant};
-    use crate::render::shaders::{ENTRY_POINTS, MATERIAL_SHADERS, MaterialVariant, ShaderSource};
+    use crate::render::shaders::{Composition, ENTRY_POINTS, ShaderSource};
 
-    /// Every composed shader: each entry shader, with each material module where it takes one.
+    /// Every composed shader: each entry shader in each composition.
     fn composed_modules() -> Vec<(String, naga::Module)> {
         let src = ShaderSource::default();
         let mut modules = Vec::new();
         for name in ENTRY_POINTS {
-            let variants: &[MaterialVariant] =
-                if MATERIAL_SHADERS.contains(name) { &MaterialVariant::ALL } else { &[MaterialVariant::Direct] };
-            for &v in variants {
-                let text = src.load_variant(name, v).unwrap_or_else(|e| panic!("{e:#}"));
-                modules.push((format!("{name} ({v:?})"), naga::front::wgsl::parse_str(&text).unwrap()));
+            for c in Composition::all() {
+                let text = src.load_composed(name, c).unwrap_or_else(|e| panic!("{e:#}"));
+                modules.push((format!("{name} ({c:?})"), naga::front::wgsl::parse_str(&text).unwrap()));
             }
         }
         modules
+    }
+
+    #[test]
+    fn every_material_module_and_lighting_model_offers_its_interface() {
+        for c in Composition::all() {
+            for name in crate::render::shaders::MATERIAL_SHADERS {
+                let text = ShaderSource::default().compose_with(name, c).unwrap();
+                let module = naga::front::wgsl::parse_str(&text).unwrap();
+                check_functions(&module, MATERIAL_FUNCTIONS).unwrap_or_else(|e| panic!("{name} {c:?}: {e}"));
+                check_functions(&module, LIGHTING_FUNCTIONS).unwrap_or_else(|e| panic!("{name} {c:?}: {e}"));
+            }
+        }
+    }
+
+    #[test]
+    fn a_missing_function_or_a_wrong_signature_is_refused() {
+        let module = |wgsl: &str| naga::front::wgsl::parse_str(wgsl).unwrap();
+        let iface = &[WgslFunction { name: "f", params: &["vec2<f32>", "bool"], result: "vec3<f32>" }];
+        assert!(
+            check_functions(&module("fn f(a: vec2<f32>, b: bool) -> vec3<f32> { return vec3(0.0); }"), iface).is_ok()
+        );
+        for (wgsl, says) in [
+            ("fn g() {}", "no function f"),
+            ("fn f(a: vec2<f32>) -> vec3<f32> { return vec3(0.0); }", "fn(vec2<f32>) -> vec3<f32>"),
+            ("fn f(a: vec2<f32>, b: u32) -> vec3<f32> { return vec3(0.0); }", "fn(vec2<f32>, u32)"),
+            ("fn f(a: vec2<f32>, b: bool) -> vec4<f32> { return vec4(0.0); }", "-> vec4<f32>"),
+            ("fn f(a: vec2<f32>, b: bool) {}", "-> ()"),
+        ] {
+            let e = check_functions(&module(wgsl), iface).unwrap_err().to_string();
+            assert!(e.contains(says), "{wgsl}: {e}");
+        }
+        // The composer refuses a material module without one of its functions, naming the file,
+        // even where the shader at hand never calls it (the mesh shader and `height_exact`).
+        let cut = |t: &str| t[..t.find("fn height_exact").unwrap()].to_string();
+        let files = crate::render::shaders::embedded()
+            .map(|(n, t)| (n.to_string(), if n == "material_direct.wgsl" { cut(t) } else { t.to_string() }));
+        let e = format!("{:#}", ShaderSource::from_memory(files).load_validated("surface.wgsl").unwrap_err());
+        assert!(e.contains("material_direct.wgsl: no function height_exact"), "{e}");
     }
 
     #[test]

@@ -7,6 +7,7 @@ pub mod displace;
 pub mod feedback;
 pub mod gpu_interface;
 pub mod height_atlas;
+pub mod lighting;
 pub mod load;
 pub mod material_gpu;
 pub mod mesh_gpu;
@@ -30,7 +31,7 @@ use displace::{DisplacePass, DisplaceScene, DrawKey};
 pub use load::{check_scene_fits, load_scene, upload_scene};
 use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
-pub use shaders::{MaterialVariant, ShaderSource};
+pub use shaders::{Composition, MaterialVariant, ShaderSource};
 pub use targets::{FrameTargets, HEADLESS_FORMAT, Offscreen};
 use uniforms::FrameUniforms;
 use vt_gpu::{VirtualMaterial, VtConfig};
@@ -170,6 +171,12 @@ impl GpuScene {
         !self.virtual_materials.is_empty()
     }
 
+    /// What this scene's shaders are composed with under `settings`.
+    fn composition(&self, settings: &RenderSettings) -> Composition {
+        let material = if self.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
+        Composition { material, lighting: settings.lighting }
+    }
+
     fn material_group(&self, m: usize) -> &wgpu::BindGroup {
         match self.virtual_materials.get(m) {
             Some(v) => &v.bind_group,
@@ -216,8 +223,8 @@ fn depth_state() -> wgpu::DepthStencilState {
 }
 
 struct Pipelines {
-    surface: HashMap<(MaterialVariant, PipelineKey), wgpu::RenderPipeline>,
-    displace: HashMap<(MaterialVariant, DrawKey), wgpu::RenderPipeline>,
+    surface: HashMap<(Composition, PipelineKey), wgpu::RenderPipeline>,
+    displace: HashMap<(Composition, DrawKey), wgpu::RenderPipeline>,
     /// The virtual textures' feedback pass, by (culling, displaced: whether it also asks for
     /// the vertex stage's height pages).
     feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
@@ -385,8 +392,8 @@ impl Renderer {
         [SURFACE_SHADER, DISPLACE_SHADER, PATTERN_SHADER].iter().filter_map(|s| self.shaders.modified(s)).max()
     }
 
-    fn module(&self, gpu: &GpuContext, name: &str, variant: MaterialVariant) -> Result<wgpu::ShaderModule> {
-        let source = self.shaders.load_variant(name, variant)?;
+    fn module(&self, gpu: &GpuContext, name: &str, composition: Composition) -> Result<wgpu::ShaderModule> {
+        let source = self.shaders.load_composed(name, composition)?;
         Ok(gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(name),
             source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -402,10 +409,10 @@ impl Renderer {
     fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
         let line_list = self.wireframe_mode == WireframeMode::LineList;
         let mut p = Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() };
-        for variant in MaterialVariant::ALL {
-            let surface_module = self.module(gpu, SURFACE_SHADER, variant)?;
-            let displace_module = self.module(gpu, DISPLACE_SHADER, variant)?;
-            let layouts = &self.layouts[&variant];
+        for composition in Composition::all() {
+            let surface_module = self.module(gpu, SURFACE_SHADER, composition)?;
+            let displace_module = self.module(gpu, DISPLACE_SHADER, composition)?;
+            let layouts = &self.layouts[&composition.material];
             for technique in [Technique::BlinnPhong, Technique::NormalMap] {
                 for wireframe in [false, true] {
                     for cull in [true, false] {
@@ -425,7 +432,7 @@ impl Renderer {
                             self.color_target(),
                             self.samples,
                         );
-                        p.surface.insert((variant, key), pipeline);
+                        p.surface.insert((composition, key), pipeline);
                     }
                 }
             }
@@ -437,9 +444,10 @@ impl Renderer {
                 self.samples,
                 line_list,
             ) {
-                p.displace.insert((variant, key), pipeline);
+                p.displace.insert((composition, key), pipeline);
             }
-            if variant == MaterialVariant::Virtual {
+            // The feedback pass lights nothing: one set, built with the default lighting model.
+            if composition == (Composition { material: MaterialVariant::Virtual, ..Default::default() }) {
                 let target = wgpu::ColorTargetState {
                     format: feedback::FORMAT,
                     blend: None,
@@ -759,11 +767,10 @@ impl Renderer {
         line_list: bool,
         stats: &mut FrameStats,
     ) {
-        let variant = if scene.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
         match displaced {
             Some(d) => {
                 let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
-                pass.set_pipeline(&self.pipelines.displace[&(variant, key)]);
+                pass.set_pipeline(&self.pipelines.displace[&(scene.composition(settings), key)]);
                 stats.draw_calls = self.displace.record_draws(pass, d, stats.tess_level, line_list, |pass, m| {
                     pass.set_bind_group(1, scene.material_group(m), &[]);
                 });
@@ -786,10 +793,9 @@ impl Renderer {
         // Displacement that this mesh cannot have falls back to normal mapping.
         let technique =
             if settings.technique == Technique::Displacement { Technique::NormalMap } else { settings.technique };
-        let variant = if scene.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
         let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
         pass.set_pipeline(match kind {
-            PassKind::Main => &self.pipelines.surface[&(variant, key)],
+            PassKind::Main => &self.pipelines.surface[&(scene.composition(settings), key)],
             PassKind::Feedback(d) => &self.pipelines.feedback[&(settings.cull_back_faces, d.is_some())],
         });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));

@@ -1,21 +1,26 @@
 //! WGSL sources: shared files are written once and pulled into each entry shader with
-//! `#include "file.wgsl"`, resolved here before naga sees them. Sources are compiled into the
-//! binary; with a shader folder set (`--shader-dir`), they are read from disk instead so that
-//! edits reload while the viewer runs.
+//! `#include "file.wgsl"`, resolved here before naga sees them. Two includes are slots that a
+//! [`Composition`] fills: `#include <material>` (the direct or the virtual material module)
+//! and `#include <lighting>` (a lighting model). Sources are compiled into the binary; with a
+//! shader folder set (`--shader-dir`), they are read from disk instead so that edits reload
+//! while the viewer runs.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 
-/// Every WGSL file, by file name, as compiled in.
-pub const EMBEDDED: &[(&str, &str)] = &[
+use crate::settings::LightingModel;
+
+/// Every WGSL file but the lighting models (`lighting::MODELS` holds those), by file name, as
+/// compiled in.
+const EMBEDDED: &[(&str, &str)] = &[
     ("displace.wgsl", include_str!("../../shaders/displace.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
-    ("lighting.wgsl", include_str!("../../shaders/lighting.wgsl")),
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
     ("material_vt.wgsl", include_str!("../../shaders/material_vt.wgsl")),
     ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
+    ("shading.wgsl", include_str!("../../shaders/shading.wgsl")),
     ("surface.wgsl", include_str!("../../shaders/surface.wgsl")),
     ("tess_common.wgsl", include_str!("../../shaders/tess_common.wgsl")),
     ("tess_pattern.wgsl", include_str!("../../shaders/tess_pattern.wgsl")),
@@ -25,23 +30,53 @@ pub const EMBEDDED: &[(&str, &str)] = &[
 /// The files that are shaders in their own right (the rest are only included).
 pub const ENTRY_POINTS: &[&str] = &["surface.wgsl", "displace.wgsl", "tess_pattern.wgsl", "raw.wgsl"];
 
-/// Which material module a surface shader is composed with: the same entry shader reads its
-/// maps as textures or through the virtual texture, because both modules give one set of
-/// functions (`material_texels`, `height_cross`, `height_exact`, ...).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// Every WGSL file compiled in, by its path under the shader folder.
+pub fn embedded() -> impl Iterator<Item = (&'static str, &'static str)> {
+    EMBEDDED.iter().copied().chain(super::lighting::MODELS.iter().map(|m| (m.file, m.source)))
+}
+
+/// Which material module fills a surface shader's `<material>` slot: the same entry shader
+/// reads its maps as textures or through the virtual texture, because both modules give one
+/// set of functions (`gpu_interface::MATERIAL_FUNCTIONS`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum MaterialVariant {
+    #[default]
     Direct,
     Virtual,
 }
 
 impl MaterialVariant {
     pub const ALL: [MaterialVariant; 2] = [MaterialVariant::Direct, MaterialVariant::Virtual];
-    const DIRECT_FILE: &str = "material_direct.wgsl";
 
-    fn file(self) -> &'static str {
+    pub fn file(self) -> &'static str {
         match self {
-            MaterialVariant::Direct => Self::DIRECT_FILE,
+            MaterialVariant::Direct => "material_direct.wgsl",
             MaterialVariant::Virtual => "material_vt.wgsl",
+        }
+    }
+}
+
+/// What fills an entry shader's slots.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Composition {
+    pub material: MaterialVariant,
+    pub lighting: LightingModel,
+}
+
+impl Composition {
+    /// Every material module with every lighting model.
+    pub fn all() -> impl Iterator<Item = Composition> {
+        MaterialVariant::ALL
+            .into_iter()
+            .flat_map(|material| super::lighting::all().map(move |lighting| Composition { material, lighting }))
+    }
+
+    /// The file `#include <slot>` names.
+    fn slot_file(self, slot: &str) -> Option<&'static str> {
+        match slot {
+            "material" => Some(self.material.file()),
+            "lighting" => Some(super::lighting::LightingInfo::of(self.lighting).file),
+            _ => None,
         }
     }
 }
@@ -86,8 +121,7 @@ impl ShaderSource {
                 let path = dir.join(name);
                 std::fs::read_to_string(&path).map_err(|e| anyhow!("{}: cannot read shader: {e}", path.display()))
             }
-            None => EMBEDDED
-                .iter()
+            None => embedded()
                 .find(|(n, _)| *n == name)
                 .map(|(_, s)| s.to_string())
                 .ok_or_else(|| anyhow!("{name}: no such embedded shader")),
@@ -97,59 +131,72 @@ impl ShaderSource {
     /// The newest modification time of the files `name` is built from, for reload checks.
     pub fn modified(&self, name: &str) -> Option<std::time::SystemTime> {
         let dir = self.dir.as_ref()?;
-        let files: Vec<String> = MaterialVariant::ALL
-            .iter()
-            .filter_map(|v| self.compose_with_files(name, *v).ok())
-            .flat_map(|(_, f)| f)
-            .collect();
-        files.iter().filter_map(|f| std::fs::metadata(dir.join(f)).ok()?.modified().ok()).max()
+        let files: Vec<(String, bool)> =
+            Composition::all().filter_map(|c| self.compose_with_files(name, c).ok()).flat_map(|(_, f)| f).collect();
+        files.iter().filter_map(|(f, _)| std::fs::metadata(dir.join(f)).ok()?.modified().ok()).max()
     }
 
-    /// `name` with every `#include` replaced by the included file (each file at most once).
+    /// `name` with every `#include` replaced by the included file (each file at most once),
+    /// its slots filled by the default composition.
     pub fn compose(&self, name: &str) -> Result<String> {
-        Ok(self.compose_with_files(name, MaterialVariant::Direct)?.0)
+        self.compose_with(name, Composition::default())
     }
 
-    fn compose_with_files(&self, name: &str, variant: MaterialVariant) -> Result<(String, Vec<String>)> {
+    /// [`compose`](Self::compose) with the slots filled by `composition`.
+    pub fn compose_with(&self, name: &str, composition: Composition) -> Result<String> {
+        Ok(self.compose_with_files(name, composition)?.0)
+    }
+
+    /// The composed text and the files it was made of, in the order they were first met; the
+    /// files that filled a slot are marked `true`.
+    fn compose_with_files(&self, name: &str, composition: Composition) -> Result<(String, Vec<(String, bool)>)> {
         let mut seen = HashSet::new();
         let mut files = Vec::new();
         let mut out = String::new();
-        self.append(name, variant, 0, &mut seen, &mut files, &mut out)?;
+        self.append((name, false), composition, 0, &mut seen, &mut files, &mut out)?;
         Ok((out, files))
     }
 
     fn append(
         &self,
-        name: &str,
-        variant: MaterialVariant,
+        (name, slot): (&str, bool),
+        composition: Composition,
         depth: usize,
         seen: &mut HashSet<String>,
-        files: &mut Vec<String>,
+        files: &mut Vec<(String, bool)>,
         out: &mut String,
     ) -> Result<()> {
-        let name = if name == MaterialVariant::DIRECT_FILE { variant.file() } else { name };
         if !seen.insert(name.to_string()) {
             return Ok(());
         }
-        files.push(name.to_string());
+        files.push((name.to_string(), slot));
         let text = self.read(name)?;
         for (i, line) in text.lines().enumerate() {
-            match line.trim().strip_prefix("#include") {
-                Some(rest) => {
-                    let target = rest.trim().trim_matches('"');
+            let Some(rest) = line.trim().strip_prefix("#include") else {
+                out.push_str(line);
+                out.push('\n');
+                continue;
+            };
+            let rest = rest.trim();
+            let target = match rest.strip_prefix('<').and_then(|r| r.strip_suffix('>')) {
+                Some(slot) => (
+                    composition.slot_file(slot).ok_or_else(|| {
+                        anyhow!("{name}:{}: no slot <{slot}> (there are <material> and <lighting>)", i + 1)
+                    })?,
+                    true,
+                ),
+                None => {
+                    let target = rest.trim_matches('"');
                     if target.is_empty() || Path::new(target).components().count() != 1 {
                         bail!("{name}:{}: bad #include line: {line}", i + 1);
                     }
-                    if depth >= MAX_INCLUDE_DEPTH {
-                        bail!("{name}:{}: #include nested deeper than {MAX_INCLUDE_DEPTH} files", i + 1);
-                    }
-                    self.append(target, variant, depth + 1, seen, files, out)?;
+                    (target, false)
                 }
-                None => {
-                    out.push_str(line);
-                    out.push('\n');
-                }
+            };
+            if depth >= MAX_INCLUDE_DEPTH {
+                bail!("{name}:{}: #include nested deeper than {MAX_INCLUDE_DEPTH} files", i + 1);
             }
+            self.append(target, composition, depth + 1, seen, files, out)?;
         }
         Ok(())
     }
@@ -157,15 +204,26 @@ impl ShaderSource {
     /// Composes and validates `name` with naga, so a broken edit is reported as text instead of
     /// becoming a wgpu validation error.
     pub fn load_validated(&self, name: &str) -> Result<String> {
-        self.load_variant(name, MaterialVariant::Direct)
+        self.load_composed(name, Composition::default())
     }
 
-    /// [`load_validated`](Self::load_validated) with the material module of `variant`.
-    pub fn load_variant(&self, name: &str, variant: MaterialVariant) -> Result<String> {
-        let source = self.compose_with_files(name, variant)?.0;
+    /// [`load_validated`](Self::load_validated) with the slots filled by `composition`; a
+    /// material module or lighting model that lacks a function of its interface (or has it
+    /// with another signature) is refused here, naming the file.
+    pub fn load_composed(&self, name: &str, composition: Composition) -> Result<String> {
+        let (source, files) = self.compose_with_files(name, composition)?;
         let module = validate_wgsl(name, &source)?;
+        let lighting = super::lighting::LightingInfo::of(composition.lighting).file;
+        for (file, functions) in [
+            (composition.material.file(), super::gpu_interface::MATERIAL_FUNCTIONS),
+            (lighting, super::gpu_interface::LIGHTING_FUNCTIONS),
+        ] {
+            if files.iter().any(|(f, slot)| *slot && f == file) {
+                super::gpu_interface::check_functions(&module, functions).map_err(|e| anyhow!("{file}: {e}"))?;
+            }
+        }
         if self.dir.is_some() || self.memory.is_some() {
-            self.check_entry_points(name, variant, &module)?;
+            self.check_entry_points(name, composition, &module)?;
         }
         Ok(source)
     }
@@ -173,8 +231,8 @@ impl ShaderSource {
     /// A shader read from a folder must keep the entry points of its built-in copy, which the
     /// pipelines name: valid WGSL without one (an emptied file, an include cycle that leaves
     /// only helpers) would otherwise fail later, as wgpu errors at pipeline creation.
-    fn check_entry_points(&self, name: &str, variant: MaterialVariant, module: &naga::Module) -> Result<()> {
-        let Ok((builtin, _)) = ShaderSource::default().compose_with_files(name, variant) else {
+    fn check_entry_points(&self, name: &str, composition: Composition, module: &naga::Module) -> Result<()> {
+        let Ok((builtin, _)) = ShaderSource::default().compose_with_files(name, composition) else {
             return Ok(());
         };
         let Ok(builtin) = naga::front::wgsl::parse_str(&builtin) else {
@@ -215,7 +273,8 @@ mod tests {
             assert!(!text.contains("#include"));
         }
         for name in MATERIAL_SHADERS {
-            let text = src.load_variant(name, MaterialVariant::Virtual).unwrap_or_else(|e| panic!("{e:#}"));
+            let virtual_ = Composition { material: MaterialVariant::Virtual, ..Default::default() };
+            let text = src.load_composed(name, virtual_).unwrap_or_else(|e| panic!("{e:#}"));
             assert!(text.contains("fn fs_feedback") && !text.contains("var height_atlas"), "{name}");
         }
     }
@@ -224,7 +283,7 @@ mod tests {
     fn every_wgsl_file_on_disk_is_embedded_and_reached_from_an_entry_point() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
         let on_disk = src_files(&dir);
-        let embedded: Vec<String> = EMBEDDED.iter().map(|(n, _)| n.to_string()).collect();
+        let embedded: Vec<String> = embedded().map(|(n, _)| n.to_string()).collect();
         assert_eq!(on_disk, {
             let mut e = embedded.clone();
             e.sort();
@@ -233,8 +292,8 @@ mod tests {
         let src = ShaderSource::from_dir(&dir);
         let mut reached = HashSet::new();
         for name in ENTRY_POINTS {
-            for v in MaterialVariant::ALL {
-                reached.extend(src.compose_with_files(name, v).unwrap().1);
+            for c in Composition::all() {
+                reached.extend(src.compose_with_files(name, c).unwrap().1.into_iter().map(|(f, _)| f));
             }
         }
         for f in &on_disk {
@@ -242,13 +301,20 @@ mod tests {
         }
     }
 
+    /// The WGSL files under `dir` and its folders, by their paths under it.
     fn src_files(dir: &Path) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| n.ends_with(".wgsl"))
-            .collect();
+        fn walk(dir: &Path, prefix: &str, out: &mut Vec<String>) {
+            for e in std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()) {
+                let name = format!("{prefix}{}", e.file_name().to_string_lossy());
+                if e.path().is_dir() {
+                    walk(&e.path(), &format!("{name}/"), out);
+                } else if name.ends_with(".wgsl") {
+                    out.push(name);
+                }
+            }
+        }
+        let mut v = Vec::new();
+        walk(dir, "", &mut v);
         v.sort();
         v
     }
@@ -295,6 +361,27 @@ mod tests {
     }
 
     #[test]
+    fn slots_are_filled_by_the_composition_and_unknown_ones_refused() {
+        let files =
+            |list: &[(&str, &str)]| ShaderSource::from_memory(list.iter().map(|(n, t)| (n.to_string(), t.to_string())));
+        let src = files(&[
+            ("a.wgsl", "#include <material>\n#include <lighting>\n"),
+            ("material_direct.wgsl", "fn direct() {}\n"),
+            ("material_vt.wgsl", "fn virtual_() {}\n"),
+            ("lighting/blinn_phong.wgsl", "fn lit() {}\n"),
+        ]);
+        let virtual_ = Composition { material: MaterialVariant::Virtual, ..Default::default() };
+        assert_eq!(src.compose("a.wgsl").unwrap(), "fn direct() {}\nfn lit() {}\n");
+        assert_eq!(src.compose_with("a.wgsl", virtual_).unwrap(), "fn virtual_() {}\nfn lit() {}\n");
+        // A material module named as a file is that file, not a slot.
+        let named =
+            files(&[("a.wgsl", "#include \"material_direct.wgsl\"\n"), ("material_direct.wgsl", "fn d() {}\n")]);
+        assert_eq!(named.compose_with("a.wgsl", virtual_).unwrap(), "fn d() {}\n");
+        let e = format!("{:#}", files(&[("a.wgsl", "#include <shadow>\n")]).compose("a.wgsl").unwrap_err());
+        assert!(e.contains("a.wgsl:1") && e.contains("no slot <shadow>"), "{e}");
+    }
+
+    #[test]
     fn a_folder_shader_must_keep_the_built_in_entry_points() {
         // Valid WGSL, but the pipelines would find no `build_pattern` in it (wgpu errors).
         let src = ShaderSource::from_memory([
@@ -304,10 +391,10 @@ mod tests {
         let err = format!("{:#}", src.load_validated("tess_pattern.wgsl").unwrap_err());
         assert!(err.contains("tess_pattern.wgsl") && err.contains("no entry point build_pattern"), "{err}");
         // The built-in files themselves, read as a folder, pass.
-        let real = ShaderSource::from_memory(EMBEDDED.iter().map(|(n, t)| (n.to_string(), t.to_string())));
+        let real = ShaderSource::from_memory(embedded().map(|(n, t)| (n.to_string(), t.to_string())));
         for name in ENTRY_POINTS {
-            for v in MaterialVariant::ALL {
-                real.load_variant(name, v).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+            for c in Composition::all() {
+                real.load_composed(name, c).unwrap_or_else(|e| panic!("{name}: {e:#}"));
             }
         }
     }
