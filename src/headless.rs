@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::gpu::GpuContext;
 use crate::output::{check_output_path, refuse_overwrite};
 use crate::render::load::SceneSetup;
-use crate::render::{Frame, FrameStats, HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, upload_scene};
+use crate::render::{FrameStats, HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, upload_scene};
 use crate::scene::Scene;
 use crate::scene::camera::Camera;
 
@@ -87,8 +87,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
         settled: gpu_scene.virtual_textures_settled(),
         materials: gpu_scene.virtual_materials.iter().map(|m| m.stats).collect(),
     });
-    let (image, frame): (_, FrameStats) =
-        offscreen.render(&gpu, &mut renderer, &Frame { scene: &gpu_scene, camera: &camera, settings: &settings })?;
+    let (image, frame): (_, FrameStats) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
     gpu.check_errors()?;
     if frame.tess_clamped {
         log::warn!(

@@ -23,7 +23,7 @@ use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::render::shaders::{Composition, embedded};
 use crate::render::vt_gpu::VtConfig;
-use crate::render::{Frame, GpuScene, HEADLESS_FORMAT, Offscreen, Renderer, RendererConfig, ShaderSource};
+use crate::render::{GpuScene, HEADLESS_FORMAT, Offscreen, Renderer, RendererConfig, ShaderSource};
 use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -1141,12 +1141,7 @@ pub fn run(config: &SoakConfig) -> Result<SoakReport> {
             None => {}
         }
         let camera = step.camera;
-        let (image, stats) = offscreen.render(
-            &gpu,
-            &mut renderer,
-            &Frame { scene: &gpu_scene, camera: &camera, settings: &settings },
-        )?;
-        renderer.update_virtual_textures(&gpu, &mut gpu_scene, false)?;
+        let (image, stats) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
         let new_errors = gpu.take_errors();
         if !new_errors.is_empty() {
             log::error!("soak: frame {frame_no}: {} wgpu error(s)", new_errors.len());

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser as _;
 use tessera::gpu::ReadbackImage;
-use tessera::render::{Frame, GpuScene, Offscreen, Renderer};
+use tessera::render::{GpuScene, Offscreen, Renderer};
 use tessera::scene::camera::Camera;
 use tessera::scene::{Scene, SceneSpec};
 use tessera::settings::{RenderSettings, Technique};
@@ -358,10 +358,10 @@ fn every_corpus_file_is_named_by_a_case() {
 const W: u32 = 32;
 const H: u32 = 24;
 
-fn draw(h: &mut common::Harness, scene: &GpuScene, settings: &RenderSettings) -> ReadbackImage {
+fn draw(h: &mut common::Harness, scene: &mut GpuScene, settings: &RenderSettings) -> ReadbackImage {
     let off = Offscreen::new(&h.gpu, &h.renderer, W, H);
     let camera = Camera::default();
-    let (image, _) = off.render(&h.gpu, &mut h.renderer, &Frame { scene, camera: &camera, settings }).expect("render");
+    let (image, _) = off.render(&h.gpu, &mut h.renderer, scene, &camera, settings).expect("render");
     h.assert_no_errors();
     image
 }
@@ -399,8 +399,8 @@ fn a_failed_scene_load_in_the_viewer_keeps_the_previous_scene() {
         material: Some("bricks".into()),
         ..Default::default()
     };
-    let (scene, gpu_scene) = viewer_reload(&h, &good, None).expect("the good scene");
-    let first = draw(&mut h, &gpu_scene, &settings);
+    let (scene, mut gpu_scene) = viewer_reload(&h, &good, None).expect("the good scene");
+    let first = draw(&mut h, &mut gpu_scene, &settings);
     let notes = scene.notes();
 
     let mut tried = 0;
@@ -421,11 +421,11 @@ fn a_failed_scene_load_in_the_viewer_keeps_the_previous_scene() {
     assert!(tried >= 30, "only {tried} cases reached the viewer's reload");
     // Nothing of the failed loads reached the renderer: the previous scene draws as before.
     assert_eq!(scene.notes(), notes);
-    assert!(draw(&mut h, &gpu_scene, &settings).rgba == first.rgba, "the previous scene draws differently");
+    assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba, "the previous scene draws differently");
     // The control: a good reload does change the picture.
     let other = SceneSpec { material: Some("cobblestone".into()), ..good };
-    let (_, cobble) = viewer_reload(&h, &other, None).expect("cobblestone");
-    assert!(draw(&mut h, &cobble, &settings).rgba != first.rgba, "another material draws the same");
+    let (_, mut cobble) = viewer_reload(&h, &other, None).expect("cobblestone");
+    assert!(draw(&mut h, &mut cobble, &settings).rgba != first.rgba, "another material draws the same");
 }
 
 fn copy_dir_files(from: &Path, to: &Path) {
@@ -457,8 +457,8 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
         ..Default::default()
     };
     let scene = Scene::load(&spec).unwrap();
-    let gpu_scene = h.renderer.upload_scene(&h.gpu, &scene);
-    let first = draw(&mut h, &gpu_scene, &settings);
+    let mut gpu_scene = h.renderer.upload_scene(&h.gpu, &scene);
+    let first = draw(&mut h, &mut gpu_scene, &settings);
 
     let folders: Vec<PathBuf> = cases()
         .iter()
@@ -473,13 +473,13 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
         std::thread::sleep(Duration::from_millis(20));
         copy_dir_files(folder, &live);
         assert!(!reload(&mut h.renderer, &h.gpu), "{}: reloaded", folder.display());
-        assert!(draw(&mut h, &gpu_scene, &settings).rgba == first.rgba, "{}: the frame changed", folder.display());
+        assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba, "{}: the frame changed", folder.display());
     }
     // The control: the real shaders again reload, and draw the first frame.
     std::thread::sleep(Duration::from_millis(20));
     copy_dir_files(&real, &live);
     assert!(reload(&mut h.renderer, &h.gpu), "the real shaders did not reload");
-    assert!(draw(&mut h, &gpu_scene, &settings).rgba == first.rgba);
+    assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba);
     let _ = std::fs::remove_dir_all(&live);
 }
 

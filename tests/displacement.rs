@@ -8,7 +8,6 @@ use common::{H, Harness, W, check_references, covered, flip_mean};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::GpuContext;
-use tessera::render::Frame;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::{RenderSettings, Technique};
@@ -50,17 +49,11 @@ fn read_buffer(gpu: &GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Vec<u8> {
 fn the_gpu_pre_pass_builds_the_cpu_reference_pattern_at_every_level() {
     let mut h = Harness::new();
     let cube = scene(BuiltinModel::Cube);
-    let gpu_scene = h.renderer.upload_scene(&h.gpu, &cube);
+    let mut gpu_scene = h.renderer.upload_scene(&h.gpu, &cube);
     let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, 4, 4);
     for level in 1..=MAX_LEVEL {
         let settings = displaced(level, 0.0);
-        let (_, stats) = off
-            .render(
-                &h.gpu,
-                &mut h.renderer,
-                &Frame { scene: &gpu_scene, camera: &Camera::default(), settings: &settings },
-            )
-            .unwrap();
+        let (_, stats) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &Camera::default(), &settings).unwrap();
         assert_eq!(stats.tess_level, level);
         assert_eq!(stats.triangles, 12 * u64::from(triangle_count(level)));
         let reference = TessPattern::new(level);
@@ -321,12 +314,11 @@ fn the_sphere_at_level_64_renders_without_errors() {
     // 5120 patches × 6144 = 31.5 million triangles: the thesis' heaviest case, kept tiny.
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let s = scene(BuiltinModel::Sphere);
-    let gpu_scene = h.renderer.upload_scene(&h.gpu, &s);
+    let mut gpu_scene = h.renderer.upload_scene(&h.gpu, &s);
     let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, 24, 24);
     let mut render = |level| {
         let settings = displaced(level, 0.06);
-        let frame = Frame { scene: &gpu_scene, camera: &Camera::default(), settings: &settings };
-        off.render(&h.gpu, &mut h.renderer, &frame).unwrap()
+        off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &Camera::default(), &settings).unwrap()
     };
     let (img, stats) = render(64);
     let (reference, _) = render(8);

@@ -83,8 +83,7 @@ fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
     let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, SIZE.0, SIZE.1);
     for (v, camera) in around_views().iter().enumerate() {
         let frames = off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings, 64).unwrap();
-        let frame = tessera::render::Frame { scene: &gpu_scene, camera, settings: &settings };
-        let (paged, _) = off.render(&h.gpu, &mut h.renderer, &frame).unwrap();
+        let (paged, _) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings).unwrap();
         let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
         let st = gpu_scene.virtual_materials[0].stats;
         let e = flip_mean(&direct, &paged);

@@ -12,8 +12,17 @@ use std::time::{Duration, Instant};
 struct Kill(Vec<Child>);
 
 impl Drop for Kill {
+    /// SIGTERM first, so that Xvfb removes its lock file and socket; SIGKILL after a second.
     fn drop(&mut self) {
         for c in &mut self.0 {
+            // SAFETY: kill(2) with a child's pid and a signal number has no memory effects.
+            unsafe { libc::kill(c.id() as libc::pid_t, libc::SIGTERM) };
+        }
+        for c in &mut self.0 {
+            let start = Instant::now();
+            while matches!(c.try_wait(), Ok(None)) && start.elapsed() < Duration::from_secs(1) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
             let _ = c.kill();
             let _ = c.wait();
         }
@@ -35,7 +44,9 @@ fn spawn(program: &str, args: &[&str], display: &str, why: &str) -> Child {
 fn x_server(slot: u32, window_manager: bool) -> (String, Kill) {
     let number = 100 + (std::process::id() % 400) * 2 + slot;
     let display = format!(":{number}");
+    // What an X server killed earlier may have left; a new one refuses to start beside them.
     let _ = std::fs::remove_file(format!("/tmp/.X11-unix/X{number}"));
+    let _ = std::fs::remove_file(format!("/tmp/.X{number}-lock"));
     let xvfb = spawn(
         "Xvfb",
         &[display.as_str(), "-screen", "0", "1600x1200x24", "-nolisten", "tcp"],
@@ -48,7 +59,7 @@ fn x_server(slot: u32, window_manager: bool) -> (String, Kill) {
     if window_manager {
         children.0.push(spawn("openbox", &[], &display, "apt-get install openbox"));
         // _NET_NUMBER_OF_DESKTOPS is set by a window manager once it manages the screen.
-        wait_for(Duration::from_secs(10), "openbox", || xdotool(&display, &["get_num_desktops"]).is_some());
+        wait_for(Duration::from_secs(30), "openbox", || xdotool(&display, &["get_num_desktops"]).is_some());
     }
     (display, children)
 }
@@ -146,6 +157,24 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
     assert_eq!((img.width(), img.height()), (480, 320));
     assert_not_blank(&img, "30th frame");
 
+    // Where the surface cannot be copied from, the screenshot's frame is drawn offscreen.
+    let uncopied = std::env::temp_dir().join(format!("tessera-window-uncopied-{}.png", std::process::id()));
+    let _ = std::fs::remove_file(&uncopied);
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["view", "--frames", "10", "--width", "480", "--height", "320"])
+        .arg("--screenshot")
+        .arg(&uncopied)
+        .env("DISPLAY", &display)
+        .env("RUST_LOG", "info")
+        .env("TESSERA_SURFACE_FAULTS", "uncopyable")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && log.contains("screenshots draw their frame offscreen"), "{log}");
+    assert_not_blank(&image::open(&uncopied).unwrap().to_rgb8(), "10th frame, drawn offscreen");
+    let _ = std::fs::remove_file(&uncopied);
+
     // Refuses to overwrite the screenshot without --force.
     let again = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["view", "--frames", "1", "--screenshot", shot.to_str().unwrap()])
@@ -186,16 +215,29 @@ impl Session {
         });
     }
 
-    /// Presses F12 and returns the screenshot it wrote, after checking it and what the
-    /// window shows (the presented frame) for blankness.
+    /// Presses F12 and returns the screenshot it wrote, checked for blankness.
     fn screenshot(&mut self, what: &str) -> image::RgbImage {
         self.shots += 1;
         xdotool(&self.display, &["windowactivate", "--sync", &self.window, "key", "F12"])
             .unwrap_or_else(|| panic!("{what}: cannot press F12"));
         let img = load_when_written(&self.dir.join(format!("tessera-{:04}.png", self.shots)));
         assert_not_blank(&img, what);
-        assert_not_blank(&grab_window(&self.display, &self.window), &format!("{what}, in the window"));
         img
+    }
+
+    /// What the window itself shows (the frame the surface presented) once it has `size`:
+    /// not blank.
+    fn check_window(&self, what: &str, size: (u32, u32)) {
+        let mut grab = grab_window(&self.display, &self.window);
+        for _ in 0..25 {
+            if grab.dimensions() == size {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(200));
+            grab = grab_window(&self.display, &self.window);
+        }
+        assert_eq!(grab.dimensions(), size, "{what}: the window's size is not the frame's");
+        assert_not_blank(&grab, &format!("{what}, in the window"));
     }
 }
 
@@ -242,14 +284,16 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     // later step is presented through the surface made again).
     s.wait_log("surface out of date: configured again", 1);
     s.wait_log("surface lost: created again", 1);
-    s.screenshot("after the surface was out of date, then lost");
+    let img = s.screenshot("after the surface was out of date, then lost");
+    s.check_window("after the surface was out of date, then lost", img.dimensions());
 
     // Minimised: rendering pauses, and resumes when the window is back.
     xdotool(&display, &["windowminimize", "--sync", &s.window]).expect("minimise");
     s.wait_log("rendering paused", 1);
     xdotool(&display, &["windowactivate", "--sync", &s.window]).expect("restore");
     s.wait_log("rendering resumed", 1);
-    s.screenshot("after minimising and restoring");
+    let img = s.screenshot("after minimising and restoring");
+    s.check_window("after minimising and restoring", img.dimensions());
 
     // 100 resizes in one burst of requests; the frame then has the last size.
     let sizes: Vec<(u32, u32)> = (0..100).map(|i| (300 + (i * 37) % 400, 220 + (i * 53) % 300)).collect();
@@ -270,6 +314,7 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
         img = s.screenshot("after 100 resizes");
     }
     assert_eq!((img.width(), img.height()), last, "the frame does not follow the window");
+    s.check_window("after 100 resizes", last);
 
     // A new Xft/DPI from the XSETTINGS daemon, as a desktop's display settings send it,
     // doubles the scale factor.
@@ -288,6 +333,7 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
         scaled = s.screenshot("after the scale factor changed");
     }
     assert_eq!((scaled.width(), scaled.height()), (2 * last.0, 2 * last.1), "the window did not follow the scale");
+    s.check_window("after the scale factor changed", (2 * last.0, 2 * last.1));
 
     xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "Escape"]).expect("Esc");
     let viewer = children.0.last_mut().unwrap();

@@ -16,10 +16,10 @@ use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
-use crate::gpu::{GpuContext, read_texture_rgba8};
+use crate::gpu::{GpuContext, PendingReadback};
 use crate::output::refuse_overwrite;
 use crate::render::load::SceneSetup;
-use crate::render::{Frame, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
+use crate::render::{FrameExtras, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
@@ -221,7 +221,13 @@ impl Viewer {
         );
         let mut egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         let cache_image = register_cache_image(&mut egui_renderer, &gpu.device, &gpu_scene, None);
-        log::info!("viewer: {}×{} {:?}", surface.config.width, surface.config.height, format);
+        log::info!(
+            "viewer: {}×{} {:?}; screenshots {}",
+            surface.config.width,
+            surface.config.height,
+            format,
+            if surface.copyable { "copy the presented frame" } else { "draw their frame offscreen" }
+        );
         gpu.check_errors()?;
         Ok(Self {
             window,
@@ -447,11 +453,6 @@ impl Viewer {
         let Some(frame) = self.surface.acquire(&self.gpu, self.frames)? else {
             return Ok(Flow::Continue);
         };
-        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(self.renderer.color_format),
-            ..Default::default()
-        });
-        let ui_view = frame.texture.create_view(&wgpu::TextureViewDescriptor::default());
 
         // The panel runs before the scene is drawn so that this frame already shows its edits.
         self.follow_scale_factor();
@@ -502,40 +503,15 @@ impl Viewer {
             }
         }
 
-        let mut encoder =
-            self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewer frame") });
-        let extra =
-            self.egui_renderer.update_buffers(&self.gpu.device, &self.gpu.queue, &mut encoder, &paint_jobs, &screen);
-        let frame_input = Frame { scene: &self.gpu_scene, camera: &self.camera, settings: &self.settings };
-        self.last_stats = self.renderer.render(&self.gpu, &mut encoder, &frame_input, &self.targets, &view);
-        self.draw_egui(&mut encoder, &ui_view, &paint_jobs, &screen);
-
         let last = self.frame_limit.is_some_and(|n| self.frames + 1 >= n);
-        // A screenshot draws the same frame, panel included, a second time into a texture that
-        // can be read back: surface textures often cannot be copied from.
-        let capture = if self.screenshot_next || (last && self.screenshot_at_exit.is_some()) {
-            let off = Offscreen::new(&self.gpu, &self.renderer, self.surface.config.width, self.surface.config.height);
-            self.renderer.render(&self.gpu, &mut encoder, &frame_input, &off.targets, &off.view);
-            let off_ui = off.texture.create_view(&wgpu::TextureViewDescriptor {
-                format: Some(self.surface.config.format),
-                ..Default::default()
-            });
-            self.draw_egui(&mut encoder, &off_ui, &paint_jobs, &screen);
-            Some(off)
-        } else {
-            None
-        };
-        self.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
-        self.surface.present(&self.gpu, frame);
-        self.renderer.end_frame(&self.gpu.queue);
-        self.renderer.update_virtual_textures(&self.gpu, &mut self.gpu_scene, false)?;
+        let capture = self.screenshot_next || (last && self.screenshot_at_exit.is_some());
+        let image = self.draw_and_present(frame, capture, &paint_jobs, &screen)?;
         for id in textures.free.drain() {
             self.egui_renderer.free_texture(&id);
         }
         self.frames += 1;
 
-        if let Some(off) = capture {
-            let image = read_texture_rgba8(&self.gpu.device, &self.gpu.queue, &off.texture)?;
+        if let Some(image) = image {
             let path = match (last, &self.screenshot_at_exit) {
                 (true, Some(p)) => p.clone(),
                 _ => next_screenshot_path(Path::new(".")),
@@ -587,30 +563,75 @@ impl Viewer {
         hidden
     }
 
-    fn draw_egui(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        view: &wgpu::TextureView,
-        jobs: &[egui::ClippedPrimitive],
+    /// Draws the frame, panel included, through the renderer's frame driver and presents it.
+    /// With `capture`, the frame is also read back: copied from the surface where its
+    /// textures allow it, or else drawn into an offscreen texture instead (that one frame is
+    /// not presented, and the window keeps the one before).
+    fn draw_and_present(
+        &mut self,
+        frame: wgpu::SurfaceTexture,
+        capture: bool,
+        paint_jobs: &[egui::ClippedPrimitive],
         screen: &egui_wgpu::ScreenDescriptor,
-    ) {
-        let mut pass = encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            .forget_lifetime();
-        self.egui_renderer.render(&mut pass, jobs, screen);
+    ) -> Result<Option<crate::gpu::ReadbackImage>> {
+        let (width, height) = (self.surface.config.width, self.surface.config.height);
+        let offscreen =
+            (capture && !self.surface.copyable).then(|| Offscreen::new(&self.gpu, &self.renderer, width, height));
+        let texture = offscreen.as_ref().map_or(&frame.texture, |o| &o.texture);
+        let targets = offscreen.as_ref().map_or(&self.targets, |o| &o.targets);
+        let view_as =
+            |format| texture.create_view(&wgpu::TextureViewDescriptor { format: Some(format), ..Default::default() });
+        // The scene through the sRGB view; the panel, which blends in gamma space, through the plain one.
+        let (view, ui_view) = (view_as(self.renderer.color_format), view_as(self.surface.config.format));
+        let readback = capture.then(|| PendingReadback::new(&self.gpu.device, texture)).transpose()?;
+
+        let mut ui_encoder =
+            self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("panel uploads") });
+        let mut before =
+            self.egui_renderer.update_buffers(&self.gpu.device, &self.gpu.queue, &mut ui_encoder, paint_jobs, screen);
+        before.push(ui_encoder.finish());
+        let egui = &self.egui_renderer;
+        let mut after = |encoder: &mut wgpu::CommandEncoder| {
+            draw_egui(egui, encoder, &ui_view, paint_jobs, screen);
+            if let Some(r) = &readback {
+                r.record(encoder, texture);
+            }
+        };
+        let extras = FrameExtras { before, after: Some(&mut after), wait: false };
+        let (camera, settings) = (&self.camera, &self.settings);
+        self.last_stats =
+            self.renderer.draw_frame(&self.gpu, &mut self.gpu_scene, (targets, &view), (camera, settings), extras)?;
+        if offscreen.is_none() {
+            self.surface.present(&self.gpu, frame);
+        }
+        readback.map(|r| r.finish(&self.gpu.device)).transpose()
     }
+}
+
+/// The panel's pass: drawn over the scene, into the frame's plain (non-sRGB) view.
+fn draw_egui(
+    egui: &egui_wgpu::Renderer,
+    encoder: &mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    jobs: &[egui::ClippedPrimitive],
+    screen: &egui_wgpu::ScreenDescriptor,
+) {
+    let mut pass = encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("egui"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime();
+    egui.render(&mut pass, jobs, screen);
 }
 
 /// egui's usual fonts (Ubuntu Light for text, Hack for numbers), taken from the font crate

@@ -9,8 +9,9 @@ use winit::window::Window;
 use crate::gpu::GpuContext;
 
 /// The environment variable that injects surface faults (`outdated@5,lost@10`: at the given
-/// frame the viewer acts as if the surface had reported the fault). X servers do not lose
-/// surfaces on request, so this is how the window test drives the real recovery path.
+/// frame the viewer acts as if the surface had reported the fault; `uncopyable`: as if its
+/// textures could not be copied from). X servers do not lose surfaces on request, and
+/// lavapipe's can be copied from, so this is how the window test drives those paths.
 pub const FAULTS_VAR: &str = "TESSERA_SURFACE_FAULTS";
 
 /// A fault the surface can report instead of a frame.
@@ -20,8 +21,17 @@ pub enum SurfaceFault {
     Lost,
 }
 
-/// `outdated@5,lost@10` → the faults and the frames they are injected at.
-pub fn parse_faults(text: &str) -> Result<Vec<(u64, SurfaceFault)>> {
+/// What `FAULTS_VAR` injects.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SurfaceFaults {
+    /// Faults and the frames they are injected at.
+    pub at: Vec<(u64, SurfaceFault)>,
+    /// Screenshots take the path of a surface that cannot be copied from.
+    pub uncopyable: bool,
+}
+
+/// `outdated@5,lost@10,uncopyable` → the faults.
+pub fn parse_faults(text: &str) -> Result<SurfaceFaults> {
     let fault = |item: &str| -> Option<(u64, SurfaceFault)> {
         let (name, frame) = item.trim().split_once('@')?;
         let fault = match name {
@@ -31,10 +41,17 @@ pub fn parse_faults(text: &str) -> Result<Vec<(u64, SurfaceFault)>> {
         };
         Some((frame.parse().ok()?, fault))
     };
-    text.split(',')
-        .filter(|item| !item.trim().is_empty())
-        .map(|item| fault(item).ok_or_else(|| anyhow!("{FAULTS_VAR}: {item:?} is not outdated@FRAME or lost@FRAME")))
-        .collect()
+    let mut faults = SurfaceFaults::default();
+    for item in text.split(',').filter(|item| !item.trim().is_empty()) {
+        if item.trim() == "uncopyable" {
+            faults.uncopyable = true;
+            continue;
+        }
+        let f = fault(item)
+            .ok_or_else(|| anyhow!("{FAULTS_VAR}: {item:?} is not outdated@FRAME, lost@FRAME or uncopyable"))?;
+        faults.at.push(f);
+    }
+    Ok(faults)
 }
 
 /// What to do with the result of asking the surface for the next frame.
@@ -81,6 +98,8 @@ pub struct WindowSurface {
     /// The format the scene is drawn in: the surface's format seen through an sRGB view
     /// where the adapter allows it.
     pub scene_format: wgpu::TextureFormat,
+    /// Its textures can be copied from, so a screenshot copies the frame the window shows.
+    pub copyable: bool,
     /// The surface no longer matches the window: configure it after this frame's present.
     reconfigure_after_present: bool,
     /// Faults still to inject, by frame (`FAULTS_VAR`).
@@ -113,8 +132,10 @@ impl WindowSurface {
             }
         };
         let size = window.inner_size();
+        let copyable = caps.usages.contains(wgpu::TextureUsages::COPY_SRC) && !faults.uncopyable;
+        let copy = if copyable { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() };
         let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | copy,
             format,
             width: size.width.max(1),
             height: size.height.max(1),
@@ -127,7 +148,15 @@ impl WindowSurface {
         // A window larger than the adapter's textures or the target budget is one error line.
         crate::render::targets::check_frame_size(gpu, scene_format, msaa, config.width, config.height, false)?;
         surface.configure(&gpu.device, &config);
-        Ok(Self { window, surface, config, scene_format, reconfigure_after_present: false, faults })
+        Ok(Self {
+            window,
+            surface,
+            config,
+            scene_format,
+            copyable,
+            reconfigure_after_present: false,
+            faults: faults.at,
+        })
     }
 
     /// Configures the surface for a new window size; false when nothing changed. Minimised
@@ -191,10 +220,10 @@ impl WindowSurface {
 }
 
 /// The faults `FAULTS_VAR` asks for; none when it is not set.
-pub fn faults_from_env() -> Result<Vec<(u64, SurfaceFault)>> {
+pub fn faults_from_env() -> Result<SurfaceFaults> {
     match std::env::var(FAULTS_VAR) {
         Ok(text) => parse_faults(&text),
-        Err(std::env::VarError::NotPresent) => Ok(Vec::new()),
+        Err(std::env::VarError::NotPresent) => Ok(SurfaceFaults::default()),
         Err(e) => bail!("{FAULTS_VAR}: {e}"),
     }
 }
@@ -218,7 +247,8 @@ mod tests {
     #[test]
     fn injected_faults_are_read_and_bad_ones_refused() {
         let faults = parse_faults("outdated@5, lost@10,").unwrap();
-        assert_eq!(faults, vec![(5, SurfaceFault::Outdated), (10, SurfaceFault::Lost)]);
+        assert_eq!(faults.at, vec![(5, SurfaceFault::Outdated), (10, SurfaceFault::Lost)]);
+        assert!(!faults.uncopyable && parse_faults("uncopyable").unwrap().uncopyable);
         for bad in ["lost", "gone@3", "lost@x", "lost@-1"] {
             let e = parse_faults(bad).unwrap_err().to_string();
             assert!(e.contains("TESSERA_SURFACE_FAULTS") && e.contains(bad), "{e}");

@@ -15,7 +15,7 @@ use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::output::refuse_overwrite;
 use crate::render::vt_gpu::VtConfig;
-use crate::render::{Frame, GpuScene, Offscreen, Renderer, RendererConfig};
+use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
@@ -113,15 +113,12 @@ struct Bencher<'a> {
 
 impl Bencher<'_> {
     /// Mean milliseconds per frame over the runs, each run timed from its first submission to
-    /// the GPU finishing its last frame.
-    fn time(&mut self, mut frame: impl FnMut(&mut Renderer, &mut wgpu::CommandEncoder, &Offscreen)) -> Result<f64> {
+    /// the GPU finishing its last frame. `frame` draws and submits one frame.
+    fn time(&mut self, mut frame: impl FnMut(&mut Renderer, &Offscreen) -> Result<()>) -> Result<f64> {
         let mut run = |renderer: &mut Renderer, frames: u32| -> Result<f64> {
             let start = Instant::now();
             for _ in 0..frames {
-                let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-                frame(renderer, &mut encoder, &self.offscreen);
-                self.gpu.queue.submit([encoder.finish()]);
-                renderer.end_frame(&self.gpu.queue);
+                frame(renderer, &self.offscreen)?;
             }
             self.gpu
                 .device
@@ -147,21 +144,13 @@ impl Bencher<'_> {
             self.offscreen.settle(self.gpu, &mut self.renderer, scene, &camera, settings, 64)?;
         }
         let mut triangles = 0;
-        let mut update = Ok(());
-        let ms = self.time(|renderer, encoder, off| {
-            if update.is_ok() {
-                update = renderer.update_virtual_textures(self.gpu, scene, false);
-            }
-            let stats = renderer.render(
-                self.gpu,
-                encoder,
-                &Frame { scene, camera: &camera, settings },
-                &off.targets,
-                &off.view,
-            );
+        let gpu = self.gpu;
+        let ms = self.time(|renderer, off| {
+            let view = (&off.targets, &off.view);
+            let stats = renderer.draw_frame(gpu, scene, view, (&camera, settings), FrameExtras::default())?;
             triangles = stats.triangles;
+            Ok(())
         })?;
-        update?;
         Ok((ms, triangles))
     }
 }
@@ -229,7 +218,12 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
             }
             let raw_ms = if level == 64 {
                 let draw = raw.prepare(&gpu.device, triangles, 0.45);
-                let ms = bench.time(|_, encoder, off| raw.record(encoder, &off.targets, &off.view, &draw))?;
+                let ms = bench.time(|_, off| {
+                    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+                    raw.record(&mut encoder, &off.targets, &off.view, &draw);
+                    gpu.queue.submit([encoder.finish()]);
+                    Ok(())
+                })?;
                 Some(ms)
             } else {
                 None

@@ -12,7 +12,7 @@ use super::BenchOptions;
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::render::vt_gpu::VtConfig;
-use crate::render::{Frame, GpuScene, Offscreen, Renderer};
+use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
@@ -80,11 +80,7 @@ fn run_frames(
     let start = Instant::now();
     for i in 0..frames {
         let cam = camera(i);
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer.render(gpu, &mut encoder, &Frame { scene, camera: &cam, settings }, &off.targets, &off.view);
-        gpu.queue.submit([encoder.finish()]);
-        renderer.end_frame(&gpu.queue);
-        renderer.update_virtual_textures(gpu, scene, false)?;
+        renderer.draw_frame(gpu, scene, (&off.targets, &off.view), (&cam, settings), FrameExtras::default())?;
         after(scene);
     }
     gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU: {e}"))?;

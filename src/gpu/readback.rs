@@ -28,58 +28,84 @@ pub fn read_texture_rgba8(
     queue: &wgpu::Queue,
     texture: &wgpu::Texture,
 ) -> Result<ReadbackImage> {
-    let format = texture.format();
-    let swizzle = match format {
-        wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb => false,
-        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb => true,
-        other => bail!("cannot read back a {other:?} texture as RGBA8"),
-    };
-    let (width, height) = (texture.width(), texture.height());
-    let unpadded = width * 4;
-    let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: u64::from(padded) * u64::from(height),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
+    let readback = PendingReadback::new(device, texture)?;
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("readback") });
-    encoder.copy_texture_to_buffer(
-        texture.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(height),
-            },
-        },
-        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-    );
+    readback.record(&mut encoder, texture);
     queue.submit([encoder.finish()]);
+    readback.finish(device)
+}
 
-    let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU failed: {e}"))?;
-    rx.recv()
-        .map_err(|_| anyhow!("readback callback never ran"))?
-        .map_err(|e| anyhow!("mapping the readback buffer failed: {e}"))?;
+/// A texture's copy on its way to the CPU: recorded into some encoder (a frame's, so that a
+/// window's frame is copied before it is presented), read once that is submitted.
+pub struct PendingReadback {
+    buffer: wgpu::Buffer,
+    width: u32,
+    height: u32,
+    padded_row: u32,
+    swizzle: bool,
+}
 
-    let mut rgba = Vec::with_capacity((unpadded * height) as usize);
-    {
-        let data = slice.get_mapped_range().map_err(|e| anyhow!("reading the readback buffer failed: {e:?}"))?;
-        for row in data.chunks_exact(padded as usize) {
-            rgba.extend_from_slice(&row[..unpadded as usize]);
-        }
+impl PendingReadback {
+    /// The buffer for mip 0 of `texture`, an RGBA8 or BGRA8 texture of either colour space.
+    pub fn new(device: &wgpu::Device, texture: &wgpu::Texture) -> Result<Self> {
+        let swizzle = match texture.format() {
+            wgpu::TextureFormat::Rgba8Unorm | wgpu::TextureFormat::Rgba8UnormSrgb => false,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb => true,
+            other => bail!("cannot read back a {other:?} texture as RGBA8"),
+        };
+        let (width, height) = (texture.width(), texture.height());
+        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(Self { buffer, width, height, padded_row, swizzle })
     }
-    buffer.unmap();
-    if swizzle {
-        for px in rgba.chunks_exact_mut(4) {
-            px.swap(0, 2);
-        }
+
+    /// Records the copy of `texture` (the one given to [`new`](Self::new)).
+    pub fn record(&self, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture) {
+        encoder.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
     }
-    Ok(ReadbackImage { width, height, rgba })
+
+    /// After the copy was submitted: waits for it and returns the pixels, rows unpadded and
+    /// BGRA swizzled to RGBA.
+    pub fn finish(self, device: &wgpu::Device) -> Result<ReadbackImage> {
+        let slice = self.buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU failed: {e}"))?;
+        rx.recv()
+            .map_err(|_| anyhow!("readback callback never ran"))?
+            .map_err(|e| anyhow!("mapping the readback buffer failed: {e}"))?;
+        let unpadded = (self.width * 4) as usize;
+        let mut rgba = Vec::with_capacity(unpadded * self.height as usize);
+        {
+            let data = slice.get_mapped_range().map_err(|e| anyhow!("reading the readback buffer failed: {e:?}"))?;
+            for row in data.chunks_exact(self.padded_row as usize) {
+                rgba.extend_from_slice(&row[..unpadded]);
+            }
+        }
+        self.buffer.unmap();
+        if self.swizzle {
+            for px in rgba.chunks_exact_mut(4) {
+                px.swap(0, 2);
+            }
+        }
+        Ok(ReadbackImage { width: self.width, height: self.height, rgba })
+    }
 }

@@ -5,6 +5,7 @@
 
 pub mod displace;
 pub mod feedback;
+pub mod frame;
 pub mod gpu_interface;
 pub mod height_atlas;
 pub mod lighting;
@@ -20,14 +21,13 @@ pub mod vt_gpu;
 use std::collections::HashMap;
 
 use anyhow::Result;
-use glam::Mat4;
 
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
-use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, Technique};
-use crate::tess::{budgeted_level, triangle_count};
+use crate::tess::triangle_count;
 use displace::{DisplacePass, DisplaceScene, DrawKey};
+pub use frame::{Frame, FrameExtras, PreparedFrame};
 pub use load::{check_scene_fits, load_scene, upload_scene};
 use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
@@ -126,26 +126,6 @@ pub struct GpuTimes {
     pub prepass_ms: Option<f64>,
     /// The main render pass.
     pub draw_ms: Option<f64>,
-}
-
-/// What one frame draws: the scene, from where, and how.
-#[derive(Clone, Copy)]
-pub struct Frame<'a> {
-    pub scene: &'a GpuScene,
-    pub camera: &'a Camera,
-    pub settings: &'a RenderSettings,
-}
-
-impl Frame<'_> {
-    /// Fails where displacement is asked of a mesh that cannot have it. The window falls back
-    /// to normal mapping and says so in the panel; a headless frame (a test, `tessera render`)
-    /// must not pass off the fallback as displacement.
-    pub fn require_displacement(&self) -> Result<()> {
-        match (&self.scene.displace, self.settings.technique) {
-            (Err(why), Technique::Displacement) => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
-            _ => Ok(()),
-        }
-    }
 }
 
 /// One scene's GPU resources.
@@ -608,32 +588,6 @@ impl Renderer {
         Ok(GpuScene { mesh, materials: Vec::new(), virtual_materials, displace, feedback_since })
     }
 
-    /// After a frame's submission and [`end_frame`](Self::end_frame): reads feedback that has
-    /// arrived, and lets each virtual texture request, receive and upload pages. With `wait`,
-    /// waits for the feedback and (briefly) for pages, for headless settling.
-    pub fn update_virtual_textures(&mut self, gpu: &GpuContext, scene: &mut GpuScene, wait: bool) -> Result<()> {
-        if !scene.is_virtual() {
-            return Ok(());
-        }
-        let poll =
-            if wait && self.feedback.pending() { wgpu::PollType::wait_indefinitely() } else { wgpu::PollType::Poll };
-        gpu.device.poll(poll).map_err(|e| anyhow::anyhow!("waiting for the feedback: {e}"))?;
-        let wanted = self.feedback.take(scene.feedback_since);
-        let pause = wait.then_some(std::time::Duration::from_millis(500));
-        for vm in &mut scene.virtual_materials {
-            let mine = wanted.as_ref().map(|w| w.get(&vm.id).cloned().unwrap_or_default());
-            vm.update(&gpu.queue, mine.as_ref(), pause);
-        }
-        Ok(())
-    }
-
-    /// The level a frame of `scene` tessellates at: the requested one, lowered where the mesh
-    /// would exceed the triangle budget.
-    pub fn tess_level(scene: &DisplaceScene, settings: &RenderSettings) -> (u32, bool) {
-        let n = budgeted_level(settings.tess_level, scene.patches);
-        (n, n < settings.tess_level.clamp(1, crate::tess::MAX_LEVEL))
-    }
-
     /// The benchmark's raw-triangle yardstick, for this renderer's format and MSAA.
     pub fn raw_pass(&self, gpu: &GpuContext) -> Result<raw::RawPass> {
         Ok(raw::RawPass::new(&gpu.device, &self.shaders.load_validated("raw.wgsl")?, self.color_format, self.samples))
@@ -644,137 +598,17 @@ impl Renderer {
         &self.displace
     }
 
-    /// Records one frame into `view` (which must have `color_format` and the targets' size).
-    /// Uniforms are written through the queue, so submit each frame before recording the next,
-    /// and call [`Renderer::end_frame`] after submitting.
-    pub fn render(
-        &mut self,
-        gpu: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        frame: &Frame,
-        targets: &FrameTargets,
-        view: &wgpu::TextureView,
-    ) -> FrameStats {
-        let Frame { scene, camera, settings } = *frame;
-        let mut stats = FrameStats::default();
-        let displaced = match (&scene.displace, settings.technique) {
-            (Ok(d), Technique::Displacement) => Some(d),
-            (Err(_), Technique::Displacement) => {
-                stats.displacement_unavailable = true;
-                None
-            }
-            _ => None,
-        };
-        let aspect = targets.width as f32 / targets.height.max(1) as f32;
-        let bump = displaced.map_or(0.0, |d| settings.bump_scale / d.world_per_uv);
-        let mut uniforms =
-            FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
-        gpu.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+    fn draw_scene(&self, pass: &mut wgpu::RenderPass<'_>, prepared: &frame::PreparedFrame, stats: &mut FrameStats) {
+        let Frame { scene, settings, .. } = prepared.frame;
         let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
-
-        if let Some(d) = displaced {
-            let (level, clamped) = Self::tess_level(d, settings);
-            stats.tess_level = level;
-            stats.tess_clamped = clamped;
-            let query = self.profiler.as_ref().map(|p| p.begin_pass_query("tessellation pre-pass", encoder));
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("tessellation pre-pass"),
-                    timestamp_writes: query.as_ref().and_then(|q| q.compute_pass_timestamp_writes()),
-                });
-                self.displace.record_prepass(gpu, &mut pass, d, level, line_list, settings.watertight);
-            }
-            if let (Some(p), Some(q)) = (&self.profiler, query) {
-                p.end_query(encoder, q);
-            }
-        }
-
-        let [r, g, b, a] = settings.clear_color;
-        let query = self.profiler.as_ref().map(|p| p.begin_pass_query("draw", encoder));
-        {
-            let mut pass = targets.begin_pass(
-                encoder,
-                view,
-                "surface",
-                wgpu::Color { r, g, b, a },
-                query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
-            );
-            pass.set_bind_group(0, &self.frame_bind_group, &[]);
-            self.draw_scene(&mut pass, scene, settings, displaced, line_list, &mut stats);
-        }
-        if let (Some(p), Some(q)) = (&self.profiler, query) {
-            p.end_query(encoder, q);
-        }
-        if scene.is_virtual() {
-            uniforms.lod_offset = self.feedback.lod_offset();
-            if displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests) {
-                uniforms.feedback_tess_log2 = (stats.tess_level as f32).log2();
-                uniforms.feedback_vertex_heights = 1;
-            }
-            gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));
-            if let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) {
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("vt feedback"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: color,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color {
-                                r: f64::from(u32::MAX),
-                                g: f64::from(u32::MAX),
-                                b: 0.0,
-                                a: 0.0,
-                            }),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: depth,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(1.0),
-                            store: wgpu::StoreOp::Discard,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                pass.set_bind_group(0, &self.feedback_frame_group, &[]);
-                // The undisplaced mesh, even for displacement: the feedback needs which pages the
-                // surface shows, and a displaced surface shows nearly the same uvs at a fraction
-                // of the vertex work. The weld records add the vertex stage's height mips.
-                let mut ignored = FrameStats::default();
-                self.draw_mesh(&mut pass, scene, settings, false, PassKind::Feedback(displaced), &mut ignored);
-                drop(pass);
-                self.feedback.copy_out(&gpu.device, encoder);
-            }
-        }
-        if let Some(p) = &mut self.profiler {
-            p.resolve_queries(encoder);
-        }
-        stats
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn draw_scene(
-        &self,
-        pass: &mut wgpu::RenderPass<'_>,
-        scene: &GpuScene,
-        settings: &RenderSettings,
-        displaced: Option<&DisplaceScene>,
-        line_list: bool,
-        stats: &mut FrameStats,
-    ) {
-        match displaced {
+        match prepared.displaced() {
             Some(d) => {
                 let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
                 pass.set_pipeline(&self.pipelines.displace[&(scene.composition(settings), key)]);
-                stats.draw_calls = self.displace.record_draws(pass, d, stats.tess_level, line_list, |pass, m| {
+                stats.draw_calls = self.displace.record_draws(pass, d, prepared.tess_level, line_list, |pass, m| {
                     pass.set_bind_group(1, scene.material_group(m), &[]);
                 });
-                let per_patch = u64::from(triangle_count(stats.tess_level));
+                let per_patch = u64::from(triangle_count(prepared.tess_level));
                 stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
             }
             None => self.draw_mesh(pass, scene, settings, line_list, PassKind::Main, stats),
@@ -821,26 +655,6 @@ impl Renderer {
                     stats.draw_calls += 1;
                 }
             }
-        }
-    }
-
-    /// Call after submitting a frame: closes the profiler's frame and picks up GPU times that
-    /// have arrived (a few frames late; never waits for them).
-    pub fn end_frame(&mut self, queue: &wgpu::Queue) {
-        self.feedback.after_submit();
-        let Some(p) = &mut self.profiler else { return };
-        if p.end_frame().is_err() {
-            return;
-        }
-        while let Some(results) = p.process_finished_frame(queue.get_timestamp_period()) {
-            let ms = |label: &str| {
-                results
-                    .iter()
-                    .find(|r| r.label == label)
-                    .and_then(|r| r.time.as_ref())
-                    .map(|t| (t.end - t.start) * 1000.0)
-            };
-            self.gpu_times = GpuTimes { prepass_ms: ms("tessellation pre-pass"), draw_ms: ms("draw") };
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use anyhow::{Result, bail};
 
-use super::{DEPTH_FORMAT, Frame, FrameStats, Renderer};
+use super::{DEPTH_FORMAT, Frame, FrameExtras, FrameStats, Renderer};
 use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
 
 /// The most bytes one frame's targets may take together: the colour target, the MSAA colour
@@ -199,12 +199,8 @@ impl Offscreen {
             return Ok(0);
         }
         for frame in 1..=max_frames {
-            let mut encoder =
-                gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("settling frame") });
-            renderer.render(gpu, &mut encoder, &Frame { scene, camera, settings }, &self.targets, &self.view);
-            gpu.queue.submit([encoder.finish()]);
-            renderer.end_frame(&gpu.queue);
-            renderer.update_virtual_textures(gpu, scene, true)?;
+            let extras = FrameExtras { wait: true, ..Default::default() };
+            renderer.draw_frame(gpu, scene, (&self.targets, &self.view), (camera, settings), extras)?;
             if scene.virtual_textures_settled() {
                 return Ok(frame);
             }
@@ -213,19 +209,19 @@ impl Offscreen {
         Ok(max_frames)
     }
 
-    /// Renders one frame, waits for it and reads it back.
+    /// Draws one frame (which ends, as every frame does, with the virtual textures' update),
+    /// waits for it and reads it back.
     pub fn render(
         &self,
         gpu: &GpuContext,
         renderer: &mut Renderer,
-        frame: &Frame,
+        scene: &mut super::GpuScene,
+        camera: &crate::scene::camera::Camera,
+        settings: &crate::settings::RenderSettings,
     ) -> Result<(ReadbackImage, FrameStats)> {
-        frame.require_displacement()?;
-        let mut encoder =
-            gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("offscreen frame") });
-        let stats = renderer.render(gpu, &mut encoder, frame, &self.targets, &self.view);
-        gpu.queue.submit([encoder.finish()]);
-        renderer.end_frame(&gpu.queue);
+        Frame { scene, camera, settings }.require_displacement()?;
+        let stats =
+            renderer.draw_frame(gpu, scene, (&self.targets, &self.view), (camera, settings), FrameExtras::default())?;
         let image = read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?;
         Ok((image, stats))
     }

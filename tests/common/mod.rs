@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use tessera::gpu::{GpuContext, ReadbackImage};
-use tessera::render::{Frame, Offscreen, Renderer, RendererConfig};
+use tessera::render::{Offscreen, Renderer, RendererConfig};
 use tessera::scene::camera::Camera;
 use tessera::scene::{Scene, SceneSpec};
 use tessera::settings::RenderSettings;
@@ -50,10 +50,9 @@ impl Harness {
         w: u32,
         h: u32,
     ) -> ReadbackImage {
-        let gpu_scene = self.renderer.upload_scene(&self.gpu, scene);
+        let mut gpu_scene = self.renderer.upload_scene(&self.gpu, scene);
         let off = Offscreen::new(&self.gpu, &self.renderer, w, h);
-        let (image, _) =
-            off.render(&self.gpu, &mut self.renderer, &Frame { scene: &gpu_scene, camera, settings }).expect("render");
+        let (image, _) = off.render(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings).expect("render");
         self.assert_no_errors();
         image
     }
@@ -72,8 +71,7 @@ impl Harness {
         let mut gpu_scene = self.renderer.upload_scene_virtual(&self.gpu, scene, config).expect("virtual scene");
         let off = Offscreen::new(&self.gpu, &self.renderer, size.0, size.1);
         let frames = off.settle(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings, 64).expect("settle");
-        let (image, _) =
-            off.render(&self.gpu, &mut self.renderer, &Frame { scene: &gpu_scene, camera, settings }).expect("render");
+        let (image, _) = off.render(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings).expect("render");
         self.assert_no_errors();
         (image, frames, gpu_scene.virtual_materials.iter().map(|m| m.stats).collect())
     }

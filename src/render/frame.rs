@@ -1,0 +1,289 @@
+//! One frame, in one order: [`Renderer::draw_frame`] writes the uniforms, runs the pre-passes,
+//! the main pass and the virtual textures' feedback, lets the caller add its own passes (the
+//! panel, a screenshot's copy), submits, ends the frame and updates the virtual textures. The
+//! window, `tessera render`, the benchmark, the soak and the tests all draw through it.
+
+use anyhow::Result;
+use glam::Mat4;
+
+use super::displace::DisplaceScene;
+use super::uniforms::FrameUniforms;
+use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
+use crate::gpu::GpuContext;
+use crate::scene::camera::Camera;
+use crate::settings::{RenderSettings, Technique};
+
+/// What one frame draws: the scene, from where, and how.
+#[derive(Clone, Copy)]
+pub struct Frame<'a> {
+    pub scene: &'a GpuScene,
+    pub camera: &'a Camera,
+    pub settings: &'a RenderSettings,
+}
+
+impl Frame<'_> {
+    /// Fails where displacement is asked of a mesh that cannot have it. The window falls back
+    /// to normal mapping and says so in the panel; a headless frame (a test, `tessera render`)
+    /// must not pass off the fallback as displacement.
+    pub fn require_displacement(&self) -> Result<()> {
+        match (&self.scene.displace, self.settings.technique) {
+            (Err(why), Technique::Displacement) => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A frame with what the renderer decided for it before recording: whether it displaces, and
+/// at which tessellation level (the requested one, lowered where the mesh would exceed the
+/// triangle budget). Made by [`Renderer::prepare`]; the recording reads these, never the stats.
+#[derive(Clone, Copy)]
+pub struct PreparedFrame<'a> {
+    pub frame: Frame<'a>,
+    displaced: Option<&'a DisplaceScene>,
+    /// The level the pre-pass builds and the draw uses; 0 without displacement.
+    pub tess_level: u32,
+    /// `tess_level` is below the requested level because of the triangle budget.
+    pub tess_clamped: bool,
+    /// Displacement was asked for but this mesh cannot have it: normal mapping instead.
+    pub displacement_unavailable: bool,
+    /// The wireframe is drawn as a line list (no POLYGON_MODE_LINE).
+    line_list: bool,
+}
+
+impl<'a> PreparedFrame<'a> {
+    /// The displacement this frame draws, if it draws one.
+    pub fn displaced(&self) -> Option<&'a DisplaceScene> {
+        self.displaced
+    }
+}
+
+/// What a frame's caller adds around the renderer's passes.
+#[derive(Default)]
+pub struct FrameExtras<'a> {
+    /// Command buffers submitted before the frame's own (the panel's buffer uploads).
+    pub before: Vec<wgpu::CommandBuffer>,
+    /// Recorded after the renderer's passes, into the frame's encoder (the panel, a
+    /// screenshot's copy of the frame).
+    pub after: Option<&'a mut dyn FnMut(&mut wgpu::CommandEncoder)>,
+    /// Wait for the feedback, and briefly for pages (headless settling); the window never
+    /// waits.
+    pub wait: bool,
+}
+
+impl Renderer {
+    /// Decides what `frame` draws: displacement or not, and the tessellation level.
+    pub fn prepare<'a>(&self, frame: &Frame<'a>) -> PreparedFrame<'a> {
+        let settings = frame.settings;
+        let asked = settings.technique == Technique::Displacement;
+        let displaced = frame.scene.displace.as_ref().ok().filter(|_| asked);
+        let (tess_level, tess_clamped) = displaced.map_or((0, false), |d| Self::tess_level(d, settings));
+        PreparedFrame {
+            frame: *frame,
+            displaced,
+            tess_level,
+            tess_clamped,
+            displacement_unavailable: asked && displaced.is_none(),
+            line_list: settings.wireframe && self.wireframe_mode == WireframeMode::LineList,
+        }
+    }
+
+    /// The level a frame of `scene` tessellates at: the requested one, lowered where the mesh
+    /// would exceed the triangle budget.
+    pub fn tess_level(scene: &DisplaceScene, settings: &RenderSettings) -> (u32, bool) {
+        let n = crate::tess::budgeted_level(settings.tess_level, scene.patches);
+        (n, n < settings.tess_level.clamp(1, crate::tess::MAX_LEVEL))
+    }
+
+    /// The frame, in order: uniforms, pre-passes, main pass and feedback into `view` (which
+    /// must have `color_format` and the targets' size), then `extras.after`, the submission,
+    /// the end of the frame and the virtual textures' update.
+    pub fn draw_frame(
+        &mut self,
+        gpu: &GpuContext,
+        scene: &mut GpuScene,
+        view: (&FrameTargets, &wgpu::TextureView),
+        (camera, settings): (&Camera, &RenderSettings),
+        extras: FrameExtras,
+    ) -> Result<FrameStats> {
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let prepared = self.prepare(&Frame { scene, camera, settings });
+        let stats = self.record(gpu, &mut encoder, &prepared, view);
+        if let Some(after) = extras.after {
+            after(&mut encoder);
+        }
+        gpu.queue.submit(extras.before.into_iter().chain([encoder.finish()]));
+        self.end_frame(&gpu.queue);
+        self.update_virtual_textures(gpu, scene, extras.wait)?;
+        Ok(stats)
+    }
+
+    /// Records `prepared` into `view`. Uniforms are written through the queue, so each frame
+    /// is submitted before the next is recorded ([`draw_frame`](Self::draw_frame) does).
+    fn record(
+        &mut self,
+        gpu: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        prepared: &PreparedFrame,
+        (targets, view): (&FrameTargets, &wgpu::TextureView),
+    ) -> FrameStats {
+        let Frame { scene, camera, settings } = prepared.frame;
+        let aspect = targets.width as f32 / targets.height.max(1) as f32;
+        let bump = prepared.displaced.map_or(0.0, |d| settings.bump_scale / d.world_per_uv);
+        let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
+        gpu.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        if let Some(d) = prepared.displaced {
+            self.record_prepass(gpu, encoder, d, prepared);
+        }
+        let mut stats = FrameStats {
+            tess_level: prepared.tess_level,
+            tess_clamped: prepared.tess_clamped,
+            displacement_unavailable: prepared.displacement_unavailable,
+            ..Default::default()
+        };
+        self.record_main(encoder, prepared, (targets, view), &mut stats);
+        if scene.is_virtual() {
+            self.record_feedback(gpu, encoder, prepared, uniforms, targets);
+        }
+        if let Some(p) = &mut self.profiler {
+            p.resolve_queries(encoder);
+        }
+        stats
+    }
+
+    /// The tessellation pre-pass: the pattern's points and indices at the frame's level.
+    fn record_prepass(
+        &self,
+        gpu: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        d: &DisplaceScene,
+        prepared: &PreparedFrame,
+    ) {
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query("tessellation pre-pass", encoder));
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("tessellation pre-pass"),
+                timestamp_writes: query.as_ref().and_then(|q| q.compute_pass_timestamp_writes()),
+            });
+            let watertight = prepared.frame.settings.watertight;
+            self.displace.record_prepass(gpu, &mut pass, d, prepared.tess_level, prepared.line_list, watertight);
+        }
+        if let (Some(p), Some(q)) = (&self.profiler, query) {
+            p.end_query(encoder, q);
+        }
+    }
+
+    /// The main pass: the scene into the frame's view, timed as "draw".
+    fn record_main(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        prepared: &PreparedFrame,
+        (targets, view): (&FrameTargets, &wgpu::TextureView),
+        stats: &mut FrameStats,
+    ) {
+        let [r, g, b, a] = prepared.frame.settings.clear_color;
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query("draw", encoder));
+        {
+            let timestamps = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
+            let mut pass = targets.begin_pass(encoder, view, "surface", wgpu::Color { r, g, b, a }, timestamps);
+            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            self.draw_scene(&mut pass, prepared, stats);
+        }
+        if let (Some(p), Some(q)) = (&self.profiler, query) {
+            p.end_query(encoder, q);
+        }
+    }
+
+    /// The virtual textures' feedback: which page each pixel wants, at a fraction of the
+    /// frame's size, copied out for `update_virtual_textures` to read when it arrives.
+    fn record_feedback(
+        &mut self,
+        gpu: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        prepared: &PreparedFrame,
+        mut uniforms: FrameUniforms,
+        targets: &FrameTargets,
+    ) {
+        uniforms.lod_offset = self.feedback.lod_offset();
+        if prepared.displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests) {
+            uniforms.feedback_tess_log2 = (prepared.tess_level as f32).log2();
+            uniforms.feedback_vertex_heights = 1;
+        }
+        gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) else {
+            return;
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("vt feedback"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: f64::from(u32::MAX),
+                        g: f64::from(u32::MAX),
+                        b: 0.0,
+                        a: 0.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.feedback_frame_group, &[]);
+        // The undisplaced mesh, even for displacement: the feedback needs which pages the
+        // surface shows, and a displaced surface shows nearly the same uvs at a fraction of
+        // the vertex work. The weld records add the vertex stage's height mips.
+        let mut ignored = FrameStats::default();
+        let Frame { scene, settings, .. } = prepared.frame;
+        self.draw_mesh(&mut pass, scene, settings, false, PassKind::Feedback(prepared.displaced), &mut ignored);
+        drop(pass);
+        self.feedback.copy_out(&gpu.device, encoder);
+    }
+
+    /// After a frame's submission and [`end_frame`](Self::end_frame): reads feedback that has
+    /// arrived, and lets each virtual texture request, receive and upload pages. With `wait`,
+    /// waits for the feedback and (briefly) for pages, for headless settling.
+    pub fn update_virtual_textures(&mut self, gpu: &GpuContext, scene: &mut GpuScene, wait: bool) -> Result<()> {
+        if !scene.is_virtual() {
+            return Ok(());
+        }
+        let poll =
+            if wait && self.feedback.pending() { wgpu::PollType::wait_indefinitely() } else { wgpu::PollType::Poll };
+        gpu.device.poll(poll).map_err(|e| anyhow::anyhow!("waiting for the feedback: {e}"))?;
+        let wanted = self.feedback.take(scene.feedback_since);
+        let pause = wait.then_some(std::time::Duration::from_millis(500));
+        for vm in &mut scene.virtual_materials {
+            let mine = wanted.as_ref().map(|w| w.get(&vm.id).cloned().unwrap_or_default());
+            vm.update(&gpu.queue, mine.as_ref(), pause);
+        }
+        Ok(())
+    }
+
+    /// Closes the profiler's frame and picks up GPU times that have arrived (a few frames
+    /// late; never waits for them).
+    fn end_frame(&mut self, queue: &wgpu::Queue) {
+        self.feedback.after_submit();
+        let Some(p) = &mut self.profiler else { return };
+        if p.end_frame().is_err() {
+            return;
+        }
+        while let Some(results) = p.process_finished_frame(queue.get_timestamp_period()) {
+            let ms = |label: &str| {
+                results
+                    .iter()
+                    .find(|r| r.label == label)
+                    .and_then(|r| r.time.as_ref())
+                    .map(|t| (t.end - t.start) * 1000.0)
+            };
+            self.gpu_times = GpuTimes { prepass_ms: ms("tessellation pre-pass"), draw_ms: ms("draw") };
+        }
+    }
+}
