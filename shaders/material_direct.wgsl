@@ -21,37 +21,55 @@ struct MaterialUniforms {
 // Every mip of `height_map` in one level (src/render/height_atlas.rs), read with texel loads.
 @group(1) @binding(5) var height_atlas: texture_2d<f32>;
 
-// A fragment-stage lookup, filtered by the sampler from the screen-space derivatives of `uv`
-// and biased by `frame.lod_bias`, as the virtual texture's are. Without a bias, the plain
-// sample: lavapipe's textureSampleBias with 0 is not textureSample to the bit (the displaced
-// references move by a FLIP of 0.013).
-fn sample_biased(t: texture_2d<f32>, uv: vec2<f32>) -> vec4<f32> {
-    if frame.lod_bias == 0.0 {
-        return textureSample(t, material_sampler, uv);
-    }
-    return textureSampleBias(t, material_sampler, uv, frame.lod_bias);
-}
+// Whether the fragment stage's lookups take `frame.lod_bias`: a pipeline constant, so that the
+// pipelines for no bias hold no biased lookups (on lavapipe their mere presence, behind a
+// branch on a uniform, doubles a frame's time).
+override LOD_BIASED: bool = false;
 
-// Fragment-stage lookups.
+// Fragment-stage lookups, filtered by the sampler from the screen-space derivatives of `uv`.
 // `with_normal` is a constant at every call, so the normal map is read only where shaded.
 fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
-    var t: MaterialTexels;
-    t.color = sample_biased(color_map, uv).rgb;
-    if with_normal {
-        t.normal = sample_biased(normal_map, uv).xyz;
+    if LOD_BIASED {
+        return material_texels_biased(uv, with_normal);
     }
-    t.specular = material.specular_color * sample_biased(specular_map, uv).rgb;
+    var t: MaterialTexels;
+    t.color = textureSample(color_map, material_sampler, uv).rgb;
+    if with_normal {
+        t.normal = textureSample(normal_map, material_sampler, uv).xyz;
+    }
+    t.specular = material.specular_color * textureSample(specular_map, material_sampler, uv).rgb;
+    return t;
+}
+
+// `material_texels` biased by `frame.lod_bias`, as the virtual texture's lookups are. Only
+// with a bias: lavapipe's textureSampleBias with 0 is not textureSample to the bit.
+fn material_texels_biased(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
+    var t: MaterialTexels;
+    t.color = textureSampleBias(color_map, material_sampler, uv, frame.lod_bias).rgb;
+    if with_normal {
+        t.normal = textureSampleBias(normal_map, material_sampler, uv, frame.lod_bias).xyz;
+    }
+    t.specular = material.specular_color * textureSampleBias(specular_map, material_sampler, uv, frame.lod_bias).rgb;
     return t;
 }
 
 // Heights one level-0 texel to either side of `uv`: (+u, −u, +v, −v), for bump mapping.
 fn height_cross(uv: vec2<f32>) -> vec4<f32> {
     let d = 1.0 / height_size();
+    let b = frame.lod_bias;
+    if LOD_BIASED {
+        return vec4<f32>(
+            textureSampleBias(height_map, material_sampler, uv + vec2<f32>(d.x, 0.0), b).r,
+            textureSampleBias(height_map, material_sampler, uv - vec2<f32>(d.x, 0.0), b).r,
+            textureSampleBias(height_map, material_sampler, uv + vec2<f32>(0.0, d.y), b).r,
+            textureSampleBias(height_map, material_sampler, uv - vec2<f32>(0.0, d.y), b).r,
+        );
+    }
     return vec4<f32>(
-        sample_biased(height_map, uv + vec2<f32>(d.x, 0.0)).r,
-        sample_biased(height_map, uv - vec2<f32>(d.x, 0.0)).r,
-        sample_biased(height_map, uv + vec2<f32>(0.0, d.y)).r,
-        sample_biased(height_map, uv - vec2<f32>(0.0, d.y)).r,
+        textureSample(height_map, material_sampler, uv + vec2<f32>(d.x, 0.0)).r,
+        textureSample(height_map, material_sampler, uv - vec2<f32>(d.x, 0.0)).r,
+        textureSample(height_map, material_sampler, uv + vec2<f32>(0.0, d.y)).r,
+        textureSample(height_map, material_sampler, uv - vec2<f32>(0.0, d.y)).r,
     );
 }
 

@@ -326,7 +326,7 @@ pub fn build_draw_pipelines(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
-    (fragment, target): (&str, wgpu::ColorTargetState),
+    (fragment, target, constants): (&str, wgpu::ColorTargetState, &[(&str, f64)]),
     samples: u32,
     line_list_wireframe: bool,
 ) -> HashMap<DrawKey, wgpu::RenderPipeline> {
@@ -349,7 +349,7 @@ pub fn build_draw_pipelines(
                 fragment: Some(wgpu::FragmentState {
                     module,
                     entry_point: Some(fragment),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                     targets: &[Some(target.clone())],
                 }),
                 multiview_mask: None,

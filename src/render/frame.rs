@@ -57,6 +57,76 @@ impl<'a> PreparedFrame<'a> {
     }
 }
 
+/// Group 0 of every surface shader: the frame uniforms and the material sampler, once for the
+/// main pass and once for the feedback pass (whose LOD offset differs).
+pub(super) struct FrameBindings {
+    pub layout: wgpu::BindGroupLayout,
+    pub buffer: wgpu::Buffer,
+    pub group: wgpu::BindGroup,
+    pub feedback_buffer: wgpu::Buffer,
+    pub feedback_group: wgpu::BindGroup,
+}
+
+impl FrameBindings {
+    pub fn new(device: &wgpu::Device, anisotropy: u16) -> Self {
+        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: all,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: all,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        // Trilinear and anisotropic (8× by default): tiling materials are seen at grazing angles.
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("material"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: anisotropy.clamp(1, 16),
+            ..Default::default()
+        });
+        let uniforms = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<FrameUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let group = |buffer: &wgpu::Buffer| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("frame"),
+                layout: &layout,
+                entries: &[
+                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
+                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
+                ],
+            })
+        };
+        let (buffer, feedback_buffer) = (uniforms("frame uniforms"), uniforms("feedback frame uniforms"));
+        let (group, feedback_group) = (group(&buffer), group(&feedback_buffer));
+        Self { layout, buffer, group, feedback_buffer, feedback_group }
+    }
+}
+
 /// What a frame's caller adds around the renderer's passes.
 #[derive(Default)]
 pub struct FrameExtras<'a> {
@@ -130,7 +200,7 @@ impl Renderer {
         let aspect = targets.width as f32 / targets.height.max(1) as f32;
         let bump = prepared.displaced.map_or(0.0, |d| settings.bump_scale / d.world_per_uv);
         let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
-        gpu.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        gpu.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         if let Some(d) = prepared.displaced {
             self.record_prepass(gpu, encoder, d, prepared);
         }
@@ -185,7 +255,7 @@ impl Renderer {
         {
             let timestamps = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
             let mut pass = targets.begin_pass(encoder, view, "surface", wgpu::Color { r, g, b, a }, timestamps);
-            pass.set_bind_group(0, &self.frame_bind_group, &[]);
+            pass.set_bind_group(0, &self.frame.group, &[]);
             self.draw_scene(&mut pass, prepared, stats);
         }
         if let (Some(p), Some(q)) = (&self.profiler, query) {
@@ -208,7 +278,7 @@ impl Renderer {
             uniforms.feedback_tess_log2 = (prepared.tess_level as f32).log2();
             uniforms.feedback_vertex_heights = 1;
         }
-        gpu.queue.write_buffer(&self.feedback_frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        gpu.queue.write_buffer(&self.frame.feedback_buffer, 0, bytemuck::bytes_of(&uniforms));
         let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) else {
             return;
         };
@@ -237,7 +307,7 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &self.feedback_frame_group, &[]);
+        pass.set_bind_group(0, &self.frame.feedback_group, &[]);
         // The undisplaced mesh, even for displacement: the feedback needs which pages the
         // surface shows, and a displaced surface shows nearly the same uvs at a fraction of
         // the vertex work. The weld records add the vertex stage's height mips.

@@ -33,7 +33,6 @@ use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
 pub use shaders::{Composition, MaterialVariant, ShaderSource};
 pub use targets::{FrameTargets, HEADLESS_FORMAT, Offscreen};
-use uniforms::FrameUniforms;
 use vt_gpu::{VirtualMaterial, VtConfig};
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -96,6 +95,32 @@ pub enum WireframeMode {
     LineList,
 }
 
+/// Which pipelines a scene draws with: its shaders' composition and, for direct textures,
+/// whether their lookups take the LOD bias (`LOD_BIASED`, a pipeline constant of
+/// material_direct.wgsl; the virtual texture's always do).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Variant {
+    composition: Composition,
+    lod_biased: bool,
+}
+
+impl Variant {
+    fn all() -> impl Iterator<Item = Variant> {
+        Composition::all().flat_map(|composition| {
+            let biased: &[bool] = match composition.material {
+                MaterialVariant::Direct => &[false, true],
+                MaterialVariant::Virtual => &[false],
+            };
+            biased.iter().map(move |&lod_biased| Variant { composition, lod_biased })
+        })
+    }
+
+    /// The fragment stage's pipeline constants.
+    fn constants(self) -> &'static [(&'static str, f64)] {
+        if self.lod_biased { &[("LOD_BIASED", 1.0)] } else { &[] }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     technique: Technique,
@@ -151,10 +176,11 @@ impl GpuScene {
         !self.virtual_materials.is_empty()
     }
 
-    /// What this scene's shaders are composed with under `settings`.
-    fn composition(&self, settings: &RenderSettings) -> Composition {
+    /// The pipelines this scene draws with under `settings`.
+    fn variant(&self, settings: &RenderSettings) -> Variant {
         let material = if self.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
-        Composition { material, lighting: settings.lighting }
+        let composition = Composition { material, lighting: settings.lighting };
+        Variant { composition, lod_biased: material == MaterialVariant::Direct && settings.lod_bias != 0.0 }
     }
 
     fn material_group(&self, m: usize) -> &wgpu::BindGroup {
@@ -203,8 +229,8 @@ fn depth_state() -> wgpu::DepthStencilState {
 }
 
 struct Pipelines {
-    surface: HashMap<(Composition, PipelineKey), wgpu::RenderPipeline>,
-    displace: HashMap<(Composition, DrawKey), wgpu::RenderPipeline>,
+    surface: HashMap<(Variant, PipelineKey), wgpu::RenderPipeline>,
+    displace: HashMap<(Variant, DrawKey), wgpu::RenderPipeline>,
     /// The virtual textures' feedback pass, by (culling, displaced: whether it also asks for
     /// the vertex stage's height pages).
     feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
@@ -225,11 +251,7 @@ pub struct Renderer {
     material_layout: wgpu::BindGroupLayout,
     virtual_layout: wgpu::BindGroupLayout,
     layouts: HashMap<MaterialVariant, Layouts>,
-    frame_buffer: wgpu::Buffer,
-    frame_bind_group: wgpu::BindGroup,
-    /// The feedback pass's own frame uniforms (its LOD offset differs).
-    feedback_frame_buffer: wgpu::Buffer,
-    feedback_frame_group: wgpu::BindGroup,
+    frame: frame::FrameBindings,
     cache_sampler: wgpu::Sampler,
     pub feedback: feedback::FeedbackPass,
     anisotropy: u16,
@@ -252,28 +274,7 @@ impl Renderer {
         } else {
             WireframeMode::LineList
         };
-        let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: all,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: all,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let frame = frame::FrameBindings::new(device, config.anisotropy);
         let material_layout = material_gpu::bind_group_layout(device);
         let virtual_layout = vt_gpu::bind_group_layout(device);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
@@ -283,53 +284,17 @@ impl Renderer {
                 let material = if v == MaterialVariant::Virtual { &virtual_layout } else { &material_layout };
                 let surface = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                     label: Some("surface"),
-                    bind_group_layouts: &[Some(&frame_layout), Some(material)],
+                    bind_group_layouts: &[Some(&frame.layout), Some(material)],
                     immediate_size: 0,
                 });
                 let displace = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                     label: Some("displacement"),
-                    bind_group_layouts: &[Some(&frame_layout), Some(material), Some(&displace.draw_layout)],
+                    bind_group_layouts: &[Some(&frame.layout), Some(material), Some(&displace.draw_layout)],
                     immediate_size: 0,
                 });
                 (v, Layouts { surface, displace })
             })
             .collect();
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame uniforms"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        // Trilinear and anisotropic (8× by default): tiling materials are seen at grazing angles.
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("material"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: config.anisotropy.clamp(1, 16),
-            ..Default::default()
-        });
-        let frame_group = |buffer: &wgpu::Buffer| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("frame"),
-                layout: &frame_layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
-                ],
-            })
-        };
-        let frame_bind_group = frame_group(&frame_buffer);
-        let feedback_frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("feedback frame uniforms"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let feedback_frame_group = frame_group(&feedback_frame_buffer);
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
@@ -342,10 +307,7 @@ impl Renderer {
             material_layout,
             virtual_layout,
             layouts,
-            frame_buffer,
-            frame_bind_group,
-            feedback_frame_buffer,
-            feedback_frame_group,
+            frame,
             cache_sampler: vt_gpu::cache_sampler(device),
             feedback: feedback::FeedbackPass::new(config.feedback_scale),
             anisotropy: config.anisotropy.clamp(1, 16),
@@ -389,7 +351,8 @@ impl Renderer {
     fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
         let line_list = self.wireframe_mode == WireframeMode::LineList;
         let mut p = Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() };
-        for composition in Composition::all() {
+        for variant in Variant::all() {
+            let composition = variant.composition;
             let surface_module = self.module(gpu, SURFACE_SHADER, composition)?;
             let displace_module = self.module(gpu, DISPLACE_SHADER, composition)?;
             let layouts = &self.layouts[&composition.material];
@@ -407,12 +370,12 @@ impl Renderer {
                             &layouts.surface,
                             &surface_module,
                             ("vs_main", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-                            fragment,
+                            (fragment, variant.constants()),
                             primitive_state(key.wireframe, key.cull, line_list),
                             self.color_target(),
                             self.samples,
                         );
-                        p.surface.insert((composition, key), pipeline);
+                        p.surface.insert((variant, key), pipeline);
                     }
                 }
             }
@@ -420,14 +383,16 @@ impl Renderer {
                 &gpu.device,
                 &layouts.displace,
                 &displace_module,
-                ("fs_displace", self.color_target()),
+                ("fs_displace", self.color_target(), variant.constants()),
                 self.samples,
                 line_list,
             ) {
-                p.displace.insert((composition, key), pipeline);
+                p.displace.insert((variant, key), pipeline);
             }
             // The feedback pass lights nothing: one set, built with the default lighting model.
-            if composition == (Composition { material: MaterialVariant::Virtual, ..Default::default() }) {
+            if composition == (Composition { material: MaterialVariant::Virtual, ..Default::default() })
+                && !variant.lod_biased
+            {
                 let target = wgpu::ColorTargetState {
                     format: feedback::FORMAT,
                     blend: None,
@@ -445,7 +410,7 @@ impl Renderer {
                             &layouts.surface,
                             &surface_module,
                             vertex,
-                            "fs_feedback",
+                            ("fs_feedback", &[]),
                             primitive_state(false, cull, false),
                             target.clone(),
                             1,
@@ -465,7 +430,7 @@ impl Renderer {
         layout: &wgpu::PipelineLayout,
         module: &wgpu::ShaderModule,
         (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]),
-        fragment: &str,
+        (fragment, constants): (&str, &[(&str, f64)]),
         primitive: wgpu::PrimitiveState,
         target: wgpu::ColorTargetState,
         samples: u32,
@@ -485,7 +450,7 @@ impl Renderer {
             fragment: Some(wgpu::FragmentState {
                 module,
                 entry_point: Some(fragment),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                 targets: &[Some(target)],
             }),
             multiview_mask: None,
@@ -604,7 +569,7 @@ impl Renderer {
         match prepared.displaced() {
             Some(d) => {
                 let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
-                pass.set_pipeline(&self.pipelines.displace[&(scene.composition(settings), key)]);
+                pass.set_pipeline(&self.pipelines.displace[&(scene.variant(settings), key)]);
                 stats.draw_calls = self.displace.record_draws(pass, d, prepared.tess_level, line_list, |pass, m| {
                     pass.set_bind_group(1, scene.material_group(m), &[]);
                 });
@@ -629,7 +594,7 @@ impl Renderer {
             if settings.technique == Technique::Displacement { Technique::NormalMap } else { settings.technique };
         let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
         pass.set_pipeline(match kind {
-            PassKind::Main => &self.pipelines.surface[&(scene.composition(settings), key)],
+            PassKind::Main => &self.pipelines.surface[&(scene.variant(settings), key)],
             PassKind::Feedback(d) => &self.pipelines.feedback[&(settings.cull_back_faces, d.is_some())],
         });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));

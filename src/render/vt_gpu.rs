@@ -189,6 +189,95 @@ pub struct VirtualMaterial {
     pub stats: VtStats,
 }
 
+impl VtUniforms {
+    /// The uniforms of a texture laid out as `layout`, whose page tables lie at
+    /// `table_origins`, in caches of `cw` × `ch` texels holding `slots_per_row` slots a row.
+    fn new(
+        layout: &VtLayout,
+        table_origins: &[(u32, u32)],
+        (slots_per_row, cw, ch): (u32, u32, u32),
+        (id, anisotropy): (u32, u16),
+    ) -> Self {
+        let mut table = [VtTableLevel { origin: [0; 2], pages: [0; 2] }; TABLE_LEVELS];
+        for l in 0..layout.levels {
+            let (x, y) = table_origins[l as usize];
+            let (pw, ph) = layout.level_pages(l);
+            table[l as usize] = VtTableLevel { origin: [x, y], pages: [pw, ph] };
+        }
+        VtUniforms {
+            specular_color: SPECULAR_COLOR,
+            lod_bias: 0.0,
+            size: [layout.width, layout.height],
+            levels: layout.levels,
+            slots_per_row,
+            cache_size: [cw as f32, ch as f32],
+            clamp_edges: u32::from(layout.wrap == Wrap::Clamp),
+            feedback_id: id,
+            max_probes: u32::from(anisotropy.max(1)),
+            _pad: [0; 3],
+            table,
+        }
+    }
+}
+
+/// The four physical caches, `cw` × `ch` texels each, in `MAPS` order; a constant map's cache
+/// is filled with its texel once and never streams.
+fn create_caches(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    (cw, ch): (u32, u32),
+    constants: &[Option<[u8; 4]>; 4],
+    has_16bit_norm: bool,
+) -> Vec<wgpu::Texture> {
+    MAPS.iter()
+        .enumerate()
+        .map(|(m, &kind)| {
+            let format = map_format(kind, has_16bit_norm);
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(&format!("vt {} cache", kind.label())),
+                size: wgpu::Extent3d { width: cw, height: ch, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            if let Some(c) = constants[m] {
+                let texel = &c[..bytes_per_texel(kind)];
+                let bytes: Vec<u8> = texel.iter().copied().cycle().take(texel.len() * (cw * ch) as usize).collect();
+                write_region(queue, &texture, (0, 0), (cw, ch), &gpu_bytes(format, &bytes), bytes_per_texel(kind));
+            }
+            texture
+        })
+        .collect()
+}
+
+/// A virtual material's bind group (material_vt.wgsl's group 1).
+fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    uniforms: &wgpu::Buffer,
+    (caches, page_table): (&[wgpu::Texture], &wgpu::Texture),
+    sampler: &wgpu::Sampler,
+) -> wgpu::BindGroup {
+    let views: Vec<wgpu::TextureView> = caches.iter().map(|t| t.create_view(&Default::default())).collect();
+    let table_view = page_table.create_view(&Default::default());
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("virtual material"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
+            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[1]) },
+            wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2]) },
+            wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&views[3]) },
+            wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&table_view) },
+            wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(sampler) },
+        ],
+    })
+}
+
 impl VirtualMaterial {
     /// Makes the feedback name this texture `id` instead of its own (a known fault that
     /// tests switch on, see `FeedbackFault::TextureIdZeroed`).
@@ -222,30 +311,7 @@ impl VirtualMaterial {
             bail!("a cache of {} slots needs {cw}×{ch} texels, more than this GPU's {max}", config.slots);
         }
         let constants = source.constants();
-        let caches: Vec<wgpu::Texture> = MAPS
-            .iter()
-            .enumerate()
-            .map(|(m, &kind)| {
-                let format = map_format(kind, has_16bit_norm);
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some(&format!("vt {} cache", kind.label())),
-                    size: wgpu::Extent3d { width: cw, height: ch, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
-                if let Some(c) = constants[m] {
-                    // A constant map fills its cache once and never streams.
-                    let texel = &c[..bytes_per_texel(kind)];
-                    let bytes: Vec<u8> = texel.iter().copied().cycle().take(texel.len() * (cw * ch) as usize).collect();
-                    write_region(queue, &texture, (0, 0), (cw, ch), &gpu_bytes(format, &bytes), bytes_per_texel(kind));
-                }
-                texture
-            })
-            .collect();
+        let caches = create_caches(device, queue, (cw, ch), &constants, has_16bit_norm);
         let (table_origins, (tw, th)) = layout.table_layout();
         let page_table = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("vt page table"),
@@ -257,25 +323,7 @@ impl VirtualMaterial {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        let mut table = [VtTableLevel { origin: [0; 2], pages: [0; 2] }; TABLE_LEVELS];
-        for l in 0..layout.levels {
-            let (x, y) = table_origins[l as usize];
-            let (pw, ph) = layout.level_pages(l);
-            table[l as usize] = VtTableLevel { origin: [x, y], pages: [pw, ph] };
-        }
-        let uniforms = VtUniforms {
-            specular_color: SPECULAR_COLOR,
-            lod_bias: 0.0,
-            size: [layout.width, layout.height],
-            levels: layout.levels,
-            slots_per_row,
-            cache_size: [cw as f32, ch as f32],
-            clamp_edges: u32::from(layout.wrap == Wrap::Clamp),
-            feedback_id: id,
-            max_probes: u32::from(anisotropy.max(1)),
-            _pad: [0; 3],
-            table,
-        };
+        let uniforms = VtUniforms::new(&layout, &table_origins, (slots_per_row, cw, ch), (id, anisotropy));
         let uniform_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("vt uniforms"),
             size: std::mem::size_of::<VtUniforms>() as u64,
@@ -283,21 +331,7 @@ impl VirtualMaterial {
             mapped_at_creation: false,
         });
         queue.write_buffer(&uniform_buffer, 0, bytemuck::bytes_of(&uniforms));
-        let views: Vec<wgpu::TextureView> = caches.iter().map(|t| t.create_view(&Default::default())).collect();
-        let table_view = page_table.create_view(&Default::default());
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("virtual material"),
-            layout: bind_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniform_buffer.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[1]) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2]) },
-                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&views[3]) },
-                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&table_view) },
-                wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(sampler) },
-            ],
-        });
+        let bind_group = bind_group(device, bind_layout, &uniform_buffer, (&caches, &page_table), sampler);
         let gpu_bytes = MAPS.iter().map(|&k| u64::from(cw) * u64::from(ch) * bytes_per_texel(k) as u64).sum::<u64>()
             + u64::from(tw) * u64::from(th) * 4;
         let streamer = Streamer::new(source.clone(), config.loader_threads);
@@ -322,20 +356,25 @@ impl VirtualMaterial {
             latencies: Vec::new(),
             stats: VtStats { capacity: config.slots, gpu_bytes, ..Default::default() },
         };
-        // The pinned coarsest levels load now, on this thread: every lookup must resolve from
-        // the first frame on.
+        vm.pin(queue, source.as_ref(), pinned)?;
+        Ok(vm)
+    }
+
+    /// The pinned coarsest levels load now, on this thread: every lookup must resolve from the
+    /// first frame on.
+    fn pin(&mut self, queue: &wgpu::Queue, source: &dyn PageSource, pinned: Vec<PageId>) -> Result<()> {
         for page in pinned {
             let data = source.page(page)?;
-            let (slot, _) = vm.residency.insert(page, 0).map_err(|e| anyhow::anyhow!("pinning {page:?}: {e:?}"))?;
-            vm.upload(queue, slot, &data);
+            let (slot, _) = self.residency.insert(page, 0).map_err(|e| anyhow::anyhow!("pinning {page:?}: {e:?}"))?;
+            self.upload(queue, slot, &data);
         }
-        vm.residency.take_dirty();
-        for l in 0..vm.layout.levels {
-            let (pw, ph) = vm.layout.level_pages(l);
-            vm.write_table(queue, l, (0, 0, pw, ph));
+        self.residency.take_dirty();
+        for l in 0..self.layout.levels {
+            let (pw, ph) = self.layout.level_pages(l);
+            self.write_table(queue, l, (0, 0, pw, ph));
         }
-        vm.stats.resident_pages = vm.residency.resident_count();
-        Ok(vm)
+        self.stats.resident_pages = self.residency.resident_count();
+        Ok(())
     }
 
     fn upload(&self, queue: &wgpu::Queue, slot: u32, data: &PageData) {

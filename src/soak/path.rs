@@ -1,0 +1,365 @@
+//! The soak's path: a seeded generator, and the steps it plans up front (camera walk,
+//! technique, level, size, reloads, the shader edit), with their checksum.
+
+use super::*;
+
+/// SplitMix64 (Steele, Lea and Flood 2014): small, fast and good enough to pick a path.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    pub fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// Uniform in `lo..=hi`.
+    pub fn range(&mut self, lo: u64, hi: u64) -> u64 {
+        lo + self.next_u64() % (hi - lo + 1)
+    }
+
+    pub fn chance(&mut self, p: f32) -> bool {
+        self.unit() < p
+    }
+
+    pub fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+        items[self.range(0, items.len() as u64 - 1) as usize]
+    }
+}
+
+/// What a frame of the path changes before it is drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShaderEdit {
+    /// Append broken WGSL to this file; the reload must be refused.
+    Break { file: &'static str, kind: &'static str },
+    /// Put the file back as it was; the reload must succeed.
+    Restore { file: &'static str },
+}
+
+/// One frame of the path: the state it is drawn in, and what changed on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    pub camera: Camera,
+    pub model: BuiltinModel,
+    pub material: &'static str,
+    /// Load the scene (`model`, `material`) before this frame.
+    pub reload: bool,
+    pub size: (u32, u32),
+    /// Make a new offscreen target of `size` before this frame.
+    pub resize: bool,
+    pub technique: Technique,
+    /// The level drawn (already capped for the model).
+    pub tess_level: u32,
+    pub displace_ratio: f32,
+    pub wireframe: bool,
+    pub shader: Option<ShaderEdit>,
+    /// The changes, in words, for the report.
+    pub changes: Vec<String>,
+}
+
+/// A random walk around the model: spherical coordinates about the origin, always at least
+/// 2.3 units away (the model fits in the unit box, whose corners are √3 away, plus the largest
+/// displacement of 0.3), looking at a point near the origin.
+pub(super) struct Walk {
+    azimuth: f32,
+    elevation: f32,
+    radius: f32,
+    fov_deg: f32,
+    aim: Vec3,
+}
+
+pub(super) const MIN_RADIUS: f32 = 2.3;
+pub(super) const MAX_RADIUS: f32 = 5.0;
+
+impl Walk {
+    fn step(&mut self, rng: &mut Rng) -> Camera {
+        // Now and then a jump to another side: the virtual texture then needs other pages.
+        if rng.chance(0.08) {
+            self.azimuth = rng.uniform(0.0, std::f32::consts::TAU);
+            self.elevation = rng.uniform(-1.0, 1.0);
+        }
+        self.azimuth = (self.azimuth + rng.uniform(-0.25, 0.25)).rem_euclid(std::f32::consts::TAU);
+        self.elevation = (self.elevation + rng.uniform(-0.1, 0.1)).clamp(-1.2, 1.2);
+        self.radius = (self.radius + rng.uniform(-0.15, 0.15)).clamp(MIN_RADIUS, MAX_RADIUS);
+        self.fov_deg = (self.fov_deg + rng.uniform(-4.0, 4.0)).clamp(20.0, 70.0);
+        let jitter = Vec3::new(rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+        self.aim = (self.aim + jitter).clamp(Vec3::splat(-0.3), Vec3::splat(0.3));
+        let (s, c) = self.elevation.sin_cos();
+        let position = Vec3::new(c * self.azimuth.sin(), s, c * self.azimuth.cos()) * self.radius;
+        Camera::looking_at(position, self.aim, self.fov_deg.to_radians())
+    }
+}
+
+/// The frame numbers (1-based) after which memory is read: [`RSS_FRAME`] when the run goes
+/// past it, and the last frame.
+pub fn memory_frames(frames: u64) -> Vec<u64> {
+    let mut v = Vec::new();
+    if frames > RSS_FRAME {
+        v.push(RSS_FRAME);
+    }
+    v.push(frames);
+    v
+}
+
+/// The first of the quiet frames before a memory reading after frame `m`.
+pub(super) fn quiet_from(m: u64) -> u64 {
+    m.saturating_sub(QUIET_FRAMES - 1).max(1)
+}
+
+/// Frames of the warm-up tour (see [`plan`]).
+pub const TOUR_FRAMES: u64 = 2 * (MODELS.len() * MATERIALS.len()) as u64;
+
+/// The warm-up tour's frames: just before the quiet frames of the first memory reading, in
+/// runs that have one.
+pub fn tour(frames: u64) -> Option<std::ops::Range<u64>> {
+    let end = quiet_from(RSS_FRAME);
+    (frames > RSS_FRAME).then(|| end - TOUR_FRAMES..end)
+}
+
+/// Whether frame `f` belongs to a fixed stretch: the tour or the quiet frames before a memory
+/// reading, where the random changes wait.
+pub(super) fn fixed(frames: u64, f: u64) -> bool {
+    tour(frames).is_some_and(|t| t.contains(&f))
+        || memory_frames(frames).iter().any(|&m| (quiet_from(m)..=m).contains(&f))
+}
+
+/// The frame of the broken shader edit (about halfway), or `None` when the run is too short
+/// to fit it and the restoring edit outside the fixed stretches.
+pub fn shader_edit_frame(frames: u64) -> Option<u64> {
+    let mut b = (frames / 2).max(2);
+    while b + FRAMES_ON_OLD_SHADERS <= frames {
+        if (b..=b + FRAMES_ON_OLD_SHADERS).all(|f| !fixed(frames, f)) {
+            return Some(b);
+        }
+        b += 1;
+    }
+    None
+}
+
+pub(super) fn pick_level(rng: &mut Rng) -> u32 {
+    let r = rng.unit();
+    let level = if r < 0.6 {
+        rng.range(1, 8)
+    } else if r < 0.85 {
+        rng.range(9, 24)
+    } else {
+        rng.range(25, 64)
+    };
+    level as u32
+}
+
+/// The whole path of a run, from the seed alone.
+///
+/// Every frame moves the camera ([`Walk`]). Every 3 to 8 frames the technique changes (one
+/// time in ten to a wireframe), with a new level and displace ratio for displacement, and
+/// every 2 to 5 frames a displaced surface gets a new level: three in five from 1..=8, one in
+/// four from 9..=24, the rest from 25..=64, lowered to the triangle cap of the model. Every 3
+/// to 7 frames the target gets a random size; every 15 to 40 frames the model, the material or
+/// both change. Halfway, one shader file gets a broken edit for [`FRAMES_ON_OLD_SHADERS`]
+/// frames (drawn without wireframe, so that a blank frame means something).
+///
+/// Memory is read after frame [`RSS_FRAME`] and after the last: before each reading the path
+/// goes back to its starting scene, size and technique for [`QUIET_FRAMES`] frames, and
+/// before the first, a warm-up tour draws every model in every material displaced at its top
+/// level at the largest size, filled and in wireframe, so that the costliest frames the rest
+/// of the path can bring have been drawn before the first reading, and the growth after it
+/// counts what accumulates rather than what is reached once.
+pub fn plan(config: &SoakConfig) -> Vec<Step> {
+    let mut rng = Rng::new(config.seed);
+    let mut walk = Walk { azimuth: 0.6, elevation: 0.35, radius: 4.0, fov_deg: 50.0, aim: Vec3::ZERO };
+    let base_size = config.base_size();
+    let (mut model, mut material, mut size) = (BASE_MODEL, BASE_MATERIAL, base_size);
+    let (mut technique, mut level, mut ratio, mut wireframe) =
+        (BASE_TECHNIQUE, 4u32, crate::settings::DEFAULT_DISPLACE_RATIO, false);
+    let mut next_technique = 1 + rng.range(3, 8);
+    let mut next_level = 1 + rng.range(2, 5);
+    let mut next_resize = 1 + rng.range(3, 7);
+    let mut next_reload = 1 + rng.range(10, 25);
+    let memory = memory_frames(config.frames);
+    let shader_frame = shader_edit_frame(config.frames);
+    let shader_file = rng.pick(&BREAKABLE);
+    let breakage = rng.pick(&BREAKAGES).0;
+    let mut steps = Vec::with_capacity(config.frames as usize);
+    for f in 1..=config.frames {
+        let camera = walk.step(&mut rng);
+        let mut changes = Vec::new();
+        let (mut reload, mut resize) = (f == 1, f == 1);
+        // In the tour and the quiet frames the random changes wait for the end of the stretch.
+        if fixed(config.frames, f) {
+            let after = (f..=config.frames).find(|&g| !fixed(config.frames, g)).unwrap_or(config.frames) + 1;
+            next_technique = next_technique.max(after);
+            next_level = next_level.max(after);
+            next_resize = next_resize.max(after);
+            next_reload = next_reload.max(after);
+        }
+        if let Some(k) = tour(config.frames).filter(|t| t.contains(&f)).map(|t| f - t.start) {
+            let combo = (k / 2) as usize;
+            wireframe = k % 2 == 1;
+            (technique, level, ratio) = (Technique::Displacement, crate::tess::MAX_LEVEL, 0.3);
+            let capped = config.capped_level(MODELS[combo / MATERIALS.len()], level, wireframe);
+            if !wireframe {
+                (model, material) = (MODELS[combo / MATERIALS.len()], MATERIALS[combo % MATERIALS.len()]);
+                reload = true;
+                resize = size != (config.max_size, config.max_size);
+                size = (config.max_size, config.max_size);
+                changes.push(format!(
+                    "warm-up: {} in {material}, displaced at level {capped}, {}×{}",
+                    model.name(),
+                    size.0,
+                    size.1
+                ));
+            } else {
+                changes.push(format!("warm-up: wireframe, level {capped}"));
+            }
+        }
+        // The frame that opens a quiet stretch goes back to the start; inside one, nothing but
+        // the camera changes.
+        let quiet_start = memory.iter().any(|&m| f == quiet_from(m));
+        if quiet_start && f > 1 {
+            (model, material, size, technique, wireframe) =
+                (BASE_MODEL, BASE_MATERIAL, base_size, BASE_TECHNIQUE, false);
+            (reload, resize) = (true, true);
+            changes.push(format!(
+                "back to the start for a memory reading: {} in {material}, {}×{}, {}",
+                model.name(),
+                size.0,
+                size.1,
+                technique.name()
+            ));
+        }
+        if f == next_reload {
+            next_reload = f + rng.range(20, 50);
+            let what = rng.range(0, 2);
+            if what != 1 {
+                model = pick_other(&mut rng, &MODELS, model);
+            }
+            if what != 0 {
+                material = pick_other(&mut rng, &MATERIALS, material);
+            }
+            reload = true;
+            let kind = ["model", "material", "model and material"][what as usize];
+            changes.push(format!("reload {kind}: {} in {material}", model.name()));
+        }
+        if f == next_technique {
+            next_technique = f + rng.range(3, 8);
+            technique = pick_other(&mut rng, &Technique::ALL, technique);
+            let in_shader_edit = shader_frame.is_some_and(|b| (b..=b + FRAMES_ON_OLD_SHADERS).contains(&f));
+            wireframe = rng.chance(0.1) && !in_shader_edit;
+            let mut change = format!("technique {}", technique.name());
+            if technique == Technique::Displacement {
+                level = pick_level(&mut rng);
+                ratio = rng.pick(&DISPLACE_RATIOS);
+                change += &format!(", level {}, ratio {ratio}", config.capped_level(model, level, wireframe));
+            }
+            if wireframe {
+                change += ", wireframe";
+            }
+            changes.push(change);
+        }
+        if f == next_level {
+            next_level = f + rng.range(2, 5);
+            if technique == Technique::Displacement {
+                level = pick_level(&mut rng);
+                let capped = config.capped_level(model, level, wireframe);
+                if steps.last().is_none_or(|s: &Step| s.tess_level != capped) {
+                    changes.push(format!("level {capped}"));
+                }
+            }
+        }
+        if f == next_resize {
+            next_resize = f + rng.range(3, 7);
+            size = (
+                rng.range(u64::from(config.min_size), u64::from(config.max_size)) as u32,
+                rng.range(u64::from(config.min_size), u64::from(config.max_size)) as u32,
+            );
+            resize = true;
+            changes.push(format!("resize {}×{}", size.0, size.1));
+        }
+        let shader = match shader_frame {
+            Some(b) if f == b => Some(ShaderEdit::Break { file: shader_file, kind: breakage }),
+            Some(b) if f == b + FRAMES_ON_OLD_SHADERS => Some(ShaderEdit::Restore { file: shader_file }),
+            _ => None,
+        };
+        match &shader {
+            Some(ShaderEdit::Break { file, kind }) => {
+                if wireframe {
+                    wireframe = false;
+                    changes.push("wireframe off".to_string());
+                }
+                changes.push(format!("break {file} ({kind})"))
+            }
+            Some(ShaderEdit::Restore { file }) => changes.push(format!("restore {file}")),
+            None => {}
+        }
+        let tess_level =
+            if technique == Technique::Displacement { config.capped_level(model, level, wireframe) } else { 1 };
+        steps.push(Step {
+            camera,
+            model,
+            material,
+            reload,
+            size,
+            resize,
+            technique,
+            tess_level,
+            displace_ratio: ratio,
+            wireframe,
+            shader,
+            changes,
+        });
+    }
+    steps
+}
+
+pub(super) fn pick_other<T: Copy + PartialEq>(rng: &mut Rng, items: &[T], current: T) -> T {
+    loop {
+        let v = rng.pick(items);
+        if v != current {
+            return v;
+        }
+    }
+}
+
+/// FNV-1a over everything a step fixes, so one number says whether two paths were the same.
+pub fn path_checksum(steps: &[Step]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for s in steps {
+        for v in s.camera.position.to_array().into_iter().chain(s.camera.forward.to_array()) {
+            eat(&v.to_bits().to_le_bytes());
+        }
+        eat(&s.camera.fov_y.to_bits().to_le_bytes());
+        eat(s.model.name().as_bytes());
+        eat(s.material.as_bytes());
+        eat(&s.size.0.to_le_bytes());
+        eat(&s.size.1.to_le_bytes());
+        eat(s.technique.name().as_bytes());
+        eat(&s.tess_level.to_le_bytes());
+        eat(&s.displace_ratio.to_bits().to_le_bytes());
+        eat(&[u8::from(s.reload), u8::from(s.resize), u8::from(s.wireframe)]);
+        for c in &s.changes {
+            eat(c.as_bytes());
+        }
+    }
+    h
+}
