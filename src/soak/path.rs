@@ -181,150 +181,242 @@ pub(super) fn pick_level(rng: &mut Rng) -> u32 {
 /// of the path can bring have been drawn before the first reading, and the growth after it
 /// counts what accumulates rather than what is reached once.
 pub fn plan(config: &SoakConfig) -> Vec<Step> {
-    let mut rng = Rng::new(config.seed);
+    let mut p = Planner::new(config);
     let mut walk = Walk { azimuth: 0.6, elevation: 0.35, radius: 4.0, fov_deg: 50.0, aim: Vec3::ZERO };
-    let base_size = config.base_size();
-    let (mut model, mut material, mut size) = (BASE_MODEL, BASE_MATERIAL, base_size);
-    let (mut technique, mut level, mut ratio, mut wireframe) =
-        (BASE_TECHNIQUE, 4u32, crate::settings::DEFAULT_DISPLACE_RATIO, false);
-    let mut next_technique = 1 + rng.range(3, 8);
-    let mut next_level = 1 + rng.range(2, 5);
-    let mut next_resize = 1 + rng.range(3, 7);
-    let mut next_reload = 1 + rng.range(10, 25);
-    let memory = memory_frames(config.frames);
-    let shader_frame = shader_edit_frame(config.frames);
-    let shader_file = rng.pick(&BREAKABLE);
-    let breakage = rng.pick(&BREAKAGES).0;
-    let mut steps = Vec::with_capacity(config.frames as usize);
+    let mut steps: Vec<Step> = Vec::with_capacity(config.frames as usize);
     for f in 1..=config.frames {
-        let camera = walk.step(&mut rng);
-        let mut changes = Vec::new();
-        let (mut reload, mut resize) = (f == 1, f == 1);
-        // In the tour and the quiet frames the random changes wait for the end of the stretch.
-        if fixed(config.frames, f) {
-            let after = (f..=config.frames).find(|&g| !fixed(config.frames, g)).unwrap_or(config.frames) + 1;
-            next_technique = next_technique.max(after);
-            next_level = next_level.max(after);
-            next_resize = next_resize.max(after);
-            next_reload = next_reload.max(after);
+        let camera = walk.step(&mut p.rng);
+        let mut d = Draft { reload: f == 1, resize: f == 1, changes: Vec::new() };
+        p.hold_while_fixed(f);
+        p.tour(f, &mut d);
+        p.back_to_start(f, &mut d);
+        p.reload(f, &mut d);
+        p.switch_technique(f, &mut d);
+        p.change_level(f, steps.last(), &mut d);
+        p.resize(f, &mut d);
+        let shader = p.shader_edit(f, &mut d);
+        steps.push(p.step(camera, d, shader));
+    }
+    steps
+}
+
+/// The frames at which the next change of each kind comes.
+struct Next {
+    technique: u64,
+    level: u64,
+    resize: u64,
+    reload: u64,
+}
+
+/// One frame's changes while it is planned.
+struct Draft {
+    reload: bool,
+    resize: bool,
+    changes: Vec<String>,
+}
+
+/// The path's state from one frame to the next, and what it draws its changes from.
+struct Planner<'a> {
+    config: &'a SoakConfig,
+    rng: Rng,
+    model: BuiltinModel,
+    material: &'static str,
+    size: (u32, u32),
+    technique: Technique,
+    level: u32,
+    ratio: f32,
+    wireframe: bool,
+    next: Next,
+    memory: Vec<u64>,
+    shader_frame: Option<u64>,
+    shader_file: &'static str,
+    breakage: &'static str,
+}
+
+impl<'a> Planner<'a> {
+    fn new(config: &'a SoakConfig) -> Self {
+        let mut rng = Rng::new(config.seed);
+        let next = Next {
+            technique: 1 + rng.range(3, 8),
+            level: 1 + rng.range(2, 5),
+            resize: 1 + rng.range(3, 7),
+            reload: 1 + rng.range(10, 25),
+        };
+        let shader_file = rng.pick(&BREAKABLE);
+        let breakage = rng.pick(&BREAKAGES).0;
+        Self {
+            config,
+            rng,
+            model: BASE_MODEL,
+            material: BASE_MATERIAL,
+            size: config.base_size(),
+            technique: BASE_TECHNIQUE,
+            level: 4,
+            ratio: crate::settings::DEFAULT_DISPLACE_RATIO,
+            wireframe: false,
+            next,
+            memory: memory_frames(config.frames),
+            shader_frame: shader_edit_frame(config.frames),
+            shader_file,
+            breakage,
         }
-        if let Some(k) = tour(config.frames).filter(|t| t.contains(&f)).map(|t| f - t.start) {
-            let combo = (k / 2) as usize;
-            wireframe = k % 2 == 1;
-            (technique, level, ratio) = (Technique::Displacement, crate::tess::MAX_LEVEL, 0.3);
-            let capped = config.capped_level(MODELS[combo / MATERIALS.len()], level, wireframe);
-            if !wireframe {
-                (model, material) = (MODELS[combo / MATERIALS.len()], MATERIALS[combo % MATERIALS.len()]);
-                reload = true;
-                resize = size != (config.max_size, config.max_size);
-                size = (config.max_size, config.max_size);
-                changes.push(format!(
-                    "warm-up: {} in {material}, displaced at level {capped}, {}×{}",
-                    model.name(),
-                    size.0,
-                    size.1
-                ));
-            } else {
-                changes.push(format!("warm-up: wireframe, level {capped}"));
+    }
+
+    /// In the tour and the quiet frames the random changes wait for the end of the stretch.
+    fn hold_while_fixed(&mut self, f: u64) {
+        let frames = self.config.frames;
+        if fixed(frames, f) {
+            let after = (f..=frames).find(|&g| !fixed(frames, g)).unwrap_or(frames) + 1;
+            let n = &mut self.next;
+            (n.technique, n.level, n.resize, n.reload) =
+                (n.technique.max(after), n.level.max(after), n.resize.max(after), n.reload.max(after));
+        }
+    }
+
+    /// The warm-up tour: every model in every material displaced at its top level, at the
+    /// largest size, filled and then in wireframe.
+    fn tour(&mut self, f: u64, d: &mut Draft) {
+        let Some(k) = tour(self.config.frames).filter(|t| t.contains(&f)).map(|t| f - t.start) else {
+            return;
+        };
+        let combo = (k / 2) as usize;
+        self.wireframe = k % 2 == 1;
+        (self.technique, self.level, self.ratio) = (Technique::Displacement, crate::tess::MAX_LEVEL, 0.3);
+        let model = MODELS[combo / MATERIALS.len()];
+        let capped = self.config.capped_level(model, self.level, self.wireframe);
+        if self.wireframe {
+            d.changes.push(format!("warm-up: wireframe, level {capped}"));
+            return;
+        }
+        (self.model, self.material) = (model, MATERIALS[combo % MATERIALS.len()]);
+        let largest = (self.config.max_size, self.config.max_size);
+        d.reload = true;
+        d.resize = self.size != largest;
+        self.size = largest;
+        let (w, h) = self.size;
+        d.changes.push(format!("warm-up: {} in {}, displaced at level {capped}, {w}×{h}", model.name(), self.material));
+    }
+
+    /// The frame that opens a quiet stretch goes back to the start; inside one, nothing but
+    /// the camera changes.
+    fn back_to_start(&mut self, f: u64, d: &mut Draft) {
+        let quiet_start = self.memory.iter().any(|&m| f == quiet_from(m));
+        if !quiet_start || f == 1 {
+            return;
+        }
+        (self.model, self.material, self.size, self.technique, self.wireframe) =
+            (BASE_MODEL, BASE_MATERIAL, self.config.base_size(), BASE_TECHNIQUE, false);
+        (d.reload, d.resize) = (true, true);
+        let (w, h) = self.size;
+        d.changes.push(format!(
+            "back to the start for a memory reading: {} in {}, {w}×{h}, {}",
+            self.model.name(),
+            self.material,
+            self.technique.name()
+        ));
+    }
+
+    fn reload(&mut self, f: u64, d: &mut Draft) {
+        if f != self.next.reload {
+            return;
+        }
+        self.next.reload = f + self.rng.range(20, 50);
+        let what = self.rng.range(0, 2);
+        if what != 1 {
+            self.model = pick_other(&mut self.rng, &MODELS, self.model);
+        }
+        if what != 0 {
+            self.material = pick_other(&mut self.rng, &MATERIALS, self.material);
+        }
+        d.reload = true;
+        let kind = ["model", "material", "model and material"][what as usize];
+        d.changes.push(format!("reload {kind}: {} in {}", self.model.name(), self.material));
+    }
+
+    fn switch_technique(&mut self, f: u64, d: &mut Draft) {
+        if f != self.next.technique {
+            return;
+        }
+        self.next.technique = f + self.rng.range(3, 8);
+        self.technique = pick_other(&mut self.rng, &Technique::ALL, self.technique);
+        let in_shader_edit = self.shader_frame.is_some_and(|b| (b..=b + FRAMES_ON_OLD_SHADERS).contains(&f));
+        self.wireframe = self.rng.chance(0.1) && !in_shader_edit;
+        let mut change = format!("technique {}", self.technique.name());
+        if self.technique == Technique::Displacement {
+            self.level = pick_level(&mut self.rng);
+            self.ratio = self.rng.pick(&DISPLACE_RATIOS);
+            let capped = self.config.capped_level(self.model, self.level, self.wireframe);
+            change += &format!(", level {capped}, ratio {}", self.ratio);
+        }
+        if self.wireframe {
+            change += ", wireframe";
+        }
+        d.changes.push(change);
+    }
+
+    fn change_level(&mut self, f: u64, last: Option<&Step>, d: &mut Draft) {
+        if f != self.next.level {
+            return;
+        }
+        self.next.level = f + self.rng.range(2, 5);
+        if self.technique == Technique::Displacement {
+            self.level = pick_level(&mut self.rng);
+            let capped = self.config.capped_level(self.model, self.level, self.wireframe);
+            if last.is_none_or(|s| s.tess_level != capped) {
+                d.changes.push(format!("level {capped}"));
             }
         }
-        // The frame that opens a quiet stretch goes back to the start; inside one, nothing but
-        // the camera changes.
-        let quiet_start = memory.iter().any(|&m| f == quiet_from(m));
-        if quiet_start && f > 1 {
-            (model, material, size, technique, wireframe) =
-                (BASE_MODEL, BASE_MATERIAL, base_size, BASE_TECHNIQUE, false);
-            (reload, resize) = (true, true);
-            changes.push(format!(
-                "back to the start for a memory reading: {} in {material}, {}×{}, {}",
-                model.name(),
-                size.0,
-                size.1,
-                technique.name()
-            ));
+    }
+
+    fn resize(&mut self, f: u64, d: &mut Draft) {
+        if f != self.next.resize {
+            return;
         }
-        if f == next_reload {
-            next_reload = f + rng.range(20, 50);
-            let what = rng.range(0, 2);
-            if what != 1 {
-                model = pick_other(&mut rng, &MODELS, model);
-            }
-            if what != 0 {
-                material = pick_other(&mut rng, &MATERIALS, material);
-            }
-            reload = true;
-            let kind = ["model", "material", "model and material"][what as usize];
-            changes.push(format!("reload {kind}: {} in {material}", model.name()));
-        }
-        if f == next_technique {
-            next_technique = f + rng.range(3, 8);
-            technique = pick_other(&mut rng, &Technique::ALL, technique);
-            let in_shader_edit = shader_frame.is_some_and(|b| (b..=b + FRAMES_ON_OLD_SHADERS).contains(&f));
-            wireframe = rng.chance(0.1) && !in_shader_edit;
-            let mut change = format!("technique {}", technique.name());
-            if technique == Technique::Displacement {
-                level = pick_level(&mut rng);
-                ratio = rng.pick(&DISPLACE_RATIOS);
-                change += &format!(", level {}, ratio {ratio}", config.capped_level(model, level, wireframe));
-            }
-            if wireframe {
-                change += ", wireframe";
-            }
-            changes.push(change);
-        }
-        if f == next_level {
-            next_level = f + rng.range(2, 5);
-            if technique == Technique::Displacement {
-                level = pick_level(&mut rng);
-                let capped = config.capped_level(model, level, wireframe);
-                if steps.last().is_none_or(|s: &Step| s.tess_level != capped) {
-                    changes.push(format!("level {capped}"));
-                }
-            }
-        }
-        if f == next_resize {
-            next_resize = f + rng.range(3, 7);
-            size = (
-                rng.range(u64::from(config.min_size), u64::from(config.max_size)) as u32,
-                rng.range(u64::from(config.min_size), u64::from(config.max_size)) as u32,
-            );
-            resize = true;
-            changes.push(format!("resize {}×{}", size.0, size.1));
-        }
-        let shader = match shader_frame {
-            Some(b) if f == b => Some(ShaderEdit::Break { file: shader_file, kind: breakage }),
-            Some(b) if f == b + FRAMES_ON_OLD_SHADERS => Some(ShaderEdit::Restore { file: shader_file }),
+        self.next.resize = f + self.rng.range(3, 7);
+        let (lo, hi) = (u64::from(self.config.min_size), u64::from(self.config.max_size));
+        self.size = (self.rng.range(lo, hi) as u32, self.rng.range(lo, hi) as u32);
+        d.resize = true;
+        d.changes.push(format!("resize {}×{}", self.size.0, self.size.1));
+    }
+
+    /// The broken edit halfway and its restoration; the broken frames are drawn filled.
+    fn shader_edit(&mut self, f: u64, d: &mut Draft) -> Option<ShaderEdit> {
+        let shader = match self.shader_frame {
+            Some(b) if f == b => Some(ShaderEdit::Break { file: self.shader_file, kind: self.breakage }),
+            Some(b) if f == b + FRAMES_ON_OLD_SHADERS => Some(ShaderEdit::Restore { file: self.shader_file }),
             _ => None,
         };
         match &shader {
             Some(ShaderEdit::Break { file, kind }) => {
-                if wireframe {
-                    wireframe = false;
-                    changes.push("wireframe off".to_string());
+                if self.wireframe {
+                    self.wireframe = false;
+                    d.changes.push("wireframe off".to_string());
                 }
-                changes.push(format!("break {file} ({kind})"))
+                d.changes.push(format!("break {file} ({kind})"))
             }
-            Some(ShaderEdit::Restore { file }) => changes.push(format!("restore {file}")),
+            Some(ShaderEdit::Restore { file }) => d.changes.push(format!("restore {file}")),
             None => {}
         }
-        let tess_level =
-            if technique == Technique::Displacement { config.capped_level(model, level, wireframe) } else { 1 };
-        steps.push(Step {
-            camera,
-            model,
-            material,
-            reload,
-            size,
-            resize,
-            technique,
-            tess_level,
-            displace_ratio: ratio,
-            wireframe,
-            shader,
-            changes,
-        });
+        shader
     }
-    steps
+
+    fn step(&self, camera: Camera, d: Draft, shader: Option<ShaderEdit>) -> Step {
+        let displaced = self.technique == Technique::Displacement;
+        Step {
+            camera,
+            model: self.model,
+            material: self.material,
+            reload: d.reload,
+            size: self.size,
+            resize: d.resize,
+            technique: self.technique,
+            tess_level: if displaced { self.config.capped_level(self.model, self.level, self.wireframe) } else { 1 },
+            displace_ratio: self.ratio,
+            wireframe: self.wireframe,
+            shader,
+            changes: d.changes,
+        }
+    }
 }
 
 pub(super) fn pick_other<T: Copy + PartialEq>(rng: &mut Rng, items: &[T], current: T) -> T {
