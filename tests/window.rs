@@ -56,10 +56,21 @@ fn x_server(slot: u32, window_manager: bool) -> (String, Kill) {
     let mut children = Kill(vec![xvfb]);
     let socket = format!("/tmp/.X11-unix/X{number}");
     wait_for(Duration::from_secs(10), &format!("Xvfb on {display}"), || Path::new(&socket).exists());
+    // The socket comes before the server answers; a client started in between gives up.
+    wait_for(Duration::from_secs(20), &format!("Xvfb on {display} to answer"), || {
+        xdotool(&display, &["getdisplaygeometry"]).is_some()
+    });
     if window_manager {
         children.0.push(spawn("openbox", &[], &display, "apt-get install openbox"));
-        // _NET_NUMBER_OF_DESKTOPS is set by a window manager once it manages the screen.
-        wait_for(Duration::from_secs(30), "openbox", || xdotool(&display, &["get_num_desktops"]).is_some());
+        // _NET_NUMBER_OF_DESKTOPS is set by a window manager once it manages the screen; one
+        // that quit before (a busy machine) is started again.
+        wait_for(Duration::from_secs(30), "openbox", || {
+            let wm = children.0.last_mut().unwrap();
+            if matches!(wm.try_wait(), Ok(Some(_))) {
+                *wm = spawn("openbox", &[], &display, "apt-get install openbox");
+            }
+            xdotool(&display, &["get_num_desktops"]).is_some()
+        });
     }
     (display, children)
 }

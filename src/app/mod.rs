@@ -2,6 +2,7 @@
 //! only turns events into camera moves and settings, and hands frames to the renderer.
 
 pub mod input;
+mod overlay;
 mod surface;
 pub mod ui;
 
@@ -24,6 +25,7 @@ use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Technique};
 use input::FlyInput;
+use overlay::Overlay;
 use surface::WindowSurface;
 use ui::{PanelAction, PanelInfo, PanelState};
 
@@ -136,9 +138,7 @@ struct Viewer {
     scene: Scene,
     gpu_scene: GpuScene,
     targets: FrameTargets,
-    egui_ctx: egui::Context,
-    egui_state: egui_winit::State,
-    egui_renderer: egui_wgpu::Renderer,
+    overlay: Overlay,
     panel: PanelState,
     settings: RenderSettings,
     camera: Camera,
@@ -157,36 +157,8 @@ struct Viewer {
     /// Virtual texture settings, or `None` while materials are plain textures.
     vt: Option<crate::render::vt_gpu::VtConfig>,
     vt_default: crate::render::vt_gpu::VtConfig,
-    /// The first virtual material's colour cache, registered with egui for the panel.
-    cache_image: Option<egui::TextureId>,
-    /// Its page table as a picture, redrawn every `TABLE_IMAGE_PERIOD` while the panel shows.
-    table_image: Option<egui::TextureHandle>,
-    table_image_at: Instant,
     /// Rendering is paused while the window is minimised (or has no area).
     paused: bool,
-    /// egui's pixels per point in the last frame, to log when the scale factor moves it.
-    panel_scale: f32,
-    /// The scale factor the last ScaleFactorChanged event gave.
-    scale_factor: f64,
-}
-
-/// How often the panel's page-table picture is redrawn (a 131072² texture has 1.4 M entries).
-const TABLE_IMAGE_PERIOD: std::time::Duration = std::time::Duration::from_millis(250);
-/// The widest the page-table picture is, in pixels; larger tables are shown in squares.
-const TABLE_IMAGE_WIDTH: u32 = 512;
-
-/// Registers the colour cache of `scene`'s first virtual material with egui (freeing `old`).
-fn register_cache_image(
-    egui: &mut egui_wgpu::Renderer,
-    device: &wgpu::Device,
-    scene: &GpuScene,
-    old: Option<egui::TextureId>,
-) -> Option<egui::TextureId> {
-    if let Some(id) = old {
-        egui.free_texture(&id);
-    }
-    let vm = scene.virtual_materials.first()?;
-    Some(egui.register_native_texture(device, &vm.color_cache_view(), wgpu::FilterMode::Linear))
 }
 
 impl Viewer {
@@ -206,21 +178,7 @@ impl Viewer {
         let gpu_scene = crate::render::upload_scene(&gpu, &renderer, &scene, vt)?;
         let targets = FrameTargets::new(&gpu.device, &renderer, surface.config.width, surface.config.height);
 
-        let scale_factor = window.scale_factor();
-        let egui_ctx = egui::Context::default();
-        egui_ctx.set_fonts(panel_fonts());
-        // The zoom factor follows the window's scale factor (`follow_scale_factor`).
-        egui_ctx.options_mut(|o| o.zoom_with_keyboard = false);
-        let egui_state = egui_winit::State::new(
-            egui_ctx.clone(),
-            egui::ViewportId::ROOT,
-            &window,
-            Some(window.scale_factor() as f32),
-            None,
-            Some(gpu.device.limits().max_texture_dimension_2d as usize),
-        );
-        let mut egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
-        let cache_image = register_cache_image(&mut egui_renderer, &gpu.device, &gpu_scene, None);
+        let overlay = Overlay::new(&window, &gpu.device, format, &gpu_scene);
         log::info!(
             "viewer: {}×{} {:?}; screenshots {}",
             surface.config.width,
@@ -235,9 +193,7 @@ impl Viewer {
             renderer,
             gpu_scene,
             targets,
-            egui_ctx,
-            egui_state,
-            egui_renderer,
+            overlay,
             panel: PanelState::new(!args.no_panel, input::DEFAULT_SPEED),
             settings,
             camera: Camera::default(),
@@ -254,12 +210,7 @@ impl Viewer {
                 names.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
                 names
             },
-            cache_image,
-            table_image: None,
-            table_image_at: Instant::now(),
             paused: false,
-            panel_scale: 0.0,
-            scale_factor,
             adapter: gpu.adapter_name(),
             notes: scene.notes(),
             vt,
@@ -277,7 +228,7 @@ impl Viewer {
     }
 
     fn window_event(&mut self, event: WindowEvent) -> Result<Flow> {
-        let egui_wants = self.egui_state.on_window_event(&self.window, &event).consumed;
+        let egui_wants = self.overlay.state.on_window_event(&self.window, &event).consumed;
         match event {
             WindowEvent::CloseRequested => {
                 log::info!("window closed");
@@ -286,7 +237,7 @@ impl Viewer {
             WindowEvent::Resized(size) => self.resize(size.width, size.height),
             // The window's new size follows as a Resized event.
             WindowEvent::ScaleFactorChanged { scale_factor, .. } => {
-                self.scale_factor = scale_factor;
+                self.overlay.scale_factor = scale_factor;
                 log::info!("scale factor: {scale_factor}");
             }
             WindowEvent::Focused(false) => self.input.clear(),
@@ -408,33 +359,10 @@ impl Viewer {
         }
         self.vt = vt;
         self.gpu_scene = gpu_scene;
-        self.table_image = None;
-        self.cache_image =
-            register_cache_image(&mut self.egui_renderer, &self.gpu.device, &self.gpu_scene, self.cache_image);
+        self.overlay.show_scene(&self.gpu.device, &self.gpu_scene);
         self.notes = scene.notes();
         self.scene = scene;
         self.panel.error = None;
-    }
-
-    /// Redraws the page-table picture of the first virtual material when it is due.
-    fn update_table_image(&mut self, now: Instant) {
-        let Some(vm) = self.gpu_scene.virtual_materials.first() else {
-            self.table_image = None;
-            return;
-        };
-        if !self.panel.visible || (self.table_image.is_some() && now - self.table_image_at < TABLE_IMAGE_PERIOD) {
-            return;
-        }
-        self.table_image_at = now;
-        let t = vm.table_image(TABLE_IMAGE_WIDTH);
-        let image = egui::ColorImage::from_rgba_unmultiplied([t.width as usize, t.height as usize], &t.rgba);
-        match &mut self.table_image {
-            Some(handle) => handle.set(image, egui::TextureOptions::NEAREST),
-            None => {
-                self.table_image =
-                    Some(self.egui_ctx.load_texture("vt page table", image, egui::TextureOptions::NEAREST))
-            }
-        }
     }
 
     fn redraw(&mut self) -> Result<Flow> {
@@ -455,8 +383,8 @@ impl Viewer {
         };
 
         // The panel runs before the scene is drawn so that this frame already shows its edits.
-        self.follow_scale_factor();
-        let raw_input = self.egui_state.take_egui_input(&self.window);
+        self.overlay.follow_scale_factor(&self.window);
+        let raw_input = self.overlay.state.take_egui_input(&self.window);
         let wireframe_by = match self.renderer.wireframe_mode {
             WireframeMode::PolygonLine => "polygon mode",
             WireframeMode::LineList => "line list",
@@ -464,7 +392,7 @@ impl Viewer {
         let model = self.scene.spec.model.label();
         let material = self.scene.spec.material.clone();
         let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats).collect();
-        self.update_table_image(now);
+        let table_image = self.overlay.table_image(&self.gpu_scene, self.panel.visible, now);
         let info = PanelInfo {
             adapter: &self.adapter,
             stats: self.last_stats,
@@ -476,22 +404,19 @@ impl Viewer {
             bundled_materials: &self.bundled_materials,
             notes: &self.notes,
             vt: &vt_stats,
-            cache_image: self.cache_image,
-            table_image: self.table_image.as_ref().map(|t| (t.id(), t.resolution_vec2())),
+            cache_image: self.overlay.cache_image,
+            table_image,
         };
         let mut actions = Vec::new();
         let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);
-        let full = self.egui_ctx.run_ui(raw_input, |ui| {
+        let full = self.overlay.ctx.run_ui(raw_input, |ui| {
             if panel.visible {
                 actions = ui::panel(ui, panel, settings, camera, &info);
             }
         });
-        self.egui_state.handle_platform_output(&self.window, full.platform_output);
-        if full.pixels_per_point != self.panel_scale {
-            self.panel_scale = full.pixels_per_point;
-            log::info!("panel scale: {} pixels per point", full.pixels_per_point);
-        }
-        let paint_jobs = self.egui_ctx.tessellate(full.shapes, full.pixels_per_point);
+        self.overlay.state.handle_platform_output(&self.window, full.platform_output);
+        self.overlay.note_scale(full.pixels_per_point);
+        let paint_jobs = self.overlay.ctx.tessellate(full.shapes, full.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [self.surface.config.width, self.surface.config.height],
             pixels_per_point: full.pixels_per_point,
@@ -499,7 +424,7 @@ impl Viewer {
         let mut textures = full.textures_delta;
         for (id, deltas) in textures.set.drain() {
             for delta in deltas {
-                self.egui_renderer.update_texture(&self.gpu.device, &self.gpu.queue, id, &delta);
+                self.overlay.renderer.update_texture(&self.gpu.device, &self.gpu.queue, id, &delta);
             }
         }
 
@@ -507,7 +432,7 @@ impl Viewer {
         let capture = self.screenshot_next || (last && self.screenshot_at_exit.is_some());
         let image = self.draw_and_present(frame, capture, &paint_jobs, &screen)?;
         for id in textures.free.drain() {
-            self.egui_renderer.free_texture(&id);
+            self.overlay.renderer.free_texture(&id);
         }
         self.frames += 1;
 
@@ -532,18 +457,6 @@ impl Viewer {
             return Ok(Flow::Exit);
         }
         Ok(Flow::Continue)
-    }
-
-    /// winit's X11 backend announces a new scale factor (a changed Xft/DPI) in its event but
-    /// keeps the old one in `Window::scale_factor` until the window next moves, and egui-winit
-    /// reads the latter for the panel's scale and for pointer positions alike. egui's zoom
-    /// factor makes up the difference, which keeps both right, and returns to 1 once winit
-    /// catches up.
-    fn follow_scale_factor(&self) {
-        let zoom = (self.scale_factor / self.window.scale_factor()) as f32;
-        if zoom.is_finite() && zoom > 0.0 && zoom != self.egui_ctx.zoom_factor() {
-            self.egui_ctx.set_zoom_factor(zoom);
-        }
     }
 
     /// Pauses rendering while the window is minimised or has no area, and resumes it when
@@ -587,12 +500,17 @@ impl Viewer {
 
         let mut ui_encoder =
             self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("panel uploads") });
-        let mut before =
-            self.egui_renderer.update_buffers(&self.gpu.device, &self.gpu.queue, &mut ui_encoder, paint_jobs, screen);
+        let mut before = self.overlay.renderer.update_buffers(
+            &self.gpu.device,
+            &self.gpu.queue,
+            &mut ui_encoder,
+            paint_jobs,
+            screen,
+        );
         before.push(ui_encoder.finish());
-        let egui = &self.egui_renderer;
+        let overlay = &self.overlay;
         let mut after = |encoder: &mut wgpu::CommandEncoder| {
-            draw_egui(egui, encoder, &ui_view, paint_jobs, screen);
+            overlay.draw(encoder, &ui_view, paint_jobs, screen);
             if let Some(r) = &readback {
                 r.record(encoder, texture);
             }
@@ -606,46 +524,6 @@ impl Viewer {
         }
         readback.map(|r| r.finish(&self.gpu.device)).transpose()
     }
-}
-
-/// The panel's pass: drawn over the scene, into the frame's plain (non-sRGB) view.
-fn draw_egui(
-    egui: &egui_wgpu::Renderer,
-    encoder: &mut wgpu::CommandEncoder,
-    view: &wgpu::TextureView,
-    jobs: &[egui::ClippedPrimitive],
-    screen: &egui_wgpu::ScreenDescriptor,
-) {
-    let mut pass = encoder
-        .begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("egui"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        })
-        .forget_lifetime();
-    egui.render(&mut pass, jobs, screen);
-}
-
-/// egui's usual fonts (Ubuntu Light for text, Hack for numbers), taken from the font crate
-/// directly because egui's own font feature does not resolve here.
-fn panel_fonts() -> egui::FontDefinitions {
-    let mut fonts = egui::FontDefinitions::empty();
-    for (name, data) in
-        [("Ubuntu-Light", epaint_default_fonts::UBUNTU_LIGHT), ("Hack", epaint_default_fonts::HACK_REGULAR)]
-    {
-        fonts.font_data.insert(name.to_string(), Arc::new(egui::FontData::from_static(data)));
-    }
-    fonts.families.insert(egui::FontFamily::Proportional, vec!["Ubuntu-Light".into()]);
-    fonts.families.insert(egui::FontFamily::Monospace, vec!["Hack".into(), "Ubuntu-Light".into()]);
-    fonts
 }
 
 /// `tessera-0001.png`, `tessera-0002.png`, ...: the first name not taken, so F12 never
