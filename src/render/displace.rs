@@ -5,11 +5,8 @@
 //! 6144 triangles at most.
 //!
 //! The draw is indexed by the pattern's index list, so a GPU's post-transform cache shades each
-//! pattern point once per patch. (An earlier version looked the index up in the vertex stage
-//! instead, because llvmpipe ran indexed instanced draws far slower. That slowdown came with
-//! its vertex-stage sampling at varying mip levels, which `height_atlas` removed; measured since
-//! with `tessera render` at 640×360, indexed against looked-up: sphere level 32 3.3 s against
-//! 7.0 s, cylinder level 32 1.4 s against 2.4 s, cube level 64 0.71 s against 0.67 s.)
+//! pattern point once per patch (the README's Displacement section has the measurement against
+//! looking the index up in the vertex stage).
 
 use std::collections::HashMap;
 

@@ -218,6 +218,16 @@ fn primitive_state(wireframe: bool, cull: bool, line_list: bool) -> wgpu::Primit
     }
 }
 
+/// How a pipeline rasterises, for its label: fill or wireframe, culled or not.
+fn primitive_label(p: &wgpu::PrimitiveState) -> String {
+    let fill = match (p.topology, p.polygon_mode) {
+        (wgpu::PrimitiveTopology::LineList, _) => "line list",
+        (_, wgpu::PolygonMode::Line) => "wireframe",
+        _ => "filled",
+    };
+    format!("{fill}, {}", if p.cull_mode.is_some() { "culled" } else { "unculled" })
+}
+
 fn depth_state() -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
         format: DEPTH_FORMAT,
@@ -240,6 +250,37 @@ struct Pipelines {
 struct Layouts {
     surface: wgpu::PipelineLayout,
     displace: wgpu::PipelineLayout,
+}
+
+impl Layouts {
+    /// Both material variants' layouts: the frame's group, the material's (direct or virtual)
+    /// and, for displacement, the draw's own.
+    fn all(
+        device: &wgpu::Device,
+        frame: &wgpu::BindGroupLayout,
+        (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
+        displace: &wgpu::BindGroupLayout,
+    ) -> HashMap<MaterialVariant, Layouts> {
+        let layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: groups,
+                immediate_size: 0,
+            })
+        };
+        MaterialVariant::ALL
+            .into_iter()
+            .map(|v| {
+                let material = match v {
+                    MaterialVariant::Direct => direct,
+                    MaterialVariant::Virtual => virtual_,
+                };
+                let surface = layout("surface", &[Some(frame), Some(material)]);
+                let displace = layout("displacement", &[Some(frame), Some(material), Some(displace)]);
+                (v, Layouts { surface, displace })
+            })
+            .collect()
+    }
 }
 
 pub struct Renderer {
@@ -278,23 +319,7 @@ impl Renderer {
         let material_layout = material_gpu::bind_group_layout(device);
         let virtual_layout = vt_gpu::bind_group_layout(device);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
-        let layouts = MaterialVariant::ALL
-            .into_iter()
-            .map(|v| {
-                let material = if v == MaterialVariant::Virtual { &virtual_layout } else { &material_layout };
-                let surface = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("surface"),
-                    bind_group_layouts: &[Some(&frame.layout), Some(material)],
-                    immediate_size: 0,
-                });
-                let displace = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("displacement"),
-                    bind_group_layouts: &[Some(&frame.layout), Some(material), Some(&displace.draw_layout)],
-                    immediate_size: 0,
-                });
-                (v, Layouts { surface, displace })
-            })
-            .collect();
+        let layouts = Layouts::all(device, &frame.layout, (&material_layout, &virtual_layout), &displace.draw_layout);
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
@@ -436,7 +461,7 @@ impl Renderer {
         samples: u32,
     ) -> wgpu::RenderPipeline {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(fragment),
+            label: Some(&format!("{fragment} {}", primitive_label(&primitive))),
             layout: Some(layout),
             vertex: wgpu::VertexState {
                 module,
