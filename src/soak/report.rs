@@ -171,13 +171,14 @@ impl SoakReport {
 
     /// A readable block for the terminal.
     pub fn summary(&self) -> String {
-        let mib = |b: u64| b as f64 / f64::from(1u32 << 20);
-        let opt_mib = |b: Option<u64>| b.map_or("n/a".to_string(), |b| format!("{:.1} MiB", mib(b)));
-        let mut s = String::new();
-        let mut line = |l: String| {
-            s.push_str(&l);
-            s.push('\n');
-        };
+        let lines = [self.run_lines(), self.memory_lines(), self.path_lines()].concat();
+        lines.iter().map(|l| format!("{l}\n")).collect()
+    }
+
+    /// The run: what it was, its time and its validation errors.
+    fn run_lines(&self) -> Vec<String> {
+        let mut lines = Vec::new();
+        let mut line = |l: String| lines.push(l);
         line(format!(
             "soak: {} frames, seed {}, {}, targets {}..={} px, {}× MSAA, {} VT slots, at most {} displaced triangles",
             self.frames,
@@ -196,6 +197,15 @@ impl SoakReport {
             self.run_s, self.fps, self.setup_s, t.mean_ms, t.p50_ms, t.p95_ms, t.max_ms, t.slowest_frame
         ));
         line(format!("  validation  {} wgpu error(s)", self.validation_errors));
+        lines
+    }
+
+    /// Memory at frame `RSS_FRAME` and at the end, its growth, and the GPU's bytes.
+    fn memory_lines(&self) -> Vec<String> {
+        let mib = |b: u64| b as f64 / f64::from(1u32 << 20);
+        let opt_mib = |b: Option<u64>| b.map_or("n/a".to_string(), |b| format!("{:.1} MiB", mib(b)));
+        let mut lines = Vec::new();
+        let mut line = |l: String| lines.push(l);
         let g = &self.memory_growth;
         let pct = |p: Option<f64>| p.map_or(String::new(), |p| format!(" ({p:+.2} %)"));
         let at = |f: fn(&MemorySample) -> Option<u64>| {
@@ -237,6 +247,14 @@ impl SoakReport {
             gpu(&self.memory_end),
             opt_mib(self.gpu_allocated_peak_bytes)
         ));
+        lines
+    }
+
+    /// What the path did: the virtual texture, page faults, switches, frames, the shader edit,
+    /// and the verdict.
+    fn path_lines(&self) -> Vec<String> {
+        let mut lines = Vec::new();
+        let mut line = |l: String| lines.push(l);
         line(format!(
             "  VT          {} page faults, {} uploads, {} evictions, LOD bias up to {}",
             self.vt.page_faults, self.vt.uploads, self.vt.evictions, self.vt.max_lod_bias
@@ -285,6 +303,6 @@ impl SoakReport {
         } else {
             line(format!("  result      FAILED: {}", failures.join("; ")));
         }
-        s
+        lines
     }
 }
