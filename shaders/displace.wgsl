@@ -145,8 +145,9 @@ fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     // it (towards the OBJ's +v), hence the sign of the v slope.
     let dh_du = (h.x - h.y) * 0.5 * size.x;
     let dh_dv = -(h.z - h.w) * 0.5 * size.y;
-    // params.y: displace ratio (world units per unit of height); params.z: bump scale over the
-    // mesh's world length per uv unit, so the default shades the displaced surface's own slope.
+    // The displace ratio is in world units per unit of height, and the bump factor is the bump
+    // scale over the mesh's world length per uv unit, so the default shades the displaced
+    // surface's own slope.
     let k = frame.displace_ratio * frame.bump_factor;
     var p: SurfacePoint;
     p.world_pos = in.world_pos;

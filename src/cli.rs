@@ -186,23 +186,22 @@ pub enum OnOff {
     Off,
 }
 
-fn parse_specular_power(s: &str) -> Result<f32, String> {
+/// A finite number in `lo..=hi`, or the reason it is not.
+fn parse_in(s: &str, lo: f32, hi: f32) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && (1.0..=4096.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 1..=4096")) }
+    if v.is_finite() && (lo..=hi).contains(&v) { Ok(v) } else { Err(format!("{v} is not in {lo}..={hi}")) }
+}
+
+fn parse_specular_power(s: &str) -> Result<f32, String> {
+    parse_in(s, 1.0, 4096.0)
 }
 
 fn parse_tess_level(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && (1.0..=crate::tess::MAX_LEVEL as f32).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{v} is not in 1..=64"))
-    }
+    parse_in(s, 1.0, crate::tess::MAX_LEVEL as f32)
 }
 
 fn parse_displace(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && v.abs() <= 10.0 { Ok(v) } else { Err(format!("{v} is not a finite ratio in -10..=10")) }
+    parse_in(s, -10.0, 10.0)
 }
 
 fn parse_model(s: &str) -> Result<String, String> {
@@ -214,8 +213,7 @@ fn parse_model(s: &str) -> Result<String, String> {
 }
 
 fn parse_bump_scale(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    if v.is_finite() && (0.0..=100.0).contains(&v) { Ok(v) } else { Err(format!("{v} is not in 0..=100")) }
+    parse_in(s, 0.0, 100.0)
 }
 
 fn parse_lighting(s: &str) -> Result<crate::settings::LightingModel, String> {
@@ -226,9 +224,7 @@ fn parse_lighting(s: &str) -> Result<crate::settings::LightingModel, String> {
 }
 
 fn parse_lod_bias(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
-    let max = crate::settings::MAX_LOD_BIAS;
-    if v.is_finite() && v.abs() <= max { Ok(v) } else { Err(format!("{v} is not in -{max}..={max}")) }
+    parse_in(s, -crate::settings::MAX_LOD_BIAS, crate::settings::MAX_LOD_BIAS)
 }
 
 impl SceneArgs {
