@@ -18,35 +18,68 @@ struct PartUniforms {
 
 @group(2) @binding(0) var<uniform> part: PartUniforms;
 @group(2) @binding(1) var<storage, read> pattern: array<PatternPoint>;
-// The mesh's `Vertex` records, 12 floats each: position 3, normal 3, uv 2, tangent 4.
+// What every vertex at one position shares. Rust twin: `tess::patches::WeldRecord`.
+struct WeldRecord {
+    // The displacement direction: the mean of the normals at this position.
+    direction: vec3<f32>,
+    // log2 of the uv length of the shortest edge at this position.
+    corner_log2_uv: f32,
+    // The uv the corner is displaced with.
+    corner_uv: vec2<f32>,
+}
+
+// One edge of a patch as both patches that share it see it. Rust twin:
+// `tess::patches::EdgeRecord`.
+struct EdgeRecord {
+    // uv at the edge's canonical start and end.
+    start_uv: vec2<f32>,
+    end_uv: vec2<f32>,
+    log2_uv_length: f32,
+    // 1 where the canonical order runs from corner e+1 to corner e.
+    reversed: u32,
+}
+
+// A patch's three edges, edge e from corner e to corner e+1. Rust twin:
+// `tess::patches::PatchRecord`.
+struct PatchRecord {
+    edges: array<EdgeRecord, 3>,
+}
+
+// The mesh's `Vertex` records, packed floats (`scene::mesh::Vertex`): position, normal, uv,
+// tangent at the offsets below.
+const VERTEX_FLOATS: u32 = 12u;
+const VERTEX_NORMAL: u32 = 3u;
+const VERTEX_UV: u32 = 6u;
+const VERTEX_TANGENT: u32 = 8u;
 @group(2) @binding(2) var<storage, read> mesh_vertices: array<f32>;
 @group(2) @binding(3) var<storage, read> mesh_indices: array<u32>;
-// Two vec4 per vertex, equal for all vertices at one position: (direction, corner mip bias),
-// (corner uv, 0, 0).
-@group(2) @binding(4) var<storage, read> weld: array<vec4<f32>>;
-// Six vec4 per triangle, two per edge e (corner e to corner e+1): (uv at the edge's canonical
-// start, uv at its canonical end), (log2 uv length, 1 if the canonical order is reversed, 0, 0).
-@group(2) @binding(5) var<storage, read> patch_edges: array<vec4<f32>>;
+// Per vertex; equal for all vertices at one position.
+@group(2) @binding(4) var<storage, read> weld: array<WeldRecord>;
+// Per triangle.
+@group(2) @binding(5) var<storage, read> patches: array<PatchRecord>;
 
 fn vertex_position(i: u32) -> vec3<f32> {
-    return vec3<f32>(mesh_vertices[12u * i], mesh_vertices[12u * i + 1u], mesh_vertices[12u * i + 2u]);
+    let b = VERTEX_FLOATS * i;
+    return vec3<f32>(mesh_vertices[b], mesh_vertices[b + 1u], mesh_vertices[b + 2u]);
 }
 
 fn vertex_normal(i: u32) -> vec3<f32> {
-    return vec3<f32>(mesh_vertices[12u * i + 3u], mesh_vertices[12u * i + 4u], mesh_vertices[12u * i + 5u]);
+    let b = VERTEX_FLOATS * i + VERTEX_NORMAL;
+    return vec3<f32>(mesh_vertices[b], mesh_vertices[b + 1u], mesh_vertices[b + 2u]);
 }
 
 fn vertex_uv(i: u32) -> vec2<f32> {
-    return vec2<f32>(mesh_vertices[12u * i + 6u], mesh_vertices[12u * i + 7u]);
+    let b = VERTEX_FLOATS * i + VERTEX_UV;
+    return vec2<f32>(mesh_vertices[b], mesh_vertices[b + 1u]);
 }
 
 fn vertex_tangent(i: u32) -> vec4<f32> {
-    let b = 12u * i + 8u;
+    let b = VERTEX_FLOATS * i + VERTEX_TANGENT;
     return vec4<f32>(mesh_vertices[b], mesh_vertices[b + 1u], mesh_vertices[b + 2u], mesh_vertices[b + 3u]);
 }
 
 fn displace_direction(i: u32) -> vec3<f32> {
-    return weld[2u * i].xyz;
+    return weld[i].direction;
 }
 
 // What displacement needs at one point: where it is, which way it moves, where the height is
@@ -68,22 +101,21 @@ fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) 
         d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
         d.direction = normalize(b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]));
         d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-        d.log2_uv_step = patch_edges[6u * tri + 1u].x - log2_n;
+        d.log2_uv_step = patches[tri].edges[0].log2_uv_length - log2_n;
         return d;
     }
     if pt.kind == POINT_CORNER {
         let v = idx[pt.index];
         d.position = vertex_position(v);
         d.direction = displace_direction(v);
-        d.uv = weld[2u * v + 1u].xy;
-        d.log2_uv_step = weld[2u * v].w - log2_n;
+        d.uv = weld[v].corner_uv;
+        d.log2_uv_step = weld[v].corner_log2_uv - log2_n;
     } else if pt.kind == POINT_EDGE {
         var a = idx[pt.index];
         var c = idx[(pt.index + 1u) % 3u];
-        let uvs = patch_edges[6u * tri + 2u * pt.index];
-        let info = patch_edges[6u * tri + 2u * pt.index + 1u];
+        let edge = patches[tri].edges[pt.index];
         var step = pt.step;
-        if info.y > 0.5 {
+        if edge.reversed != 0u {
             let swap = a;
             a = c;
             c = swap;
@@ -94,13 +126,14 @@ fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) 
         d.position = pa + (vertex_position(c) - pa) * t;
         let da = displace_direction(a);
         d.direction = normalize(da + (displace_direction(c) - da) * t);
-        d.uv = uvs.xy + (uvs.zw - uvs.xy) * t;
-        d.log2_uv_step = info.x - log2_n;
+        d.uv = edge.start_uv + (edge.end_uv - edge.start_uv) * t;
+        d.log2_uv_step = edge.log2_uv_length - log2_n;
     } else {
         d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
         d.direction = normalize(b.x * displace_direction(idx[0]) + b.y * displace_direction(idx[1]) + b.z * displace_direction(idx[2]));
         d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-        let e = max(max(patch_edges[6u * tri + 1u].x, patch_edges[6u * tri + 3u].x), patch_edges[6u * tri + 5u].x);
+        let edges = patches[tri].edges;
+        let e = max(max(edges[0].log2_uv_length, edges[1].log2_uv_length), edges[2].log2_uv_length);
         d.log2_uv_step = e - log2_n;
     }
     return d;

@@ -16,6 +16,7 @@ use wgpu::util::DeviceExt;
 use super::mesh_gpu::GpuMesh;
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
+use crate::tess::patches::{PatchRecord, WeldRecord};
 use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
 
 const WORKGROUP: u32 = 64;
@@ -83,16 +84,20 @@ pub struct DisplaceScene {
     pub parts: Vec<(u32, u32, usize)>,
     pub world_per_uv: f32,
     pub patches: u64,
-    /// Per mesh vertex, two vec4 (see `PatchData::weld`); also a vertex buffer, through which
+    /// Per mesh vertex, a `WeldRecord`; also a vertex buffer, through which
     /// the feedback pass reads each corner's uv length ([`WELD_LOD_LAYOUT`]).
     pub weld: wgpu::Buffer,
 }
 
 /// The weld records as a vertex buffer of one attribute: the corner's log2 uv length.
 pub const WELD_LOD_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: 32,
+    array_stride: std::mem::size_of::<WeldRecord>() as u64,
     step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &[wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32, offset: 12, shader_location: 4 }],
+    attributes: &[wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Float32,
+        offset: std::mem::offset_of!(WeldRecord, corner_log2_uv) as u64,
+        shader_location: 4,
+    }],
 };
 
 fn storage_entry(binding: u32, read_only: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
@@ -200,7 +205,8 @@ impl DisplacePass {
         let max_binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         let vertex_bytes = std::mem::size_of_val(scene.mesh.vertices.as_slice()) as u64;
         let patches = scene.mesh.triangle_count() as u64;
-        for (what, bytes) in [("vertex", vertex_bytes), ("index", patches * 12), ("patch", patches * 96)] {
+        let patch_bytes = patches * std::mem::size_of::<PatchRecord>() as u64;
+        for (what, bytes) in [("vertex", vertex_bytes), ("index", patches * 12), ("patch", patch_bytes)] {
             if bytes > max_binding {
                 bail!(
                     "{}: the mesh's {what} data ({bytes} bytes) exceeds this adapter's storage binding limit ({max_binding} bytes); displacement is unavailable for it",

@@ -85,12 +85,17 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::displace::PartUniforms>(),
         RustLayout::of::<super::displace::PatternPoint>(),
         RustLayout::of::<super::raw::RawParams>(),
+        RustLayout::of::<crate::tess::patches::WeldRecord>(),
+        RustLayout::of::<crate::tess::patches::EdgeRecord>(),
+        RustLayout::of::<crate::tess::patches::PatchRecord>(),
     ]
 }
 
 /// Every integer constant with a WGSL twin: (its WGSL name, its Rust value).
 pub fn shared_constants() -> Vec<(&'static str, i64)> {
+    use crate::scene::mesh::Vertex;
     use crate::vt::layout::{PAGE_BORDER, PAGE_PAYLOAD, PAGE_STORED};
+    let floats = |bytes: usize| (bytes / 4) as i64;
     vec![
         ("VT_PAYLOAD", PAGE_PAYLOAD.into()),
         ("VT_BORDER", PAGE_BORDER.into()),
@@ -100,6 +105,10 @@ pub fn shared_constants() -> Vec<(&'static str, i64)> {
         ("VT_TABLE_LEVEL_SHIFT", super::vt_gpu::TABLE_LEVEL_SHIFT.into()),
         ("VT_FEEDBACK_PAGE_BITS", super::feedback::PAGE_BITS.into()),
         ("VT_FEEDBACK_LEVEL_SHIFT", super::feedback::LEVEL_SHIFT.into()),
+        ("VERTEX_FLOATS", floats(std::mem::size_of::<Vertex>())),
+        ("VERTEX_NORMAL", floats(std::mem::offset_of!(Vertex, normal))),
+        ("VERTEX_UV", floats(std::mem::offset_of!(Vertex, uv))),
+        ("VERTEX_TANGENT", floats(std::mem::offset_of!(Vertex, tangent))),
     ]
 }
 

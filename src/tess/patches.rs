@@ -12,6 +12,7 @@
 
 use std::collections::HashMap;
 
+use bytemuck::Zeroable;
 use glam::{Vec2, Vec3};
 
 use crate::scene::mesh::Mesh;
@@ -19,12 +20,45 @@ use crate::scene::mesh::Mesh;
 /// A log2 uv length for edges of zero uv length, far below any real mip bias.
 const NO_UV_LENGTH: f32 = -30.0;
 
+crate::gpu_struct! {
+    /// What every vertex at one position shares (`WeldRecord` in displace.wgsl).
+    pub struct WeldRecord {
+        /// The displacement direction: the mean of the normals at this position.
+        pub direction: [f32; 3],
+        /// log2 of the uv length of the shortest edge at this position.
+        pub corner_log2_uv: f32,
+        /// The uv the corner is displaced with: its first vertex's.
+        pub corner_uv: [f32; 2],
+        pub _pad: [f32; 2],
+    }
+}
+
+crate::gpu_struct! {
+    /// One edge of a patch, as both patches that share it see it (`EdgeRecord` in
+    /// displace.wgsl).
+    pub struct EdgeRecord {
+        /// uv at the edge's canonical start and end (the canonical order is by position group).
+        pub start_uv: [f32; 2],
+        pub end_uv: [f32; 2],
+        pub log2_uv_length: f32,
+        /// 1 where the canonical order runs against the patch's, from corner e+1 to corner e.
+        pub reversed: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// A patch's three edges, edge e from corner e to corner e+1 (`PatchRecord` in
+    /// displace.wgsl).
+    pub struct PatchRecord {
+        pub edges: [EdgeRecord; 3],
+    }
+}
+
 pub struct PatchData {
-    /// Per mesh vertex: [direction.xyz, corner log2 uv length, corner uv.xy, 0, 0].
-    pub weld: Vec<[f32; 8]>,
-    /// Per triangle, per edge e (corner e → corner e+1): [canonical start uv.xy, canonical end
-    /// uv.xy, log2 uv length, 1 if the canonical order is reversed else 0, 0, 0].
-    pub edges: Vec<[f32; 24]>,
+    /// Per mesh vertex.
+    pub weld: Vec<WeldRecord>,
+    /// Per triangle.
+    pub edges: Vec<PatchRecord>,
     /// Mean world (model) length per uv unit over the mesh's edges: it turns height slopes per
     /// uv unit into surface slopes for bump mapping.
     pub world_per_uv: f32,
@@ -63,7 +97,7 @@ impl PatchData {
         let triangles = mesh.indices.len() / 3;
         let mut edges = Vec::with_capacity(triangles);
         for t in mesh.indices.chunks_exact(3) {
-            let mut record = [0f32; 24];
+            let mut record = PatchRecord::zeroed();
             for e in 0..3 {
                 let (a, b) = (t[e], t[(e + 1) % 3]);
                 let (ga, gb) = (group[a as usize], group[b as usize]);
@@ -72,16 +106,12 @@ impl PatchData {
                 let (uv_lo, uv_hi) = *canonical.entry((ga.min(gb), ga.max(gb))).or_insert((uv(lo), uv(hi)));
                 let len = (uv_hi - uv_lo).length();
                 let log2 = if len > 0.0 && len.is_finite() { len.log2() } else { NO_UV_LENGTH };
-                record[8 * e..8 * e + 8].copy_from_slice(&[
-                    uv_lo.x,
-                    uv_lo.y,
-                    uv_hi.x,
-                    uv_hi.y,
-                    log2,
-                    if flip { 1.0 } else { 0.0 },
-                    0.0,
-                    0.0,
-                ]);
+                record.edges[e] = EdgeRecord {
+                    start_uv: uv_lo.into(),
+                    end_uv: uv_hi.into(),
+                    log2_uv_length: log2,
+                    reversed: u32::from(flip),
+                };
                 for g in [ga, gb] {
                     corner_log2[g as usize] = corner_log2[g as usize].min(log2);
                 }
@@ -101,7 +131,7 @@ impl PatchData {
                 let d = direction[g];
                 let c = uv(first_vertex[g]);
                 let lod = if corner_log2[g] == f32::MAX { NO_UV_LENGTH } else { corner_log2[g] };
-                [d.x, d.y, d.z, lod, c.x, c.y, 0.0, 0.0]
+                WeldRecord { direction: d.into(), corner_log2_uv: lod, corner_uv: c.into(), _pad: [0.0; 2] }
             })
             .collect();
         let world_per_uv = if uv_sum > 0.0 { (world_sum / uv_sum) as f32 } else { 1.0 };
@@ -132,10 +162,10 @@ mod tests {
         for members in by_position.values() {
             assert_eq!(members.len(), 3, "each cube corner joins three faces");
             for &m in members {
-                assert_eq!(data.weld[m], data.weld[members[0]]);
+                assert_eq!(bytemuck::bytes_of(&data.weld[m]), bytemuck::bytes_of(&data.weld[members[0]]));
             }
             // The corner's direction is the diagonal: equal parts of the three face normals.
-            let d = Vec3::new(data.weld[members[0]][0], data.weld[members[0]][1], data.weld[members[0]][2]);
+            let d = Vec3::from(data.weld[members[0]].direction);
             let p = Vec3::from(mesh.vertices[members[0]].position).normalize();
             assert!((d - p).length() < 1e-5, "{d} vs {p}");
         }
@@ -151,9 +181,10 @@ mod tests {
         for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
             for e in 0..3 {
                 let (a, b) = (key(tri[e]), key(tri[(e + 1) % 3]));
-                let r = &data.edges[t][8 * e..8 * e + 8];
+                let r = &data.edges[t].edges[e];
                 let k = if a < b { (a, b) } else { (b, a) };
-                seen.entry(k).or_default().push([r[0], r[1], r[2], r[3], r[4]]);
+                let [s, n] = [r.start_uv, r.end_uv];
+                seen.entry(k).or_default().push([s[0], s[1], n[0], n[1], r.log2_uv_length]);
             }
         }
         // 12 triangles, 18 distinct edges (12 cube edges + 6 face diagonals), each used twice.
