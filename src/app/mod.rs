@@ -52,11 +52,11 @@ pub fn run(args: ViewerOptions) -> Result<()> {
     // Load the scene before opening a window, so bad input fails fast and without one.
     let settings = args.setup.settings;
     let scene = Scene::load(&args.setup.spec)?;
-    surface::faults_from_env()?;
+    let faults = surface::faults_from_env()?;
     crate::render::check_scene_fits(&scene, Some(settings.technique), args.setup.vt.is_some())?;
     let event_loop =
         EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
-    let mut app = App { args, pending: Some((scene, settings)), viewer: None, error: None };
+    let mut app = App { args, pending: Some((scene, settings, faults)), viewer: None, error: None };
     event_loop.run_app(&mut app).map_err(|e| anyhow!("the event loop failed: {e}"))?;
     match app.error {
         Some(e) => Err(e),
@@ -66,7 +66,8 @@ pub fn run(args: ViewerOptions) -> Result<()> {
 
 struct App {
     args: ViewerOptions,
-    pending: Option<(Scene, RenderSettings)>,
+    /// What the viewer opens with, until the event loop makes its window.
+    pending: Option<(Scene, RenderSettings, surface::SurfaceFaults)>,
     viewer: Option<Viewer>,
     error: Option<anyhow::Error>,
 }
@@ -76,10 +77,10 @@ impl ApplicationHandler for App {
         if self.viewer.is_some() {
             return;
         }
-        let Some((scene, settings)) = self.pending.take() else {
+        let Some((scene, settings, faults)) = self.pending.take() else {
             return;
         };
-        match Viewer::new(event_loop, &self.args, scene, settings) {
+        match Viewer::new(event_loop, &self.args, (scene, settings), faults) {
             Ok(v) => self.viewer = Some(v),
             Err(e) => {
                 self.error = Some(e);
@@ -162,7 +163,12 @@ struct Viewer {
 }
 
 impl Viewer {
-    fn new(event_loop: &ActiveEventLoop, args: &ViewerOptions, scene: Scene, settings: RenderSettings) -> Result<Self> {
+    fn new(
+        event_loop: &ActiveEventLoop,
+        args: &ViewerOptions,
+        (scene, settings): (Scene, RenderSettings),
+        faults: surface::SurfaceFaults,
+    ) -> Result<Self> {
         let attrs = Window::default_attributes()
             .with_title("tessera")
             .with_inner_size(winit::dpi::PhysicalSize::new(args.setup.width, args.setup.height));
@@ -171,7 +177,7 @@ impl Viewer {
             Err(_) if std::env::var_os("WGPU_BACKEND").is_none() => Self::gpu_for_window(&window, true)?,
             r => r?,
         };
-        let surface = WindowSurface::new(window.clone(), surface, &gpu, args.setup.renderer.msaa)?;
+        let surface = WindowSurface::new(window.clone(), surface, &gpu, args.setup.renderer.msaa, faults)?;
         let (scene_format, format) = (surface.scene_format, surface.config.format);
         let renderer = Renderer::new(&gpu, args.setup.renderer_config(scene_format))?;
         let vt = args.setup.vt;

@@ -109,8 +109,13 @@ pub struct WindowSurface {
 impl WindowSurface {
     /// Picks the formats, checks that a frame of the window's size fits the adapter, and
     /// configures the surface.
-    pub fn new(window: Arc<Window>, surface: wgpu::Surface<'static>, gpu: &GpuContext, msaa: u32) -> Result<Self> {
-        let faults = faults_from_env()?;
+    pub fn new(
+        window: Arc<Window>,
+        surface: wgpu::Surface<'static>,
+        gpu: &GpuContext,
+        msaa: u32,
+        faults: SurfaceFaults,
+    ) -> Result<Self> {
         let caps = surface.get_capabilities(&gpu.adapter);
         // The scene is shaded in linear light and wants the hardware's sRGB encoding; egui
         // blends in gamma space, as it is designed to. So the swapchain is a plain format seen

@@ -55,6 +55,11 @@ impl<'a> PreparedFrame<'a> {
     pub fn displaced(&self) -> Option<&'a DisplaceScene> {
         self.displaced
     }
+
+    /// Whether its wireframe is drawn as a line list.
+    pub fn line_list(&self) -> bool {
+        self.line_list
+    }
 }
 
 /// Group 0 of every surface shader: the frame uniforms and the material sampler, once for the

@@ -105,14 +105,13 @@ struct Variant {
 }
 
 impl Variant {
-    fn all() -> impl Iterator<Item = Variant> {
-        Composition::all().flat_map(|composition| {
-            let biased: &[bool] = match composition.material {
-                MaterialVariant::Direct => &[false, true],
-                MaterialVariant::Virtual => &[false],
-            };
-            biased.iter().map(move |&lod_biased| Variant { composition, lod_biased })
-        })
+    /// The variants of `composition`: with and without the bias for direct textures.
+    fn of(composition: Composition) -> impl Iterator<Item = Variant> {
+        let biased: &[bool] = match composition.material {
+            MaterialVariant::Direct => &[false, true],
+            MaterialVariant::Virtual => &[false],
+        };
+        biased.iter().map(move |&lod_biased| Variant { composition, lod_biased })
     }
 
     /// The fragment stage's pipeline constants.
@@ -371,81 +370,100 @@ impl Renderer {
         wgpu::ColorTargetState { format: self.color_format, blend: None, write_mask: wgpu::ColorWrites::ALL }
     }
 
-    /// Every technique's pipelines, for both material variants, compiled up front so that
-    /// switching is instant (thesis 6.6).
+    /// Every technique's pipelines, for every composition (and, for direct textures, with and
+    /// without the LOD bias), compiled up front so that switching is instant (thesis 6.6). Each
+    /// composition's shader modules are made once.
     fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
-        let line_list = self.wireframe_mode == WireframeMode::LineList;
         let mut p = Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() };
-        for variant in Variant::all() {
-            let composition = variant.composition;
+        for composition in Composition::all() {
             let surface_module = self.module(gpu, SURFACE_SHADER, composition)?;
             let displace_module = self.module(gpu, DISPLACE_SHADER, composition)?;
-            let layouts = &self.layouts[&composition.material];
-            for technique in [Technique::BlinnPhong, Technique::NormalMap] {
-                for wireframe in [false, true] {
-                    for cull in [true, false] {
-                        let key = PipelineKey { technique, wireframe, cull };
-                        let fragment = match key.technique {
-                            Technique::NormalMap => "fs_normal_map",
-                            _ => "fs_blinn_phong",
-                        };
-                        let line_list = key.wireframe && self.wireframe_mode == WireframeMode::LineList;
-                        let pipeline = self.surface_pipeline(
-                            &gpu.device,
-                            &layouts.surface,
-                            &surface_module,
-                            ("vs_main", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-                            (fragment, variant.constants()),
-                            primitive_state(key.wireframe, key.cull, line_list),
-                            self.color_target(),
-                            self.samples,
-                        );
-                        p.surface.insert((variant, key), pipeline);
-                    }
-                }
-            }
-            for (key, pipeline) in displace::build_draw_pipelines(
-                &gpu.device,
-                &layouts.displace,
-                &displace_module,
-                ("fs_displace", self.color_target(), variant.constants()),
-                self.samples,
-                line_list,
-            ) {
-                p.displace.insert((variant, key), pipeline);
+            for variant in Variant::of(composition) {
+                self.add_technique_pipelines(gpu, variant, (&surface_module, &displace_module), &mut p);
             }
             // The feedback pass lights nothing: one set, built with the default lighting model.
-            if composition == (Composition { material: MaterialVariant::Virtual, ..Default::default() })
-                && !variant.lod_biased
-            {
-                let target = wgpu::ColorTargetState {
-                    format: feedback::FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                };
-                for cull in [true, false] {
-                    for displaced in [false, true] {
-                        let vertex: (&str, &[Option<wgpu::VertexBufferLayout>]) = if displaced {
-                            ("vs_feedback_displaced", &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displace::WELD_LOD_LAYOUT)])
-                        } else {
-                            ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)])
-                        };
-                        let pipeline = self.surface_pipeline(
-                            &gpu.device,
-                            &layouts.surface,
-                            &surface_module,
-                            vertex,
-                            ("fs_feedback", &[]),
-                            primitive_state(false, cull, false),
-                            target.clone(),
-                            1,
-                        );
-                        p.feedback.insert((cull, displaced), pipeline);
-                    }
-                }
+            if composition == (Composition { material: MaterialVariant::Virtual, ..Default::default() }) {
+                p.feedback = self.feedback_pipelines(gpu, &surface_module);
             }
         }
         Ok(p)
+    }
+
+    /// The mesh techniques' and the displacement's pipelines of one variant.
+    fn add_technique_pipelines(
+        &self,
+        gpu: &GpuContext,
+        variant: Variant,
+        (surface_module, displace_module): (&wgpu::ShaderModule, &wgpu::ShaderModule),
+        p: &mut Pipelines,
+    ) {
+        let layouts = &self.layouts[&variant.composition.material];
+        let line_list_wireframe = self.wireframe_mode == WireframeMode::LineList;
+        for technique in [Technique::BlinnPhong, Technique::NormalMap] {
+            for wireframe in [false, true] {
+                for cull in [true, false] {
+                    let key = PipelineKey { technique, wireframe, cull };
+                    let fragment = match key.technique {
+                        Technique::NormalMap => "fs_normal_map",
+                        _ => "fs_blinn_phong",
+                    };
+                    let pipeline = self.surface_pipeline(
+                        &gpu.device,
+                        &layouts.surface,
+                        surface_module,
+                        ("vs_main", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
+                        (fragment, variant.constants()),
+                        primitive_state(wireframe, cull, wireframe && line_list_wireframe),
+                        self.color_target(),
+                        self.samples,
+                    );
+                    p.surface.insert((variant, key), pipeline);
+                }
+            }
+        }
+        for (key, pipeline) in displace::build_draw_pipelines(
+            &gpu.device,
+            &layouts.displace,
+            displace_module,
+            ("fs_displace", self.color_target(), variant.constants()),
+            self.samples,
+            line_list_wireframe,
+        ) {
+            p.displace.insert((variant, key), pipeline);
+        }
+    }
+
+    /// The virtual textures' feedback pipelines, by (culling, displaced).
+    fn feedback_pipelines(
+        &self,
+        gpu: &GpuContext,
+        surface_module: &wgpu::ShaderModule,
+    ) -> HashMap<(bool, bool), wgpu::RenderPipeline> {
+        let layout = &self.layouts[&MaterialVariant::Virtual].surface;
+        let target =
+            wgpu::ColorTargetState { format: feedback::FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL };
+        let mut out = HashMap::new();
+        for cull in [true, false] {
+            for displaced in [false, true] {
+                let vertex: (&str, &[Option<wgpu::VertexBufferLayout>]) = if displaced {
+                    ("vs_feedback_displaced", &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displace::WELD_LOD_LAYOUT)])
+                } else {
+                    ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)])
+                };
+                let pipeline = self.surface_pipeline(
+                    &gpu.device,
+                    layout,
+                    surface_module,
+                    vertex,
+                    ("fs_feedback", &[]),
+                    primitive_state(false, cull, false),
+                    target.clone(),
+                    1,
+                );
+                out.insert((cull, displaced), pipeline);
+            }
+        }
+        out
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -590,7 +608,7 @@ impl Renderer {
 
     fn draw_scene(&self, pass: &mut wgpu::RenderPass<'_>, prepared: &frame::PreparedFrame, stats: &mut FrameStats) {
         let Frame { scene, settings, .. } = prepared.frame;
-        let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
+        let line_list = prepared.line_list();
         match prepared.displaced() {
             Some(d) => {
                 let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
