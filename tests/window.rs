@@ -93,9 +93,11 @@ fn xdotool(display: &str, args: &[&str]) -> Option<String> {
     o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
-/// A screenshot that shows the viewer, not a blank or half-drawn frame: the model (right of
-/// the panel) and the panel (left) both differ from the clear colour, and the frame has the
-/// many colours of a lit, textured model and the panel's anti-aliased text. Measured: 2266
+/// A screenshot that shows the viewer, not a blank or half-drawn frame: the model (on the
+/// frame's centre column, which the camera looks along at any window shape; in a wide, short
+/// frame of the resize burst, 638×242, a column at 5/8 of the width missed it) and the panel
+/// (left) both differ from the clear colour, and the frame has the many colours of a lit,
+/// textured model and the panel's anti-aliased text. Measured: 2266
 /// (363×367, after the resizes) to 17 591 (726×734 at scale 2) distinct colours with the panel,
 /// 4933 at 480×320 with the panel hidden; a frame of the clear colour alone has 1.
 fn assert_not_blank(img: &image::RgbImage, what: &str) {
@@ -103,7 +105,7 @@ fn assert_not_blank(img: &image::RgbImage, what: &str) {
     assert!(distinct.len() > 1000, "{what}: only {} colours", distinct.len());
     let clear = img.get_pixel(img.width() - 2, 2).0;
     let model =
-        (img.height() / 3..img.height() * 2 / 3).filter(|&y| img.get_pixel(img.width() * 5 / 8, y).0 != clear).count();
+        (img.height() / 3..img.height() * 2 / 3).filter(|&y| img.get_pixel(img.width() / 2, y).0 != clear).count();
     assert!(model as u32 > img.height() / 6, "{what}: no model in the middle of the view");
     let panel_pixels = (0..img.height()).filter(|&y| img.get_pixel(40, y).0 != clear).count();
     assert!(panel_pixels as u32 > img.height() / 2, "{what}: no panel on the left");
