@@ -11,7 +11,7 @@ use crate::assets::models::BuiltinModel;
 use crate::output::refuse_overwrite;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
-use crate::settings::{RenderSettings, Technique, VtDebug};
+use crate::settings::{RenderSettings, SurfaceDetail, VtDebug};
 
 /// Exit code for every error: bad input, a missing GPU, a failed render.
 pub const EXIT_ERROR: i32 = 2;
@@ -82,9 +82,10 @@ pub struct SceneArgs {
     /// Height map (8 or 16 bit), replacing the material's. (`--height` is the image height.)
     #[arg(long, value_name = "FILE")]
     pub height_map: Option<PathBuf>,
-    /// Shading technique.
-    #[arg(long, value_enum, default_value_t = TechniqueArg::NormalMap)]
-    pub technique: TechniqueArg,
+    /// Surface-detail technique (each is a module under src/render/techniques/): blinn-phong
+    /// (also: flat), normal-map or displacement. The lighting model is --lighting's.
+    #[arg(long, default_value = "normal-map", value_parser = parse_technique, value_name = "NAME")]
+    pub technique: SurfaceDetail,
     /// Lighting model (each is a WGSL file under shaders/lighting/).
     #[arg(long, default_value = "blinn-phong", value_parser = parse_lighting, value_name = "NAME")]
     pub lighting: crate::settings::LightingModel,
@@ -145,23 +146,6 @@ pub struct SceneArgs {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum TechniqueArg {
-    BlinnPhong,
-    NormalMap,
-    Displacement,
-}
-
-impl From<TechniqueArg> for Technique {
-    fn from(t: TechniqueArg) -> Self {
-        match t {
-            TechniqueArg::BlinnPhong => Technique::BlinnPhong,
-            TechniqueArg::NormalMap => Technique::NormalMap,
-            TechniqueArg::Displacement => Technique::Displacement,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum VtDebugArg {
     Off,
     /// A colour per mip level of the page each pixel reads (after fallback).
@@ -216,6 +200,13 @@ fn parse_bump_scale(s: &str) -> Result<f32, String> {
     parse_in(s, 0.0, 100.0)
 }
 
+fn parse_technique(s: &str) -> Result<SurfaceDetail, String> {
+    crate::render::techniques::by_name(s).ok_or_else(|| {
+        let names: Vec<&str> = SurfaceDetail::ALL.iter().map(|&d| crate::render::techniques::info(d).name).collect();
+        format!("'{s}' is not a technique ({})", names.join(", "))
+    })
+}
+
 fn parse_lighting(s: &str) -> Result<crate::settings::LightingModel, String> {
     crate::render::lighting::by_name(s).ok_or_else(|| {
         let names: Vec<&str> = crate::render::lighting::MODELS.iter().map(|m| m.name).collect();
@@ -249,7 +240,7 @@ impl SceneArgs {
 
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
-            technique: self.technique.into(),
+            detail: self.technique,
             lighting: self.lighting,
             color_texture: !self.no_color_texture,
             show_normals: self.show_normals,

@@ -64,7 +64,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let setup = &args.setup;
     let (spec, settings) = (&setup.spec, setup.settings);
     let scene = Scene::load(spec)?;
-    check_scene_fits(&scene, Some(settings.technique), setup.vt.is_some())?;
+    check_scene_fits(&scene, Some(settings.detail), setup.vt.is_some())?;
     let gpu = GpuContext::headless()?;
     // Before any pipeline or target exists: a frame too large for the adapter or the memory
     // budget is one error line, not a validation error or an allocation failure.
@@ -85,7 +85,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let vt = vt.map(|_| VtReport {
         frames_to_settle,
         settled: gpu_scene.virtual_textures_settled(),
-        materials: gpu_scene.virtual_materials.iter().map(|m| m.stats).collect(),
+        materials: gpu_scene.virtual_materials.iter().map(|m| m.stats()).collect(),
     });
     let (image, frame): (_, FrameStats) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
     gpu.check_errors()?;
@@ -106,7 +106,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let stats = RenderStats {
         triangles: frame.triangles,
         draw_calls: frame.draw_calls,
-        technique: settings.technique.name().to_string(),
+        technique: crate::render::techniques::info(settings.detail).name.to_string(),
         adapter: gpu.adapter_name(),
         width: setup.width,
         height: setup.height,

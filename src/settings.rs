@@ -2,39 +2,20 @@
 
 use glam::Vec3;
 
+/// How a surface's detail is found before it is lit: one of the surface-detail techniques of
+/// `render::techniques`, whose registry names and describes each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Technique {
-    /// Blinn-Phong with the colour texture (thesis pipeline 1).
-    BlinnPhong,
-    /// Blinn-Phong with tangent-space normal mapping (thesis pipeline 2).
+pub enum SurfaceDetail {
+    /// The interpolated normal (thesis pipeline 1, "Blinn-Phong").
+    Flat,
+    /// Tangent-space normal mapping (thesis pipeline 2).
     NormalMap,
     /// Tessellated displacement with bump-mapped normals (thesis pipeline 3).
     Displacement,
 }
 
-impl Technique {
-    pub const ALL: [Technique; 3] = [Technique::BlinnPhong, Technique::NormalMap, Technique::Displacement];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Technique::BlinnPhong => "blinn-phong",
-            Technique::NormalMap => "normal-map",
-            Technique::Displacement => "displacement",
-        }
-    }
-
-    pub fn label(self) -> &'static str {
-        match self {
-            Technique::BlinnPhong => "Blinn-Phong",
-            Technique::NormalMap => "Normal mapping",
-            Technique::Displacement => "Displacement",
-        }
-    }
-
-    /// Whether the technique reads textures across the surface, which needs UVs.
-    pub fn needs_uvs(self) -> bool {
-        matches!(self, Technique::NormalMap | Technique::Displacement)
-    }
+impl SurfaceDetail {
+    pub const ALL: [SurfaceDetail; 3] = [SurfaceDetail::Flat, SurfaceDetail::NormalMap, SurfaceDetail::Displacement];
 }
 
 /// A directional light, as the thesis' light vector, colour and ambient intensity.
@@ -78,7 +59,8 @@ impl LightingModel {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
-    pub technique: Technique,
+    /// How the surface's detail is found: with the lighting model, the frame's technique.
+    pub detail: SurfaceDetail,
     /// How a shaded point is lit.
     pub lighting: LightingModel,
     /// Off: a white albedo, to judge the lighting alone.
@@ -149,7 +131,7 @@ pub const MAX_LOD_BIAS: f32 = 4.0;
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
-            technique: Technique::NormalMap,
+            detail: SurfaceDetail::NormalMap,
             lighting: LightingModel::default(),
             color_texture: true,
             show_normals: false,

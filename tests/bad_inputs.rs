@@ -17,7 +17,7 @@ use tessera::gpu::ReadbackImage;
 use tessera::render::{GpuScene, Offscreen, Renderer};
 use tessera::scene::camera::Camera;
 use tessera::scene::{Scene, SceneSpec};
-use tessera::settings::{RenderSettings, Technique};
+use tessera::settings::{RenderSettings, SurfaceDetail};
 
 /// The least number of cases the corpus must hold (issue 8).
 const MIN_CASES: usize = 40;
@@ -393,7 +393,7 @@ fn case_scene(case: &Case) -> Option<(SceneSpec, bool)> {
 #[test]
 fn a_failed_scene_load_in_the_viewer_keeps_the_previous_scene() {
     let mut h = common::Harness::new();
-    let settings = RenderSettings { technique: Technique::NormalMap, ..Default::default() };
+    let settings = RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() };
     let good = SceneSpec {
         model: tessera::scene::ModelChoice::parse("cube"),
         material: Some("bricks".into()),
@@ -450,7 +450,7 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
     let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     copy_dir_files(&real, &live);
     let mut h = common::Harness::with_config(|c| c.shaders = tessera::render::ShaderSource::from_dir(&live));
-    let settings = RenderSettings { technique: Technique::NormalMap, ..Default::default() };
+    let settings = RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() };
     let spec = SceneSpec {
         model: tessera::scene::ModelChoice::parse("cube"),
         material: Some("bricks".into()),

@@ -10,7 +10,7 @@ use tessera::assets::models::BuiltinModel;
 use tessera::gpu::GpuContext;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
-use tessera::settings::{RenderSettings, Technique};
+use tessera::settings::{RenderSettings, SurfaceDetail};
 use tessera::tess::{MAX_LEVEL, TessPattern, triangle_count};
 
 const MAGENTA: [f64; 4] = [1.0, 0.0, 1.0, 1.0];
@@ -21,7 +21,7 @@ fn scene(model: BuiltinModel) -> Scene {
 
 fn displaced(level: u32, ratio: f32) -> RenderSettings {
     RenderSettings {
-        technique: Technique::Displacement,
+        detail: SurfaceDetail::Displacement,
         tess_level: level,
         displace_ratio: ratio,
         ..Default::default()

@@ -8,7 +8,7 @@ use tessera::assets::models::BuiltinModel;
 use tessera::scene::camera::Camera;
 use tessera::scene::material::MapOverrides;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
-use tessera::settings::{RenderSettings, Technique};
+use tessera::settings::{RenderSettings, SurfaceDetail};
 
 fn spec(model: BuiltinModel, material: Option<&str>) -> SceneSpec {
     SceneSpec {
@@ -18,8 +18,8 @@ fn spec(model: BuiltinModel, material: Option<&str>) -> SceneSpec {
     }
 }
 
-fn settings(technique: Technique) -> RenderSettings {
-    RenderSettings { technique, ..Default::default() }
+fn settings(detail: SurfaceDetail) -> RenderSettings {
+    RenderSettings { detail, ..Default::default() }
 }
 
 #[test]
@@ -29,8 +29,13 @@ fn every_model_and_technique_matches_its_reference() {
     // Displacement has references of its own, at several levels (tests/displacement.rs).
     let cases: Vec<_> = BuiltinModel::ALL
         .into_iter()
-        .flat_map(|model| [Technique::BlinnPhong, Technique::NormalMap].map(move |t| (model, t)))
-        .map(|(model, t)| (format!("{}-{}", model.name(), t.name()), h.render_spec(&spec(model, None), &settings(t))))
+        .flat_map(|model| [SurfaceDetail::Flat, SurfaceDetail::NormalMap].map(move |t| (model, t)))
+        .map(|(model, t)| {
+            (
+                format!("{}-{}", model.name(), tessera::render::techniques::info(t).name),
+                h.render_spec(&spec(model, None), &settings(t)),
+            )
+        })
         .collect();
     check_references(&cases, bg, common::REFERENCE_FLIP);
 }
@@ -49,7 +54,7 @@ fn the_reference_check_tells_blinn_phong_from_normal_mapping() {
     for model in BuiltinModel::ALL {
         let reference = format!("tests/references/{}-blinn-phong.png", model.name());
         let bp = common::load_png(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(reference));
-        let nm = h.render_spec(&spec(model, None), &settings(Technique::NormalMap));
+        let nm = h.render_spec(&spec(model, None), &settings(SurfaceDetail::NormalMap));
         let e = common::flip_over_model(&bp, &nm, bg);
         eprintln!("{}: normal mapping against the Blinn-Phong reference, FLIP over the model {e:.5}", model.name());
         assert!(e > NEGATIVE_MARGIN * common::REFERENCE_FLIP, "{}: only {e}", model.name());
@@ -82,7 +87,7 @@ fn switches_change_the_frame() {
         RenderSettings { show_normals: true, ..Default::default() },
         RenderSettings { color_texture: false, ..Default::default() },
         RenderSettings { wireframe: true, ..Default::default() },
-        RenderSettings { technique: Technique::BlinnPhong, ..Default::default() },
+        RenderSettings { detail: SurfaceDetail::Flat, ..Default::default() },
     ] {
         let img = h.render_spec(&sphere, &s);
         // Over the model's pixels: the background, the same in both, would dilute the mean.
@@ -106,8 +111,8 @@ fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
     for model in BuiltinModel::ALL {
         let s = SceneSpec { material: Some(dir.display().to_string()), ..spec(model, None) };
         let scene = Scene::load(&s).unwrap();
-        let nm = h.render(&scene, &Camera::default(), &settings(Technique::NormalMap), W, H);
-        let bp = h.render(&scene, &Camera::default(), &settings(Technique::BlinnPhong), W, H);
+        let nm = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::NormalMap), W, H);
+        let bp = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::Flat), W, H);
         let e = flip_mean(&bp, &nm);
         // The flat texel (128, 128, 255) decodes to a normal tilted by 0.2°, not exactly +Z.
         let max_diff = nm.rgba.iter().zip(&bp.rgba).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
@@ -119,9 +124,9 @@ fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
 #[test]
 fn show_normals_writes_unit_normals_facing_the_camera() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
-    for technique in Technique::ALL {
+    for technique in SurfaceDetail::ALL {
         for model in BuiltinModel::ALL {
-            let s = RenderSettings { technique, show_normals: true, ..Default::default() };
+            let s = RenderSettings { detail: technique, show_normals: true, ..Default::default() };
             let bg = background(&mut h, &s);
             let scene = Scene::load(&spec(model, None)).unwrap();
             let camera = Camera::default();
@@ -224,7 +229,7 @@ fn colour_is_decoded_and_encoded_as_srgb() {
     image::RgbImage::from_pixel(8, 8, image::Rgb([188, 188, 188])).save(dir.join("color.png")).unwrap();
     let scene = Scene::load(&SceneSpec { material: Some(dir.display().to_string()), ..spec(BuiltinModel::Cube, None) })
         .unwrap();
-    let mut s = settings(Technique::BlinnPhong);
+    let mut s = settings(SurfaceDetail::Flat);
     s.light.color = glam::Vec3::ZERO;
     s.light.ambient = 1.0;
     let mut h = Harness::with_config(|c| c.msaa = 1);

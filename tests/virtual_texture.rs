@@ -12,7 +12,7 @@ use tessera::render::FeedbackFault;
 use tessera::render::vt_gpu::VtConfig;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
-use tessera::settings::{RenderSettings, Technique};
+use tessera::settings::{RenderSettings, SurfaceDetail};
 
 /// The bar for "renders like the direct path".
 const VT_FLIP: f32 = 0.01;
@@ -39,13 +39,17 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
         let config = VtConfig { slots: 256, ..Default::default() };
         for model in BuiltinModel::ALL {
             let s = scene(model);
-            for technique in [Technique::BlinnPhong, Technique::NormalMap, Technique::Displacement] {
+            for technique in [SurfaceDetail::Flat, SurfaceDetail::NormalMap, SurfaceDetail::Displacement] {
                 for (c, camera) in cameras().iter().enumerate() {
-                    let settings = RenderSettings { technique, tess_level: 4, ..Default::default() };
+                    let settings = RenderSettings { detail: technique, tess_level: 4, ..Default::default() };
                     let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
                     let (paged, frames, stats) = h.render_virtual(&s, camera, &settings, SIZE, config);
                     let e = flip_mean(&direct, &paged);
-                    let name = format!("vt-{}-{}-{c}-aniso{anisotropy}", model.name(), technique.name());
+                    let name = format!(
+                        "vt-{}-{}-{c}-aniso{anisotropy}",
+                        model.name(),
+                        tessera::render::techniques::info(technique).name
+                    );
                     common::save(&paged, &common::output_dir().join(format!("{name}.png")));
                     eprintln!(
                         "{name}: FLIP {e:.5} against direct after {frames} frames, {} pages resident, {} uploaded",
@@ -85,7 +89,7 @@ fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
         let frames = off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings, 64).unwrap();
         let (paged, _) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings).unwrap();
         let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
-        let st = gpu_scene.virtual_materials[0].stats;
+        let st = gpu_scene.virtual_materials[0].stats();
         let e = flip_mean(&direct, &paged);
         eprintln!(
             "{slots}-slot cache, view {v}: FLIP {e:.5} after {frames} frames; {} resident, {} uploaded, {} evicted, LOD bias {}",
@@ -96,7 +100,7 @@ fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
         assert_eq!(st.lod_bias, 0.0, "view {v}: one view must fit the cache at full detail");
         assert!(e <= VT_FLIP, "view {v}: FLIP {e} > {VT_FLIP}");
     }
-    let st = gpu_scene.virtual_materials[0].stats;
+    let st = gpu_scene.virtual_materials[0].stats();
     assert!(st.evictions_total > 0, "nothing was evicted: the path fits the cache");
     assert!(st.uploads_total > u64::from(slots), "{} uploads fit {slots} slots", st.uploads_total);
     h.assert_no_errors();
@@ -199,7 +203,7 @@ fn displaced_heights_request_their_own_pages() {
         let s = scene(BuiltinModel::Sphere);
         let far = Camera::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50f32.to_radians());
         let settings = RenderSettings {
-            technique: Technique::Displacement,
+            detail: SurfaceDetail::Displacement,
             tess_level: 16,
             displace_ratio: 0.3,
             color_texture: false,
@@ -257,7 +261,7 @@ fn three_material_scene() -> Scene {
 fn every_material_streams_its_own_pages() {
     let s = three_material_scene();
     let camera = Camera::looking_at(Vec3::new(0.0, 0.0, 2.6), Vec3::ZERO, 50f32.to_radians());
-    let settings = RenderSettings { technique: Technique::BlinnPhong, ..Default::default() };
+    let settings = RenderSettings { detail: SurfaceDetail::Flat, ..Default::default() };
     for fault in [None, Some(FeedbackFault::TextureIdZeroed)] {
         let mut h = Harness::with_config(|c| {
             c.anisotropy = 1;

@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use tessera::render::shaders::{Composition, ENTRY_POINTS, ShaderSource};
+use tessera::render::shaders::{Composition, ShaderSource, entry_shaders};
 use tessera::scene::mesh::Mesh;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::texture::{MapKind, TextureData};
@@ -282,8 +282,8 @@ pub fn shaders(data: &[u8]) -> Result<(), String> {
     files.push(current);
     let source = ShaderSource::from_memory(files.clone());
     let mut names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
-    for entry in ENTRY_POINTS {
-        if !names.contains(entry) {
+    for entry in entry_shaders() {
+        if !names.contains(&entry) {
             names.push(entry);
         }
     }

@@ -20,10 +20,11 @@ use winit::window::{Window, WindowId};
 use crate::gpu::{GpuContext, PendingReadback};
 use crate::output::refuse_overwrite;
 use crate::render::load::SceneSetup;
+use crate::render::techniques;
 use crate::render::{FrameExtras, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::{RenderSettings, SurfaceDetail};
 use input::FlyInput;
 use overlay::Overlay;
 use surface::WindowSurface;
@@ -53,7 +54,7 @@ pub fn run(args: ViewerOptions) -> Result<()> {
     let settings = args.setup.settings;
     let scene = Scene::load(&args.setup.spec)?;
     let faults = surface::faults_from_env()?;
-    crate::render::check_scene_fits(&scene, Some(settings.technique), args.setup.vt.is_some())?;
+    crate::render::check_scene_fits(&scene, Some(settings.detail), args.setup.vt.is_some())?;
     let event_loop =
         EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
     let mut app = App { args, pending: Some((scene, settings, faults)), viewer: None, error: None };
@@ -287,17 +288,18 @@ impl Viewer {
     /// Keys that act once per press.
     fn key_action(&mut self, code: KeyCode) -> Option<Flow> {
         let technique = match code {
-            KeyCode::Digit1 => Some(Technique::BlinnPhong),
-            KeyCode::Digit2 => Some(Technique::NormalMap),
-            KeyCode::Digit3 => Some(Technique::Displacement),
+            KeyCode::Digit1 => Some(SurfaceDetail::Flat),
+            KeyCode::Digit2 => Some(SurfaceDetail::NormalMap),
+            KeyCode::Digit3 => Some(SurfaceDetail::Displacement),
             _ => None,
         };
         if let Some(t) = technique {
-            if self.scene.mesh.has_uvs || !t.needs_uvs() {
-                self.settings.technique = t;
-                log::info!("technique: {}", t.name());
+            let info = techniques::info(t);
+            if self.scene.mesh.has_uvs || !info.needs_uvs {
+                self.settings.detail = t;
+                log::info!("technique: {}", info.name);
             } else {
-                log::warn!("technique {} needs texture coordinates, which this model lacks", t.name());
+                log::warn!("technique {} needs texture coordinates, which this model lacks", info.name);
             }
         }
         match code {
@@ -359,8 +361,8 @@ impl Viewer {
                 return;
             }
         };
-        if !scene.mesh.has_uvs && self.settings.technique.needs_uvs() {
-            self.settings.technique = Technique::BlinnPhong;
+        if !scene.mesh.has_uvs && techniques::info(self.settings.detail).needs_uvs {
+            self.settings.detail = SurfaceDetail::Flat;
             log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
         }
         self.vt = vt;
@@ -397,7 +399,7 @@ impl Viewer {
         };
         let model = self.scene.spec.model.label();
         let material = self.scene.spec.material.clone();
-        let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats).collect();
+        let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats()).collect();
         let table_image = self.overlay.table_image(&self.gpu_scene, self.panel.visible, now);
         let info = PanelInfo {
             adapter: &self.adapter,

@@ -8,7 +8,7 @@ use egui::{Color32, Pos2, Stroke};
 
 use crate::assets::models::BuiltinModel;
 use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
-use crate::settings::{Light, RenderSettings, Technique};
+use crate::settings::{Light, RenderSettings, SurfaceDetail};
 use crate::tess::MAX_LEVEL;
 
 const HISTORY: usize = 240;
@@ -115,9 +115,10 @@ pub fn panel(
 
 fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     ui.label("Technique (keys 1, 2, 3)");
-    for t in Technique::ALL {
-        if ui.radio_value(&mut settings.technique, t, t.label()).changed() {
-            log::info!("technique: {}", t.name());
+    for t in SurfaceDetail::ALL {
+        let info = crate::render::techniques::info(t);
+        if ui.radio_value(&mut settings.detail, t, info.label).changed() {
+            log::info!("technique: {}", info.name);
         }
     }
     let current = crate::render::lighting::LightingInfo::of(settings.lighting);
@@ -148,7 +149,7 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     if ui.add(egui::Slider::new(&mut settings.lod_bias, -max_bias..=max_bias).text("texture LOD bias")).changed() {
         log::info!("texture LOD bias: {:.2}", settings.lod_bias);
     }
-    ui.add_enabled_ui(settings.technique == Technique::Displacement, |ui| {
+    ui.add_enabled_ui(settings.detail == SurfaceDetail::Displacement, |ui| {
         if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
             log::info!("tessellation level: {}", settings.tess_level);
         }

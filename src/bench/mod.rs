@@ -18,7 +18,7 @@ use crate::render::vt_gpu::VtConfig;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::{RenderSettings, SurfaceDetail};
 
 /// What `tessera bench` runs (the command line's `bench` options).
 #[derive(Debug, Clone)]
@@ -77,7 +77,7 @@ const LEVELS: [u32; 4] = [0, 1, 32, 64];
 #[derive(Serialize, Debug, Clone)]
 pub struct CaseResult {
     pub model: String,
-    pub technique: String,
+    pub detail: String,
     pub level: u32,
     pub triangles_per_frame: u64,
     pub ms_per_frame: f64,
@@ -207,9 +207,9 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         let mut normal_fps = 0.0;
         for (&level, &(t660, t970)) in LEVELS.iter().zip(&thesis) {
             let settings = if level == 0 {
-                RenderSettings { technique: Technique::NormalMap, ..Default::default() }
+                RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() }
             } else {
-                RenderSettings { technique: Technique::Displacement, tess_level: level, ..Default::default() }
+                RenderSettings { detail: SurfaceDetail::Displacement, tess_level: level, ..Default::default() }
             };
             let (ms, triangles) = bench.case(&mut gpu_scene, &settings)?;
             let fps = 1000.0 / ms;
@@ -232,7 +232,7 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
             eprintln!("  {} {technique} {level}: {ms:.2} ms a frame, {triangles} triangles", model.name());
             cases.push(CaseResult {
                 model: model.name().to_string(),
-                technique: technique.to_string(),
+                detail: technique.to_string(),
                 level,
                 triangles_per_frame: triangles,
                 ms_per_frame: ms,

@@ -15,12 +15,12 @@ use crate::render::vt_gpu::VtConfig;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::{RenderSettings, SurfaceDetail};
 
 #[derive(Serialize, Debug)]
 pub struct VtCase {
     pub model: String,
-    pub technique: String,
+    pub detail: String,
     /// Medians over the runs; direct and virtual runs alternate, so drift on a noisy machine
     /// falls on both alike.
     pub direct_ms: f64,
@@ -113,8 +113,8 @@ pub fn run(
     let mut cases = Vec::new();
     for model in BuiltinModel::ALL.into_iter().filter(|m| args.includes(*m)) {
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
-        for (technique, level) in [(Technique::NormalMap, 1), (Technique::Displacement, 16)] {
-            let settings = RenderSettings { technique, tess_level: level, ..Default::default() };
+        for (technique, level) in [(SurfaceDetail::NormalMap, 1), (SurfaceDetail::Displacement, 16)] {
+            let settings = RenderSettings { detail: technique, tess_level: level, ..Default::default() };
             let camera = |_| Camera::default();
             let mut direct = renderer.upload_scene(gpu, &scene);
             run_frames(gpu, &mut renderer, &off, &mut direct, &settings, 1, camera, |_| {})?;
@@ -129,7 +129,7 @@ pub fn run(
                 virtual_runs_ms.push(timed(&mut renderer, &mut paged)?);
             }
             let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
-            let name = if technique == Technique::NormalMap {
+            let name = if technique == SurfaceDetail::NormalMap {
                 "normal mapping".into()
             } else {
                 format!("displacement, level {level}")
@@ -137,7 +137,7 @@ pub fn run(
             eprintln!("  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms", model.name());
             cases.push(VtCase {
                 model: model.name().into(),
-                technique: name,
+                detail: name,
                 direct_ms,
                 virtual_ms,
                 direct_runs_ms,
@@ -169,11 +169,11 @@ pub fn run(
     let mut hit_sum = 0.0;
     let start = Instant::now();
     run_frames(gpu, &mut renderer, &off, &mut paged, &settings, fly_frames, path, |s| {
-        hit_sum += s.virtual_materials[0].stats.hit_rate;
+        hit_sum += s.virtual_materials[0].stats().hit_rate;
     })?;
     let seconds = start.elapsed().as_secs_f64();
     let vm = &paged.virtual_materials[0];
-    let mut latencies = vm.latencies.clone();
+    let mut latencies = vm.latencies().to_vec();
     latencies.sort_unstable();
     let layout = vm.layout();
     let virtual_texels = f64::from(layout.width) * f64::from(layout.height);
@@ -182,16 +182,16 @@ pub fn run(
         material: vm.name.clone(),
         frames: fly_frames,
         seconds,
-        faults: vm.stats.faults_total,
-        uploads: vm.stats.uploads_total,
-        uploads_per_second: vm.stats.uploads_total as f64 / seconds,
+        faults: vm.stats().faults_total,
+        uploads: vm.stats().uploads_total,
+        uploads_per_second: vm.stats().uploads_total as f64 / seconds,
         latency_p50: percentile(&latencies, 0.5),
         latency_p95: percentile(&latencies, 0.95),
         latency_p99: percentile(&latencies, 0.99),
         mean_hit_rate: hit_sum / f64::from(fly_frames),
-        final_lod_bias: vm.stats.lod_bias,
+        final_lod_bias: vm.stats().lod_bias,
         virtual_to_cache: virtual_texels / cache_texels,
-        gpu_bytes: vm.stats.gpu_bytes,
+        gpu_bytes: vm.stats().gpu_bytes,
     };
     Ok(VtReport {
         adapter: gpu.adapter_name(),
@@ -214,7 +214,7 @@ pub fn markdown(r: &VtReport) -> String {
         out += &format!(
             "| {} | {} | {} | {} | {} % |\n",
             c.model,
-            c.technique,
+            c.detail,
             super::significant(c.direct_ms),
             super::significant(c.virtual_ms),
             super::significant(c.fps_ratio * 100.0)

@@ -6,12 +6,13 @@
 use anyhow::Result;
 use glam::Mat4;
 
-use super::displace::DisplaceScene;
+use super::pipeline::entry;
+use super::techniques::displacement::DisplaceScene;
 use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
 use crate::gpu::GpuContext;
 use crate::scene::camera::Camera;
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::{RenderSettings, SurfaceDetail};
 
 /// What one frame draws: the scene, from where, and how.
 #[derive(Clone, Copy)]
@@ -26,8 +27,8 @@ impl Frame<'_> {
     /// to normal mapping and says so in the panel; a headless frame (a test, `tessera render`)
     /// must not pass off the fallback as displacement.
     pub fn require_displacement(&self) -> Result<()> {
-        match (&self.scene.displace, self.settings.technique) {
-            (Err(why), Technique::Displacement) => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
+        match (&self.scene.displace, self.settings.detail) {
+            (Err(why), SurfaceDetail::Displacement) => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
             _ => Ok(()),
         }
     }
@@ -75,27 +76,8 @@ pub(super) struct FrameBindings {
 impl FrameBindings {
     pub fn new(device: &wgpu::Device, anisotropy: u16) -> Self {
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: all,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: all,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let entries = [entry::uniform(0, all), entry::filtering_sampler(1, all)];
+        let layout = super::pipeline::bind_group_layout(device, "frame", &entries);
         // Trilinear and anisotropic (8× by default): tiling materials are seen at grazing angles.
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material"),
@@ -149,7 +131,7 @@ impl Renderer {
     /// Decides what `frame` draws: displacement or not, and the tessellation level.
     pub fn prepare<'a>(&self, frame: &Frame<'a>) -> PreparedFrame<'a> {
         let settings = frame.settings;
-        let asked = settings.technique == Technique::Displacement;
+        let asked = settings.detail == SurfaceDetail::Displacement;
         let displaced = frame.scene.displace.as_ref().ok().filter(|_| asked);
         let (tess_level, tess_clamped) = displaced.map_or((0, false), |d| Self::tess_level(d, settings));
         PreparedFrame {

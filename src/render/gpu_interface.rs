@@ -81,9 +81,9 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::uniforms::MaterialUniforms>(),
         RustLayout::of::<super::vt_gpu::VtUniforms>(),
         RustLayout::of::<super::vt_gpu::VtTableLevel>(),
-        RustLayout::of::<super::displace::TessParams>(),
-        RustLayout::of::<super::displace::PartUniforms>(),
-        RustLayout::of::<super::displace::PatternPoint>(),
+        RustLayout::of::<super::techniques::displacement::TessParams>(),
+        RustLayout::of::<super::techniques::displacement::PartUniforms>(),
+        RustLayout::of::<super::techniques::displacement::PatternPoint>(),
         RustLayout::of::<super::raw::RawParams>(),
         RustLayout::of::<crate::tess::patches::WeldRecord>(),
         RustLayout::of::<crate::tess::patches::EdgeRecord>(),
@@ -116,13 +116,13 @@ pub fn shared_constants() -> Vec<(&'static str, i64)> {
 mod tests {
     use super::*;
     use crate::gpu::layout::{check_layout, wgsl_constant};
-    use crate::render::shaders::{Composition, ENTRY_POINTS, ShaderSource};
+    use crate::render::shaders::{Composition, ShaderSource, entry_shaders};
 
     /// Every composed shader: each entry shader in each composition.
     fn composed_modules() -> Vec<(String, naga::Module)> {
         let src = ShaderSource::default();
         let mut modules = Vec::new();
-        for name in ENTRY_POINTS {
+        for name in entry_shaders() {
             for c in Composition::all() {
                 let text = src.load_composed(name, c).unwrap_or_else(|e| panic!("{e:#}"));
                 modules.push((format!("{name} ({c:?})"), naga::front::wgsl::parse_str(&text).unwrap()));
@@ -134,7 +134,7 @@ mod tests {
     #[test]
     fn every_material_module_and_lighting_model_offers_its_interface() {
         for c in Composition::all() {
-            for name in crate::render::shaders::MATERIAL_SHADERS {
+            for name in crate::render::shaders::material_shaders() {
                 let text = ShaderSource::default().compose_with(name, c).unwrap();
                 let module = naga::front::wgsl::parse_str(&text).unwrap();
                 check_functions(&module, MATERIAL_FUNCTIONS).unwrap_or_else(|e| panic!("{name} {c:?}: {e}"));
@@ -165,7 +165,7 @@ mod tests {
         let cut = |t: &str| t[..t.find("fn height_exact").unwrap()].to_string();
         let files = crate::render::shaders::embedded()
             .map(|(n, t)| (n.to_string(), if n == "material_direct.wgsl" { cut(t) } else { t.to_string() }));
-        let e = format!("{:#}", ShaderSource::from_memory(files).load_validated("surface.wgsl").unwrap_err());
+        let e = format!("{:#}", ShaderSource::from_memory(files).load_validated("techniques/flat.wgsl").unwrap_err());
         assert!(e.contains("material_direct.wgsl: no function height_exact"), "{e}");
     }
 

@@ -7,7 +7,7 @@ use super::vt_gpu::VtConfig;
 use super::{GpuScene, Renderer, RendererConfig};
 use crate::gpu::GpuContext;
 use crate::scene::{Scene, SceneSpec};
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::{RenderSettings, SurfaceDetail};
 
 /// What a front end (the viewer, `tessera render`) is asked to draw, and how: the command line
 /// makes one from its options, a test from its own.
@@ -33,17 +33,17 @@ impl SceneSetup {
 }
 
 /// Refuses a material that exists only as pages without the virtual texture, and, where a
-/// `technique` is given, one the mesh cannot feed (normal mapping needs UVs). The viewer gives
+/// technique's `detail` is given, one the mesh cannot feed (normal mapping needs UVs). The viewer gives
 /// none: it switches to Blinn-Phong instead.
-pub fn check_scene_fits(scene: &Scene, technique: Option<Technique>, virtual_textures: bool) -> Result<()> {
+pub fn check_scene_fits(scene: &Scene, detail: Option<SurfaceDetail>, virtual_textures: bool) -> Result<()> {
     if let Some(m) = scene.materials.iter().find(|m| m.virtual_only && !virtual_textures) {
         bail!("material {}: it exists only as a virtual texture; turn the virtual texture on (--vt on)", m.name);
     }
-    if let Some(t) = technique.filter(|t| !scene.mesh.has_uvs && t.needs_uvs()) {
+    if let Some(t) = detail.map(super::techniques::info).filter(|t| !scene.mesh.has_uvs && t.needs_uvs) {
         bail!(
             "{}: the model has no texture coordinates (vt lines), which {} needs; use --technique blinn-phong",
             scene.mesh.source.display(),
-            t.name()
+            t.name
         );
     }
     Ok(())
@@ -63,10 +63,10 @@ pub fn load_scene(
     renderer: &Renderer,
     spec: &SceneSpec,
     vt: Option<VtConfig>,
-    technique: Option<Technique>,
+    detail: Option<SurfaceDetail>,
 ) -> Result<(Scene, GpuScene)> {
     let scene = Scene::load(spec)?;
-    check_scene_fits(&scene, technique, vt.is_some())?;
+    check_scene_fits(&scene, detail, vt.is_some())?;
     let gpu_scene = upload_scene(gpu, renderer, &scene, vt)?;
     Ok((scene, gpu_scene))
 }

@@ -5,42 +5,16 @@ use std::borrow::Cow;
 use wgpu::util::DeviceExt;
 
 use super::height_atlas::AtlasLayout;
+use super::pipeline::{self, entry};
 
 use super::uniforms::{MaterialUniforms, SPECULAR_COLOR};
 use crate::scene::material::Material;
 use crate::texture::{MapKind, TextureData};
 
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let texture = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("material"),
-        entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-            texture(1),
-            texture(2),
-            texture(3),
-            texture(4),
-            texture(5),
-        ],
-    })
+    let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
+    let map = |binding| entry::texture_2d(binding, all, entry::FLOAT);
+    pipeline::bind_group_layout(device, "material", &[entry::uniform(0, all), map(1), map(2), map(3), map(4), map(5)])
 }
 
 /// The GPU format of a map. Height keeps 16 bits where the adapter can filter R16Unorm, and

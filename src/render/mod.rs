@@ -3,7 +3,6 @@
 //! pre-pass, GPU timers); a [`GpuScene`] holds one scene's buffers and textures;
 //! [`Renderer::render`] records one frame into any texture view of the configured format.
 
-pub mod displace;
 pub mod feedback;
 pub mod frame;
 pub mod gpu_interface;
@@ -12,9 +11,12 @@ pub mod lighting;
 pub mod load;
 pub mod material_gpu;
 pub mod mesh_gpu;
+pub mod pipeline;
+pub mod pipeline_set;
 pub mod raw;
 pub mod shaders;
 pub mod targets;
+pub mod techniques;
 pub mod uniforms;
 pub mod vt_gpu;
 
@@ -24,20 +26,19 @@ use anyhow::Result;
 
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::RenderSettings;
 use crate::tess::triangle_count;
-use displace::{DisplacePass, DisplaceScene, DrawKey};
 pub use frame::{Frame, FrameExtras, PreparedFrame};
 pub use load::{check_scene_fits, load_scene, upload_scene};
 use material_gpu::GpuMaterial;
 use mesh_gpu::GpuMesh;
+use pipeline_set::{Layouts, PipelineBuild, PipelineSet, RasterKey, Variant};
 pub use shaders::{Composition, MaterialVariant, ShaderSource};
 pub use targets::{FrameTargets, HEADLESS_FORMAT, Offscreen};
+use techniques::displacement::{DisplacePass, DisplaceScene};
 use vt_gpu::{VirtualMaterial, VtConfig};
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-const SURFACE_SHADER: &str = "surface.wgsl";
-const DISPLACE_SHADER: &str = "displace.wgsl";
 const PATTERN_SHADER: &str = "tess_pattern.wgsl";
 
 #[derive(Clone, Debug)]
@@ -95,38 +96,6 @@ pub enum WireframeMode {
     LineList,
 }
 
-/// Which pipelines a scene draws with: its shaders' composition and, for direct textures,
-/// whether their lookups take the LOD bias (`LOD_BIASED`, a pipeline constant of
-/// material_direct.wgsl; the virtual texture's always do).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct Variant {
-    composition: Composition,
-    lod_biased: bool,
-}
-
-impl Variant {
-    /// The variants of `composition`: with and without the bias for direct textures.
-    fn of(composition: Composition) -> impl Iterator<Item = Variant> {
-        let biased: &[bool] = match composition.material {
-            MaterialVariant::Direct => &[false, true],
-            MaterialVariant::Virtual => &[false],
-        };
-        biased.iter().map(move |&lod_biased| Variant { composition, lod_biased })
-    }
-
-    /// The fragment stage's pipeline constants.
-    fn constants(self) -> &'static [(&'static str, f64)] {
-        if self.lod_biased { &[("LOD_BIASED", 1.0)] } else { &[] }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct PipelineKey {
-    technique: Technique,
-    wireframe: bool,
-    cull: bool,
-}
-
 /// What one frame drew.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FrameStats {
@@ -168,7 +137,7 @@ pub struct GpuScene {
 impl GpuScene {
     pub fn texture_bytes(&self) -> u64 {
         self.materials.iter().map(|m| m.bytes).sum::<u64>()
-            + self.virtual_materials.iter().map(|m| m.stats.gpu_bytes).sum::<u64>()
+            + self.virtual_materials.iter().map(|m| m.stats().gpu_bytes).sum::<u64>()
     }
 
     pub fn is_virtual(&self) -> bool {
@@ -206,82 +175,6 @@ enum PassKind<'a> {
     Feedback(Option<&'a DisplaceScene>),
 }
 
-/// Rasteriser state shared by every surface pipeline.
-fn primitive_state(wireframe: bool, cull: bool, line_list: bool) -> wgpu::PrimitiveState {
-    wgpu::PrimitiveState {
-        topology: if line_list { wgpu::PrimitiveTopology::LineList } else { wgpu::PrimitiveTopology::TriangleList },
-        front_face: wgpu::FrontFace::Ccw,
-        cull_mode: (cull && !line_list).then_some(wgpu::Face::Back),
-        polygon_mode: if wireframe && !line_list { wgpu::PolygonMode::Line } else { wgpu::PolygonMode::Fill },
-        ..Default::default()
-    }
-}
-
-/// How a pipeline rasterises, for its label: fill or wireframe, culled or not.
-fn primitive_label(p: &wgpu::PrimitiveState) -> String {
-    let fill = match (p.topology, p.polygon_mode) {
-        (wgpu::PrimitiveTopology::LineList, _) => "line list",
-        (_, wgpu::PolygonMode::Line) => "wireframe",
-        _ => "filled",
-    };
-    format!("{fill}, {}", if p.cull_mode.is_some() { "culled" } else { "unculled" })
-}
-
-fn depth_state() -> wgpu::DepthStencilState {
-    wgpu::DepthStencilState {
-        format: DEPTH_FORMAT,
-        depth_write_enabled: Some(true),
-        depth_compare: Some(wgpu::CompareFunction::Less),
-        stencil: Default::default(),
-        bias: Default::default(),
-    }
-}
-
-struct Pipelines {
-    surface: HashMap<(Variant, PipelineKey), wgpu::RenderPipeline>,
-    displace: HashMap<(Variant, DrawKey), wgpu::RenderPipeline>,
-    /// The virtual textures' feedback pass, by (culling, displaced: whether it also asks for
-    /// the vertex stage's height pages).
-    feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
-}
-
-/// The pipeline layouts of one material variant.
-struct Layouts {
-    surface: wgpu::PipelineLayout,
-    displace: wgpu::PipelineLayout,
-}
-
-impl Layouts {
-    /// Both material variants' layouts: the frame's group, the material's (direct or virtual)
-    /// and, for displacement, the draw's own.
-    fn all(
-        device: &wgpu::Device,
-        frame: &wgpu::BindGroupLayout,
-        (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
-        displace: &wgpu::BindGroupLayout,
-    ) -> HashMap<MaterialVariant, Layouts> {
-        let layout = |label, groups: &[Option<&wgpu::BindGroupLayout>]| {
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: groups,
-                immediate_size: 0,
-            })
-        };
-        MaterialVariant::ALL
-            .into_iter()
-            .map(|v| {
-                let material = match v {
-                    MaterialVariant::Direct => direct,
-                    MaterialVariant::Virtual => virtual_,
-                };
-                let surface = layout("surface", &[Some(frame), Some(material)]);
-                let displace = layout("displacement", &[Some(frame), Some(material), Some(displace)]);
-                (v, Layouts { surface, displace })
-            })
-            .collect()
-    }
-}
-
 pub struct Renderer {
     pub color_format: wgpu::TextureFormat,
     pub samples: u32,
@@ -296,7 +189,7 @@ pub struct Renderer {
     pub feedback: feedback::FeedbackPass,
     anisotropy: u16,
     feedback_fault: Option<FeedbackFault>,
-    pipelines: Pipelines,
+    pipelines: PipelineSet,
     displace: DisplacePass,
     has_16bit_norm: bool,
     profiler: Option<wgpu_profiler::GpuProfiler>,
@@ -322,6 +215,14 @@ impl Renderer {
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
+        let pipelines = PipelineSet::build(&PipelineBuild {
+            device,
+            shaders: &config.shaders,
+            layouts: &layouts,
+            color_format: config.color_format,
+            samples,
+            line_list_wireframe: wireframe_mode == WireframeMode::LineList,
+        })?;
         let mut renderer = Self {
             color_format: config.color_format,
             samples,
@@ -336,14 +237,13 @@ impl Renderer {
             feedback: feedback::FeedbackPass::new(config.feedback_scale),
             anisotropy: config.anisotropy.clamp(1, 16),
             feedback_fault: config.feedback_fault,
-            pipelines: Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() },
+            pipelines,
             displace,
             has_16bit_norm: gpu.has_feature(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
             profiler,
             gpu_times: GpuTimes::default(),
         };
         renderer.shader_stamp = renderer.shader_stamp_now();
-        renderer.pipelines = renderer.build_pipelines(gpu)?;
         log::info!(
             "renderer: {:?}, {}× MSAA, wireframe by {:?}, GPU timers {}",
             renderer.color_format,
@@ -355,149 +255,17 @@ impl Renderer {
     }
 
     fn shader_stamp_now(&self) -> Option<std::time::SystemTime> {
-        [SURFACE_SHADER, DISPLACE_SHADER, PATTERN_SHADER].iter().filter_map(|s| self.shaders.modified(s)).max()
+        PipelineSet::entry_files().chain([PATTERN_SHADER]).filter_map(|s| self.shaders.modified(s)).max()
     }
 
-    fn module(&self, gpu: &GpuContext, name: &str, composition: Composition) -> Result<wgpu::ShaderModule> {
-        let source = self.shaders.load_composed(name, composition)?;
-        Ok(gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(name),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        }))
-    }
-
-    fn color_target(&self) -> wgpu::ColorTargetState {
-        wgpu::ColorTargetState { format: self.color_format, blend: None, write_mask: wgpu::ColorWrites::ALL }
-    }
-
-    /// Every technique's pipelines, for every composition (and, for direct textures, with and
-    /// without the LOD bias), compiled up front so that switching is instant (thesis 6.6). Each
-    /// composition's shader modules are made once.
-    fn build_pipelines(&self, gpu: &GpuContext) -> Result<Pipelines> {
-        let mut p = Pipelines { surface: HashMap::new(), displace: HashMap::new(), feedback: HashMap::new() };
-        for composition in Composition::all() {
-            let surface_module = self.module(gpu, SURFACE_SHADER, composition)?;
-            let displace_module = self.module(gpu, DISPLACE_SHADER, composition)?;
-            for variant in Variant::of(composition) {
-                self.add_technique_pipelines(gpu, variant, (&surface_module, &displace_module), &mut p);
-            }
-            // The feedback pass lights nothing: one set, built with the default lighting model.
-            if composition == (Composition { material: MaterialVariant::Virtual, ..Default::default() }) {
-                p.feedback = self.feedback_pipelines(gpu, &surface_module);
-            }
-        }
-        Ok(p)
-    }
-
-    /// The mesh techniques' and the displacement's pipelines of one variant.
-    fn add_technique_pipelines(
-        &self,
-        gpu: &GpuContext,
-        variant: Variant,
-        (surface_module, displace_module): (&wgpu::ShaderModule, &wgpu::ShaderModule),
-        p: &mut Pipelines,
-    ) {
-        let layouts = &self.layouts[&variant.composition.material];
-        let line_list_wireframe = self.wireframe_mode == WireframeMode::LineList;
-        for technique in [Technique::BlinnPhong, Technique::NormalMap] {
-            for wireframe in [false, true] {
-                for cull in [true, false] {
-                    let key = PipelineKey { technique, wireframe, cull };
-                    let fragment = match key.technique {
-                        Technique::NormalMap => "fs_normal_map",
-                        _ => "fs_blinn_phong",
-                    };
-                    let pipeline = self.surface_pipeline(
-                        &gpu.device,
-                        &layouts.surface,
-                        surface_module,
-                        ("vs_main", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-                        (fragment, variant.constants()),
-                        primitive_state(wireframe, cull, wireframe && line_list_wireframe),
-                        self.color_target(),
-                        self.samples,
-                    );
-                    p.surface.insert((variant, key), pipeline);
-                }
-            }
-        }
-        for (key, pipeline) in displace::build_draw_pipelines(
-            &gpu.device,
-            &layouts.displace,
-            displace_module,
-            ("fs_displace", self.color_target(), variant.constants()),
-            self.samples,
-            line_list_wireframe,
-        ) {
-            p.displace.insert((variant, key), pipeline);
-        }
-    }
-
-    /// The virtual textures' feedback pipelines, by (culling, displaced).
-    fn feedback_pipelines(
-        &self,
-        gpu: &GpuContext,
-        surface_module: &wgpu::ShaderModule,
-    ) -> HashMap<(bool, bool), wgpu::RenderPipeline> {
-        let layout = &self.layouts[&MaterialVariant::Virtual].surface;
-        let target =
-            wgpu::ColorTargetState { format: feedback::FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL };
-        let mut out = HashMap::new();
-        for cull in [true, false] {
-            for displaced in [false, true] {
-                let vertex: (&str, &[Option<wgpu::VertexBufferLayout>]) = if displaced {
-                    ("vs_feedback_displaced", &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displace::WELD_LOD_LAYOUT)])
-                } else {
-                    ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)])
-                };
-                let pipeline = self.surface_pipeline(
-                    &gpu.device,
-                    layout,
-                    surface_module,
-                    vertex,
-                    ("fs_feedback", &[]),
-                    primitive_state(false, cull, false),
-                    target.clone(),
-                    1,
-                );
-                out.insert((cull, displaced), pipeline);
-            }
-        }
-        out
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn surface_pipeline(
-        &self,
-        device: &wgpu::Device,
-        layout: &wgpu::PipelineLayout,
-        module: &wgpu::ShaderModule,
-        (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]),
-        (fragment, constants): (&str, &[(&str, f64)]),
-        primitive: wgpu::PrimitiveState,
-        target: wgpu::ColorTargetState,
-        samples: u32,
-    ) -> wgpu::RenderPipeline {
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(&format!("{fragment} {}", primitive_label(&primitive))),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some(vertex),
-                compilation_options: Default::default(),
-                buffers,
-            },
-            primitive,
-            depth_stencil: Some(depth_state()),
-            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some(fragment),
-                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-                targets: &[Some(target)],
-            }),
-            multiview_mask: None,
-            cache: None,
+    fn build_pipelines(&self, gpu: &GpuContext) -> Result<PipelineSet> {
+        PipelineSet::build(&PipelineBuild {
+            device: &gpu.device,
+            shaders: &self.shaders,
+            layouts: &self.layouts,
+            color_format: self.color_format,
+            samples: self.samples,
+            line_list_wireframe: self.wireframe_mode == WireframeMode::LineList,
         })
     }
 
@@ -611,8 +379,11 @@ impl Renderer {
         let line_list = prepared.line_list();
         match prepared.displaced() {
             Some(d) => {
-                let key = DrawKey { wireframe: settings.wireframe, cull: settings.cull_back_faces };
-                pass.set_pipeline(&self.pipelines.displace[&(scene.variant(settings), key)]);
+                pass.set_pipeline(self.pipelines.technique(
+                    scene.variant(settings),
+                    settings.detail,
+                    RasterKey::of(settings),
+                ));
                 stats.draw_calls = self.displace.record_draws(pass, d, prepared.tess_level, line_list, |pass, m| {
                     pass.set_bind_group(1, scene.material_group(m), &[]);
                 });
@@ -632,13 +403,11 @@ impl Renderer {
         kind: PassKind,
         stats: &mut FrameStats,
     ) {
-        // Displacement that this mesh cannot have falls back to normal mapping.
-        let technique =
-            if settings.technique == Technique::Displacement { Technique::NormalMap } else { settings.technique };
-        let key = PipelineKey { technique, wireframe: settings.wireframe, cull: settings.cull_back_faces };
+        // A tessellated technique that this mesh cannot have falls back to a mesh technique.
+        let detail = techniques::mesh_stand_in(settings.detail);
         pass.set_pipeline(match kind {
-            PassKind::Main => &self.pipelines.surface[&(scene.variant(settings), key)],
-            PassKind::Feedback(d) => &self.pipelines.feedback[&(settings.cull_back_faces, d.is_some())],
+            PassKind::Main => self.pipelines.technique(scene.variant(settings), detail, RasterKey::of(settings)),
+            PassKind::Feedback(d) => self.pipelines.feedback(settings.cull_back_faces, d.is_some()),
         });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
         if let PassKind::Feedback(Some(d)) = kind {

@@ -3,7 +3,8 @@
 
 use wgpu::util::DeviceExt;
 
-use super::{FrameTargets, depth_state};
+use super::FrameTargets;
+use super::pipeline::{self, RenderPipelineSpec, entry};
 
 crate::gpu_struct! {
     /// The raw grid: `columns` × `rows` cells of two triangles over a square of `half_size`
@@ -22,49 +23,20 @@ pub struct RawPass {
 
 impl RawPass {
     pub fn new(device: &wgpu::Device, source: &str, format: wgpu::TextureFormat, samples: u32) -> Self {
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("raw"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("raw.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("raw"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("raw triangles"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_raw"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: super::primitive_state(false, true, false),
-            depth_stencil: Some(depth_state()),
-            multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_raw"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let layout = pipeline::bind_group_layout(device, "raw", &[entry::uniform(0, wgpu::ShaderStages::VERTEX)]);
+        let module = pipeline::shader_module(device, "raw.wgsl", source);
+        let pipeline = RenderPipelineSpec {
+            layout: &pipeline::pipeline_layout(device, "raw", &[&layout]),
+            module: &module,
+            vertex: "vs_raw",
+            buffers: &[],
+            fragment: "fs_raw",
+            constants: &[],
+            primitive: pipeline::primitive_state(false, true, false),
+            target: pipeline::opaque_target(format),
+            samples,
+        }
+        .build(device);
         Self { pipeline, layout }
     }
 

@@ -10,29 +10,38 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 
-use crate::settings::LightingModel;
+use crate::settings::{LightingModel, SurfaceDetail};
 
-/// Every WGSL file but the lighting models (`lighting::MODELS` holds those), by file name, as
-/// compiled in.
+/// Every WGSL file but the lighting models and the techniques (their registries,
+/// `lighting::MODELS` and `techniques::info`, hold those), by file name, as compiled in.
 const EMBEDDED: &[(&str, &str)] = &[
-    ("displace.wgsl", include_str!("../../shaders/displace.wgsl")),
+    ("feedback.wgsl", include_str!("../../shaders/feedback.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
     ("material_vt.wgsl", include_str!("../../shaders/material_vt.wgsl")),
+    ("mesh_vertex.wgsl", include_str!("../../shaders/mesh_vertex.wgsl")),
     ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
     ("shading.wgsl", include_str!("../../shaders/shading.wgsl")),
-    ("surface.wgsl", include_str!("../../shaders/surface.wgsl")),
     ("tess_common.wgsl", include_str!("../../shaders/tess_common.wgsl")),
     ("tess_pattern.wgsl", include_str!("../../shaders/tess_pattern.wgsl")),
     ("varyings.wgsl", include_str!("../../shaders/varyings.wgsl")),
 ];
 
+/// The entry shaders that include a material module, and so exist in both variants: every
+/// technique's and the feedback pass's.
+pub fn material_shaders() -> impl Iterator<Item = &'static str> {
+    super::pipeline_set::PipelineSet::entry_files()
+}
+
 /// The files that are shaders in their own right (the rest are only included).
-pub const ENTRY_POINTS: &[&str] = &["surface.wgsl", "displace.wgsl", "tess_pattern.wgsl", "raw.wgsl"];
+pub fn entry_shaders() -> impl Iterator<Item = &'static str> {
+    material_shaders().chain(["tess_pattern.wgsl", "raw.wgsl"])
+}
 
 /// Every WGSL file compiled in, by its path under the shader folder.
 pub fn embedded() -> impl Iterator<Item = (&'static str, &'static str)> {
-    EMBEDDED.iter().copied().chain(super::lighting::MODELS.iter().map(|m| (m.file, m.source)))
+    let techniques = SurfaceDetail::ALL.into_iter().map(super::techniques::info).map(|t| (t.file, t.source));
+    EMBEDDED.iter().copied().chain(super::lighting::MODELS.iter().map(|m| (m.file, m.source))).chain(techniques)
 }
 
 /// Which material module fills a surface shader's `<material>` slot: the same entry shader
@@ -80,9 +89,6 @@ impl Composition {
         }
     }
 }
-
-/// The entry shaders that include a material module, and so exist in both variants.
-pub const MATERIAL_SHADERS: &[&str] = &["surface.wgsl", "displace.wgsl"];
 
 /// The deepest `#include` nesting the composer follows; deeper is an error, not a stack
 /// overflow (every file is included once, so only a chain of this many distinct files gets
@@ -268,11 +274,11 @@ mod tests {
     #[test]
     fn every_entry_shader_composes_and_validates() {
         let src = ShaderSource::default();
-        for name in ENTRY_POINTS {
+        for name in entry_shaders() {
             let text = src.load_validated(name).unwrap_or_else(|e| panic!("{e:#}"));
             assert!(!text.contains("#include"));
         }
-        for name in MATERIAL_SHADERS {
+        for name in material_shaders() {
             let virtual_ = Composition { material: MaterialVariant::Virtual, ..Default::default() };
             let text = src.load_composed(name, virtual_).unwrap_or_else(|e| panic!("{e:#}"));
             assert!(text.contains("fn fs_feedback") && !text.contains("var height_atlas"), "{name}");
@@ -291,7 +297,7 @@ mod tests {
         });
         let src = ShaderSource::from_dir(&dir);
         let mut reached = HashSet::new();
-        for name in ENTRY_POINTS {
+        for name in entry_shaders() {
             for c in Composition::all() {
                 reached.extend(src.compose_with_files(name, c).unwrap().1.into_iter().map(|(f, _)| f));
             }
@@ -392,7 +398,7 @@ mod tests {
         assert!(err.contains("tess_pattern.wgsl") && err.contains("no entry point build_pattern"), "{err}");
         // The built-in files themselves, read as a folder, pass.
         let real = ShaderSource::from_memory(embedded().map(|(n, t)| (n.to_string(), t.to_string())));
-        for name in ENTRY_POINTS {
+        for name in entry_shaders() {
             for c in Composition::all() {
                 real.load_composed(name, c).unwrap_or_else(|e| panic!("{name}: {e:#}"));
             }

@@ -27,7 +27,7 @@ use crate::render::{GpuScene, HEADLESS_FORMAT, Offscreen, Renderer, RendererConf
 use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{RenderSettings, Technique};
+use crate::settings::{RenderSettings, SurfaceDetail};
 use crate::tess::triangle_count;
 
 mod memory;
@@ -62,12 +62,12 @@ pub const MATERIALS: [&str; 3] = ["bricks", "cobblestone", "procedural"];
 /// The path's starting scene, to which it returns before each memory reading.
 const BASE_MODEL: BuiltinModel = BuiltinModel::Sphere;
 const BASE_MATERIAL: &str = "procedural";
-const BASE_TECHNIQUE: Technique = Technique::NormalMap;
+const BASE_TECHNIQUE: SurfaceDetail = SurfaceDetail::NormalMap;
 /// Shader files the broken edit may land in: each reaches an entry shader whose change the
-/// renderer's reload check sees (`surface.wgsl`, `displace.wgsl` or `tess_pattern.wgsl`).
+/// renderer's reload check sees (a technique's file, feedback.wgsl or tess_pattern.wgsl).
 const BREAKABLE: [&str; 8] = [
-    "surface.wgsl",
-    "displace.wgsl",
+    "mesh_vertex.wgsl",
+    "techniques/displacement.wgsl",
     "tess_pattern.wgsl",
     "shading.wgsl",
     "lighting/blinn_phong.wgsl",
@@ -75,8 +75,10 @@ const BREAKABLE: [&str; 8] = [
     "material_vt.wgsl",
     "tess_common.wgsl",
 ];
-/// The entry shaders that the reload builds.
-const RELOADED_ENTRIES: [&str; 3] = ["surface.wgsl", "displace.wgsl", "tess_pattern.wgsl"];
+/// The entry shaders that the reload builds: all but the benchmark's raw.wgsl.
+fn reloaded_entries() -> impl Iterator<Item = &'static str> {
+    crate::render::shaders::entry_shaders().filter(|&e| e != "raw.wgsl")
+}
 /// Broken WGSL appended to the file: (what is wrong, the text).
 const BREAKAGES: [(&str, &str); 3] = [
     ("syntax error", "fn soak_broken( {\n"),
@@ -169,19 +171,20 @@ struct SceneVt {
 
 impl SceneVt {
     fn new(scene: &GpuScene) -> Self {
-        Self { initial_resident: scene.virtual_materials.iter().map(|m| m.stats.resident_pages).collect() }
+        Self { initial_resident: scene.virtual_materials.iter().map(|m| m.stats().resident_pages).collect() }
     }
 
     fn add_to(&self, scene: &GpuScene, totals: &mut VtTotals) {
         for (m, initial) in scene.virtual_materials.iter().zip(&self.initial_resident) {
-            totals.page_faults += m.stats.faults_total;
-            totals.uploads += m.stats.uploads_total;
-            totals.evictions += (*initial as u64 + m.stats.uploads_total).saturating_sub(m.stats.resident_pages as u64);
+            totals.page_faults += m.stats().faults_total;
+            totals.uploads += m.stats().uploads_total;
+            totals.evictions +=
+                (*initial as u64 + m.stats().uploads_total).saturating_sub(m.stats().resident_pages as u64);
         }
     }
 
     fn lod_bias(scene: &GpuScene) -> f32 {
-        scene.virtual_materials.iter().map(|m| m.stats.lod_bias).fold(0.0, f32::max)
+        scene.virtual_materials.iter().map(|m| m.stats().lod_bias).fold(0.0, f32::max)
     }
 }
 
@@ -197,12 +200,12 @@ fn load_scene(
         material: Some(step.material.to_string()),
         overrides: MapOverrides::default(),
     };
-    crate::render::load_scene(gpu, renderer, &spec, Some(vt), Some(settings.technique))
+    crate::render::load_scene(gpu, renderer, &spec, Some(vt), Some(settings.detail))
 }
 
 fn settings_of(step: &Step) -> RenderSettings {
     RenderSettings {
-        technique: step.technique,
+        detail: step.detail,
         tess_level: step.tess_level,
         displace_ratio: step.displace_ratio,
         wireframe: step.wireframe,
@@ -313,10 +316,10 @@ impl SoakRun {
     /// The step's switches, resize and reload, counted.
     fn change(&mut self, step: &Step, prev: &Step) -> Result<()> {
         let counts = &mut self.tally.counts;
-        if step.technique != prev.technique || step.wireframe != prev.wireframe {
+        if step.detail != prev.detail || step.wireframe != prev.wireframe {
             counts.technique_switches += 1;
         }
-        if step.technique == Technique::Displacement && step.tess_level != prev.tess_level {
+        if step.detail == SurfaceDetail::Displacement && step.tess_level != prev.tess_level {
             counts.level_changes += 1;
         }
         if step.resize {
@@ -528,7 +531,7 @@ mod tests {
             let count = |f: &dyn Fn(&Step) -> bool| steps.iter().filter(|s| f(s)).count();
             assert!(count(&|s| s.reload) >= 8, "seed {seed}");
             assert!(count(&|s| s.resize) >= 40, "seed {seed}");
-            assert!(count(&|s| s.technique == Technique::Displacement) >= 30, "seed {seed}");
+            assert!(count(&|s| s.detail == SurfaceDetail::Displacement) >= 30, "seed {seed}");
             let levels: std::collections::HashSet<u32> = steps.iter().map(|s| s.tess_level).collect();
             assert!(levels.len() >= 5, "seed {seed}: levels {levels:?}");
             let models: std::collections::HashSet<&str> = steps.iter().map(|s| s.model.name()).collect();
@@ -547,7 +550,7 @@ mod tests {
                 tour_steps.iter().map(|s| (s.model.name(), s.material, s.wireframe)).collect();
             assert_eq!(combos.len(), 18, "seed {seed}");
             for s in tour_steps {
-                assert_eq!((s.technique, s.size), (Technique::Displacement, (c.max_size, c.max_size)));
+                assert_eq!((s.detail, s.size), (SurfaceDetail::Displacement, (c.max_size, c.max_size)));
                 assert_eq!(s.tess_level, c.capped_level(s.model, 64, s.wireframe));
             }
             // Before each memory reading: the starting scene, size and technique, and nothing
@@ -557,7 +560,7 @@ mod tests {
                 assert!(quiet[0].reload && quiet[0].resize, "seed {seed}");
                 for s in quiet {
                     assert_eq!(
-                        (s.model, s.material, s.size, s.technique),
+                        (s.model, s.material, s.size, s.detail),
                         (BASE_MODEL, BASE_MATERIAL, c.base_size(), BASE_TECHNIQUE)
                     );
                     assert!(s.shader.is_none());

@@ -63,7 +63,7 @@ pub struct Step {
     pub size: (u32, u32),
     /// Make a new offscreen target of `size` before this frame.
     pub resize: bool,
-    pub technique: Technique,
+    pub detail: SurfaceDetail,
     /// The level drawn (already capped for the model).
     pub tess_level: u32,
     pub displace_ratio: f32,
@@ -202,7 +202,7 @@ pub fn plan(config: &SoakConfig) -> Vec<Step> {
 
 /// The frames at which the next change of each kind comes.
 struct Next {
-    technique: u64,
+    detail: u64,
     level: u64,
     resize: u64,
     reload: u64,
@@ -222,7 +222,7 @@ struct Planner<'a> {
     model: BuiltinModel,
     material: &'static str,
     size: (u32, u32),
-    technique: Technique,
+    detail: SurfaceDetail,
     level: u32,
     ratio: f32,
     wireframe: bool,
@@ -237,7 +237,7 @@ impl<'a> Planner<'a> {
     fn new(config: &'a SoakConfig) -> Self {
         let mut rng = Rng::new(config.seed);
         let next = Next {
-            technique: 1 + rng.range(3, 8),
+            detail: 1 + rng.range(3, 8),
             level: 1 + rng.range(2, 5),
             resize: 1 + rng.range(3, 7),
             reload: 1 + rng.range(10, 25),
@@ -250,7 +250,7 @@ impl<'a> Planner<'a> {
             model: BASE_MODEL,
             material: BASE_MATERIAL,
             size: config.base_size(),
-            technique: BASE_TECHNIQUE,
+            detail: BASE_TECHNIQUE,
             level: 4,
             ratio: crate::settings::DEFAULT_DISPLACE_RATIO,
             wireframe: false,
@@ -268,8 +268,8 @@ impl<'a> Planner<'a> {
         if fixed(frames, f) {
             let after = (f..=frames).find(|&g| !fixed(frames, g)).unwrap_or(frames) + 1;
             let n = &mut self.next;
-            (n.technique, n.level, n.resize, n.reload) =
-                (n.technique.max(after), n.level.max(after), n.resize.max(after), n.reload.max(after));
+            (n.detail, n.level, n.resize, n.reload) =
+                (n.detail.max(after), n.level.max(after), n.resize.max(after), n.reload.max(after));
         }
     }
 
@@ -281,7 +281,7 @@ impl<'a> Planner<'a> {
         };
         let combo = (k / 2) as usize;
         self.wireframe = k % 2 == 1;
-        (self.technique, self.level, self.ratio) = (Technique::Displacement, crate::tess::MAX_LEVEL, 0.3);
+        (self.detail, self.level, self.ratio) = (SurfaceDetail::Displacement, crate::tess::MAX_LEVEL, 0.3);
         let model = MODELS[combo / MATERIALS.len()];
         let capped = self.config.capped_level(model, self.level, self.wireframe);
         if self.wireframe {
@@ -304,7 +304,7 @@ impl<'a> Planner<'a> {
         if !quiet_start || f == 1 {
             return;
         }
-        (self.model, self.material, self.size, self.technique, self.wireframe) =
+        (self.model, self.material, self.size, self.detail, self.wireframe) =
             (BASE_MODEL, BASE_MATERIAL, self.config.base_size(), BASE_TECHNIQUE, false);
         (d.reload, d.resize) = (true, true);
         let (w, h) = self.size;
@@ -312,7 +312,7 @@ impl<'a> Planner<'a> {
             "back to the start for a memory reading: {} in {}, {w}×{h}, {}",
             self.model.name(),
             self.material,
-            self.technique.name()
+            crate::render::techniques::info(self.detail).name
         ));
     }
 
@@ -334,15 +334,15 @@ impl<'a> Planner<'a> {
     }
 
     fn switch_technique(&mut self, f: u64, d: &mut Draft) {
-        if f != self.next.technique {
+        if f != self.next.detail {
             return;
         }
-        self.next.technique = f + self.rng.range(3, 8);
-        self.technique = pick_other(&mut self.rng, &Technique::ALL, self.technique);
+        self.next.detail = f + self.rng.range(3, 8);
+        self.detail = pick_other(&mut self.rng, &SurfaceDetail::ALL, self.detail);
         let in_shader_edit = self.shader_frame.is_some_and(|b| (b..=b + FRAMES_ON_OLD_SHADERS).contains(&f));
         self.wireframe = self.rng.chance(0.1) && !in_shader_edit;
-        let mut change = format!("technique {}", self.technique.name());
-        if self.technique == Technique::Displacement {
+        let mut change = format!("technique {}", crate::render::techniques::info(self.detail).name);
+        if self.detail == SurfaceDetail::Displacement {
             self.level = pick_level(&mut self.rng);
             self.ratio = self.rng.pick(&DISPLACE_RATIOS);
             let capped = self.config.capped_level(self.model, self.level, self.wireframe);
@@ -359,7 +359,7 @@ impl<'a> Planner<'a> {
             return;
         }
         self.next.level = f + self.rng.range(2, 5);
-        if self.technique == Technique::Displacement {
+        if self.detail == SurfaceDetail::Displacement {
             self.level = pick_level(&mut self.rng);
             let capped = self.config.capped_level(self.model, self.level, self.wireframe);
             if last.is_none_or(|s| s.tess_level != capped) {
@@ -401,7 +401,7 @@ impl<'a> Planner<'a> {
     }
 
     fn step(&self, camera: Camera, d: Draft, shader: Option<ShaderEdit>) -> Step {
-        let displaced = self.technique == Technique::Displacement;
+        let displaced = self.detail == SurfaceDetail::Displacement;
         Step {
             camera,
             model: self.model,
@@ -409,7 +409,7 @@ impl<'a> Planner<'a> {
             reload: d.reload,
             size: self.size,
             resize: d.resize,
-            technique: self.technique,
+            detail: self.detail,
             tess_level: if displaced { self.config.capped_level(self.model, self.level, self.wireframe) } else { 1 },
             displace_ratio: self.ratio,
             wireframe: self.wireframe,
@@ -445,7 +445,7 @@ pub fn path_checksum(steps: &[Step]) -> u64 {
         eat(s.material.as_bytes());
         eat(&s.size.0.to_le_bytes());
         eat(&s.size.1.to_le_bytes());
-        eat(s.technique.name().as_bytes());
+        eat(crate::render::techniques::info(s.detail).name.as_bytes());
         eat(&s.tess_level.to_le_bytes());
         eat(&s.displace_ratio.to_bits().to_le_bytes());
         eat(&[u8::from(s.reload), u8::from(s.resize), u8::from(s.wireframe)]);

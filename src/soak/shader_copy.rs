@@ -61,5 +61,5 @@ impl Drop for ShaderCopy {
 /// Whether naga refuses some entry shader the reload builds, in either material variant.
 pub(super) fn sources_invalid(dir: &Path) -> bool {
     let src = ShaderSource::from_dir(dir);
-    RELOADED_ENTRIES.iter().any(|e| Composition::all().any(|c| src.load_composed(e, c).is_err()))
+    super::reloaded_entries().any(|e| Composition::all().any(|c| src.load_composed(e, c).is_err()))
 }

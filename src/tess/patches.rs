@@ -21,7 +21,7 @@ use crate::scene::mesh::Mesh;
 const NO_UV_LENGTH: f32 = -30.0;
 
 crate::gpu_struct! {
-    /// What every vertex at one position shares (`WeldRecord` in displace.wgsl).
+    /// What every vertex at one position shares (`WeldRecord` in techniques/displacement.wgsl).
     pub struct WeldRecord {
         /// The displacement direction: the mean of the normals at this position.
         pub direction: [f32; 3],
@@ -35,7 +35,7 @@ crate::gpu_struct! {
 
 crate::gpu_struct! {
     /// One edge of a patch, as both patches that share it see it (`EdgeRecord` in
-    /// displace.wgsl).
+    /// techniques/displacement.wgsl).
     pub struct EdgeRecord {
         /// uv at the edge's canonical start and end (the canonical order is by position group).
         pub start_uv: [f32; 2],
@@ -48,7 +48,7 @@ crate::gpu_struct! {
 
 crate::gpu_struct! {
     /// A patch's three edges, edge e from corner e to corner e+1 (`PatchRecord` in
-    /// displace.wgsl).
+    /// techniques/displacement.wgsl).
     pub struct PatchRecord {
         pub edges: [EdgeRecord; 3],
     }

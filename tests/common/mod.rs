@@ -73,7 +73,7 @@ impl Harness {
         let frames = off.settle(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings, 64).expect("settle");
         let (image, _) = off.render(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings).expect("render");
         self.assert_no_errors();
-        (image, frames, gpu_scene.virtual_materials.iter().map(|m| m.stats).collect())
+        (image, frames, gpu_scene.virtual_materials.iter().map(|m| m.stats()).collect())
     }
 
     pub fn render_spec(&mut self, spec: &SceneSpec, settings: &RenderSettings) -> ReadbackImage {

@@ -1,4 +1,4 @@
-//! The displacement technique: a compute pre-pass that builds the tessellation pattern (points
+//! The displacement detail: a compute pre-pass that builds the tessellation pattern (points
 //! and indices), and an instanced draw that evaluates (patch, pattern point) in the vertex
 //! stage. Vertices are never stored: the thesis' sphere at level 64 makes 31 million triangles,
 //! whose vertices would not fit a buffer binding, while one patch's pattern is 3169 points and
@@ -8,18 +8,31 @@
 //! pattern point once per patch (the README's Displacement section has the measurement against
 //! looking the index up in the vertex stage).
 
-use std::collections::HashMap;
-
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
 
-use super::mesh_gpu::GpuMesh;
 use crate::gpu::GpuContext;
+use crate::render::mesh_gpu::GpuMesh;
+use crate::render::pipeline::{self, entry};
 use crate::scene::Scene;
 use crate::tess::patches::{PatchRecord, WeldRecord};
 use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
 
 const WORKGROUP: u32 = 64;
+
+const SHADER: (&str, &str) = super::technique_shader!("displacement.wgsl");
+
+pub const INFO: super::DetailInfo = super::DetailInfo {
+    name: "displacement",
+    aliases: &[],
+    label: "Displacement",
+    file: SHADER.0,
+    source: SHADER.1,
+    vertex: "vs_displace",
+    fragment: "fs_displace",
+    geometry: super::Geometry::Tessellated,
+    needs_uvs: true,
+};
 
 crate::gpu_struct! {
     /// The pre-pass's parameters: one patch's pattern at `level`.
@@ -53,12 +66,6 @@ crate::gpu_struct! {
         pub bary: [f32; 3],
         pub _pad: u32,
     }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct DrawKey {
-    pub wireframe: bool,
-    pub cull: bool,
 }
 
 /// The long-lived half: pipelines, layouts and the pattern buffer (sized for level 64).
@@ -100,51 +107,15 @@ pub const WELD_LOD_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBuffe
     }],
 };
 
-fn storage_entry(binding: u32, read_only: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn uniform_entry(binding: u32, dynamic: bool, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: dynamic,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
 impl DisplacePass {
     pub fn new(device: &wgpu::Device, compute_source: &str) -> Self {
         let c = wgpu::ShaderStages::COMPUTE;
-        let compute_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("tess pre-pass"),
-            entries: &[uniform_entry(0, false, c), storage_entry(1, false, c), storage_entry(2, false, c)],
-        });
+        let compute_entries = [entry::uniform(0, c), entry::storage(1, c, false), entry::storage(2, c, false)];
+        let compute_layout = pipeline::bind_group_layout(device, "tess pre-pass", &compute_entries);
         let v = wgpu::ShaderStages::VERTEX;
-        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("displaced draw"),
-            entries: &[
-                uniform_entry(0, true, v),
-                storage_entry(1, true, v),
-                storage_entry(2, true, v),
-                storage_entry(3, true, v),
-                storage_entry(4, true, v),
-                storage_entry(5, true, v),
-            ],
-        });
+        let read = |binding| entry::storage(binding, v, true);
+        let draw_entries = [entry::uniform_dynamic(0, v), read(1), read(2), read(3), read(4), read(5)];
+        let draw_layout = pipeline::bind_group_layout(device, "displaced draw", &draw_entries);
         let compute = Self::build_compute(device, &compute_layout, compute_source);
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tess params"),
@@ -170,23 +141,8 @@ impl DisplacePass {
     }
 
     fn build_compute(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, source: &str) -> wgpu::ComputePipeline {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("tess_pattern.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("tess pre-pass"),
-            bind_group_layouts: &[Some(layout)],
-            immediate_size: 0,
-        });
-        device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("tess pre-pass"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("build_pattern"),
-            compilation_options: Default::default(),
-            cache: None,
-        })
+        let module = pipeline::shader_module(device, "tess_pattern.wgsl", source);
+        pipeline::compute_pipeline(device, "tess pre-pass", layout, &module, "build_pattern")
     }
 
     pub fn reload(&mut self, device: &wgpu::Device, compute_source: &str) {
@@ -322,44 +278,4 @@ impl DisplacePass {
         }
         scene.parts.len() as u32
     }
-}
-
-/// Pipelines of the displaced draw for each wireframe × culling state.
-pub fn build_draw_pipelines(
-    device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    module: &wgpu::ShaderModule,
-    (fragment, target, constants): (&str, wgpu::ColorTargetState, &[(&str, f64)]),
-    samples: u32,
-    line_list_wireframe: bool,
-) -> HashMap<DrawKey, wgpu::RenderPipeline> {
-    let mut out = HashMap::new();
-    for wireframe in [false, true] {
-        for cull in [true, false] {
-            let line_list = wireframe && line_list_wireframe;
-            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(&format!("displacement wire={wireframe} cull={cull}")),
-                layout: Some(layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some("vs_displace"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: super::primitive_state(wireframe, cull, line_list),
-                depth_stencil: Some(super::depth_state()),
-                multisample: wgpu::MultisampleState { count: samples, ..Default::default() },
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some(fragment),
-                    compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-                    targets: &[Some(target.clone())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-            out.insert(DrawKey { wireframe, cull }, pipeline);
-        }
-    }
-    out
 }

@@ -1,13 +1,13 @@
 // Displacement mapping (thesis 6.5) on the compute-built tessellation pattern. wgpu has no
 // tessellation stages, so the vertex stage plays the evaluation shader: instance = patch
-// (mesh triangle), vertex = pattern point. Rust side: src/render/displace.rs.
+// (mesh triangle), vertex = pattern point. Rust side: src/render/techniques/displacement.rs.
 #include "frame.wgsl"
 #include <material>
 #include "shading.wgsl"
 #include "varyings.wgsl"
 #include "tess_common.wgsl"
 
-// Rust twin: `render::displace::PartUniforms`.
+// Rust twin: `render::techniques::displacement::PartUniforms`.
 struct PartUniforms {
     // The part's first triangle: instance i draws triangle base_triangle + i.
     base_triangle: u32,

@@ -1,0 +1,14 @@
+// Flat detail (thesis pipeline 1, "Blinn-Phong"): the interpolated normal, lit by the chosen
+// lighting model with the colour and specular maps.
+#include "mesh_vertex.wgsl"
+
+@fragment
+fn fs_flat(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let t = material_texels(in.uv, false);
+    var p: SurfacePoint;
+    p.world_pos = in.world_pos;
+    p.normal = safe_normalize(in.normal);
+    p.albedo = surface_albedo(t);
+    p.specular = t.specular;
+    return facing_output(shade(p), front);
+}

@@ -1,0 +1,204 @@
+//! Every pipeline the renderer draws with: each surface-detail technique's for every
+//! composition of its shader (material module × lighting model), rasteriser state and, for
+//! direct textures, LOD bias; and the virtual textures' feedback pass. All are compiled up
+//! front, so that switching is instant (thesis 6.6).
+
+use std::collections::HashMap;
+
+use anyhow::Result;
+
+use super::pipeline::{self, RenderPipelineSpec};
+use super::shaders::{Composition, MaterialVariant, ShaderSource};
+use super::techniques::{self, Geometry, displacement};
+use super::{feedback, mesh_gpu};
+use crate::settings::{RenderSettings, SurfaceDetail};
+
+/// The feedback pass's vertex stages (its fragment stage is the virtual material module's).
+pub const FEEDBACK_SHADER: &str = "feedback.wgsl";
+
+/// Which pipelines a scene draws with: its shaders' composition and, for direct textures,
+/// whether their lookups take the LOD bias (`LOD_BIASED`, a pipeline constant of
+/// material_direct.wgsl; the virtual texture's always do).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Variant {
+    pub composition: Composition,
+    pub lod_biased: bool,
+}
+
+impl Variant {
+    /// The variants of `composition`: with and without the bias for direct textures.
+    fn of(composition: Composition) -> impl Iterator<Item = Variant> {
+        let biased: &[bool] = match composition.material {
+            MaterialVariant::Direct => &[false, true],
+            MaterialVariant::Virtual => &[false],
+        };
+        biased.iter().map(move |&lod_biased| Variant { composition, lod_biased })
+    }
+
+    /// The fragment stage's pipeline constants.
+    fn constants(self) -> &'static [(&'static str, f64)] {
+        if self.lod_biased { &[("LOD_BIASED", 1.0)] } else { &[] }
+    }
+}
+
+/// How a technique's pipeline rasterises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct RasterKey {
+    pub wireframe: bool,
+    pub cull: bool,
+}
+
+impl RasterKey {
+    pub fn of(settings: &RenderSettings) -> Self {
+        Self { wireframe: settings.wireframe, cull: settings.cull_back_faces }
+    }
+}
+
+/// The pipeline layouts of one material variant.
+pub struct Layouts {
+    mesh: wgpu::PipelineLayout,
+    tessellated: wgpu::PipelineLayout,
+}
+
+impl Layouts {
+    /// Both material variants' layouts: the frame's group, the material's (direct or virtual)
+    /// and, for tessellated techniques, the draw's own.
+    pub fn all(
+        device: &wgpu::Device,
+        frame: &wgpu::BindGroupLayout,
+        (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
+        tessellated_draw: &wgpu::BindGroupLayout,
+    ) -> HashMap<MaterialVariant, Layouts> {
+        MaterialVariant::ALL
+            .into_iter()
+            .map(|v| {
+                let material = match v {
+                    MaterialVariant::Direct => direct,
+                    MaterialVariant::Virtual => virtual_,
+                };
+                let mesh = pipeline::pipeline_layout(device, "mesh", &[frame, material]);
+                let tessellated =
+                    pipeline::pipeline_layout(device, "tessellated", &[frame, material, tessellated_draw]);
+                (v, Layouts { mesh, tessellated })
+            })
+            .collect()
+    }
+}
+
+/// What the pipelines are built for: the renderer's shaders, layouts and targets.
+pub struct PipelineBuild<'a> {
+    pub device: &'a wgpu::Device,
+    pub shaders: &'a ShaderSource,
+    pub layouts: &'a HashMap<MaterialVariant, Layouts>,
+    pub color_format: wgpu::TextureFormat,
+    pub samples: u32,
+    /// Wireframes are line lists (no POLYGON_MODE_LINE, or forced).
+    pub line_list_wireframe: bool,
+}
+
+pub struct PipelineSet {
+    techniques: HashMap<(Variant, SurfaceDetail, RasterKey), wgpu::RenderPipeline>,
+    /// The feedback pass, by (culling, displaced: whether it also asks for the vertex stage's
+    /// height pages).
+    feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
+}
+
+impl PipelineSet {
+    /// Every pipeline. Each (composition, technique) shader module is composed, validated and
+    /// made once, whatever the variants and rasteriser states built from it.
+    pub fn build(b: &PipelineBuild) -> Result<Self> {
+        let mut techniques = HashMap::new();
+        for composition in Composition::all() {
+            for detail in SurfaceDetail::ALL {
+                let file = techniques::info(detail).file;
+                let module = pipeline::shader_module(b.device, file, &b.shaders.load_composed(file, composition)?);
+                for variant in Variant::of(composition) {
+                    for raster in Self::raster_keys() {
+                        techniques
+                            .insert((variant, detail, raster), b.technique_pipeline(&module, variant, detail, raster));
+                    }
+                }
+            }
+        }
+        // The feedback pass lights nothing: one set, built with the default lighting model.
+        let composition = Composition { material: MaterialVariant::Virtual, ..Default::default() };
+        let module = b.shaders.load_composed(FEEDBACK_SHADER, composition)?;
+        let feedback = b.feedback_pipelines(&pipeline::shader_module(b.device, FEEDBACK_SHADER, &module));
+        Ok(Self { techniques, feedback })
+    }
+
+    fn raster_keys() -> impl Iterator<Item = RasterKey> {
+        [false, true].into_iter().flat_map(|wireframe| [true, false].map(|cull| RasterKey { wireframe, cull }))
+    }
+
+    pub fn technique(&self, variant: Variant, detail: SurfaceDetail, raster: RasterKey) -> &wgpu::RenderPipeline {
+        &self.techniques[&(variant, detail, raster)]
+    }
+
+    pub fn feedback(&self, cull: bool, displaced: bool) -> &wgpu::RenderPipeline {
+        &self.feedback[&(cull, displaced)]
+    }
+
+    /// The shader files the pipelines are built from, for the reload check.
+    pub fn entry_files() -> impl Iterator<Item = &'static str> {
+        SurfaceDetail::ALL.into_iter().map(|d| techniques::info(d).file).chain([FEEDBACK_SHADER])
+    }
+}
+
+impl PipelineBuild<'_> {
+    fn technique_pipeline(
+        &self,
+        module: &wgpu::ShaderModule,
+        variant: Variant,
+        detail: SurfaceDetail,
+        raster: RasterKey,
+    ) -> wgpu::RenderPipeline {
+        let info = techniques::info(detail);
+        let layouts = &self.layouts[&variant.composition.material];
+        let (layout, buffers): (_, &[Option<wgpu::VertexBufferLayout>]) = match info.geometry {
+            Geometry::Mesh => (&layouts.mesh, &[Some(mesh_gpu::VERTEX_LAYOUT)]),
+            // The vertex stage reads the pattern and the mesh from storage buffers.
+            Geometry::Tessellated => (&layouts.tessellated, &[]),
+        };
+        let line_list = raster.wireframe && self.line_list_wireframe;
+        RenderPipelineSpec {
+            layout,
+            module,
+            vertex: info.vertex,
+            buffers,
+            fragment: info.fragment,
+            constants: variant.constants(),
+            primitive: pipeline::primitive_state(raster.wireframe, raster.cull, line_list),
+            target: pipeline::opaque_target(self.color_format),
+            samples: self.samples,
+        }
+        .build(self.device)
+    }
+
+    fn feedback_pipelines(&self, module: &wgpu::ShaderModule) -> HashMap<(bool, bool), wgpu::RenderPipeline> {
+        let layout = &self.layouts[&MaterialVariant::Virtual].mesh;
+        let mut out = HashMap::new();
+        for cull in [true, false] {
+            for displaced in [false, true] {
+                let (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if displaced {
+                    ("vs_feedback_displaced", &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displacement::WELD_LOD_LAYOUT)])
+                } else {
+                    ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)])
+                };
+                let spec = RenderPipelineSpec {
+                    layout,
+                    module,
+                    vertex,
+                    buffers,
+                    fragment: "fs_feedback",
+                    constants: &[],
+                    primitive: pipeline::primitive_state(false, cull, false),
+                    target: pipeline::opaque_target(feedback::FORMAT),
+                    samples: 1,
+                };
+                out.insert((cull, displaced), spec.build(self.device));
+            }
+        }
+        out
+    }
+}
