@@ -89,15 +89,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     });
     let (image, frame): (_, FrameStats) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
     gpu.check_errors()?;
-    if frame.tess_clamped {
-        log::warn!(
-            "--tess {}: {} would exceed the displacement's budget of {} triangles; drawn at level {}",
-            settings.tess_level,
-            spec.model.label(),
-            crate::tess::TRIANGLE_BUDGET,
-            frame.tess_level
-        );
-    }
+    warn_if_clamped(&frame, &settings, spec);
     let elapsed = start.elapsed().as_secs_f64() * 1000.0;
     image
         .to_image()
@@ -123,4 +115,18 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
         std::fs::write(path, json + "\n").with_context(|| format!("{}: cannot write stats", path.display()))?;
     }
     Ok(stats)
+}
+
+/// The triangle budget lowered the level asked for: say so, since the picture is not what
+/// `--tess` named.
+fn warn_if_clamped(frame: &FrameStats, settings: &crate::settings::RenderSettings, spec: &crate::scene::SceneSpec) {
+    if frame.tess_clamped {
+        log::warn!(
+            "--tess {}: {} would exceed the displacement's budget of {} triangles; drawn at level {}",
+            settings.tess_level,
+            spec.model.label(),
+            crate::tess::TRIANGLE_BUDGET,
+            frame.tess_level
+        );
+    }
 }

@@ -3,10 +3,11 @@
 
 pub mod input;
 mod overlay;
+mod schedule;
 mod surface;
 pub mod ui;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -27,6 +28,8 @@ use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail};
 use input::FlyInput;
 use overlay::Overlay;
+use schedule::Schedule;
+pub use schedule::next_screenshot_path;
 use surface::WindowSurface;
 use ui::{PanelAction, PanelInfo, PanelState};
 
@@ -148,17 +151,9 @@ struct Viewer {
     last_frame: Instant,
     last_shader_poll: Instant,
     last_stats: FrameStats,
-    frames: u64,
-    frame_limit: Option<u64>,
-    screenshot_at_exit: Option<PathBuf>,
-    screenshot_next: bool,
-    bundled_materials: Vec<String>,
-    adapter: String,
-    /// The scene's warnings for the panel, made when it loads.
-    notes: Vec<String>,
-    /// Virtual texture settings, or `None` while materials are plain textures.
-    vt: Option<crate::render::vt_gpu::VtConfig>,
-    vt_default: crate::render::vt_gpu::VtConfig,
+    schedule: Schedule,
+    facts: PanelFacts,
+    vt: VtChoice,
     /// Rendering is paused while the window is minimised (or has no area).
     paused: bool,
 }
@@ -208,20 +203,10 @@ impl Viewer {
             last_frame: Instant::now(),
             last_shader_poll: Instant::now(),
             last_stats: FrameStats::default(),
-            frames: 0,
-            frame_limit: args.frames,
-            screenshot_at_exit: args.screenshot.clone(),
-            screenshot_next: false,
-            bundled_materials: {
-                let mut names = crate::assets::bundled_material_names();
-                names.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
-                names
-            },
+            schedule: Schedule::new(args.frames, args.screenshot.clone()),
+            facts: PanelFacts::new(&gpu, &scene),
             paused: false,
-            adapter: gpu.adapter_name(),
-            notes: scene.notes(),
-            vt,
-            vt_default: vt.unwrap_or_default(),
+            vt: VtChoice { current: vt, default: vt.unwrap_or_default() },
             gpu,
             scene,
         })
@@ -311,7 +296,7 @@ impl Viewer {
                 self.panel.visible = !self.panel.visible;
                 log::info!("panel: {}", if self.panel.visible { "shown" } else { "hidden" });
             }
-            KeyCode::F12 => self.screenshot_next = true,
+            KeyCode::F12 => self.schedule.request_screenshot(),
             _ => {}
         }
         None
@@ -327,7 +312,7 @@ impl Viewer {
 
     fn apply(&mut self, action: PanelAction) {
         let mut spec = self.scene.spec.clone();
-        let mut vt = self.vt;
+        let mut vt = self.vt.current;
         match action {
             PanelAction::ResetCamera => {
                 let fov = self.camera.fov_y;
@@ -338,7 +323,7 @@ impl Viewer {
             PanelAction::LoadModel(name) => spec.model = ModelChoice::parse(&name),
             PanelAction::LoadMaterial(m) => spec.material = m,
             PanelAction::VirtualTextures(on) => {
-                vt = on.then_some(self.vt_default);
+                vt = on.then_some(self.vt.default);
                 log::info!("virtual texture: {}", if on { "on" } else { "off" });
             }
         }
@@ -365,10 +350,10 @@ impl Viewer {
             self.settings.detail = SurfaceDetail::Flat;
             log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
         }
-        self.vt = vt;
+        self.vt.current = vt;
         self.gpu_scene = gpu_scene;
         self.overlay.show_scene(&self.gpu.device, &self.gpu_scene);
-        self.notes = scene.notes();
+        self.facts.notes = scene.notes();
         self.scene = scene;
         self.panel.error = None;
     }
@@ -386,11 +371,30 @@ impl Viewer {
         if self.pause_while_hidden() {
             return Ok(Flow::Continue);
         }
-        let Some(frame) = self.surface.acquire(&self.gpu, self.frames)? else {
+        let Some(frame) = self.surface.acquire(&self.gpu, self.schedule.frames())? else {
             return Ok(Flow::Continue);
         };
-
         // The panel runs before the scene is drawn so that this frame already shows its edits.
+        let mut ui = self.run_panel(now);
+        let last = self.schedule.is_last();
+        let image = self.draw_and_present(frame, self.schedule.wants_capture(), &ui.paint_jobs, &ui.screen)?;
+        for id in ui.textures.free.drain() {
+            self.overlay.renderer.free_texture(&id);
+        }
+        self.schedule.frame_done(image)?;
+        for a in ui.actions {
+            self.apply(a);
+        }
+        if last {
+            self.gpu.check_errors()?;
+            log::info!("{} frames done", self.schedule.frames());
+            return Ok(Flow::Exit);
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// Runs the panel for this frame: what it asked for, and what egui will draw.
+    fn run_panel(&mut self, now: Instant) -> PanelFrame {
         self.overlay.follow_scale_factor(&self.window);
         let raw_input = self.overlay.state.take_egui_input(&self.window);
         let wireframe_by = match self.renderer.wireframe_mode {
@@ -402,15 +406,15 @@ impl Viewer {
         let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats()).collect();
         let table_image = self.overlay.table_image(&self.gpu_scene, self.panel.visible, now);
         let info = PanelInfo {
-            adapter: &self.adapter,
+            adapter: &self.facts.adapter,
             stats: self.last_stats,
             gpu_times: self.renderer.gpu_times,
             msaa: self.renderer.samples,
             wireframe_by,
             model: &model,
             material: material.as_deref(),
-            bundled_materials: &self.bundled_materials,
-            notes: &self.notes,
+            bundled_materials: &self.facts.bundled_materials,
+            notes: &self.facts.notes,
             vt: &vt_stats,
             cache_image: self.overlay.cache_image,
             table_image,
@@ -435,36 +439,7 @@ impl Viewer {
                 self.overlay.renderer.update_texture(&self.gpu.device, &self.gpu.queue, id, &delta);
             }
         }
-
-        let last = self.frame_limit.is_some_and(|n| self.frames + 1 >= n);
-        let capture = self.screenshot_next || (last && self.screenshot_at_exit.is_some());
-        let image = self.draw_and_present(frame, capture, &paint_jobs, &screen)?;
-        for id in textures.free.drain() {
-            self.overlay.renderer.free_texture(&id);
-        }
-        self.frames += 1;
-
-        if let Some(image) = image {
-            let path = match (last, &self.screenshot_at_exit) {
-                (true, Some(p)) => p.clone(),
-                _ => next_screenshot_path(Path::new(".")),
-            };
-            image
-                .to_image()
-                .save_with_format(&path, image::ImageFormat::Png)
-                .with_context(|| format!("{}: cannot write screenshot", path.display()))?;
-            log::info!("screenshot: {}", path.display());
-            self.screenshot_next = false;
-        }
-        for a in actions {
-            self.apply(a);
-        }
-        if last {
-            self.gpu.check_errors()?;
-            log::info!("{} frames done", self.frames);
-            return Ok(Flow::Exit);
-        }
-        Ok(Flow::Continue)
+        PanelFrame { actions, paint_jobs, screen, textures }
     }
 
     /// Pauses rendering while the window is minimised or has no area, and resumes it when
@@ -534,11 +509,34 @@ impl Viewer {
     }
 }
 
-/// `tessera-0001.png`, `tessera-0002.png`, ...: the first name not taken, so F12 never
-/// overwrites an earlier screenshot.
-pub fn next_screenshot_path(dir: &Path) -> PathBuf {
-    (1..)
-        .map(|i| dir.join(format!("tessera-{i:04}.png")))
-        .find(|p| !p.exists())
-        .expect("some screenshot number is free")
+/// What the panel asked for in one frame, and what egui draws.
+struct PanelFrame {
+    actions: Vec<PanelAction>,
+    paint_jobs: Vec<egui::ClippedPrimitive>,
+    screen: egui_wgpu::ScreenDescriptor,
+    /// Its textures: those set were uploaded; those to free go after the frame.
+    textures: egui::TexturesDelta,
+}
+
+/// What the panel shows that changes only with the scene.
+struct PanelFacts {
+    adapter: String,
+    bundled_materials: Vec<String>,
+    /// The scene's warnings, made when it loads.
+    notes: Vec<String>,
+}
+
+impl PanelFacts {
+    fn new(gpu: &GpuContext, scene: &Scene) -> Self {
+        let mut bundled_materials = crate::assets::bundled_material_names();
+        bundled_materials.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
+        Self { adapter: gpu.adapter_name(), bundled_materials, notes: scene.notes() }
+    }
+}
+
+/// The virtual texture's settings, and those the panel's switch turns it on with.
+struct VtChoice {
+    /// `None` while materials are plain textures.
+    current: Option<crate::render::vt_gpu::VtConfig>,
+    default: crate::render::vt_gpu::VtConfig,
 }

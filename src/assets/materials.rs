@@ -167,6 +167,8 @@ impl Sampler {
         }
     }
 
+    // One function on purpose: the brick or the mortar at (s, t), each shown only where it
+    // shows, is one texel built from the same local coordinates, top to bottom.
     fn bricks(&self, s: f32, t: f32) -> Texel {
         const COURSES: u32 = 8;
         const PER_COURSE: u32 = 4;

@@ -14,6 +14,7 @@ use serde::Serialize;
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::output::refuse_overwrite;
+use crate::render::raw::RawPass;
 use crate::render::vt_gpu::VtConfig;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
@@ -77,7 +78,7 @@ const LEVELS: [u32; 4] = [0, 1, 32, 64];
 #[derive(Serialize, Debug, Clone)]
 pub struct CaseResult {
     pub model: String,
-    pub detail: String,
+    pub technique: String,
     pub level: u32,
     pub triangles_per_frame: u64,
     pub ms_per_frame: f64,
@@ -178,61 +179,74 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         );
         let report = vt::run(args, &gpu, renderer, offscreen, (frames, runs))?;
         println!("{}", vt::markdown(&report));
-        if let Some(p) = &args.json {
-            std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
-                .with_context(|| format!("{}: cannot write", p.display()))?;
-        }
+        write_json(args, &report)?;
         return Ok(None);
     }
     let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
-    let adapter = gpu.adapter_name();
     let virtual_textures = args.vt == BenchVt::On;
     eprintln!(
-        "tessera bench on {adapter}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case, {} textures",
+        "tessera bench on {}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case, {} textures",
+        gpu.adapter_name(),
         bench.renderer.samples,
         if virtual_textures { "virtual" } else { "plain" }
     );
-
     let mut cases = Vec::new();
     for (model, thesis) in THESIS.into_iter().filter(|(m, _)| args.includes(*m)) {
+        cases.extend(bench.model_cases(&raw, (model, &thesis), virtual_textures)?);
+    }
+    let adapter = gpu.adapter_name();
+    let report =
+        BenchReport { adapter, width, height, msaa: bench.renderer.samples, virtual_textures, frames, runs, cases };
+    println!("{}", markdown(&report));
+    write_json(args, &report)?;
+    Ok(Some(report))
+}
+
+fn write_json(args: &BenchOptions, report: &impl Serialize) -> Result<()> {
+    if let Some(p) = &args.json {
+        std::fs::write(p, serde_json::to_string_pretty(report)? + "\n")
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+    }
+    Ok(())
+}
+
+impl Bencher<'_> {
+    /// One model's row of Table 7.1: normal mapping, then displacement at every level (at 64,
+    /// also the raw triangles of the same count), against the thesis' fps.
+    fn model_cases(
+        &mut self,
+        raw: &RawPass,
+        (model, thesis): (BuiltinModel, &[(f64, f64)]),
+        virtual_textures: bool,
+    ) -> Result<Vec<CaseResult>> {
+        let gpu = self.gpu;
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
         let mut gpu_scene = if virtual_textures {
-            bench.renderer.upload_scene_virtual(&gpu, &scene, VtConfig::default())?
+            self.renderer.upload_scene_virtual(gpu, &scene, VtConfig::default())?
         } else {
-            bench.renderer.upload_scene(&gpu, &scene)
+            self.renderer.upload_scene(gpu, &scene)
         };
         if let Err(e) = &gpu_scene.displace {
             return Err(anyhow!("{e}"));
         }
-        let mut normal_fps = 0.0;
-        for (&level, &(t660, t970)) in LEVELS.iter().zip(&thesis) {
+        let (mut cases, mut normal_fps) = (Vec::new(), 0.0);
+        for (&level, &(t660, t970)) in LEVELS.iter().zip(thesis) {
             let settings = if level == 0 {
                 RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() }
             } else {
                 RenderSettings { detail: SurfaceDetail::Displacement, tess_level: level, ..Default::default() }
             };
-            let (ms, triangles) = bench.case(&mut gpu_scene, &settings)?;
+            let (ms, triangles) = self.case(&mut gpu_scene, &settings)?;
             let fps = 1000.0 / ms;
             if level == 0 {
                 normal_fps = fps;
             }
-            let raw_ms = if level == 64 {
-                let draw = raw.prepare(&gpu.device, triangles, 0.45);
-                let ms = bench.time(|_, off| {
-                    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-                    raw.record(&mut encoder, &off.targets, &off.view, &draw);
-                    gpu.queue.submit([encoder.finish()]);
-                    Ok(())
-                })?;
-                Some(ms)
-            } else {
-                None
-            };
+            let raw_ms = (level == 64).then(|| self.raw_triangles(raw, triangles)).transpose()?;
             let technique = if level == 0 { "normal mapping" } else { "displacement" };
             eprintln!("  {} {technique} {level}: {ms:.2} ms a frame, {triangles} triangles", model.name());
             cases.push(CaseResult {
                 model: model.name().to_string(),
-                detail: technique.to_string(),
+                technique: technique.to_string(),
                 level,
                 triangles_per_frame: triangles,
                 ms_per_frame: ms,
@@ -243,15 +257,20 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
                 raw_ms_per_frame: raw_ms,
             });
         }
+        Ok(cases)
     }
-    let report =
-        BenchReport { adapter, width, height, msaa: bench.renderer.samples, virtual_textures, frames, runs, cases };
-    println!("{}", markdown(&report));
-    if let Some(p) = &args.json {
-        std::fs::write(p, serde_json::to_string_pretty(&report)? + "\n")
-            .with_context(|| format!("{}: cannot write", p.display()))?;
+
+    /// Milliseconds a frame of `triangles` raw triangles take: the adapter's yardstick.
+    fn raw_triangles(&mut self, raw: &RawPass, triangles: u64) -> Result<f64> {
+        let gpu = self.gpu;
+        let draw = raw.prepare(&gpu.device, triangles, 0.45);
+        self.time(|_, off| {
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            raw.record(&mut encoder, &off.targets, &off.view, &draw);
+            gpu.queue.submit([encoder.finish()]);
+            Ok(())
+        })
     }
-    Ok(Some(report))
 }
 
 /// Three significant digits, so that 0.031 fps and 2500 fps both read well.

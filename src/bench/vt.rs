@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::BenchOptions;
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
+use crate::render::techniques::{self, Geometry};
 use crate::render::vt_gpu::VtConfig;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer};
 use crate::scene::camera::Camera;
@@ -20,7 +21,7 @@ use crate::settings::{RenderSettings, SurfaceDetail};
 #[derive(Serialize, Debug)]
 pub struct VtCase {
     pub model: String,
-    pub detail: String,
+    pub technique: String,
     /// Medians over the runs; direct and virtual runs alternate, so drift on a noisy machine
     /// falls on both alike.
     pub direct_ms: f64,
@@ -108,47 +109,87 @@ pub fn run(
     off: Offscreen,
     (frames, runs): (u32, u32),
 ) -> Result<VtReport> {
-    let (width, height) = (off.targets.width, off.targets.height);
     let config = VtConfig::default();
     let mut cases = Vec::new();
     for model in BuiltinModel::ALL.into_iter().filter(|m| args.includes(*m)) {
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
-        for (technique, level) in [(SurfaceDetail::NormalMap, 1), (SurfaceDetail::Displacement, 16)] {
-            let settings = RenderSettings { detail: technique, tess_level: level, ..Default::default() };
-            let camera = |_| Camera::default();
-            let mut direct = renderer.upload_scene(gpu, &scene);
-            run_frames(gpu, &mut renderer, &off, &mut direct, &settings, 1, camera, |_| {})?;
-            let mut paged = renderer.upload_scene_virtual(gpu, &scene, config)?;
-            off.settle(gpu, &mut renderer, &mut paged, &Camera::default(), &settings, 64)?;
-            let timed = |renderer: &mut Renderer, scene: &mut GpuScene| {
-                run_frames(gpu, renderer, &off, scene, &settings, frames, camera, |_| {})
-            };
-            let (mut direct_runs_ms, mut virtual_runs_ms) = (Vec::new(), Vec::new());
-            for _ in 0..runs.max(1) {
-                direct_runs_ms.push(timed(&mut renderer, &mut direct)?);
-                virtual_runs_ms.push(timed(&mut renderer, &mut paged)?);
-            }
-            let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
-            let name = if technique == SurfaceDetail::NormalMap {
-                "normal mapping".into()
-            } else {
-                format!("displacement, level {level}")
-            };
-            eprintln!("  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms", model.name());
-            cases.push(VtCase {
-                model: model.name().into(),
-                detail: name,
-                direct_ms,
-                virtual_ms,
-                direct_runs_ms,
-                virtual_runs_ms,
-                fps_ratio: direct_ms / virtual_ms,
-            });
+        for (detail, level) in [(SurfaceDetail::NormalMap, 1), (SurfaceDetail::Displacement, 16)] {
+            let case = Case { model, scene: &scene, detail, level };
+            cases.push(time_case(gpu, &mut renderer, &off, case, (frames, runs, config))?);
         }
     }
+    let fly_through = fly_through(args, gpu, &mut renderer, &off, config)?;
+    Ok(VtReport {
+        adapter: gpu.adapter_name(),
+        width: off.targets.width,
+        height: off.targets.height,
+        anisotropy: args.anisotropy,
+        frames,
+        runs,
+        cases,
+        fly_through,
+    })
+}
 
-    // The fly-through: the sphere under the procedural rock, approached from afar to a few
-    // hundredths of a unit above the surface while orbiting, so pages of every level stream.
+/// One case of virtual against direct: a model under a technique at a level.
+struct Case<'a> {
+    model: BuiltinModel,
+    scene: &'a Scene,
+    detail: SurfaceDetail,
+    level: u32,
+}
+
+/// `runs` runs of `frames` frames each way, direct and virtual alternating, the virtual
+/// texture settled first.
+fn time_case(
+    gpu: &GpuContext,
+    renderer: &mut Renderer,
+    off: &Offscreen,
+    case: Case,
+    (frames, runs, config): (u32, u32, VtConfig),
+) -> Result<VtCase> {
+    let settings = RenderSettings { detail: case.detail, tess_level: case.level, ..Default::default() };
+    let camera = |_| Camera::default();
+    let mut direct = renderer.upload_scene(gpu, case.scene);
+    run_frames(gpu, renderer, off, &mut direct, &settings, 1, camera, |_| {})?;
+    let mut paged = renderer.upload_scene_virtual(gpu, case.scene, config)?;
+    off.settle(gpu, renderer, &mut paged, &Camera::default(), &settings, 64)?;
+    let timed = |renderer: &mut Renderer, scene: &mut GpuScene| {
+        run_frames(gpu, renderer, off, scene, &settings, frames, camera, |_| {})
+    };
+    let (mut direct_runs_ms, mut virtual_runs_ms) = (Vec::new(), Vec::new());
+    for _ in 0..runs.max(1) {
+        direct_runs_ms.push(timed(renderer, &mut direct)?);
+        virtual_runs_ms.push(timed(renderer, &mut paged)?);
+    }
+    let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
+    let info = techniques::info(case.detail);
+    let label = info.label.to_lowercase();
+    let name = match info.geometry {
+        Geometry::Mesh => label,
+        Geometry::Tessellated => format!("{label}, level {}", case.level),
+    };
+    eprintln!("  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms", case.model.name());
+    Ok(VtCase {
+        model: case.model.name().into(),
+        technique: name,
+        direct_ms,
+        virtual_ms,
+        direct_runs_ms,
+        virtual_runs_ms,
+        fps_ratio: direct_ms / virtual_ms,
+    })
+}
+
+/// The fly-through: the sphere under the procedural rock, approached from afar to a few
+/// hundredths of a unit above the surface while orbiting, so pages of every level stream.
+fn fly_through(
+    args: &BenchOptions,
+    gpu: &GpuContext,
+    renderer: &mut Renderer,
+    off: &Offscreen,
+    config: VtConfig,
+) -> Result<FlyThrough> {
     let fly_frames = if args.quick { 40 } else { 160 };
     let spec = SceneSpec {
         model: ModelChoice::Builtin(BuiltinModel::Sphere),
@@ -168,7 +209,7 @@ pub fn run(
     };
     let mut hit_sum = 0.0;
     let start = Instant::now();
-    run_frames(gpu, &mut renderer, &off, &mut paged, &settings, fly_frames, path, |s| {
+    run_frames(gpu, renderer, off, &mut paged, &settings, fly_frames, path, |s| {
         hit_sum += s.virtual_materials[0].stats().hit_rate;
     })?;
     let seconds = start.elapsed().as_secs_f64();
@@ -178,30 +219,21 @@ pub fn run(
     let layout = vm.layout();
     let virtual_texels = f64::from(layout.width) * f64::from(layout.height);
     let cache_texels = f64::from(config.slots) * 128.0 * 128.0;
-    let fly_through = FlyThrough {
+    let stats = vm.stats();
+    Ok(FlyThrough {
         material: vm.name.clone(),
         frames: fly_frames,
         seconds,
-        faults: vm.stats().faults_total,
-        uploads: vm.stats().uploads_total,
-        uploads_per_second: vm.stats().uploads_total as f64 / seconds,
+        faults: stats.faults_total,
+        uploads: stats.uploads_total,
+        uploads_per_second: stats.uploads_total as f64 / seconds,
         latency_p50: percentile(&latencies, 0.5),
         latency_p95: percentile(&latencies, 0.95),
         latency_p99: percentile(&latencies, 0.99),
         mean_hit_rate: hit_sum / f64::from(fly_frames),
-        final_lod_bias: vm.stats().lod_bias,
+        final_lod_bias: stats.lod_bias,
         virtual_to_cache: virtual_texels / cache_texels,
-        gpu_bytes: vm.stats().gpu_bytes,
-    };
-    Ok(VtReport {
-        adapter: gpu.adapter_name(),
-        width,
-        height,
-        anisotropy: args.anisotropy,
-        frames,
-        runs,
-        cases,
-        fly_through,
+        gpu_bytes: stats.gpu_bytes,
     })
 }
 
@@ -214,7 +246,7 @@ pub fn markdown(r: &VtReport) -> String {
         out += &format!(
             "| {} | {} | {} | {} | {} % |\n",
             c.model,
-            c.detail,
+            c.technique,
             super::significant(c.direct_ms),
             super::significant(c.virtual_ms),
             super::significant(c.fps_ratio * 100.0)

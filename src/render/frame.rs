@@ -99,14 +99,8 @@ impl FrameBindings {
             })
         };
         let group = |buffer: &wgpu::Buffer| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("frame"),
-                layout: &layout,
-                entries: &[
-                    wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() },
-                    wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
-                ],
-            })
+            let resources = vec![buffer.as_entire_binding(), wgpu::BindingResource::Sampler(&sampler)];
+            super::pipeline::bind_group(device, "frame", &layout, resources)
         };
         let (buffer, feedback_buffer) = (uniforms("frame uniforms"), uniforms("feedback frame uniforms"));
         let (group, feedback_group) = (group(&buffer), group(&feedback_buffer));

@@ -171,18 +171,10 @@ impl GpuMaterial {
             }),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(&material.name),
-            layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&maps[0].view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&maps[1].view) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&maps[2].view) },
-                wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&maps[3].view) },
-                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&height_atlas.view) },
-            ],
-        });
+        let mut resources = vec![uniforms.as_entire_binding()];
+        resources
+            .extend(maps.iter().map(|m| &m.view).chain([&height_atlas.view]).map(wgpu::BindingResource::TextureView));
+        let bind_group = pipeline::bind_group(device, &material.name, layout, resources);
         let atlas_bytes =
             u64::from(atlas.width) * u64::from(atlas.height) * u64::from(material.height.bytes_per_texel());
         let bytes = [&material.color, &material.normal, &material.specular, &material.height]

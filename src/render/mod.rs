@@ -10,6 +10,7 @@ pub mod height_atlas;
 pub mod lighting;
 pub mod load;
 pub mod material_gpu;
+pub mod materials;
 pub mod mesh_gpu;
 pub mod pipeline;
 pub mod pipeline_set;
@@ -31,6 +32,8 @@ use crate::tess::triangle_count;
 pub use frame::{Frame, FrameExtras, PreparedFrame};
 pub use load::{check_scene_fits, load_scene, upload_scene};
 use material_gpu::GpuMaterial;
+pub use materials::MIN_MATERIAL_SLOTS;
+use materials::MaterialUploader;
 use mesh_gpu::GpuMesh;
 use pipeline_set::{Layouts, PipelineBuild, PipelineSet, RasterKey, Variant};
 pub use shaders::{Composition, MaterialVariant, ShaderSource};
@@ -164,9 +167,6 @@ impl GpuScene {
     }
 }
 
-/// The fewest cache slots a material gets when a scene's budget is shared out.
-pub const MIN_MATERIAL_SLOTS: u32 = 16;
-
 /// Which pass a draw is recorded for.
 #[derive(Clone, Copy)]
 enum PassKind<'a> {
@@ -181,17 +181,13 @@ pub struct Renderer {
     pub wireframe_mode: WireframeMode,
     shaders: ShaderSource,
     shader_stamp: Option<std::time::SystemTime>,
-    material_layout: wgpu::BindGroupLayout,
-    virtual_layout: wgpu::BindGroupLayout,
+    materials: MaterialUploader,
     layouts: HashMap<MaterialVariant, Layouts>,
     frame: frame::FrameBindings,
-    cache_sampler: wgpu::Sampler,
     pub feedback: feedback::FeedbackPass,
-    anisotropy: u16,
     feedback_fault: Option<FeedbackFault>,
     pipelines: PipelineSet,
     displace: DisplacePass,
-    has_16bit_norm: bool,
     profiler: Option<wgpu_profiler::GpuProfiler>,
     /// The newest GPU times the profiler has delivered (they arrive a few frames late).
     pub gpu_times: GpuTimes,
@@ -208,10 +204,14 @@ impl Renderer {
             WireframeMode::LineList
         };
         let frame = frame::FrameBindings::new(device, config.anisotropy);
-        let material_layout = material_gpu::bind_group_layout(device);
-        let virtual_layout = vt_gpu::bind_group_layout(device);
+        let materials = MaterialUploader::new(gpu, config.anisotropy, config.feedback_fault);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
-        let layouts = Layouts::all(device, &frame.layout, (&material_layout, &virtual_layout), &displace.draw_layout);
+        let layouts = Layouts::all(
+            device,
+            &frame.layout,
+            (&materials.direct_layout, &materials.virtual_layout),
+            &displace.draw_layout,
+        );
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
@@ -229,17 +229,13 @@ impl Renderer {
             wireframe_mode,
             shaders: config.shaders,
             shader_stamp: None,
-            material_layout,
-            virtual_layout,
+            materials,
             layouts,
             frame,
-            cache_sampler: vt_gpu::cache_sampler(device),
             feedback: feedback::FeedbackPass::new(config.feedback_scale),
-            anisotropy: config.anisotropy.clamp(1, 16),
             feedback_fault: config.feedback_fault,
             pipelines,
             displace,
-            has_16bit_norm: gpu.has_feature(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM),
             profiler,
             gpu_times: GpuTimes::default(),
         };
@@ -309,56 +305,14 @@ impl Renderer {
 
     pub fn upload_scene(&self, gpu: &GpuContext, scene: &Scene) -> GpuScene {
         let (mesh, displace) = self.upload_geometry(gpu, scene);
-        let materials = scene
-            .materials
-            .iter()
-            .map(|m| GpuMaterial::new(&gpu.device, &gpu.queue, &self.material_layout, m, self.has_16bit_norm))
-            .collect();
+        let materials = self.materials.direct(gpu, scene);
         GpuScene { mesh, materials, virtual_materials: Vec::new(), displace, feedback_since: 0 }
     }
 
     /// [`upload_scene`](Self::upload_scene) with every material read through a virtual
-    /// texture: from its own page source (a page file or the procedural rock) or paged from its
-    /// decoded maps. `config.slots` is the scene's budget, shared out among its materials (each
-    /// gets at least [`MIN_MATERIAL_SLOTS`]), so GPU memory stays fixed however many an OBJ
-    /// brings.
+    /// texture (see [`MaterialUploader::virtual_`]).
     pub fn upload_scene_virtual(&self, gpu: &GpuContext, scene: &Scene, config: VtConfig) -> Result<GpuScene> {
-        let n = scene.materials.len().max(1) as u32;
-        let config = VtConfig { slots: (config.slots / n).max(MIN_MATERIAL_SLOTS.min(config.slots)), ..config };
-        if n > 1 {
-            log::info!("virtual textures: {n} materials, {} cache slots each", config.slots);
-        }
-        let virtual_materials = scene
-            .materials
-            .iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let source: std::sync::Arc<dyn crate::vt::source::PageSource> = match &m.source {
-                    Some(s) => s.clone(),
-                    None => std::sync::Arc::new(crate::vt::source::MemorySource::new(
-                        &m.name,
-                        m.maps(),
-                        crate::vt::layout::Wrap::Repeat,
-                    )?),
-                };
-                VirtualMaterial::new(
-                    &gpu.device,
-                    &gpu.queue,
-                    &self.virtual_layout,
-                    &self.cache_sampler,
-                    source,
-                    config,
-                    (i as u32, self.anisotropy),
-                    self.has_16bit_norm,
-                )
-                .map(|mut vm| {
-                    if self.feedback_fault == Some(FeedbackFault::TextureIdZeroed) {
-                        vm.set_feedback_id(&gpu.queue, 0);
-                    }
-                    vm
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let virtual_materials = self.materials.virtual_(gpu, scene, config)?;
         let (mesh, displace) = self.upload_geometry(gpu, scene);
         let feedback_since = self.feedback.next_copy();
         Ok(GpuScene { mesh, materials: Vec::new(), virtual_materials, displace, feedback_since })

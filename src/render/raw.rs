@@ -52,11 +52,7 @@ impl RawPass {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("raw"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
-        });
+        let group = pipeline::bind_group(device, "raw", &self.layout, vec![buffer.as_entire_binding()]);
         RawDraw { group, triangles }
     }
 

@@ -236,19 +236,10 @@ fn bind_group(
 ) -> wgpu::BindGroup {
     let views: Vec<wgpu::TextureView> = caches.iter().map(|t| t.create_view(&Default::default())).collect();
     let table_view = page_table.create_view(&Default::default());
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("virtual material"),
-        layout,
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&views[0]) },
-            wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&views[1]) },
-            wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&views[2]) },
-            wgpu::BindGroupEntry { binding: 4, resource: wgpu::BindingResource::TextureView(&views[3]) },
-            wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&table_view) },
-            wgpu::BindGroupEntry { binding: 6, resource: wgpu::BindingResource::Sampler(sampler) },
-        ],
-    })
+    let mut resources = vec![uniforms.as_entire_binding()];
+    resources.extend(views.iter().chain([&table_view]).map(wgpu::BindingResource::TextureView));
+    resources.push(wgpu::BindingResource::Sampler(sampler));
+    super::pipeline::bind_group(device, "virtual material", layout, resources)
 }
 
 impl VirtualMaterial {

@@ -156,46 +156,56 @@ impl MaterialSpec {
     /// which.
     pub fn load(&self) -> Result<Material> {
         if let Some(size) = self.procedural {
-            let source = std::sync::Arc::new(crate::vt::procedural::ProceduralRock::new(size, 1)?);
-            let flat = TextureData::constant_rgba(MapKind::Color, [128, 128, 128, 255]);
-            return Ok(Material {
-                name: self.name.clone(),
-                color: flat,
-                normal: TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL),
-                specular: TextureData::constant_rgba(MapKind::Specular, [DEFAULT_SPECULAR; 4]),
-                height: TextureData::constant_height(0),
-                notes: vec!["made page by page: only the virtual texture shows it".into()],
-                source: Some(source),
-                virtual_only: true,
-            });
+            return self.load_procedural(size);
         }
         if let Some(path) = &self.page_file {
-            if self.color.is_some() || self.normal.is_some() || self.specular.is_some() || self.height.is_some() {
-                bail!("{}: a page file's maps cannot be replaced one by one; bake a new one", path.display());
-            }
-            let file = std::sync::Arc::new(crate::vt::page_file::PageFile::open(path)?);
-            let [color, normal, specular, height] = crate::vt::source::assemble_maps(file.as_ref())?;
-            return Ok(Material {
-                name: self.name.clone(),
-                color,
-                normal,
-                specular,
-                height,
-                notes: Vec::new(),
-                source: Some(file),
-                virtual_only: false,
-            });
+            return self.load_page_file(path);
         }
+        self.load_images()
+    }
+
+    /// The procedural rock: pages made on demand, with flat stand-ins for the direct path.
+    fn load_procedural(&self, size: u32) -> Result<Material> {
+        let source = std::sync::Arc::new(crate::vt::procedural::ProceduralRock::new(size, 1)?);
+        Ok(Material {
+            name: self.name.clone(),
+            color: TextureData::constant_rgba(MapKind::Color, [128, 128, 128, 255]),
+            normal: TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL),
+            specular: TextureData::constant_rgba(MapKind::Specular, [DEFAULT_SPECULAR; 4]),
+            height: TextureData::constant_height(0),
+            notes: vec!["made page by page: only the virtual texture shows it".into()],
+            source: Some(source),
+            virtual_only: true,
+        })
+    }
+
+    /// A baked page file, whose maps are also assembled whole for the direct path.
+    fn load_page_file(&self, path: &Path) -> Result<Material> {
+        if self.color.is_some() || self.normal.is_some() || self.specular.is_some() || self.height.is_some() {
+            bail!("{}: a page file's maps cannot be replaced one by one; bake a new one", path.display());
+        }
+        let file = std::sync::Arc::new(crate::vt::page_file::PageFile::open(path)?);
+        let [color, normal, specular, height] = crate::vt::source::assemble_maps(file.as_ref())?;
+        Ok(Material {
+            name: self.name.clone(),
+            color,
+            normal,
+            specular,
+            height,
+            notes: Vec::new(),
+            source: Some(file),
+            virtual_only: false,
+        })
+    }
+
+    /// Image files, each missing map replaced by its stand-in.
+    fn load_images(&self) -> Result<Material> {
         let Some(color_path) = &self.color else {
             bail!("material {}: no colour map", self.name);
         };
-        let mut warnings = Vec::new();
+        let (mut warnings, mut notes) = (Vec::new(), Vec::new());
         let color = load_map(color_path, MapKind::Color, &mut warnings)?;
-        let height = match &self.height {
-            Some(p) => Some(load_map(p, MapKind::Height, &mut warnings)?),
-            None => None,
-        };
-        let mut notes = Vec::new();
+        let height = self.height.as_ref().map(|p| load_map(p, MapKind::Height, &mut warnings)).transpose()?;
         let normal = match (&self.normal, &height) {
             (Some(p), _) => load_map(p, MapKind::Normal, &mut warnings)?,
             (None, Some(h)) => {
@@ -211,10 +221,8 @@ impl MaterialSpec {
             Some(p) => load_map(p, MapKind::Specular, &mut warnings)?,
             None => {
                 notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
-                TextureData::constant_rgba(
-                    MapKind::Specular,
-                    [DEFAULT_SPECULAR, DEFAULT_SPECULAR, DEFAULT_SPECULAR, 255],
-                )
+                let s = DEFAULT_SPECULAR;
+                TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
             }
         };
         let height = height.unwrap_or_else(|| {
@@ -228,16 +236,8 @@ impl MaterialSpec {
             log::warn!("material {}: {w}", self.name);
         }
         notes.extend(warnings);
-        Ok(Material {
-            name: self.name.clone(),
-            color,
-            normal,
-            specular,
-            height,
-            notes,
-            source: None,
-            virtual_only: false,
-        })
+        let (name, source, virtual_only) = (self.name.clone(), None, false);
+        Ok(Material { name, color, normal, specular, height, notes, source, virtual_only })
     }
 }
 

@@ -105,26 +105,7 @@ pub fn scan_obj(reader: &mut impl BufRead, path: &Path) -> Result<ObjCounts> {
     let mut c = ObjCounts::default();
     let mut faces_in_part = 0u64;
     let mut line = Vec::new();
-    loop {
-        line.clear();
-        let n = reader
-            .by_ref()
-            .take(MAX_OBJ_LINE_BYTES + 1)
-            .read_until(b'\n', &mut line)
-            .with_context(|| format!("{name}: cannot read OBJ file"))?;
-        if n == 0 {
-            break;
-        }
-        c.bytes += n as u64;
-        c.lines += 1;
-        if c.bytes > MAX_OBJ_BYTES {
-            bail!("{name}: the OBJ file is larger than {MAX_OBJ_BYTES} bytes, the most this tessera reads");
-        }
-        if line.len() as u64 > MAX_OBJ_LINE_BYTES {
-            bail!("{name}: line {} is longer than {MAX_OBJ_LINE_BYTES} bytes, the most this tessera reads", c.lines);
-        }
-        let text = std::str::from_utf8(&line)
-            .map_err(|_| anyhow::anyhow!("{name}: cannot read OBJ file: stream did not contain valid UTF-8"))?;
+    while let Some(text) = c.next_line(reader, &mut line, path)? {
         let mut words = text.split_whitespace();
         let (counter, what) = match words.next() {
             Some("v") => (&mut c.positions, "vertex positions (v)"),
@@ -138,28 +119,8 @@ pub fn scan_obj(reader: &mut impl BufRead, path: &Path) -> Result<ObjCounts> {
                 continue;
             }
             Some("f" | "l") => {
-                let mut corners = 0u64;
-                for word in words {
-                    corners += 1;
-                    check_face_word(word, &c).map_err(|e| anyhow::anyhow!("{name}: line {}: {e}", c.lines))?;
-                }
-                c.faces += 1;
+                c.count_face(words).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
                 faces_in_part += 1;
-                c.triangles += corners.saturating_sub(2);
-                if c.triangles > MAX_OBJ_TRIANGLES {
-                    bail!(
-                        "{name}: the OBJ file has more than {MAX_OBJ_TRIANGLES} triangles (at line {}), \
-                         the most this tessera loads",
-                        c.lines
-                    );
-                }
-                if c.faces > MAX_OBJ_FACES {
-                    bail!(
-                        "{name}: the OBJ file has more than {MAX_OBJ_FACES} faces (at line {}), \
-                         the most this tessera loads",
-                        c.lines
-                    );
-                }
                 continue;
             }
             _ => continue,
@@ -184,6 +145,63 @@ pub fn scan_obj(reader: &mut impl BufRead, path: &Path) -> Result<ObjCounts> {
         );
     }
     Ok(c)
+}
+
+impl ObjCounts {
+    /// The next line as text, or `None` at the end; the file's and the line's length are
+    /// checked while only this line is held.
+    fn next_line<'l>(
+        &mut self,
+        reader: &mut impl BufRead,
+        line: &'l mut Vec<u8>,
+        path: &Path,
+    ) -> Result<Option<&'l str>> {
+        let name = path.display();
+        line.clear();
+        let n = reader
+            .by_ref()
+            .take(MAX_OBJ_LINE_BYTES + 1)
+            .read_until(b'\n', line)
+            .with_context(|| format!("{name}: cannot read OBJ file"))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.bytes += n as u64;
+        self.lines += 1;
+        if self.bytes > MAX_OBJ_BYTES {
+            bail!("{name}: the OBJ file is larger than {MAX_OBJ_BYTES} bytes, the most this tessera reads");
+        }
+        if line.len() as u64 > MAX_OBJ_LINE_BYTES {
+            bail!("{name}: line {} is longer than {MAX_OBJ_LINE_BYTES} bytes, the most this tessera reads", self.lines);
+        }
+        let text = std::str::from_utf8(line)
+            .map_err(|_| anyhow::anyhow!("{name}: cannot read OBJ file: stream did not contain valid UTF-8"))?;
+        Ok(Some(text))
+    }
+
+    /// Counts a face (or line) statement's corners, checking each index and the caps.
+    fn count_face<'w>(&mut self, words: impl Iterator<Item = &'w str>) -> std::result::Result<(), String> {
+        let mut corners = 0u64;
+        for word in words {
+            corners += 1;
+            check_face_word(word, self).map_err(|e| format!("line {}: {e}", self.lines))?;
+        }
+        self.faces += 1;
+        self.triangles += corners.saturating_sub(2);
+        if self.triangles > MAX_OBJ_TRIANGLES {
+            return Err(format!(
+                "the OBJ file has more than {MAX_OBJ_TRIANGLES} triangles (at line {}), the most this tessera loads",
+                self.lines
+            ));
+        }
+        if self.faces > MAX_OBJ_FACES {
+            return Err(format!(
+                "the OBJ file has more than {MAX_OBJ_FACES} faces (at line {}), the most this tessera loads",
+                self.lines
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// One corner of a face statement, `v`, `v/vt`, `v//vn` or `v/vt/vn`, against the counts so far.
@@ -265,54 +283,18 @@ impl Mesh {
 
     fn parse_obj(reader: &mut impl BufRead, path: &Path, mtl: &MtlReader<'_>) -> Result<Self> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let options =
-            tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
-        // Which material libraries failed, the first few by name (an OBJ may name thousands).
-        let mtl_problems = std::cell::RefCell::new((Vec::new(), 0usize));
-        let mtl_left = std::cell::Cell::new(MAX_MTL_BYTES);
-        let (models, materials) = tobj::load_obj_buf(reader, &options, |name| {
-            let full = dir.join(name);
-            let left = mtl_left.get();
-            let over = || format!("more than {MAX_MTL_BYTES} bytes of material libraries; not read");
-            let r = if left == 0 {
-                Err(over())
-            } else {
-                match mtl(&full, left) {
-                    Ok(bytes) if bytes.len() as u64 > left => Err(over()),
-                    Ok(bytes) => {
-                        mtl_left.set(left - bytes.len() as u64);
-                        check_mtl(&bytes)
-                            .and_then(|()| tobj::load_mtl_buf(&mut bytes.as_slice()).map_err(|e| e.to_string()))
-                    }
-                    Err(e) => Err(e.to_string()),
-                }
-            };
-            r.map_err(|e| {
-                let mut problems = mtl_problems.borrow_mut();
-                if problems.0.len() < MTL_PROBLEMS_NAMED {
-                    problems.0.push(format!("{}: {e}", full.display()));
-                }
-                problems.1 += 1;
-                tobj::LoadError::OpenFileFailed
-            })
-        })
-        .map_err(|e| anyhow::anyhow!("{}: malformed OBJ: {e}", path.display()))?;
-        let mut warnings = Vec::new();
-        let (named, failed) = mtl_problems.into_inner();
-        // tobj keeps the materials of the libraries that loaded; only when none did is the result
-        // an error, and every part takes the default material.
-        let (materials, consequence) = match materials {
-            Ok(m) => (m, "its materials are missing"),
-            Err(_) => (Vec::new(), "using the default material"),
-        };
-        for p in &named {
-            warnings.push(format!("material library {p}; {consequence}"));
-        }
-        if failed > named.len() {
-            warnings.push(format!("{} more material libraries could not be read", failed - named.len()));
-        }
-        let materials: Vec<MtlMaterial> = materials.iter().map(|m| mtl_material(m, &dir, &mut warnings)).collect();
+        let (models, materials, mut warnings) = load_obj_and_mtls(reader, path, mtl)?;
+        let materials = materials.iter().map(|m| mtl_material(m, &dir, &mut warnings)).collect();
+        Self::from_models(path, &models, materials, warnings)
+    }
 
+    /// The mesh of tobj's models, with the materials their parts may name.
+    fn from_models(
+        path: &Path,
+        models: &[tobj::Model],
+        materials: Vec<MtlMaterial>,
+        warnings: Vec<String>,
+    ) -> Result<Self> {
         let mut mesh = Mesh {
             source: path.to_path_buf(),
             vertices: Vec::new(),
@@ -323,61 +305,126 @@ impl Mesh {
             warnings,
         };
         let mut any_missing_normals = false;
-        for model in &models {
-            let m = &model.mesh;
-            if m.indices.is_empty() {
-                continue;
-            }
-            let count = m.positions.len() / 3;
-            let base = mesh.vertices.len() as u32;
-            let has_normals = m.normals.len() == m.positions.len();
-            let has_uvs = m.texcoords.len() / 2 == count;
-            mesh.has_uvs &= has_uvs;
-            any_missing_normals |= !has_normals;
-            for i in 0..count {
-                let p = [m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]];
-                if p.iter().any(|c| !c.is_finite()) {
-                    bail!("{}: vertex {} has a non-finite position", path.display(), i + 1);
-                }
-                let n =
-                    if has_normals { [m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]] } else { [0.0; 3] };
-                // Still the file's convention (v up) until tangents exist; flipped below.
-                let uv = if has_uvs { [m.texcoords[2 * i], m.texcoords[2 * i + 1]] } else { [0.0; 2] };
-                let uv = if uv.iter().all(|c| c.is_finite()) { uv } else { [0.0; 2] };
-                mesh.vertices.push(Vertex { position: p, normal: n, uv, tangent: [0.0; 4] });
-            }
-            let start = mesh.indices.len() as u32;
-            for &i in &m.indices {
-                if i as usize >= count {
-                    bail!("{}: face index {} is out of range", path.display(), i + 1);
-                }
-                mesh.indices.push(base + i);
-            }
-            let material = m.material_id.filter(|&id| id < mesh.materials.len());
-            mesh.parts.push(MeshPart { name: model.name.clone(), indices: start..mesh.indices.len() as u32, material });
+        for model in models.iter().filter(|m| !m.mesh.indices.is_empty()) {
+            any_missing_normals |= !mesh.append_model(model, path)?;
         }
         if mesh.indices.is_empty() {
             bail!("{}: the OBJ file has no faces", path.display());
         }
-        if any_missing_normals {
-            mesh.warnings.push("some vertices have no normals; computed smooth, area-weighted normals".into());
-            compute_smooth_normals(&mut mesh.vertices, &mesh.indices);
-        }
-        for v in &mut mesh.vertices {
-            v.normal = sane_unit(Vec3::from(v.normal), Vec3::Y).into();
-        }
-        if !mesh.has_uvs {
-            mesh.warnings.push("the OBJ file has no texture coordinates (vt)".into());
-        }
-        compute_tangents(&mut mesh.vertices, &mesh.indices);
-        for v in &mut mesh.vertices {
-            v.uv[1] = 1.0 - v.uv[1];
-        }
-        fit_unit_box(&mut mesh.vertices);
+        mesh.finish(any_missing_normals);
         for w in &mesh.warnings {
             log::warn!("{}: {w}", path.display());
         }
         Ok(mesh)
+    }
+
+    /// Appends one tobj model as a part; returns whether it had normals.
+    fn append_model(&mut self, model: &tobj::Model, path: &Path) -> Result<bool> {
+        let m = &model.mesh;
+        let count = m.positions.len() / 3;
+        let base = self.vertices.len() as u32;
+        let has_normals = m.normals.len() == m.positions.len();
+        let has_uvs = m.texcoords.len() / 2 == count;
+        self.has_uvs &= has_uvs;
+        for i in 0..count {
+            let p = [m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]];
+            if p.iter().any(|c| !c.is_finite()) {
+                bail!("{}: vertex {} has a non-finite position", path.display(), i + 1);
+            }
+            let n = if has_normals { [m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]] } else { [0.0; 3] };
+            // Still the file's convention (v up) until tangents exist; flipped in `finish`.
+            let uv = if has_uvs { [m.texcoords[2 * i], m.texcoords[2 * i + 1]] } else { [0.0; 2] };
+            let uv = if uv.iter().all(|c| c.is_finite()) { uv } else { [0.0; 2] };
+            self.vertices.push(Vertex { position: p, normal: n, uv, tangent: [0.0; 4] });
+        }
+        let start = self.indices.len() as u32;
+        for &i in &m.indices {
+            if i as usize >= count {
+                bail!("{}: face index {} is out of range", path.display(), i + 1);
+            }
+            self.indices.push(base + i);
+        }
+        let material = m.material_id.filter(|&id| id < self.materials.len());
+        self.parts.push(MeshPart { name: model.name.clone(), indices: start..self.indices.len() as u32, material });
+        Ok(has_normals)
+    }
+
+    /// Normals (computed where missing, made unit), tangents from the file's UVs, then the one
+    /// v flip, and the fit into the unit box.
+    fn finish(&mut self, any_missing_normals: bool) {
+        if any_missing_normals {
+            self.warnings.push("some vertices have no normals; computed smooth, area-weighted normals".into());
+            compute_smooth_normals(&mut self.vertices, &self.indices);
+        }
+        for v in &mut self.vertices {
+            v.normal = sane_unit(Vec3::from(v.normal), Vec3::Y).into();
+        }
+        if !self.has_uvs {
+            self.warnings.push("the OBJ file has no texture coordinates (vt)".into());
+        }
+        compute_tangents(&mut self.vertices, &self.indices);
+        for v in &mut self.vertices {
+            v.uv[1] = 1.0 - v.uv[1];
+        }
+        fit_unit_box(&mut self.vertices);
+    }
+}
+
+/// tobj's models and materials, and the warnings of the material libraries that could not be
+/// read. Their bytes are capped ([`MAX_MTL_BYTES`] in all), and the first few failures named.
+fn load_obj_and_mtls(
+    reader: &mut impl BufRead,
+    path: &Path,
+    mtl: &MtlReader<'_>,
+) -> Result<(Vec<tobj::Model>, Vec<tobj::Material>, Vec<String>)> {
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let options = tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true };
+    // Which material libraries failed, the first few by name (an OBJ may name thousands).
+    let mtl_problems = std::cell::RefCell::new((Vec::new(), 0usize));
+    let mtl_left = std::cell::Cell::new(MAX_MTL_BYTES);
+    let (models, materials) = tobj::load_obj_buf(reader, &options, |name| {
+        let full = dir.join(name);
+        let parsed = read_capped_mtl(&full, mtl, &mtl_left)
+            .and_then(|bytes| tobj::load_mtl_buf(&mut bytes.as_slice()).map_err(|e| e.to_string()));
+        parsed.map_err(|e| {
+            let mut problems = mtl_problems.borrow_mut();
+            if problems.0.len() < MTL_PROBLEMS_NAMED {
+                problems.0.push(format!("{}: {e}", full.display()));
+            }
+            problems.1 += 1;
+            tobj::LoadError::OpenFileFailed
+        })
+    })
+    .map_err(|e| anyhow::anyhow!("{}: malformed OBJ: {e}", path.display()))?;
+    let (named, failed) = mtl_problems.into_inner();
+    // tobj keeps the materials of the libraries that loaded; only when none did is the result
+    // an error, and every part takes the default material.
+    let (materials, consequence) = match materials {
+        Ok(m) => (m, "its materials are missing"),
+        Err(_) => (Vec::new(), "using the default material"),
+    };
+    let mut warnings: Vec<String> = named.iter().map(|p| format!("material library {p}; {consequence}")).collect();
+    if failed > named.len() {
+        warnings.push(format!("{} more material libraries could not be read", failed - named.len()));
+    }
+    Ok((models, materials, warnings))
+}
+
+/// One material library's bytes, read within what is `left` of the libraries' byte budget and
+/// checked ([`check_mtl`]).
+fn read_capped_mtl(full: &Path, mtl: &MtlReader<'_>, left: &std::cell::Cell<u64>) -> Result<Vec<u8>, String> {
+    let over = || format!("more than {MAX_MTL_BYTES} bytes of material libraries; not read");
+    let budget = left.get();
+    if budget == 0 {
+        return Err(over());
+    }
+    match mtl(full, budget) {
+        Ok(bytes) if bytes.len() as u64 > budget => Err(over()),
+        Ok(bytes) => {
+            left.set(budget - bytes.len() as u64);
+            check_mtl(&bytes).map(|()| bytes)
+        }
+        Err(e) => Err(e.to_string()),
     }
 }
 

@@ -65,6 +65,8 @@ pub struct PatchData {
 }
 
 impl PatchData {
+    // One function on purpose: the weld groups, the canonical edges and the uv scale are three
+    // passes over the same triangles whose shared indexing reads best in one place.
     pub fn new(mesh: &Mesh) -> Self {
         let key = |i: u32| mesh.vertices[i as usize].position.map(f32::to_bits);
         let mut group_of_position: HashMap<[u32; 3], u32> = HashMap::new();

@@ -80,6 +80,8 @@ pub struct TessPattern {
 }
 
 impl TessPattern {
+    // One function on purpose: it mirrors `build_pattern` in tess_pattern.wgsl case for case,
+    // and the two are compared side by side.
     pub fn new(level: u32) -> Self {
         let n = level.clamp(1, MAX_LEVEL);
         let mut points = Vec::with_capacity(vertex_count(n) as usize);

@@ -119,30 +119,45 @@ impl PageFile {
             return Err(fail(format!("truncated page file: {file_len} bytes, shorter than its header")));
         }
         file.read_exact(&mut h).map_err(|e| fail(format!("cannot read the header: {e}")))?;
+        let header = Header::parse(&h).map_err(fail)?;
+        let index = header.read_index(file.as_mut(), file_len).map_err(fail)?;
+        let Header { layout, constants, paged } = header;
+        Ok(Self { path: path.to_path_buf(), file: Mutex::new(file), layout, constants, paged, index })
+    }
+}
+
+/// What a page file's header says, checked.
+struct Header {
+    layout: VtLayout,
+    constants: [Option<[u8; 4]>; 4],
+    /// The maps that have pages, in `MAPS` order.
+    paged: Vec<usize>,
+}
+
+impl Header {
+    fn parse(h: &[u8; HEADER_BYTES]) -> std::result::Result<Self, String> {
         if &h[0..8] != MAGIC {
-            return Err(fail("not a tessera page file (wrong magic)".into()));
+            return Err("not a tessera page file (wrong magic)".into());
         }
-        let version = u32_at(&h, 8);
+        let version = u32_at(h, 8);
         if version != VERSION {
-            return Err(fail(format!("page file version {version}; this tessera reads version {VERSION}")));
+            return Err(format!("page file version {version}; this tessera reads version {VERSION}"));
         }
-        if crc32fast::hash(&h[..60]) != u32_at(&h, 60) {
-            return Err(fail("corrupt page file: header checksum mismatch".into()));
+        if crc32fast::hash(&h[..60]) != u32_at(h, 60) {
+            return Err("corrupt page file: header checksum mismatch".into());
         }
         let (payload, border) = (u16::from_le_bytes([h[24], h[25]]), u16::from_le_bytes([h[26], h[27]]));
         if u32::from(payload) != PAGE_PAYLOAD || u32::from(border) != PAGE_BORDER {
-            return Err(fail(format!(
-                "pages of {payload}+{border} texels; this tessera reads {PAGE_PAYLOAD}+{PAGE_BORDER}"
-            )));
+            return Err(format!("pages of {payload}+{border} texels; this tessera reads {PAGE_PAYLOAD}+{PAGE_BORDER}"));
         }
         let wrap = match h[28] {
             0 => Wrap::Repeat,
             1 => Wrap::Clamp,
-            w => return Err(fail(format!("corrupt page file: unknown wrap mode {w}"))),
+            w => return Err(format!("corrupt page file: unknown wrap mode {w}")),
         };
-        let layout = VtLayout::new(u32_at(&h, 12), u32_at(&h, 16), wrap).map_err(|e| fail(format!("{e}")))?;
-        if layout.levels != u32_at(&h, 20) || layout.page_count() != u64_at(&h, 32) {
-            return Err(fail("corrupt page file: levels or page count do not match its size".into()));
+        let layout = VtLayout::new(u32_at(h, 12), u32_at(h, 16), wrap).map_err(|e| format!("{e}"))?;
+        if layout.levels != u32_at(h, 20) || layout.page_count() != u64_at(h, 32) {
+            return Err("corrupt page file: levels or page count do not match its size".into());
         }
         let constants =
             [0, 1, 2, 3].map(|i| (h[40 + 5 * i] != 0).then(|| h[41 + 5 * i..45 + 5 * i].try_into().unwrap()));
@@ -151,33 +166,40 @@ impl PageFile {
         // file of constants only is 1×1. A larger one is damage that would claim any number of
         // pages (each of them empty) from 64 bytes.
         if paged.is_empty() && (layout.width, layout.height) != (1, 1) {
-            return Err(fail(format!(
+            return Err(format!(
                 "corrupt page file: every map is constant, but its size is {}×{}",
                 layout.width, layout.height
-            )));
+            ));
         }
+        Ok(Self { layout, constants, paged })
+    }
 
+    /// The index that follows the header in a file of `file_len` bytes, each entry checked
+    /// against the file's length. Nothing is allocated until the index's size is checked
+    /// against the file and [`MAX_INDEX_BYTES`].
+    fn read_index(&self, file: &mut dyn Backing, file_len: u64) -> std::result::Result<Vec<Entry>, String> {
+        let (layout, paged) = (&self.layout, &self.paged);
         let entries = layout.page_count() * paged.len() as u64;
         let index_bytes = entries * ENTRY_BYTES as u64;
         if index_bytes > MAX_INDEX_BYTES {
             let data: u64 = paged.iter().map(|&m| page_bytes(MAPS[m]) as u64).sum::<u64>() * layout.page_count();
-            return Err(fail(format!(
+            return Err(format!(
                 "a {}×{} page file needs a page index of {index_bytes} bytes ({} pages, {:.1} TB of page data), \
                  larger than the {MAX_INDEX_BYTES} bytes this tessera reads",
                 layout.width,
                 layout.height,
                 layout.page_count(),
                 data as f64 / 1e12
-            )));
+            ));
         }
         if HEADER_BYTES as u64 + index_bytes + 4 > file_len {
-            return Err(fail(format!("truncated page file: {file_len} bytes, shorter than its index")));
+            return Err(format!("truncated page file: {file_len} bytes, shorter than its index"));
         }
         let mut raw = vec![0u8; index_bytes as usize + 4];
-        file.read_exact(&mut raw).map_err(|e| fail(format!("cannot read the index: {e}")))?;
+        file.read_exact(&mut raw).map_err(|e| format!("cannot read the index: {e}"))?;
         let (body, crc) = raw.split_at(index_bytes as usize);
         if crc32fast::hash(body) != u32_at(crc, 0) {
-            return Err(fail("corrupt page file: index checksum mismatch".into()));
+            return Err("corrupt page file: index checksum mismatch".into());
         }
         let index: Vec<Entry> = body
             .chunks_exact(ENTRY_BYTES)
@@ -186,16 +208,16 @@ impl PageFile {
         for (n, e) in index.iter().enumerate() {
             let kind = MAPS[paged[n % paged.len()]];
             if e.length as usize != page_bytes(kind) {
-                return Err(fail(format!("corrupt page file: index entry {n} has length {}", e.length)));
+                return Err(format!("corrupt page file: index entry {n} has length {}", e.length));
             }
             if e.offset.checked_add(u64::from(e.length)).is_none_or(|end| end > file_len) {
-                return Err(fail(format!(
+                return Err(format!(
                     "truncated page file: {file_len} bytes, but page data reaches {}",
                     e.offset.saturating_add(u64::from(e.length))
-                )));
+                ));
             }
         }
-        Ok(Self { path: path.to_path_buf(), file: Mutex::new(file), layout, constants, paged, index })
+        Ok(index)
     }
 }
 
@@ -246,6 +268,8 @@ impl PageSource for PageFile {
 /// Writes every page of `source` to `path`, through a temporary file renamed at the end, so an
 /// interrupted bake never leaves a file that looks complete. Pages are made by `threads`
 /// workers a batch at a time and written in order: memory stays at one batch plus the index.
+// One function on purpose: header, index and pages are written in the file's order, and the
+// temporary file's life (create, fill, sync, rename) reads best in one place.
 pub fn write(source: &dyn PageSource, path: &Path, threads: usize, mut progress: impl FnMut(u64)) -> Result<()> {
     let layout = source.layout().clone();
     let constants = source.constants();

@@ -157,19 +157,8 @@ impl DisplacePass {
     /// Prepares a scene for displacement, or says why it cannot be (a mesh too large for this
     /// adapter's storage bindings).
     pub fn prepare(&self, gpu: &GpuContext, scene: &Scene, mesh: &GpuMesh) -> Result<DisplaceScene> {
-        let limits = gpu.device.limits();
-        let max_binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
-        let vertex_bytes = std::mem::size_of_val(scene.mesh.vertices.as_slice()) as u64;
         let patches = scene.mesh.triangle_count() as u64;
-        let patch_bytes = patches * std::mem::size_of::<PatchRecord>() as u64;
-        for (what, bytes) in [("vertex", vertex_bytes), ("index", patches * 12), ("patch", patch_bytes)] {
-            if bytes > max_binding {
-                bail!(
-                    "{}: the mesh's {what} data ({bytes} bytes) exceeds this adapter's storage binding limit ({max_binding} bytes); displacement is unavailable for it",
-                    scene.mesh.source.display()
-                );
-            }
-        }
+        check_bindings_fit(gpu, scene)?;
         let data = PatchData::new(&scene.mesh);
         let device = &gpu.device;
         let weld = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -193,43 +182,29 @@ impl DisplacePass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let compute_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("tess pre-pass"),
-            layout: &self.compute_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: self.params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: self.pattern.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: self.indices.as_entire_binding() },
-            ],
-        });
-        let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("displaced draw"),
-            layout: &self.draw_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &part_uniforms,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(std::mem::size_of::<PartUniforms>() as u64),
-                    }),
-                },
-                wgpu::BindGroupEntry { binding: 1, resource: self.pattern.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: mesh.vertices.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 3, resource: mesh.indices.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 4, resource: weld.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 5, resource: edges.as_entire_binding() },
-            ],
-        });
-        Ok(DisplaceScene {
-            compute_group,
-            draw_group,
-            part_uniforms,
-            parts,
-            world_per_uv: data.world_per_uv,
-            patches,
-            weld,
-        })
+        let compute_group = pipeline::bind_group(
+            device,
+            "tess pre-pass",
+            &self.compute_layout,
+            vec![self.params.as_entire_binding(), self.pattern.as_entire_binding(), self.indices.as_entire_binding()],
+        );
+        // Each part's uniforms are bound at its own offset (`part_stride` apart).
+        let part = wgpu::BufferBinding {
+            buffer: &part_uniforms,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<PartUniforms>() as u64),
+        };
+        let draw_resources = vec![
+            wgpu::BindingResource::Buffer(part),
+            self.pattern.as_entire_binding(),
+            mesh.vertices.as_entire_binding(),
+            mesh.indices.as_entire_binding(),
+            weld.as_entire_binding(),
+            edges.as_entire_binding(),
+        ];
+        let draw_group = pipeline::bind_group(device, "displaced draw", &self.draw_layout, draw_resources);
+        let world_per_uv = data.world_per_uv;
+        Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, world_per_uv, patches, weld })
     }
 
     /// Records the pre-pass for `level`: the pattern's points and indices.
@@ -278,4 +253,23 @@ impl DisplacePass {
         }
         scene.parts.len() as u32
     }
+}
+
+/// Refuses a mesh whose vertex, index or patch data would not fit one storage binding of this
+/// adapter, which the displaced vertex stage reads them through.
+fn check_bindings_fit(gpu: &GpuContext, scene: &Scene) -> Result<()> {
+    let limits = gpu.device.limits();
+    let max_binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let vertex_bytes = std::mem::size_of_val(scene.mesh.vertices.as_slice()) as u64;
+    let patches = scene.mesh.triangle_count() as u64;
+    let patch_bytes = patches * std::mem::size_of::<PatchRecord>() as u64;
+    for (what, bytes) in [("vertex", vertex_bytes), ("index", patches * 12), ("patch", patch_bytes)] {
+        if bytes > max_binding {
+            bail!(
+                "{}: the mesh's {what} data ({bytes} bytes) exceeds this adapter's storage binding limit ({max_binding} bytes); displacement is unavailable for it",
+                scene.mesh.source.display()
+            );
+        }
+    }
+    Ok(())
 }
