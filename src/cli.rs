@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
 use crate::assets::models::BuiltinModel;
@@ -56,6 +56,9 @@ pub enum Command {
     /// elsewhere (resident memory is always reported; shorter runs report the growth without
     /// judging it). Runs under 24 frames skip the shader edit.
     Soak(SoakArgs),
+    /// Print one patch's tessellation as OpenGL makes it (point and triangle counts), and
+    /// draw it as SVG, as the GL specification's figures do.
+    Pattern(PatternArgs),
 }
 
 #[derive(Args, Debug, Clone)]
@@ -378,6 +381,71 @@ pub struct SoakArgs {
     pub force: bool,
 }
 
+#[derive(Args, Debug)]
+pub struct PatternArgs {
+    /// The inner level, 1..=64.
+    #[arg(long, value_parser = parse_tess_level, value_name = "LEVEL")]
+    pub inner: f32,
+    /// The three outer levels, 1..=64 each; outer level i is the edge opposite corner i.
+    #[arg(long, value_parser = parse_outer_levels, value_name = "A,B,C")]
+    pub outer: OuterLevels,
+    #[arg(long, value_enum, default_value_t = SpacingArg::Equal)]
+    pub spacing: SpacingArg,
+    /// Also draw the patch as SVG into this file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub svg: Option<PathBuf>,
+    /// Overwrite an existing --svg file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `--outer A,B,C`.
+#[derive(Clone, Copy, Debug)]
+pub struct OuterLevels([f32; 3]);
+
+fn parse_outer_levels(s: &str) -> Result<OuterLevels, String> {
+    let levels: Vec<f32> = s.split(',').map(|l| parse_tess_level(l.trim())).collect::<Result<_, _>>()?;
+    levels.try_into().map(OuterLevels).map_err(|l: Vec<f32>| format!("'{s}' has {} levels, not 3", l.len()))
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SpacingArg {
+    Equal,
+    FractionalOdd,
+    FractionalEven,
+}
+
+impl From<SpacingArg> for crate::tess::general::Spacing {
+    fn from(s: SpacingArg) -> Self {
+        match s {
+            SpacingArg::Equal => Self::Equal,
+            SpacingArg::FractionalOdd => Self::FractionalOdd,
+            SpacingArg::FractionalEven => Self::FractionalEven,
+        }
+    }
+}
+
+impl PatternArgs {
+    pub fn run(&self) -> Result<()> {
+        use crate::tess::general::{TessLevels, tessellate};
+        if let Some(path) = &self.svg {
+            crate::output::check_output_path(path)?;
+            refuse_overwrite(path, self.force)?;
+        }
+        let spacing = self.spacing.into();
+        let [a, b, c] = self.outer.0;
+        let pattern = tessellate(TessLevels { outer: self.outer.0, inner: self.inner }, spacing);
+        let title = format!("{}, outer {a}, {b}, {c}, inner {}", spacing.glsl(), self.inner);
+        println!("{title}: {} points, {} triangles", pattern.points.len(), pattern.triangles.len());
+        if let Some(path) = &self.svg {
+            std::fs::write(path, crate::tess::figure::svg(&pattern, &title))
+                .with_context(|| format!("{}: cannot write", path.display()))?;
+            println!("wrote {}", path.display());
+        }
+        Ok(())
+    }
+}
+
 impl SoakArgs {
     /// Runs the soak, prints its report (and writes it with --json), and fails if it failed.
     pub fn run(&self) -> Result<()> {
@@ -579,6 +647,7 @@ pub fn main() -> i32 {
         Some(Command::Bench(args)) => crate::bench::run(&args.options()).map(|_| ()),
         Some(Command::Bake(args)) => crate::bake::run(&args.options()),
         Some(Command::Soak(args)) => args.run(),
+        Some(Command::Pattern(args)) => args.run(),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());
         }),

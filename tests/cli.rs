@@ -478,3 +478,27 @@ fn bench_quick_reports_every_case_of_its_models() {
     assert_bad_input(&[&args[..], &[json.to_str().unwrap()]].concat(), &["bench.json", "--force"]);
     assert_eq!(std::fs::read(&json).unwrap(), before);
 }
+
+#[test]
+fn pattern_prints_the_counts_draws_the_svg_and_refuses_bad_levels() {
+    use tessera::tess::general::{Spacing, TessLevels, tessellate};
+    let svg = temp("pattern.svg");
+    let _ = std::fs::remove_file(&svg);
+    let path = svg.to_str().unwrap();
+    let args = ["pattern", "--inner", "3", "--outer", "2,5,8", "--spacing", "fractional-odd", "--svg", path];
+    let o = tessera(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let p = tessellate(TessLevels { outer: [2.0, 5.0, 8.0], inner: 3.0 }, Spacing::FractionalOdd);
+    let printed = String::from_utf8_lossy(&o.stdout);
+    let counts = format!("{} points, {} triangles", p.points.len(), p.triangles.len());
+    assert!(printed.contains(&counts), "{printed} lacks {counts}");
+    let drawn = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(drawn.matches("<polygon").count(), p.triangles.len());
+    // Nothing a user made is overwritten without --force.
+    assert_bad_input(&args, &[path, "--force"]);
+    assert_bad_input(&["pattern", "--inner", "65", "--outer", "2,5,8"], &["--inner", "65"]);
+    assert_bad_input(&["pattern", "--inner", "0", "--outer", "2,5,8"], &["--inner", "0"]);
+    assert_bad_input(&["pattern", "--inner", "3", "--outer", "2,5"], &["--outer", "2,5"]);
+    assert_bad_input(&["pattern", "--inner", "3", "--outer", "2,NaN,8"], &["--outer", "NaN"]);
+    assert_bad_input(&["pattern", "--inner", "3", "--outer", "2,5,8", "--spacing", "odd"], &["--spacing", "odd"]);
+}

@@ -1,8 +1,9 @@
-//! Holds the CPU tessellation pattern (`tessera::tess::pattern`) to a real OpenGL tessellator.
-//! Mesa's llvmpipe, driven headless through EGL, tessellates one triangle patch
-//! (`layout(triangles, equal_spacing, ccw)`, all levels equal) at every level 1..=64 and hands
-//! `gl_TessCoord` back through transform feedback. Both must give the same triangles, as point
-//! sets up to Mesa's fixed-point error, wound the same way.
+//! Holds the CPU tessellators (`tessera::tess::pattern`, the uniform one the displacement draws
+//! with, and `tessera::tess::general`, every level and spacing) to a real OpenGL tessellator.
+//! Mesa's llvmpipe, driven headless through EGL, tessellates triangle patches
+//! (`layout(triangles, SPACING, ccw)`) and hands `gl_TessCoord` back through transform
+//! feedback. Both must give the same triangles, as point sets up to Mesa's fixed-point error,
+//! wound the same way.
 //!
 //! Needs no GPU, X server or window, but these Debian packages, which CI must install:
 //! `libegl1` (the GLVND loader, libEGL.so.1), `libegl-mesa0` (Mesa's EGL vendor library) and
@@ -14,6 +15,7 @@ use std::fmt::{Display, Write as _};
 
 use glow::HasContext;
 use khronos_egl as egl;
+use tessera::tess::general::{Spacing, TessLevels, tessellate};
 use tessera::tess::pattern::{MAX_LEVEL, TessPattern};
 
 /// A triangle as the barycentric weights of its three points.
@@ -64,7 +66,8 @@ fn cpu_pattern_matches_mesa_tessellator() {
     let mut triangles = 0;
     for n in 1..=MAX_LEVEL {
         let gl = mesa.tessellate(n).unwrap_or_else(|e| panic!("{}, level {n}: {e}", mesa.renderer));
-        let cmp = Comparison::new(n, &gl, &TessPattern::new(n).barycentric_triangles());
+        let cmp =
+            Comparison::new(format!("level {n}"), tolerance(n), &gl, &TessPattern::new(n).barycentric_triangles());
         triangles += gl.len();
         if !cmp.matches() {
             failures.push(cmp);
@@ -86,15 +89,97 @@ fn cpu_pattern_matches_mesa_tessellator() {
         f.describe(&mut msg, i < 3);
     }
     if failures.len() > 8 {
-        let rest: Vec<String> = failures[8..].iter().map(|f| f.level.to_string()).collect();
-        let _ = writeln!(msg, "levels {} differ too", rest.join(", "));
+        let rest: Vec<String> = failures[8..].iter().map(|f| f.label.clone()).collect();
+        let _ = writeln!(msg, "{} differ too", rest.join(", "));
     }
     panic!("{msg}");
 }
 
-/// One level's GL output against the CPU pattern.
+/// Random cases beyond every combination of levels 1..=8, per spacing.
+const RANDOM_CASES: usize = 2000;
+/// Patches drawn together, each tagged with its number. Measured: at 256 patches a draw,
+/// llvmpipe hands back the triangles of large random patches mixed between patches; at 16 a
+/// draw every patch matches.
+const BATCH: usize = 16;
+
+#[test]
+fn general_tessellator_matches_mesa_for_every_small_combination_and_random_fractional_levels() {
+    let mesa = Mesa::new().unwrap_or_else(|e| panic!("{e}"));
+    let general = mesa.general().unwrap_or_else(|e| panic!("{}: {e}", mesa.renderer));
+    let mut failures = Vec::new();
+    let (mut patches, mut triangles) = (0, 0);
+    for spacing in Spacing::ALL {
+        let cases = cases(spacing);
+        for batch in cases.chunks(BATCH) {
+            let gl = general.tessellate(&mesa.gl, spacing, batch).unwrap_or_else(|e| panic!("{}: {e}", mesa.renderer));
+            for (levels, gl) in batch.iter().zip(gl) {
+                let max = levels.outer.iter().chain([&levels.inner]).fold(1f32, |m, &l| m.max(l));
+                let label = format!("{} {:?} inner {}", spacing.glsl(), levels.outer, levels.inner);
+                let cpu = tessellate(*levels, spacing).barycentric_triangles();
+                let cmp = Comparison::new(label, tolerance(max.ceil().min(64.0) as u32), &gl, &cpu);
+                triangles += gl.len();
+                if !cmp.matches() {
+                    failures.push(cmp);
+                }
+            }
+            patches += batch.len();
+        }
+    }
+    // Negative controls: the comparison must tell another spacing, and outer levels given to
+    // the wrong edges, from GL's own.
+    let odd = TessLevels { outer: [3.3, 5.6, 2.2], inner: 4.4 };
+    let gl = &general.tessellate(&mesa.gl, Spacing::FractionalOdd, &[odd]).expect("GL tessellates")[0];
+    let other_spacing = tessellate(odd, Spacing::FractionalEven).barycentric_triangles();
+    let rotated =
+        tessellate(TessLevels { outer: [5.6, 2.2, 3.3], ..odd }, Spacing::FractionalOdd).barycentric_triangles();
+    for (what, cpu) in [("another spacing", other_spacing), ("rotated outer levels", rotated)] {
+        assert!(!Comparison::new(what.into(), tolerance(6), gl, &cpu).matches(), "{what} passed for GL's pattern");
+    }
+    if failures.is_empty() {
+        println!("{}: all {patches} patches match the general CPU tessellator ({triangles} triangles)", mesa.renderer);
+        return;
+    }
+    let mut msg = format!(
+        "the general CPU tessellator differs from {} on {} of {patches} patches\n",
+        mesa.renderer,
+        failures.len()
+    );
+    for (i, f) in failures.iter().take(8).enumerate() {
+        f.describe(&mut msg, i < 3);
+    }
+    panic!("{msg}");
+}
+
+/// Every (outer0, outer1, outer2, inner) with levels 1..=8, then seeded random fractional
+/// levels up to 64.
+fn cases(spacing: Spacing) -> Vec<TessLevels> {
+    let mut out = Vec::new();
+    for o0 in 1..=8 {
+        for o1 in 1..=8 {
+            for o2 in 1..=8 {
+                for inner in 1..=8 {
+                    out.push(TessLevels { outer: [o0 as f32, o1 as f32, o2 as f32], inner: inner as f32 });
+                }
+            }
+        }
+    }
+    let mut state = 0x2545_f491_4f6c_dd1d_u64 ^ spacing as u64;
+    let mut level = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        // Up to 64 in steps of 1/1024: fractional, and exact in f32.
+        1.0 + (state % (63 * 1024)) as f32 / 1024.0
+    };
+    for _ in 0..RANDOM_CASES {
+        out.push(TessLevels { outer: [level(), level(), level()], inner: level() });
+    }
+    out
+}
+
+/// One patch's GL output against the CPU pattern.
 struct Comparison {
-    level: u32,
+    label: String,
     gl_count: usize,
     cpu_count: usize,
     only_gl: Vec<Tri>,
@@ -108,7 +193,7 @@ struct Comparison {
 }
 
 impl Comparison {
-    fn new(level: u32, gl: &[Tri], cpu: &[Tri]) -> Self {
+    fn new(label: String, tol: f64, gl: &[Tri], cpu: &[Tri]) -> Self {
         let points = Points::new(cpu);
         let exact = |t: &Tri| t.map(|p| points.nearest(p, 0.0).expect("every CPU point is among the CPU points"));
         // CPU triangles by their point set, as a multiset so that duplicates cannot hide.
@@ -117,7 +202,6 @@ impl Comparison {
             unmatched.entry(sorted(exact(t))).or_default().push(i);
         }
 
-        let tol = tolerance(level);
         let (mut only_gl, mut stray, mut wound_differently) = (Vec::new(), Vec::new(), 0);
         for t in gl {
             let ids = t.map(|p| points.nearest(p, tol));
@@ -143,7 +227,7 @@ impl Comparison {
         only_gl.sort_by(by_centroid);
         only_cpu.sort_by(by_centroid);
         Self {
-            level,
+            label,
             gl_count: gl.len(),
             cpu_count: cpu.len(),
             only_gl,
@@ -167,9 +251,9 @@ impl Comparison {
     fn describe(&self, out: &mut String, detail: bool) {
         let _ = writeln!(
             out,
-            "level {}: {} triangles from GL, {} from the CPU; {} only in GL, {} only in the CPU, {} GL points off \
+            "{}: {} triangles from GL, {} from the CPU; {} only in GL, {} only in the CPU, {} GL points off \
              the CPU points, {} wound differently (ccw: GL {}/{}, CPU {}/{})",
-            self.level,
+            self.label,
             self.gl_count,
             self.cpu_count,
             self.only_gl.len(),
@@ -353,6 +437,138 @@ impl Drop for Mesa {
     }
 }
 
+// Each patch carries its number in its vertices: llvmpipe runs a long draw in chunks, and
+// gl_PrimitiveID restarts with each.
+const GENERAL_VERTEX_SHADER: &str = "#version 450 core
+layout(location = 0) in vec4 levels;
+layout(location = 1) in float id;
+out vec4 lv;
+out float vid;
+void main() { lv = levels; vid = id; gl_Position = vec4(0.0); }
+";
+const GENERAL_CONTROL_SHADER: &str = "#version 450 core
+layout(vertices = 3) out;
+in vec4 lv[];
+in float vid[];
+patch out float pid;
+void main() {
+    pid = vid[0];
+    gl_TessLevelOuter[0] = lv[0].x;
+    gl_TessLevelOuter[1] = lv[0].y;
+    gl_TessLevelOuter[2] = lv[0].z;
+    gl_TessLevelInner[0] = lv[0].w;
+}
+";
+/// `SPACING` is replaced by each spacing's GLSL name.
+const GENERAL_EVALUATION_SHADER: &str = "#version 450 core
+layout(triangles, SPACING, ccw) in;
+patch in float pid;
+out vec3 tc;
+out float patch_id;
+void main() { tc = gl_TessCoord; patch_id = pid; }
+";
+/// Per vertex of the feedback: `tc` and `patch_id`.
+const GENERAL_FLOATS_PER_VERTEX: usize = 4;
+
+/// Programs that take each patch's levels from its vertices, one per spacing.
+struct General {
+    programs: HashMap<Spacing, glow::Program>,
+    vertex_array: glow::VertexArray,
+    levels: glow::Buffer,
+    feedback: glow::Buffer,
+}
+
+impl Mesa {
+    fn general(&self) -> Result<General, String> {
+        let gl = &self.gl;
+        // SAFETY: the context is current on this thread for `self`'s life.
+        unsafe {
+            let mut programs = HashMap::new();
+            for spacing in Spacing::ALL {
+                let evaluation = GENERAL_EVALUATION_SHADER.replace("SPACING", spacing.glsl());
+                let shaders = [
+                    (glow::VERTEX_SHADER, GENERAL_VERTEX_SHADER),
+                    (glow::TESS_CONTROL_SHADER, GENERAL_CONTROL_SHADER),
+                    (glow::TESS_EVALUATION_SHADER, evaluation.as_str()),
+                ];
+                programs.insert(spacing, program(gl, &shaders, &["tc", "patch_id"])?);
+            }
+            let vertex_array = gl.create_vertex_array()?;
+            let levels = gl.create_buffer()?;
+            gl.bind_vertex_array(Some(vertex_array));
+            gl.bind_buffer(glow::ARRAY_BUFFER, Some(levels));
+            gl.enable_vertex_attrib_array(0);
+            gl.vertex_attrib_pointer_f32(0, 4, glow::FLOAT, false, 20, 0);
+            gl.enable_vertex_attrib_array(1);
+            gl.vertex_attrib_pointer_f32(1, 1, glow::FLOAT, false, 20, 16);
+            let feedback = gl.create_buffer()?;
+            Ok(General { programs, vertex_array, levels, feedback })
+        }
+    }
+}
+
+impl General {
+    /// Each patch's triangles, as GL emits them for `spacing`.
+    fn tessellate(
+        &self,
+        gl: &glow::Context,
+        spacing: Spacing,
+        patches: &[TessLevels],
+    ) -> Result<Vec<Vec<Tri>>, String> {
+        let vertices: Vec<f32> = patches
+            .iter()
+            .enumerate()
+            .flat_map(|(i, l)| [l.outer[0], l.outer[1], l.outer[2], l.inner, i as f32].repeat(3))
+            .collect();
+        // Room for the most a patch can make (6144 inside, 3 × 64 more at the transition),
+        // with a margin so that too many shows up in the count.
+        let capacity = patches.len() * 2 * 6400;
+        let bytes = capacity * 3 * GENERAL_FLOATS_PER_VERTEX * size_of::<f32>();
+        // SAFETY: the context is current on this thread (`Mesa`), and every buffer is sized for
+        // what GL writes or reads.
+        let (count, floats) = unsafe {
+            gl.use_program(Some(self.programs[&spacing]));
+            gl.bind_vertex_array(Some(self.vertex_array));
+            gl.bind_buffer(glow::ARRAY_BUFFER, Some(self.levels));
+            gl.buffer_data_u8_slice(glow::ARRAY_BUFFER, bytemuck::cast_slice(&vertices), glow::STREAM_DRAW);
+            gl.bind_buffer(glow::TRANSFORM_FEEDBACK_BUFFER, Some(self.feedback));
+            gl.buffer_data_size(glow::TRANSFORM_FEEDBACK_BUFFER, bytes as i32, glow::STREAM_READ);
+            gl.bind_buffer_base(glow::TRANSFORM_FEEDBACK_BUFFER, 0, Some(self.feedback));
+            let query = gl.create_query()?;
+            gl.begin_query(glow::PRIMITIVES_GENERATED, query);
+            gl.begin_transform_feedback(glow::TRIANGLES);
+            gl.draw_arrays(glow::PATCHES, 0, 3 * patches.len() as i32);
+            gl.end_transform_feedback();
+            gl.end_query(glow::PRIMITIVES_GENERATED);
+            let count = gl.get_query_parameter_u32(query, glow::QUERY_RESULT) as usize;
+            gl.delete_query(query);
+            if count > capacity {
+                return Err(format!("GL generated {count} triangles, more than the {capacity} the buffer holds"));
+            }
+            let mut floats = vec![0f32; count * 3 * GENERAL_FLOATS_PER_VERTEX];
+            gl.get_buffer_sub_data(glow::TRANSFORM_FEEDBACK_BUFFER, 0, bytemuck::cast_slice_mut(&mut floats));
+            match gl.get_error() {
+                glow::NO_ERROR => (count, floats),
+                error => return Err(format!("GL error {error:#x}")),
+            }
+        };
+        let mut out = vec![Vec::new(); patches.len()];
+        for t in floats.chunks_exact(3 * GENERAL_FLOATS_PER_VERTEX).take(count) {
+            let vertex = |v: usize| {
+                let at = v * GENERAL_FLOATS_PER_VERTEX;
+                [0, 1, 2].map(|k| f64::from(t[at + k]))
+            };
+            let id = t[3] as usize;
+            out.get_mut(id).ok_or_else(|| format!("a triangle of patch {id}, of {} drawn", patches.len()))?.push([
+                vertex(0),
+                vertex(1),
+                vertex(2),
+            ]);
+        }
+        Ok(out)
+    }
+}
+
 /// Mesa's software device rather than the default display: the test is about llvmpipe, and a
 /// machine with a GPU would otherwise hand out its hardware driver.
 fn software_display(egl: &egl::DynamicInstance<egl::EGL1_5>) -> Result<egl::Display, String> {
@@ -401,25 +617,12 @@ fn software_display(egl: &egl::DynamicInstance<egl::EGL1_5>) -> Result<egl::Disp
 /// `gl`'s context must be current on this thread.
 unsafe fn setup(gl: &glow::Context) -> Result<(Option<glow::UniformLocation>, glow::Buffer, glow::Query), String> {
     unsafe {
-        let program = gl.create_program()?;
-        for (kind, source) in [
+        let shaders = [
             (glow::VERTEX_SHADER, VERTEX_SHADER),
             (glow::TESS_CONTROL_SHADER, CONTROL_SHADER),
             (glow::TESS_EVALUATION_SHADER, EVALUATION_SHADER),
-        ] {
-            let shader = gl.create_shader(kind)?;
-            gl.shader_source(shader, source);
-            gl.compile_shader(shader);
-            if !gl.get_shader_compile_status(shader) {
-                return Err(format!("shader does not compile: {}", gl.get_shader_info_log(shader)));
-            }
-            gl.attach_shader(program, shader);
-        }
-        gl.transform_feedback_varyings(program, &["tc"], glow::INTERLEAVED_ATTRIBS);
-        gl.link_program(program);
-        if !gl.get_program_link_status(program) {
-            return Err(format!("program does not link: {}", gl.get_program_info_log(program)));
-        }
+        ];
+        let program = program(gl, &shaders, &["tc"])?;
         gl.use_program(Some(program));
         let level = gl.get_uniform_location(program, "level");
 
@@ -446,5 +649,30 @@ unsafe fn setup(gl: &glow::Context) -> Result<(Option<glow::UniformLocation>, gl
             glow::NO_ERROR => Ok((level, feedback, query)),
             error => Err(format!("GL error {error:#x} while setting up")),
         }
+    }
+}
+
+/// A linked program of `shaders` whose `feedback` outputs are captured, interleaved.
+///
+/// # Safety
+/// `gl`'s context must be current on this thread.
+unsafe fn program(gl: &glow::Context, shaders: &[(u32, &str)], feedback: &[&str]) -> Result<glow::Program, String> {
+    unsafe {
+        let program = gl.create_program()?;
+        for &(kind, source) in shaders {
+            let shader = gl.create_shader(kind)?;
+            gl.shader_source(shader, source);
+            gl.compile_shader(shader);
+            if !gl.get_shader_compile_status(shader) {
+                return Err(format!("shader does not compile: {}", gl.get_shader_info_log(shader)));
+            }
+            gl.attach_shader(program, shader);
+        }
+        gl.transform_feedback_varyings(program, feedback, glow::INTERLEAVED_ATTRIBS);
+        gl.link_program(program);
+        if !gl.get_program_link_status(program) {
+            return Err(format!("program does not link: {}", gl.get_program_info_log(program)));
+        }
+        Ok(program)
     }
 }

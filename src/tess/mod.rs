@@ -1,7 +1,10 @@
-//! Tessellation without tessellation shaders: OpenGL's triangle pattern (a CPU reference, and
-//! the WGSL pre-pass that builds it on the GPU), and the per-patch data that keeps displaced
-//! meshes watertight.
+//! Tessellation without tessellation shaders: OpenGL's triangle tessellator in general
+//! (`general`: any outer and inner levels, every spacing), its uniform pattern (a CPU
+//! reference, and the WGSL pre-pass that builds it on the GPU), and the per-patch data that
+//! keeps displaced meshes watertight.
 
+pub mod figure;
+pub mod general;
 pub mod patches;
 pub mod pattern;
 
