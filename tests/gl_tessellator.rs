@@ -9,10 +9,13 @@
 //! `libegl1` (the GLVND loader, libEGL.so.1), `libegl-mesa0` (Mesa's EGL vendor library) and
 //! `libgl1-mesa-dri` (llvmpipe). Without them the test fails at once and names the missing one.
 
+mod common;
+
 use std::collections::HashMap;
 use std::ffi::{CStr, c_char, c_void};
 use std::fmt::{Display, Write as _};
 
+use common::tess_cases::cases;
 use glow::HasContext;
 use khronos_egl as egl;
 use tessera::tess::general::{Spacing, TessLevels, tessellate};
@@ -95,8 +98,6 @@ fn cpu_pattern_matches_mesa_tessellator() {
     panic!("{msg}");
 }
 
-/// Random cases beyond every combination of levels 1..=8, per spacing.
-const RANDOM_CASES: usize = 2000;
 /// Patches drawn together, each tagged with its number. Measured: at 256 patches a draw,
 /// llvmpipe hands back the triangles of large random patches mixed between patches; at 16 a
 /// draw every patch matches.
@@ -148,33 +149,6 @@ fn general_tessellator_matches_mesa_for_every_small_combination_and_random_fract
         f.describe(&mut msg, i < 3);
     }
     panic!("{msg}");
-}
-
-/// Every (outer0, outer1, outer2, inner) with levels 1..=8, then seeded random fractional
-/// levels up to 64.
-fn cases(spacing: Spacing) -> Vec<TessLevels> {
-    let mut out = Vec::new();
-    for o0 in 1..=8 {
-        for o1 in 1..=8 {
-            for o2 in 1..=8 {
-                for inner in 1..=8 {
-                    out.push(TessLevels { outer: [o0 as f32, o1 as f32, o2 as f32], inner: inner as f32 });
-                }
-            }
-        }
-    }
-    let mut state = 0x2545_f491_4f6c_dd1d_u64 ^ spacing as u64;
-    let mut level = || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        // Up to 64 in steps of 1/1024: fractional, and exact in f32.
-        1.0 + (state % (63 * 1024)) as f32 / 1024.0
-    };
-    for _ in 0..RANDOM_CASES {
-        out.push(TessLevels { outer: [level(), level(), level()], inner: level() });
-    }
-    out
 }
 
 /// One patch's GL output against the CPU pattern.

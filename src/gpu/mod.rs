@@ -4,7 +4,7 @@
 pub mod layout;
 mod readback;
 
-pub use readback::{PendingReadback, ReadbackImage, read_texture_rgba8};
+pub use readback::{PendingReadback, ReadbackImage, read_buffer, read_texture_rgba8};
 
 use std::sync::{Arc, Mutex};
 

@@ -109,3 +109,29 @@ impl PendingReadback {
         Ok(ReadbackImage { width: self.width, height: self.height, rgba })
     }
 }
+
+/// The first `bytes` of `buffer` (which must allow COPY_SRC), copied out and waited for: for
+/// tools and tests, never on a frame's path.
+pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("buffer readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
+    queue.submit([encoder.finish()]);
+    let slice = staging.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU failed: {e}"))?;
+    rx.recv()
+        .map_err(|_| anyhow!("readback callback never ran"))?
+        .map_err(|e| anyhow!("mapping the readback buffer failed: {e}"))?;
+    let data = slice.get_mapped_range().map_err(|e| anyhow!("reading the readback buffer failed: {e:?}"))?.to_vec();
+    staging.unmap();
+    Ok(data)
+}

@@ -85,6 +85,9 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::techniques::displacement::PartUniforms>(),
         RustLayout::of::<super::techniques::displacement::PatternPoint>(),
         RustLayout::of::<super::raw::RawParams>(),
+        RustLayout::of::<super::general_pattern::GeneralParams>(),
+        RustLayout::of::<super::general_pattern::PatchLevels>(),
+        RustLayout::of::<super::general_pattern::PatchCounts>(),
         RustLayout::of::<crate::tess::patches::WeldRecord>(),
         RustLayout::of::<crate::tess::patches::EdgeRecord>(),
         RustLayout::of::<crate::tess::patches::PatchRecord>(),
@@ -98,6 +101,9 @@ pub fn shared_constants() -> Vec<(&'static str, i64)> {
     let floats = |bytes: usize| (bytes / 4) as i64;
     vec![
         ("VT_PAYLOAD", PAGE_PAYLOAD.into()),
+        ("SPACING_EQUAL", super::general_pattern::SPACING_EQUAL.into()),
+        ("SPACING_FRACTIONAL_ODD", super::general_pattern::SPACING_FRACTIONAL_ODD.into()),
+        ("SPACING_FRACTIONAL_EVEN", super::general_pattern::SPACING_FRACTIONAL_EVEN.into()),
         ("VT_BORDER", PAGE_BORDER.into()),
         ("VT_STORED", PAGE_STORED.into()),
         ("VT_TABLE_LEVELS", super::vt_gpu::TABLE_LEVELS as i64),

@@ -5,6 +5,7 @@
 
 pub mod feedback;
 pub mod frame;
+pub mod general_pattern;
 pub mod gpu_interface;
 pub mod height_atlas;
 pub mod lighting;
@@ -321,6 +322,12 @@ impl Renderer {
     /// The benchmark's raw-triangle yardstick, for this renderer's format and MSAA.
     pub fn raw_pass(&self, gpu: &GpuContext) -> Result<raw::RawPass> {
         Ok(raw::RawPass::new(&gpu.device, &self.shaders.load_validated("raw.wgsl")?, self.color_format, self.samples))
+    }
+
+    /// OpenGL's general tessellator on the GPU, for tools and tests.
+    pub fn general_pattern_pass(&self, gpu: &GpuContext) -> Result<general_pattern::GeneralPatternPass> {
+        let source = self.shaders.load_validated("tess_general.wgsl")?;
+        Ok(general_pattern::GeneralPatternPass::new(&gpu.device, &source))
     }
 
     /// The compute pass that builds the pattern, for tests that inspect what it wrote.

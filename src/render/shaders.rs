@@ -23,6 +23,7 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
     ("shading.wgsl", include_str!("../../shaders/shading.wgsl")),
     ("tess_common.wgsl", include_str!("../../shaders/tess_common.wgsl")),
+    ("tess_general.wgsl", include_str!("../../shaders/tess_general.wgsl")),
     ("tess_pattern.wgsl", include_str!("../../shaders/tess_pattern.wgsl")),
     ("varyings.wgsl", include_str!("../../shaders/varyings.wgsl")),
 ];
@@ -35,7 +36,7 @@ pub fn material_shaders() -> impl Iterator<Item = &'static str> {
 
 /// The files that are shaders in their own right (the rest are only included).
 pub fn entry_shaders() -> impl Iterator<Item = &'static str> {
-    material_shaders().chain(["tess_pattern.wgsl", "raw.wgsl"])
+    material_shaders().chain(["tess_pattern.wgsl", "tess_general.wgsl", "raw.wgsl"])
 }
 
 /// Every WGSL file compiled in, by its path under the shader folder.

@@ -75,9 +75,9 @@ const BREAKABLE: [&str; 8] = [
     "material_vt.wgsl",
     "tess_common.wgsl",
 ];
-/// The entry shaders that the reload builds: all but the benchmark's raw.wgsl.
+/// The entry shaders that the reload builds: the pipelines' and the pattern pre-pass's.
 fn reloaded_entries() -> impl Iterator<Item = &'static str> {
-    crate::render::shaders::entry_shaders().filter(|&e| e != "raw.wgsl")
+    crate::render::shaders::material_shaders().chain(["tess_pattern.wgsl"])
 }
 /// Broken WGSL appended to the file: (what is wrong, the text).
 const BREAKAGES: [(&str, &str); 3] = [

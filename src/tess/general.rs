@@ -105,6 +105,12 @@ fn to_float(x: Fxp) -> f32 {
     (x >> FRACTION_BITS) as f32 + (x & (ONE - 1)) as f32 / ONE as f32
 }
 
+/// A point's `gl_TessCoord` from its (u, v) in 16.16 fixed point, as Mesa computes it.
+pub fn point_from_fixed(u: u32, v: u32) -> [f32; 3] {
+    let (u, v) = (to_float(u), to_float(v));
+    [u, v, 1.0 - u - v]
+}
+
 fn ceil_fxp(x: Fxp) -> Fxp {
     if x & (ONE - 1) != 0 { (x & !(ONE - 1)) + ONE } else { x }
 }
@@ -284,8 +290,7 @@ impl Wrap {
 
 impl Builder {
     fn point(&mut self, u: Fxp, v: Fxp) {
-        let (u, v) = (to_float(u), to_float(v));
-        self.points.push([u, v, 1.0 - u - v]);
+        self.points.push(point_from_fixed(u, v));
     }
 
     /// A triangle the reference names clockwise in its own (u, v) terms, which is

@@ -2,6 +2,8 @@
 //! reference-image comparison by FLIP, and a check that no wgpu error went unnoticed.
 #![allow(dead_code)]
 
+pub mod tess_cases;
+
 use std::path::{Path, PathBuf};
 
 use tessera::gpu::{GpuContext, ReadbackImage};
