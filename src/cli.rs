@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::assets::models::BuiltinModel;
 use crate::output::refuse_overwrite;
+use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail, VtDebug};
@@ -146,6 +147,49 @@ pub struct SceneArgs {
     /// change (the viewer checks twice a second).
     #[arg(long, value_name = "DIR")]
     pub shader_dir: Option<PathBuf>,
+    /// Background colour, 8-bit sRGB (for example 255,0,255: magenta, to look for cracks).
+    #[arg(long, value_parser = parse_rgb, value_name = "R,G,B")]
+    pub background: Option<[u8; 3]>,
+    /// Cull back faces, or draw them (to see through cracks to the far side).
+    #[arg(long, value_enum, default_value_t = CullArg::Back)]
+    pub cull: CullArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CullArg {
+    Back,
+    None,
+}
+
+/// `R,G,B`, each 0..=255.
+fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
+    let parts: Vec<u8> = s
+        .split(',')
+        .map(|c| c.trim().parse::<u8>().map_err(|_| format!("'{}' is not a colour channel 0..=255", c.trim())))
+        .collect::<Result<_, _>>()?;
+    parts.try_into().map_err(|p: Vec<u8>| format!("'{s}' has {} channels, not 3 (R,G,B)", p.len()))
+}
+
+/// `X,Y,Z`, each a finite number.
+fn parse_point(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<f32> = s
+        .split(',')
+        .map(|c| match c.trim().parse::<f32>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(format!("'{}' is not a finite number", c.trim())),
+        })
+        .collect::<Result<_, _>>()?;
+    parts.try_into().map_err(|p: Vec<f32>| format!("'{s}' has {} coordinates, not 3 (X,Y,Z)", p.len()))
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    parse_in(s, 1.0, 170.0)
+}
+
+/// An 8-bit sRGB channel in linear light, as the renderer clears with.
+fn srgb_to_linear(c: u8) -> f64 {
+    let c = f64::from(c) / 255.0;
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -254,6 +298,14 @@ impl SceneArgs {
             bump_scale: self.bump_scale,
             vt_debug: self.vt_debug.into(),
             lod_bias: self.lod_bias,
+            cull_back_faces: self.cull == CullArg::Back,
+            clear_color: match self.background {
+                Some(rgb) => {
+                    let [r, g, b] = rgb.map(srgb_to_linear);
+                    [r, g, b, 1.0]
+                }
+                None => RenderSettings::default().clear_color,
+            },
             ..Default::default()
         }
     }
@@ -332,16 +384,38 @@ pub struct RenderArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
+    /// Camera position (default 1.9,1.6,3.6: the model from the front, right and above).
+    #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_negative_numbers = true)]
+    pub camera: Option<[f32; 3]>,
+    /// The point the camera looks at (default the origin, the model's centre).
+    #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_negative_numbers = true)]
+    pub look_at: Option<[f32; 3]>,
+    /// Vertical field of view in degrees, 1..=170 (default 50).
+    #[arg(long, value_parser = parse_fov, value_name = "DEG")]
+    pub fov: Option<f32>,
 }
 
 impl RenderArgs {
-    pub fn options(&self) -> crate::headless::RenderOptions {
-        crate::headless::RenderOptions {
+    pub fn options(&self) -> Result<crate::headless::RenderOptions> {
+        Ok(crate::headless::RenderOptions {
             setup: self.scene.setup(),
             out: self.out.clone(),
             stats: self.stats.clone(),
             force: self.force,
+            camera: self.camera()?,
+        })
+    }
+
+    /// The default camera, moved by whichever of `--camera`, `--look-at` and `--fov` are given.
+    fn camera(&self) -> Result<Camera> {
+        let default = Camera::default();
+        let position = self.camera.map_or(default.position, glam::Vec3::from);
+        let target = self.look_at.map_or(glam::Vec3::ZERO, glam::Vec3::from);
+        if (target - position).length() < 1e-6 {
+            bail!("--camera and --look-at: the camera cannot look at its own position ({position})");
         }
+        let fov = self.fov.map_or(default.fov_y, f32::to_radians);
+        Ok(Camera::looking_at(position, target, fov))
     }
 }
 
@@ -643,7 +717,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         None => crate::app::run(cli.view.options()),
         Some(Command::View(args)) => crate::app::run(args.options()),
-        Some(Command::Render(args)) => crate::headless::run_render(&args.options()).map(|_| ()),
+        Some(Command::Render(args)) => args.options().and_then(|o| crate::headless::run_render(&o)).map(|_| ()),
         Some(Command::Bench(args)) => crate::bench::run(&args.options()).map(|_| ()),
         Some(Command::Bake(args)) => crate::bake::run(&args.options()),
         Some(Command::Soak(args)) => args.run(),

@@ -53,6 +53,8 @@ pub struct RenderOptions {
     pub stats: Option<std::path::PathBuf>,
     /// Overwrite existing output files.
     pub force: bool,
+    /// Where the frame is seen from (`Camera::default()` unless the command line moves it).
+    pub camera: Camera,
 }
 
 pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
@@ -80,7 +82,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let vt = setup.vt;
     let mut gpu_scene = upload_scene(&gpu, &renderer, &scene, vt)?;
     let offscreen = Offscreen::try_new(&gpu, &renderer, setup.width, setup.height)?;
-    let camera = Camera::default();
+    let camera = args.camera;
     let frames_to_settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
     let vt = vt.map(|_| VtReport {
         frames_to_settle,

@@ -502,3 +502,30 @@ fn pattern_prints_the_counts_draws_the_svg_and_refuses_bad_levels() {
     assert_bad_input(&["pattern", "--inner", "3", "--outer", "2,NaN,8"], &["--outer", "NaN"]);
     assert_bad_input(&["pattern", "--inner", "3", "--outer", "2,5,8", "--spacing", "odd"], &["--spacing", "odd"]);
 }
+
+#[test]
+fn render_takes_a_background_a_camera_and_culling_of_its_own() {
+    let out = temp("own-camera.png");
+    let path = out.to_str().unwrap();
+    let args = ["render", "--out", path, "--force", "--width", "96", "--height", "72", "--background", "255,0,255"];
+    let camera = ["--camera", "0,3,0.5", "--look-at", "0,0,0", "--fov", "40", "--cull", "none"];
+    let o = tessera(&[&args[..], &camera[..]].concat());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_rgb8();
+    // The background is the colour asked for, exactly (sRGB in, sRGB out).
+    assert_eq!(img.get_pixel(0, 0).0, [255, 0, 255]);
+    // The model, seen from above, fills the centre.
+    assert_ne!(img.get_pixel(48, 36).0, [255, 0, 255]);
+    // Straight down the Y axis: a view, not NaN (a blank frame).
+    let o = tessera(&[&args[..], &["--camera", "0,4,0"][..]].concat());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_ne!(img.get_pixel(48, 36).0, [255, 0, 255], "looking straight down shows the model");
+    // Bad values: one line, exit 2.
+    assert_bad_input(&["render", "--out", path, "--background", "256,0,0"], &["--background", "256"]);
+    assert_bad_input(&["render", "--out", path, "--background", "1,2"], &["--background", "1,2"]);
+    assert_bad_input(&["render", "--out", path, "--camera", "1,NaN,2"], &["--camera", "NaN"]);
+    assert_bad_input(&["render", "--out", path, "--fov", "180"], &["--fov", "180"]);
+    assert_bad_input(&["render", "--out", path, "--camera", "0,0,0", "--look-at", "0,0,0"], &["--camera", "--look-at"]);
+    assert_bad_input(&["render", "--out", path, "--cull", "front"], &["--cull", "front"]);
+}

@@ -37,9 +37,12 @@ impl Default for Camera {
 }
 
 impl Camera {
+    /// A camera at `position` looking at `target`, with +Y up; looking straight up or down,
+    /// with +Z as the up reference instead, where +Y gives no horizon.
     pub fn looking_at(position: Vec3, target: Vec3, fov_y: f32) -> Self {
         let forward = (target - position).normalize();
-        let right = forward.cross(Vec3::Y).normalize();
+        let reference = if forward.cross(Vec3::Y).length() < 1e-6 { Vec3::Z } else { Vec3::Y };
+        let right = forward.cross(reference).normalize();
         let up = right.cross(forward).normalize();
         Self { position, forward, up, fov_y, near: 0.01, far: 100.0 }
     }
