@@ -35,6 +35,13 @@ struct FrameUniforms {
     // lookups it requests pages for, where `feedback_vertex_heights` is 1 (displacement).
     feedback_tess_log2: f32,
     feedback_vertex_heights: u32,
+    // The lighting models' parameters (`settings::Reflectance`): Cook-Torrance's m and glTF's
+    // roughness; Schlick's f0 (Cook-Torrance); the diffuse share K (Cook-Torrance); glTF's
+    // metallic.
+    roughness: f32,
+    fresnel_f0: f32,
+    diffuse_share: f32,
+    metallic: f32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

@@ -12,7 +12,7 @@ use crate::output::refuse_overwrite;
 use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
-use crate::settings::{RenderSettings, SurfaceDetail, VtDebug};
+use crate::settings::{Reflectance, RenderSettings, SurfaceDetail, VtDebug};
 
 /// Exit code for every error: bad input, a missing GPU, a failed render.
 pub const EXIT_ERROR: i32 = 2;
@@ -90,7 +90,8 @@ pub struct SceneArgs {
     /// (also: flat), normal-map or displacement. The lighting model is --lighting's.
     #[arg(long, default_value = "normal-map", value_parser = parse_technique, value_name = "NAME")]
     pub technique: SurfaceDetail,
-    /// Lighting model (each is a WGSL file under shaders/lighting/).
+    /// Lighting model (each is a WGSL file under shaders/lighting/): blinn-phong, lambert,
+    /// phong, cook-torrance or gltf.
     #[arg(long, default_value = "blinn-phong", value_parser = parse_lighting, value_name = "NAME")]
     pub lighting: crate::settings::LightingModel,
     /// Width in pixels of the window or image.
@@ -111,9 +112,21 @@ pub struct SceneArgs {
     /// MSAA samples wanted (the largest supported count up to this is used).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub msaa: u32,
-    /// Specular power (Blinn-Phong exponent).
+    /// Specular power (Blinn-Phong's and Phong's exponent).
     #[arg(long, default_value_t = 32.0, value_parser = parse_specular_power)]
     pub specular_power: f32,
+    /// Roughness of cook-torrance (Beckmann m) and gltf, 0.02..=1.
+    #[arg(long, default_value_t = Reflectance::default().roughness, value_parser = parse_roughness)]
+    pub roughness: f32,
+    /// Schlick's reflectance at normal incidence of cook-torrance, 0..=1.
+    #[arg(long = "f0", default_value_t = Reflectance::default().fresnel_f0, value_parser = parse_unit, value_name = "F0")]
+    pub fresnel_f0: f32,
+    /// Diffuse share K of cook-torrance, 0..=1.
+    #[arg(long, default_value_t = Reflectance::default().diffuse_share, value_parser = parse_unit, value_name = "K")]
+    pub diffuse_share: f32,
+    /// Metallic of gltf, 0..=1.
+    #[arg(long, default_value_t = Reflectance::default().metallic, value_parser = parse_unit)]
+    pub metallic: f32,
     /// Tessellation level of `--technique displacement`, 1..=64; a fractional level rounds up,
     /// as OpenGL's equal_spacing does.
     #[arg(long = "tess", default_value_t = crate::settings::DEFAULT_TESS_LEVEL as f32, value_parser = parse_tess_level, value_name = "LEVEL")]
@@ -227,6 +240,14 @@ fn parse_specular_power(s: &str) -> Result<f32, String> {
     parse_in(s, 1.0, 4096.0)
 }
 
+fn parse_roughness(s: &str) -> Result<f32, String> {
+    parse_in(s, crate::settings::MIN_ROUGHNESS, 1.0)
+}
+
+fn parse_unit(s: &str) -> Result<f32, String> {
+    parse_in(s, 0.0, 1.0)
+}
+
 fn parse_tess_level(s: &str) -> Result<f32, String> {
     parse_in(s, 1.0, crate::tess::MAX_LEVEL as f32)
 }
@@ -293,6 +314,12 @@ impl SceneArgs {
             show_normals: self.show_normals,
             wireframe: self.wireframe,
             specular_power: self.specular_power,
+            reflectance: Reflectance {
+                roughness: self.roughness,
+                fresnel_f0: self.fresnel_f0,
+                diffuse_share: self.diffuse_share,
+                metallic: self.metallic,
+            },
             tess_level: crate::tess::effective_level(self.tess_level),
             displace_ratio: self.displace_ratio,
             bump_scale: self.bump_scale,

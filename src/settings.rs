@@ -42,6 +42,28 @@ impl Default for Light {
     }
 }
 
+/// The smallest roughness: Beckmann's and GGX's peaks grow without bound as it falls.
+pub const MIN_ROUGHNESS: f32 = 0.02;
+
+/// What the physically based lighting models take beside the maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reflectance {
+    /// Cook-Torrance's Beckmann m (the slope's RMS), and glTF's perceptual roughness; 0.02..=1.
+    pub roughness: f32,
+    /// Schlick's reflectance at normal incidence (Cook-Torrance), 0..=1.
+    pub fresnel_f0: f32,
+    /// Cook-Torrance's diffuse share K, 0..=1.
+    pub diffuse_share: f32,
+    /// glTF's metallic, 0..=1.
+    pub metallic: f32,
+}
+
+impl Default for Reflectance {
+    fn default() -> Self {
+        Self { roughness: 0.35, fresnel_f0: 0.04, diffuse_share: 0.7, metallic: 0.0 }
+    }
+}
+
 /// A lighting model, as an entry of the renderer's list (`render::lighting::MODELS`; the
 /// first, Blinn-Phong, is the default). Only that list makes them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -69,7 +91,10 @@ pub struct RenderSettings {
     pub show_normals: bool,
     pub wireframe: bool,
     pub light: Light,
+    /// Blinn-Phong's and Phong's exponent.
     pub specular_power: f32,
+    /// The other lighting models' parameters.
+    pub reflectance: Reflectance,
     /// Linear RGBA.
     pub clear_color: [f64; 4],
     /// Cull back faces (the default); tests turn it off to look for cracks.
@@ -138,6 +163,7 @@ impl Default for RenderSettings {
             wireframe: false,
             light: Light::default(),
             specular_power: 32.0,
+            reflectance: Reflectance::default(),
             clear_color: [0.02, 0.025, 0.035, 1.0],
             cull_back_faces: true,
             vt_debug: VtDebug::Off,

@@ -480,6 +480,18 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
     copy_dir_files(&real, &live);
     assert!(reload(&mut h.renderer, &h.gpu), "the real shaders did not reload");
     assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba);
+    // A valid edit is taken: the reload rebuilds the pipelines the edited file reaches (and
+    // only those), and the frame shows it.
+    std::thread::sleep(Duration::from_millis(20));
+    let file = live.join("techniques/normal_map.wgsl");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let edited = text.replace("return facing_output(shade(p), front);", "return vec4<f32>(1.0, 0.0, 0.0, 1.0);");
+    assert_ne!(edited, text);
+    std::fs::write(&file, edited).unwrap();
+    assert!(reload(&mut h.renderer, &h.gpu), "the edit was not taken");
+    let red = draw(&mut h, &mut gpu_scene, &settings);
+    assert!(red.rgba != first.rgba, "the edit does not show");
+    assert!(red.rgba.chunks_exact(4).any(|p| p[..3] == [255, 0, 0]), "no pixel is the edit's red");
     let _ = std::fs::remove_dir_all(&live);
 }
 

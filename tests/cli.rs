@@ -49,7 +49,12 @@ fn out_of_range_values_are_rejected() {
     assert_bad_input(&["render", "--out", out, "--specular-power", "NaN"], &["specular-power"]);
     assert_bad_input(&["render", "--out", out, "--model", ""], &["--model", "empty"]);
     assert_bad_input(&["render", "--out", out, "--lod-bias", "-4.5"], &["--lod-bias", "-4.5"]);
-    assert_bad_input(&["render", "--out", out, "--lighting", "phong"], &["--lighting", "phong", "blinn-phong"]);
+    assert_bad_input(
+        &["render", "--out", out, "--lighting", "toon"],
+        &["--lighting", "toon", "blinn-phong", "cook-torrance"],
+    );
+    assert_bad_input(&["render", "--out", out, "--roughness", "0"], &["--roughness", "0"]);
+    assert_bad_input(&["render", "--out", out, "--metallic", "1.5"], &["--metallic", "1.5"]);
     assert!(!Path::new(out).exists());
 }
 

@@ -297,6 +297,10 @@ impl Viewer {
                 log::info!("panel: {}", if self.panel.visible { "shown" } else { "hidden" });
             }
             KeyCode::F12 => self.schedule.request_screenshot(),
+            KeyCode::KeyL => {
+                self.settings.lighting = crate::render::lighting::next(self.settings.lighting);
+                log::info!("lighting: {}", crate::render::lighting::LightingInfo::of(self.settings.lighting).name);
+            }
             _ => {}
         }
         None

@@ -113,6 +113,25 @@ pub fn panel(
     actions
 }
 
+/// The sliders of the settings the current lighting model reads.
+fn lighting_params(ui: &mut egui::Ui, settings: &mut RenderSettings) {
+    use crate::render::lighting::{LightingInfo, LightingParam};
+    let r = &mut settings.reflectance;
+    for param in LightingInfo::of(settings.lighting).params {
+        let (value, range, label) = match param {
+            LightingParam::SpecularPower => (&mut settings.specular_power, 1.0..=512.0, "specular power"),
+            LightingParam::Roughness => (&mut r.roughness, crate::settings::MIN_ROUGHNESS..=1.0, "roughness"),
+            LightingParam::FresnelF0 => (&mut r.fresnel_f0, 0.0..=1.0, "Fresnel f0"),
+            LightingParam::DiffuseShare => (&mut r.diffuse_share, 0.0..=1.0, "diffuse share K"),
+            LightingParam::Metallic => (&mut r.metallic, 0.0..=1.0, "metallic"),
+        };
+        let logarithmic = *param == LightingParam::SpecularPower;
+        if ui.add(egui::Slider::new(value, range).logarithmic(logarithmic).text(label)).changed() {
+            log::info!("{label}: {:.3}", *value);
+        }
+    }
+}
+
 fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     ui.label("Technique (keys 1, 2, 3)");
     for t in SurfaceDetail::ALL {
@@ -122,7 +141,7 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
         }
     }
     let current = crate::render::lighting::LightingInfo::of(settings.lighting);
-    egui::ComboBox::from_label("lighting").selected_text(current.label).show_ui(ui, |ui| {
+    egui::ComboBox::from_label("lighting (L)").selected_text(current.label).show_ui(ui, |ui| {
         for model in crate::render::lighting::all() {
             let info = crate::render::lighting::LightingInfo::of(model);
             if ui.selectable_value(&mut settings.lighting, model, info.label).changed() {
@@ -139,12 +158,7 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
             log::info!("{}: {}", label.to_lowercase(), if *value { "on" } else { "off" });
         }
     }
-    if ui
-        .add(egui::Slider::new(&mut settings.specular_power, 1.0..=512.0).logarithmic(true).text("specular power"))
-        .changed()
-    {
-        log::info!("specular power: {:.1}", settings.specular_power);
-    }
+    lighting_params(ui, settings);
     let max_bias = crate::settings::MAX_LOD_BIAS;
     if ui.add(egui::Slider::new(&mut settings.lod_bias, -max_bias..=max_bias).text("texture LOD bias")).changed() {
         log::info!("texture LOD bias: {:.2}", settings.lod_bias);

@@ -255,31 +255,30 @@ impl Renderer {
         PipelineSet::entry_files().chain([PATTERN_SHADER]).filter_map(|s| self.shaders.modified(s)).max()
     }
 
-    fn build_pipelines(&self, gpu: &GpuContext) -> Result<PipelineSet> {
-        PipelineSet::build(&PipelineBuild {
-            device: &gpu.device,
-            shaders: &self.shaders,
-            layouts: &self.layouts,
-            color_format: self.color_format,
-            samples: self.samples,
-            line_list_wireframe: self.wireframe_mode == WireframeMode::LineList,
-        })
-    }
-
-    /// Rebuilds the pipelines if the shader files changed on disk (with `--shader-dir`). A
-    /// broken edit is logged and the old pipelines stay. Returns whether anything reloaded.
+    /// Rebuilds the pipelines if the shader files changed on disk (with `--shader-dir`): those
+    /// whose composed source changed (see [`PipelineSet::rebuild`]). A broken edit is logged
+    /// and the old pipelines stay. Returns whether the shaders on disk are now the ones in
+    /// effect.
     pub fn reload_shaders_if_changed(&mut self, gpu: &GpuContext) -> bool {
         let stamp = self.shader_stamp_now();
         if stamp.is_none() || stamp == self.shader_stamp {
             return false;
         }
         self.shader_stamp = stamp;
+        let build = PipelineBuild {
+            device: &gpu.device,
+            shaders: &self.shaders,
+            layouts: &self.layouts,
+            color_format: self.color_format,
+            samples: self.samples,
+            line_list_wireframe: self.wireframe_mode == WireframeMode::LineList,
+        };
         let pattern = self.shaders.load_validated(PATTERN_SHADER);
-        match (self.build_pipelines(gpu), pattern) {
-            (Ok(p), Ok(pattern)) => {
+        match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern) {
+            (Ok((p, made)), Ok(pattern)) => {
                 self.pipelines = p;
-                self.displace.reload(&gpu.device, &pattern);
-                log::info!("shaders reloaded");
+                let pre_pass = if self.displace.reload(&gpu.device, &pattern) { " and the pre-pass" } else { "" };
+                log::info!("shaders reloaded: {made} shader modules made anew{pre_pass}");
                 true
             }
             (Err(e), _) | (_, Err(e)) => {

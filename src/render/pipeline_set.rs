@@ -96,35 +96,78 @@ pub struct PipelineBuild<'a> {
     pub line_list_wireframe: bool,
 }
 
+/// One shader module the pipelines are made from: a technique's (or, for `None`, the feedback
+/// pass's) in one composition.
+type ModuleKey = (Composition, Option<SurfaceDetail>);
+
 pub struct PipelineSet {
     techniques: HashMap<(Variant, SurfaceDetail, RasterKey), wgpu::RenderPipeline>,
     /// The feedback pass, by (culling, displaced: whether it also asks for the vertex stage's
     /// height pages).
     feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
+    /// The composed WGSL of each module, so that a reload rebuilds only what changed.
+    sources: HashMap<ModuleKey, String>,
 }
 
 impl PipelineSet {
     /// Every pipeline. Each (composition, technique) shader module is composed, validated and
     /// made once, whatever the variants and rasteriser states built from it.
     pub fn build(b: &PipelineBuild) -> Result<Self> {
-        let mut techniques = HashMap::new();
+        Self::rebuild(b, None).map(|(set, _)| set)
+    }
+
+    /// Every pipeline again, taking `previous`'s for each module whose composed source has not
+    /// changed: a reload compiles only what an edit touched (llvmpipe keeps each compiled
+    /// pipeline's machine code in memory it does not hand back). Returns the set and how many
+    /// modules were made anew.
+    pub fn rebuild(b: &PipelineBuild, previous: Option<&PipelineSet>) -> Result<(Self, usize)> {
+        let mut set = Self { techniques: HashMap::new(), feedback: HashMap::new(), sources: HashMap::new() };
+        let mut made = 0;
         for composition in Composition::all() {
             for detail in SurfaceDetail::ALL {
                 let file = techniques::info(detail).file;
-                let module = pipeline::shader_module(b.device, file, &b.shaders.load_composed(file, composition)?);
-                for variant in Variant::of(composition) {
-                    for raster in Self::raster_keys() {
-                        techniques
-                            .insert((variant, detail, raster), b.technique_pipeline(&module, variant, detail, raster));
+                let source = b.shaders.load_composed(file, composition)?;
+                let key = (composition, Some(detail));
+                match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
+                    Some(p) => {
+                        let same = |(v, d, _): &(Variant, SurfaceDetail, RasterKey)| {
+                            v.composition == composition && *d == detail
+                        };
+                        set.techniques
+                            .extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
+                    }
+                    None => {
+                        made += 1;
+                        set.add_technique(b, (composition, detail), &source);
                     }
                 }
+                set.sources.insert(key, source);
             }
         }
         // The feedback pass lights nothing: one set, built with the default lighting model.
         let composition = Composition { material: MaterialVariant::Virtual, ..Default::default() };
-        let module = b.shaders.load_composed(FEEDBACK_SHADER, composition)?;
-        let feedback = b.feedback_pipelines(&pipeline::shader_module(b.device, FEEDBACK_SHADER, &module));
-        Ok(Self { techniques, feedback })
+        let source = b.shaders.load_composed(FEEDBACK_SHADER, composition)?;
+        let key = (composition, None);
+        set.feedback = match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
+            Some(p) => p.feedback.clone(),
+            None => {
+                made += 1;
+                b.feedback_pipelines(&pipeline::shader_module(b.device, FEEDBACK_SHADER, &source))
+            }
+        };
+        set.sources.insert(key, source);
+        Ok((set, made))
+    }
+
+    /// One technique's pipelines in one composition, for every variant and rasteriser state.
+    fn add_technique(&mut self, b: &PipelineBuild, (composition, detail): (Composition, SurfaceDetail), source: &str) {
+        let module = pipeline::shader_module(b.device, techniques::info(detail).file, source);
+        for variant in Variant::of(composition) {
+            for raster in Self::raster_keys() {
+                self.techniques
+                    .insert((variant, detail, raster), b.technique_pipeline(&module, variant, detail, raster));
+            }
+        }
     }
 
     fn raster_keys() -> impl Iterator<Item = RasterKey> {

@@ -39,6 +39,11 @@ crate::gpu_struct! {
         /// lookups it requests pages for, where `feedback_vertex_heights` is 1.
         pub feedback_tess_log2: f32,
         pub feedback_vertex_heights: u32,
+        /// `settings::Reflectance`, for the lighting models that take it.
+        pub roughness: f32,
+        pub fresnel_f0: f32,
+        pub diffuse_share: f32,
+        pub metallic: f32,
         pub _pad: [u32; 2],
     }
 }
@@ -75,6 +80,10 @@ impl FrameUniforms {
             flag_back_faces: u32::from(settings.flag_back_faces),
             feedback_tess_log2: 0.0,
             feedback_vertex_heights: 0,
+            roughness: settings.reflectance.roughness,
+            fresnel_f0: settings.reflectance.fresnel_f0,
+            diffuse_share: settings.reflectance.diffuse_share,
+            metallic: settings.reflectance.metallic,
             _pad: [0; 2],
         }
     }

@@ -71,6 +71,8 @@ crate::gpu_struct! {
 /// The long-lived half: pipelines, layouts and the pattern buffer (sized for level 64).
 pub struct DisplacePass {
     compute: wgpu::ComputePipeline,
+    /// The WGSL `compute` was made from.
+    compute_source: String,
     compute_layout: wgpu::BindGroupLayout,
     pub draw_layout: wgpu::BindGroupLayout,
     params: wgpu::Buffer,
@@ -137,7 +139,8 @@ impl DisplacePass {
         });
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
         let part_stride = (std::mem::size_of::<PartUniforms>() as u64).div_ceil(align) * align;
-        Self { compute, compute_layout, draw_layout, params, pattern, indices, part_stride }
+        let compute_source = compute_source.to_string();
+        Self { compute, compute_source, compute_layout, draw_layout, params, pattern, indices, part_stride }
     }
 
     fn build_compute(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, source: &str) -> wgpu::ComputePipeline {
@@ -145,8 +148,15 @@ impl DisplacePass {
         pipeline::compute_pipeline(device, "tess pre-pass", layout, &module, "build_pattern")
     }
 
-    pub fn reload(&mut self, device: &wgpu::Device, compute_source: &str) {
+    /// The pre-pass made from `compute_source`, unless that is the source it runs already.
+    /// Returns whether it was made anew.
+    pub fn reload(&mut self, device: &wgpu::Device, compute_source: &str) -> bool {
+        if self.compute_source == compute_source {
+            return false;
+        }
         self.compute = Self::build_compute(device, &self.compute_layout, compute_source);
+        self.compute_source = compute_source.to_string();
+        true
     }
 
     /// The pattern's points and indices, for tests that read back what the pre-pass built.

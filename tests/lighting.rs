@@ -1,0 +1,250 @@
+//! Every lighting model's WGSL against its CPU port (`render::lighting::cpu`): a compute probe
+//! composes the model's file with frame.wgsl and shading.wgsl, as the surface shaders do, and
+//! lights known points; the CPU lights the same points with the same uniforms. Then the
+//! properties the formulas promise, measured on the GPU's output.
+
+mod common;
+
+use glam::{Mat4, Vec3};
+use tessera::gpu::read_buffer;
+use tessera::render::lighting::{self, LightingInfo, MODELS, ShadedPoint};
+use tessera::render::shaders::{Composition, ShaderSource, embedded};
+use tessera::render::uniforms::FrameUniforms;
+use tessera::scene::camera::Camera;
+use tessera::settings::{Reflectance, RenderSettings};
+use wgpu::util::DeviceExt;
+
+const PROBE: &str = "#include \"frame.wgsl\"
+#include \"shading.wgsl\"
+
+struct ProbePoint {
+    world_pos: vec3<f32>,
+    normal: vec3<f32>,
+    albedo: vec3<f32>,
+    specular: vec3<f32>,
+}
+
+@group(1) @binding(0) var<storage, read> probe_in: array<ProbePoint>;
+@group(1) @binding(1) var<storage, read_write> probe_out: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= arrayLength(&probe_in) {
+        return;
+    }
+    let q = probe_in[id.x];
+    var p: SurfacePoint;
+    p.world_pos = q.world_pos;
+    p.normal = q.normal;
+    p.albedo = q.albedo;
+    p.specular = q.specular;
+    probe_out[id.x] = vec4<f32>(lighting_model(p), 1.0);
+}
+";
+
+/// Linear output allowed between the shader and its port, relative to the output where it
+/// exceeds 1 (a sharp highlight's peak reaches thousands): far below one 8-bit step (2/255 is
+/// the issue's bar for rendered pixels); the two differ by `pow` against `powi` and the order
+/// of float operations.
+const TOLERANCE: f32 = 2e-3;
+
+/// A point as the probe's storage buffer holds it (vec3s padded to 16 bytes).
+fn pack(p: &ShadedPoint) -> [f32; 16] {
+    let v = |v: Vec3| [v.x, v.y, v.z, 0.0];
+    let mut out = [0.0; 16];
+    for (i, part) in [v(p.world_pos), v(p.normal), v(p.albedo), v(p.specular)].iter().enumerate() {
+        out[4 * i..4 * i + 4].copy_from_slice(part);
+    }
+    out
+}
+
+struct Probe {
+    harness: common::Harness,
+}
+
+impl Probe {
+    /// The model's output at `points` under `uniforms`, lit on the GPU.
+    fn light(&self, model: &LightingInfo, uniforms: &FrameUniforms, points: &[ShadedPoint]) -> Vec<Vec3> {
+        let gpu = &self.harness.gpu;
+        let files =
+            embedded().map(|(n, t)| (n.to_string(), t.to_string())).chain([("probe.wgsl".into(), PROBE.into())]);
+        let lighting = lighting::by_name(model.name).unwrap();
+        let source = ShaderSource::from_memory(files)
+            .load_composed("probe.wgsl", Composition { lighting, ..Default::default() })
+            .unwrap_or_else(|e| panic!("{e:#}"));
+        let device = &gpu.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("lighting probe"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("lighting probe"),
+            layout: None,
+            module: &module,
+            entry_point: Some("probe"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let init = |contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: None, contents, usage })
+        };
+        let frame = init(bytemuck::bytes_of(uniforms), wgpu::BufferUsages::UNIFORM);
+        let packed: Vec<[f32; 16]> = points.iter().map(pack).collect();
+        let input = init(bytemuck::cast_slice(&packed), wgpu::BufferUsages::STORAGE);
+        let output = device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: points.len() as u64 * 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let group = |i: u32, entries: &[wgpu::BindGroupEntry]| {
+            let layout = pipeline.get_bind_group_layout(i);
+            device.create_bind_group(&wgpu::BindGroupDescriptor { label: None, layout: &layout, entries })
+        };
+        let frame_group = group(0, &[wgpu::BindGroupEntry { binding: 0, resource: frame.as_entire_binding() }]);
+        let io_group = group(
+            1,
+            &[
+                wgpu::BindGroupEntry { binding: 0, resource: input.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: output.as_entire_binding() },
+            ],
+        );
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &frame_group, &[]);
+            pass.set_bind_group(1, &io_group, &[]);
+            pass.dispatch_workgroups((points.len() as u32).div_ceil(64), 1, 1);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let bytes = read_buffer(device, &gpu.queue, &output, output.size()).unwrap();
+        let out: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+        out.iter().map(|o| Vec3::new(o[0], o[1], o[2])).collect()
+    }
+}
+
+fn uniforms(settings: &RenderSettings) -> FrameUniforms {
+    FrameUniforms::new(&Camera::default(), settings, Mat4::IDENTITY, 1.0, false, 1.0)
+}
+
+/// Seeded points on and around the unit sphere, facing every way (lit, unlit, seen edge-on).
+fn points(n: usize) -> Vec<ShadedPoint> {
+    let mut state = 0x853c_49e6_748f_ea9b_u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| {
+            let dir = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize_or(Vec3::Y);
+            let normal = (dir + 0.3 * Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5)).normalize_or(dir);
+            ShadedPoint {
+                world_pos: dir * 0.5,
+                normal,
+                albedo: Vec3::new(next(), next(), next()),
+                specular: Vec3::splat(next()),
+            }
+        })
+        .collect()
+}
+
+/// The largest difference, relative where the output exceeds 1.
+fn max_difference(a: &[Vec3], b: &[Vec3]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (*x - *y).abs().max_element() / y.abs().max_element().max(1.0)).fold(0.0, f32::max)
+}
+
+#[test]
+fn every_lighting_model_equals_its_cpu_port() {
+    let probe = Probe { harness: common::Harness::new() };
+    let pts = points(4096);
+    for reflectance in
+        [Reflectance::default(), Reflectance { roughness: 0.1, fresnel_f0: 0.9, diffuse_share: 0.2, metallic: 1.0 }]
+    {
+        let settings = RenderSettings { reflectance, ..Default::default() };
+        let u = uniforms(&settings);
+        for model in MODELS {
+            let gpu = probe.light(model, &u, &pts);
+            let cpu: Vec<Vec3> = pts.iter().map(|p| (model.cpu)(&u, p)).collect();
+            let d = max_difference(&gpu, &cpu);
+            println!("{}: GPU against the CPU port, largest difference {d:.2e} ({reflectance:?})", model.name);
+            assert!(d <= TOLERANCE, "{}: {d} ({reflectance:?})", model.name);
+            assert!(gpu.iter().all(|c| c.is_finite()), "{}: a NaN or infinity", model.name);
+        }
+    }
+    // The comparison can fail: each model's output against every other model's port.
+    let u = uniforms(&RenderSettings::default());
+    for a in MODELS {
+        let gpu = probe.light(a, &u, &pts);
+        for b in MODELS.iter().filter(|b| b.name != a.name) {
+            let cpu: Vec<Vec3> = pts.iter().map(|p| (b.cpu)(&u, p)).collect();
+            assert!(max_difference(&gpu, &cpu) > 10.0 * TOLERANCE, "{} passes as {}", a.name, b.name);
+        }
+    }
+    probe.harness.assert_no_errors();
+}
+
+/// Normals swept through the mirror direction of the default light and camera, in 1/4° steps.
+fn sweep() -> (Vec<ShadedPoint>, Vec3) {
+    let camera = Camera::default().position;
+    let light = RenderSettings::default().light.direction;
+    let at = Vec3::ZERO;
+    let h = (light + (camera - at).normalize()).normalize();
+    let side = h.cross(Vec3::Y).normalize();
+    let pts = (-240..=240)
+        .map(|i| {
+            let a = (i as f32 * 0.25).to_radians();
+            let normal = h * a.cos() + side * a.sin();
+            // No albedo: the output is the highlight alone, whose peak the diffuse term would shift.
+            ShadedPoint { world_pos: at, normal, albedo: Vec3::ZERO, specular: Vec3::ONE }
+        })
+        .collect();
+    (pts, h)
+}
+
+/// Degrees of normal tilt over which the highlight stays above half its peak (above the
+/// diffuse floor).
+fn highlight_width(out: &[Vec3]) -> f32 {
+    let floor = out.iter().map(|c| c.x).fold(f32::MAX, f32::min);
+    let peak = out.iter().map(|c| c.x).fold(f32::MIN, f32::max);
+    out.iter().filter(|c| c.x - floor > (peak - floor) / 2.0).count() as f32 * 0.25
+}
+
+#[test]
+fn the_formulas_keep_their_promises() {
+    let probe = Probe { harness: common::Harness::new() };
+    let model = |name| MODELS.iter().find(|m| m.name == name).unwrap();
+    // Lambert never exceeds ambient × albedo + light × albedo.
+    let u = uniforms(&RenderSettings::default());
+    let pts = points(4096);
+    for (p, c) in pts.iter().zip(probe.light(model("lambert"), &u, &pts)) {
+        let most = (u.ambient + 1.0) * p.albedo * Vec3::from(u.light_color);
+        assert!(c.cmple(most + 1e-5).all(), "{c} above {most}");
+    }
+    // Phong's and Blinn-Phong's highlights peak where the CPU formula puts the peak: on the
+    // half vector (Blinn-Phong) and on the mirror direction (Phong), the same normal here.
+    let (sweep, _) = sweep();
+    for name in ["blinn-phong", "phong"] {
+        let gpu = probe.light(model(name), &u, &sweep);
+        let cpu: Vec<Vec3> = sweep.iter().map(|p| (model(name).cpu)(&u, p)).collect();
+        let argmax = |v: &[Vec3]| (0..v.len()).max_by(|&a, &b| v[a].x.total_cmp(&v[b].x)).unwrap();
+        assert!(argmax(&gpu).abs_diff(argmax(&cpu)) <= 1, "{name}: the peak moved");
+        assert!(argmax(&gpu).abs_diff(sweep.len() / 2) <= 1, "{name}: the peak is off the mirror normal");
+    }
+    // Cook-Torrance's highlight narrows as m falls.
+    let widths: Vec<f32> = [0.6, 0.3, 0.15]
+        .iter()
+        .map(|&m| {
+            let settings = RenderSettings {
+                reflectance: Reflectance { roughness: m, ..Default::default() },
+                ..Default::default()
+            };
+            highlight_width(&probe.light(model("cook-torrance"), &uniforms(&settings), &sweep))
+        })
+        .collect();
+    println!("Cook-Torrance highlight widths at m = 0.6, 0.3, 0.15: {widths:?} degrees");
+    assert!(widths[0] > widths[1] && widths[1] > widths[2], "{widths:?}");
+    probe.harness.assert_no_errors();
+}
