@@ -248,3 +248,43 @@ fn the_formulas_keep_their_promises() {
     assert!(widths[0] > widths[1] && widths[1] > widths[2], "{widths:?}");
     probe.harness.assert_no_errors();
 }
+
+#[test]
+fn every_lighting_model_renders_through_both_material_paths() {
+    use tessera::assets::models::BuiltinModel;
+    use tessera::scene::{ModelChoice, Scene, SceneSpec};
+    let mut h = common::Harness::new();
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Sphere),
+        material: Some("bricks".into()),
+        ..Default::default()
+    };
+    let scene = Scene::load(&spec).unwrap();
+    let bg = common::background(&mut h, &RenderSettings::default());
+    let (mut frames, mut flips) = (Vec::new(), Vec::new());
+    for model in lighting::all() {
+        let settings = RenderSettings { lighting: model, ..Default::default() };
+        let camera = Camera::default();
+        let direct = h.render(&scene, &camera, &settings, common::W, common::H);
+        let config = tessera::render::vt_gpu::VtConfig::default();
+        let (paged, _, _) = h.render_virtual(&scene, &camera, &settings, (common::W, common::H), config);
+        // Over the model's pixels. The two paths differ by their filtering (tests/virtual_texture.rs
+        // holds that difference); a lighting model must not add to it.
+        let mask: Vec<bool> =
+            common::covered(&direct, bg).iter().zip(common::covered(&paged, bg)).map(|(a, b)| *a || b).collect();
+        let e = common::flip_mean_masked(&direct, &paged, &mask);
+        let name = lighting::LightingInfo::of(model).name;
+        println!("{name}: virtual against direct, FLIP over the model {e:.4}");
+        let first = *flips.first().unwrap_or(&e);
+        assert!(e < first + 0.02, "{name}: virtual against direct, FLIP {e}, Blinn-Phong's {first}");
+        flips.push(e);
+        frames.push((name, direct));
+    }
+    // Each model draws its own picture.
+    for (i, (a, fa)) in frames.iter().enumerate() {
+        for (b, fb) in &frames[i + 1..] {
+            assert!(fa.rgba != fb.rgba, "{a} and {b} drew the same frame");
+        }
+    }
+    h.assert_no_errors();
+}

@@ -156,6 +156,7 @@ impl Renderer {
         (camera, settings): (&Camera, &RenderSettings),
         extras: FrameExtras,
     ) -> Result<FrameStats> {
+        self.ensure_pipelines(gpu, scene.variant(settings).composition);
         let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let prepared = self.prepare(&Frame { scene, camera, settings });
         let stats = self.record(gpu, &mut encoder, &prepared, view);

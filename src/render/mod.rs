@@ -176,6 +176,23 @@ enum PassKind<'a> {
     Feedback(Option<&'a DisplaceScene>),
 }
 
+/// What the pipeline set is built for, from the renderer's parts.
+fn pipeline_build<'a>(
+    gpu: &'a GpuContext,
+    shaders: &'a ShaderSource,
+    layouts: &'a HashMap<MaterialVariant, Layouts>,
+    (color_format, samples, wireframe_mode): (wgpu::TextureFormat, u32, WireframeMode),
+) -> PipelineBuild<'a> {
+    PipelineBuild {
+        device: &gpu.device,
+        shaders,
+        layouts,
+        color_format,
+        samples,
+        line_list_wireframe: wireframe_mode == WireframeMode::LineList,
+    }
+}
+
 pub struct Renderer {
     pub color_format: wgpu::TextureFormat,
     pub samples: u32,
@@ -216,14 +233,12 @@ impl Renderer {
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
-        let pipelines = PipelineSet::build(&PipelineBuild {
-            device,
-            shaders: &config.shaders,
-            layouts: &layouts,
-            color_format: config.color_format,
-            samples,
-            line_list_wireframe: wireframe_mode == WireframeMode::LineList,
-        })?;
+        let pipelines = PipelineSet::build(&pipeline_build(
+            gpu,
+            &config.shaders,
+            &layouts,
+            (config.color_format, samples, wireframe_mode),
+        ))?;
         let mut renderer = Self {
             color_format: config.color_format,
             samples,
@@ -255,6 +270,13 @@ impl Renderer {
         PipelineSet::entry_files().chain([PATTERN_SHADER]).filter_map(|s| self.shaders.modified(s)).max()
     }
 
+    /// Builds the pipelines of `composition` if no frame has drawn with it yet.
+    fn ensure_pipelines(&mut self, gpu: &GpuContext, composition: Composition) {
+        let build =
+            pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
+        self.pipelines.ensure(&build, composition);
+    }
+
     /// Rebuilds the pipelines if the shader files changed on disk (with `--shader-dir`): those
     /// whose composed source changed (see [`PipelineSet::rebuild`]). A broken edit is logged
     /// and the old pipelines stay. Returns whether the shaders on disk are now the ones in
@@ -265,15 +287,9 @@ impl Renderer {
             return false;
         }
         self.shader_stamp = stamp;
-        let build = PipelineBuild {
-            device: &gpu.device,
-            shaders: &self.shaders,
-            layouts: &self.layouts,
-            color_format: self.color_format,
-            samples: self.samples,
-            line_list_wireframe: self.wireframe_mode == WireframeMode::LineList,
-        };
         let pattern = self.shaders.load_validated(PATTERN_SHADER);
+        let build =
+            pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
         match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern) {
             (Ok((p, made)), Ok(pattern)) => {
                 self.pipelines = p;

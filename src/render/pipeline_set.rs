@@ -3,7 +3,7 @@
 //! direct textures, LOD bias; and the virtual textures' feedback pass. All are compiled up
 //! front, so that switching is instant (thesis 6.6).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use anyhow::Result;
 
@@ -107,42 +107,57 @@ pub struct PipelineSet {
     feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
     sources: HashMap<ModuleKey, String>,
+    /// The compositions built: the default lighting model's from the start, the others when a
+    /// frame first asks for them (each model's pipelines cost llvmpipe about 0.2 s).
+    built: HashSet<Composition>,
+    /// Compositions whose shaders failed to build since the last reload: frames draw them
+    /// with the default lighting model instead of trying again every frame.
+    failed: HashSet<Composition>,
 }
 
 impl PipelineSet {
-    /// Every pipeline. Each (composition, technique) shader module is composed, validated and
+    /// The pipelines of the default lighting model with either material module, and the
+    /// feedback pass's. Each (composition, technique) shader module is composed, validated and
     /// made once, whatever the variants and rasteriser states built from it.
     pub fn build(b: &PipelineBuild) -> Result<Self> {
         Self::rebuild(b, None).map(|(set, _)| set)
     }
 
-    /// Every pipeline again, taking `previous`'s for each module whose composed source has not
-    /// changed: a reload compiles only what an edit touched (llvmpipe keeps each compiled
-    /// pipeline's machine code in memory it does not hand back). Returns the set and how many
-    /// modules were made anew.
+    fn empty() -> Self {
+        Self {
+            techniques: HashMap::new(),
+            feedback: HashMap::new(),
+            sources: HashMap::new(),
+            built: HashSet::new(),
+            failed: HashSet::new(),
+        }
+    }
+
+    /// The compositions a renderer starts with.
+    fn startup() -> impl Iterator<Item = Composition> {
+        MaterialVariant::ALL.into_iter().map(|material| Composition { material, ..Default::default() })
+    }
+
+    /// The same compositions as `previous` (or the startup ones) again, taking `previous`'s
+    /// pipelines for each module whose composed source has not changed: a reload compiles only
+    /// what an edit touched (llvmpipe keeps each compiled pipeline's machine code in memory it
+    /// does not hand back). Every composition's shaders are composed and validated, built or
+    /// not, so a reload refuses a broken file whichever model it belongs to. Returns the set
+    /// and how many modules were made anew.
     pub fn rebuild(b: &PipelineBuild, previous: Option<&PipelineSet>) -> Result<(Self, usize)> {
-        let mut set = Self { techniques: HashMap::new(), feedback: HashMap::new(), sources: HashMap::new() };
-        let mut made = 0;
         for composition in Composition::all() {
             for detail in SurfaceDetail::ALL {
-                let file = techniques::info(detail).file;
-                let source = b.shaders.load_composed(file, composition)?;
-                let key = (composition, Some(detail));
-                match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
-                    Some(p) => {
-                        let same = |(v, d, _): &(Variant, SurfaceDetail, RasterKey)| {
-                            v.composition == composition && *d == detail
-                        };
-                        set.techniques
-                            .extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
-                    }
-                    None => {
-                        made += 1;
-                        set.add_technique(b, (composition, detail), &source);
-                    }
-                }
-                set.sources.insert(key, source);
+                b.shaders.load_composed(techniques::info(detail).file, composition)?;
             }
+        }
+        let mut set = Self::empty();
+        let mut made = 0;
+        let compositions: Vec<Composition> = match previous {
+            Some(p) => p.built.iter().copied().collect(),
+            None => Self::startup().collect(),
+        };
+        for composition in compositions {
+            made += set.add_composition(b, composition, previous)?;
         }
         // The feedback pass lights nothing: one set, built with the default lighting model.
         let composition = Composition { material: MaterialVariant::Virtual, ..Default::default() };
@@ -157,6 +172,56 @@ impl PipelineSet {
         };
         set.sources.insert(key, source);
         Ok((set, made))
+    }
+
+    /// Builds `composition` if no frame has asked for it yet. A failure is logged once and the
+    /// composition drawn with the default lighting model until the next reload.
+    pub fn ensure(&mut self, b: &PipelineBuild, composition: Composition) {
+        if self.built.contains(&composition) || self.failed.contains(&composition) {
+            return;
+        }
+        let start = std::time::Instant::now();
+        match self.add_composition(b, composition, None) {
+            Ok(_) => log::info!(
+                "pipelines for {} with {:?} textures built in {:.0} ms",
+                super::lighting::LightingInfo::of(composition.lighting).name,
+                composition.material,
+                start.elapsed().as_secs_f64() * 1000.0
+            ),
+            Err(e) => {
+                log::error!("{e:#}; drawing with the default lighting model instead");
+                self.failed.insert(composition);
+            }
+        }
+    }
+
+    /// Every technique's modules of `composition`, each taken from `previous` where its source
+    /// is unchanged; returns how many were made anew.
+    fn add_composition(
+        &mut self,
+        b: &PipelineBuild,
+        composition: Composition,
+        previous: Option<&PipelineSet>,
+    ) -> Result<usize> {
+        let mut made = 0;
+        for detail in SurfaceDetail::ALL {
+            let source = b.shaders.load_composed(techniques::info(detail).file, composition)?;
+            let key = (composition, Some(detail));
+            match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
+                Some(p) => {
+                    let same =
+                        |(v, d, _): &(Variant, SurfaceDetail, RasterKey)| v.composition == composition && *d == detail;
+                    self.techniques.extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
+                }
+                None => {
+                    made += 1;
+                    self.add_technique(b, (composition, detail), &source);
+                }
+            }
+            self.sources.insert(key, source);
+        }
+        self.built.insert(composition);
+        Ok(made)
     }
 
     /// One technique's pipelines in one composition, for every variant and rasteriser state.
@@ -174,8 +239,14 @@ impl PipelineSet {
         [false, true].into_iter().flat_map(|wireframe| [true, false].map(|cull| RasterKey { wireframe, cull }))
     }
 
+    /// The pipeline, or where its composition failed to build (see [`ensure`](Self::ensure)),
+    /// the default lighting model's.
     pub fn technique(&self, variant: Variant, detail: SurfaceDetail, raster: RasterKey) -> &wgpu::RenderPipeline {
-        &self.techniques[&(variant, detail, raster)]
+        self.techniques.get(&(variant, detail, raster)).unwrap_or_else(|| {
+            let lighting = crate::settings::LightingModel::default();
+            let fallback = Variant { composition: Composition { lighting, ..variant.composition }, ..variant };
+            &self.techniques[&(fallback, detail, raster)]
+        })
     }
 
     pub fn feedback(&self, cull: bool, displaced: bool) -> &wgpu::RenderPipeline {
