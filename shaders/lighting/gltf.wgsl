@@ -5,14 +5,16 @@
 // Lambert. roughness is `frame.roughness`, metallic `frame.metallic`; the specular map scales
 // the specular lobe.
 
+#include "light_vectors.wgsl"
+
 const GLTF_PI: f32 = 3.14159265358979;
 
 fn lighting_model(p: SurfacePoint) -> vec3<f32> {
-    let l = normalize(frame.light_dir);
-    let v = normalize(frame.camera_pos - p.world_pos);
-    let h = normalize(l + v);
-    let n_dot_l = dot(p.normal, l);
-    let n_dot_v = dot(p.normal, v);
+    let lv = light_vectors(p);
+    let v = lv.v;
+    let h = lv.h;
+    let n_dot_l = lv.n_dot_l;
+    let n_dot_v = lv.n_dot_v;
     let ambient = frame.ambient * p.albedo;
     if n_dot_l <= 0.0 || n_dot_v <= 0.0 {
         return ambient;

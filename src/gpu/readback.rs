@@ -84,14 +84,7 @@ impl PendingReadback {
     /// BGRA swizzled to RGBA.
     pub fn finish(self, device: &wgpu::Device) -> Result<ReadbackImage> {
         let slice = self.buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU failed: {e}"))?;
-        rx.recv()
-            .map_err(|_| anyhow!("readback callback never ran"))?
-            .map_err(|e| anyhow!("mapping the readback buffer failed: {e}"))?;
+        map_and_wait(device, &slice)?;
         let unpadded = (self.width * 4) as usize;
         let mut rgba = Vec::with_capacity(unpadded * self.height as usize);
         {
@@ -123,6 +116,14 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Bu
     encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
     queue.submit([encoder.finish()]);
     let slice = staging.slice(..);
+    map_and_wait(device, &slice)?;
+    let data = slice.get_mapped_range().map_err(|e| anyhow!("reading the readback buffer failed: {e:?}"))?.to_vec();
+    staging.unmap();
+    Ok(data)
+}
+
+/// Maps `slice` for reading, after its copy was submitted, and waits until it is.
+fn map_and_wait(device: &wgpu::Device, slice: &wgpu::BufferSlice<'_>) -> Result<()> {
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
@@ -130,8 +131,5 @@ pub fn read_buffer(device: &wgpu::Device, queue: &wgpu::Queue, buffer: &wgpu::Bu
     device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU failed: {e}"))?;
     rx.recv()
         .map_err(|_| anyhow!("readback callback never ran"))?
-        .map_err(|e| anyhow!("mapping the readback buffer failed: {e}"))?;
-    let data = slice.get_mapped_range().map_err(|e| anyhow!("reading the readback buffer failed: {e:?}"))?.to_vec();
-    staging.unmap();
-    Ok(data)
+        .map_err(|e| anyhow!("mapping the readback buffer failed: {e}"))
 }

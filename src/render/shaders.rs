@@ -17,6 +17,7 @@ use crate::settings::{LightingModel, SurfaceDetail};
 const EMBEDDED: &[(&str, &str)] = &[
     ("feedback.wgsl", include_str!("../../shaders/feedback.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
+    ("light_vectors.wgsl", include_str!("../../shaders/light_vectors.wgsl")),
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
     ("material_vt.wgsl", include_str!("../../shaders/material_vt.wgsl")),
     ("mesh_vertex.wgsl", include_str!("../../shaders/mesh_vertex.wgsl")),
