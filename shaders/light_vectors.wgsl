@@ -1,6 +1,8 @@
 // What every lighting model starts from: the unit vectors towards the light (L), towards the
 // eye (V) and half-way (H), and the cosines the formulas take.
 
+const LIGHT_PI: f32 = 3.14159265358979;
+
 struct LightVectors {
     l: vec3<f32>,
     v: vec3<f32>,

@@ -7,26 +7,20 @@
 
 #include "light_vectors.wgsl"
 
-const CT_PI: f32 = 3.14159265358979;
-
 fn lighting_model(p: SurfacePoint) -> vec3<f32> {
-    let lv = light_vectors(p);
-    let v = lv.v;
-    let h = lv.h;
-    let n_dot_l = lv.n_dot_l;
-    let n_dot_v = lv.n_dot_v;
     let ambient = frame.ambient * p.albedo;
-    if n_dot_l <= 0.0 || n_dot_v <= 0.0 {
+    let lv = light_vectors(p);
+    if lv.n_dot_l <= 0.0 || lv.n_dot_v <= 0.0 {
         return ambient;
     }
-    let n_dot_h = max(dot(p.normal, h), 1e-4);
-    let v_dot_h = max(dot(v, h), 1e-4);
+    let n_dot_h = max(dot(p.normal, lv.h), 1e-4);
+    let v_dot_h = max(dot(lv.v, lv.h), 1e-4);
     let m2 = frame.roughness * frame.roughness;
     let nh2 = n_dot_h * n_dot_h;
-    let d = exp((nh2 - 1.0) / (m2 * nh2)) / (CT_PI * m2 * nh2 * nh2);
+    let d = exp((nh2 - 1.0) / (m2 * nh2)) / (LIGHT_PI * m2 * nh2 * nh2);
     let f = frame.fresnel_f0 + (1.0 - frame.fresnel_f0) * pow(1.0 - v_dot_h, 5.0);
-    let g = min(1.0, min(2.0 * n_dot_h * n_dot_v / v_dot_h, 2.0 * n_dot_h * n_dot_l / v_dot_h));
-    let r_s = f * d * g / (CT_PI * n_dot_l * n_dot_v);
+    let g = min(1.0, min(2.0 * n_dot_h * lv.n_dot_v / v_dot_h, 2.0 * n_dot_h * lv.n_dot_l / v_dot_h));
+    let r_s = f * d * g / (LIGHT_PI * lv.n_dot_l * lv.n_dot_v);
     let k = frame.diffuse_share;
-    return ambient + frame.light_color * (n_dot_l * (k * p.albedo + (1.0 - k) * r_s * p.specular));
+    return ambient + frame.light_color * (lv.n_dot_l * (k * p.albedo + (1.0 - k) * r_s * p.specular));
 }

@@ -7,28 +7,22 @@
 
 #include "light_vectors.wgsl"
 
-const GLTF_PI: f32 = 3.14159265358979;
-
 fn lighting_model(p: SurfacePoint) -> vec3<f32> {
-    let lv = light_vectors(p);
-    let v = lv.v;
-    let h = lv.h;
-    let n_dot_l = lv.n_dot_l;
-    let n_dot_v = lv.n_dot_v;
     let ambient = frame.ambient * p.albedo;
-    if n_dot_l <= 0.0 || n_dot_v <= 0.0 {
+    let lv = light_vectors(p);
+    if lv.n_dot_l <= 0.0 || lv.n_dot_v <= 0.0 {
         return ambient;
     }
-    let n_dot_h = max(dot(p.normal, h), 0.0);
-    let v_dot_h = max(dot(v, h), 0.0);
+    let n_dot_h = max(dot(p.normal, lv.h), 0.0);
+    let v_dot_h = max(dot(lv.v, lv.h), 0.0);
     let alpha = frame.roughness * frame.roughness;
     let a2 = alpha * alpha;
     let denom = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
-    let d = a2 / (GLTF_PI * denom * denom);
-    let vis = 0.5 / (n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2) + n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2));
+    let d = a2 / (LIGHT_PI * denom * denom);
+    let vis = 0.5 / (lv.n_dot_l * sqrt(lv.n_dot_v * lv.n_dot_v * (1.0 - a2) + a2) + lv.n_dot_v * sqrt(lv.n_dot_l * lv.n_dot_l * (1.0 - a2) + a2));
     let f0 = mix(vec3<f32>(0.04), p.albedo, frame.metallic);
     let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - v_dot_h, 5.0);
-    let diffuse = (vec3<f32>(1.0) - f) * (1.0 - frame.metallic) * p.albedo / GLTF_PI;
+    let diffuse = (vec3<f32>(1.0) - f) * (1.0 - frame.metallic) * p.albedo / LIGHT_PI;
     let specular = f * (d * vis) * p.specular;
-    return ambient + frame.light_color * (GLTF_PI * n_dot_l * (diffuse + specular));
+    return ambient + frame.light_color * (LIGHT_PI * lv.n_dot_l * (diffuse + specular));
 }
