@@ -288,3 +288,82 @@ fn every_lighting_model_renders_through_both_material_paths() {
     }
     h.assert_no_errors();
 }
+
+/// 8-bit sRGB of a linear value, as the render target stores it.
+fn srgb8(c: f32) -> i32 {
+    let c = c.clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0).round() as i32
+}
+
+#[test]
+fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
+    use tessera::assets::models::BuiltinModel;
+    use tessera::scene::{ModelChoice, Scene, SceneSpec};
+    // A flat face of known normal, white albedo (no colour texture) and the documented
+    // constant specular map (the material has none), seen head-on: every pixel's position,
+    // normal, view and light direction are known, so the CPU port predicts its colour.
+    let dir = std::env::temp_dir().join(format!("tessera-lighting-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbaImage::from_pixel(4, 4, image::Rgba([255, 255, 255, 255])).save(dir.join("color.png")).unwrap();
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Cube),
+        material: Some(dir.display().to_string()),
+        ..Default::default()
+    };
+    let scene = Scene::load(&spec).unwrap();
+    let face_z = scene.mesh.vertices.iter().map(|v| v.position[2]).fold(f32::MIN, f32::max);
+    let camera = Camera::looking_at(Vec3::new(0.0, 0.0, face_z + 2.0), Vec3::new(0.0, 0.0, face_z), 40f32.to_radians());
+    let (w, h) = (common::W, common::H);
+    let inverse = camera.view_projection(w as f32 / h as f32).inverse();
+    let specular = f32::from(tessera::scene::material::DEFAULT_SPECULAR) / 255.0;
+    let mut harness = common::Harness::new();
+    let mut worst = Vec::new();
+    for model in lighting::all() {
+        let settings = RenderSettings {
+            lighting: model,
+            detail: tessera::settings::SurfaceDetail::Flat,
+            color_texture: false,
+            ..Default::default()
+        };
+        let image = harness.render(&scene, &camera, &settings, w, h);
+        let u = FrameUniforms::new(&camera, &settings, Mat4::IDENTITY, w as f32 / h as f32, true, 0.0);
+        let info = lighting::LightingInfo::of(model);
+        // The negative control: the light 5° off where the frame has it.
+        let mut off = u;
+        off.light_dir = (glam::Quat::from_rotation_y(5f32.to_radians()) * Vec3::from(u.light_dir)).into();
+        let (mut largest, mut largest_off) = (0, 0);
+        // Pixels of the face's middle, away from its edges' multisampled pixels.
+        for y in (h / 4..3 * h / 4).step_by(5) {
+            for x in (w / 4..3 * w / 4).step_by(5) {
+                let ndc = |z: f32| {
+                    let p = inverse
+                        * glam::Vec4::new(
+                            (x as f32 + 0.5) / w as f32 * 2.0 - 1.0,
+                            1.0 - (y as f32 + 0.5) / h as f32 * 2.0,
+                            z,
+                            1.0,
+                        );
+                    p.truncate() / p.w
+                };
+                let (near, far) = (ndc(0.0), ndc(1.0));
+                let at = near + (far - near) * ((face_z - near.z) / (far.z - near.z));
+                let point =
+                    ShadedPoint { world_pos: at, normal: Vec3::Z, albedo: Vec3::ONE, specular: Vec3::splat(specular) };
+                let got = image.pixel(x, y);
+                let diff = |u: &FrameUniforms| {
+                    let want = (info.cpu)(u, &point).to_array().map(srgb8);
+                    (0..3).map(|k| (i32::from(got[k]) - want[k]).abs()).max().unwrap()
+                };
+                largest = largest.max(diff(&u));
+                largest_off = largest_off.max(diff(&off));
+            }
+        }
+        worst.push((info.name, largest));
+        assert!(largest_off > 2, "{}: the light 5° off passes too ({largest_off})", info.name);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("largest difference in 8-bit sRGB steps: {worst:?}");
+    assert!(worst.iter().all(|&(_, d)| d <= 2), "{worst:?}");
+    harness.assert_no_errors();
+}
