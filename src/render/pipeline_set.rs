@@ -1,7 +1,8 @@
 //! Every pipeline the renderer draws with: each surface-detail technique's for every
 //! composition of its shader (material module × lighting model), rasteriser state and, for
-//! direct textures, LOD bias; and the virtual textures' feedback pass. All are compiled up
-//! front, so that switching is instant (thesis 6.6).
+//! direct textures, LOD bias; and the virtual textures' feedback pass. The default lighting
+//! model's are compiled up front, so that switching techniques is instant (thesis 6.6);
+//! another model's when a frame first asks for it.
 
 use std::collections::{HashMap, HashSet};
 
