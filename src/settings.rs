@@ -12,10 +12,21 @@ pub enum SurfaceDetail {
     NormalMap,
     /// Tessellated displacement with bump-mapped normals (thesis pipeline 3).
     Displacement,
+    /// The normal tilted by the height map's slopes (Blinn 1978).
+    Bump,
+    /// Normal mapping at the uv the view ray meets the height field (Kaneko 2001).
+    Parallax,
 }
 
 impl SurfaceDetail {
-    pub const ALL: [SurfaceDetail; 3] = [SurfaceDetail::Flat, SurfaceDetail::NormalMap, SurfaceDetail::Displacement];
+    /// In the order of the viewer's keys 1 to 5.
+    pub const ALL: [SurfaceDetail; 5] = [
+        SurfaceDetail::Flat,
+        SurfaceDetail::NormalMap,
+        SurfaceDetail::Displacement,
+        SurfaceDetail::Bump,
+        SurfaceDetail::Parallax,
+    ];
 }
 
 /// A directional light, as the thesis' light vector, colour and ambient intensity.

@@ -237,3 +237,44 @@ fn colour_is_decoded_and_encoded_as_srgb() {
     let centre = img.pixel(W / 2, H / 2);
     assert!(centre[..3].iter().all(|c| c.abs_diff(188) <= 1), "{centre:?}");
 }
+
+/// The height techniques against what they reduce to: with no height (a displace ratio of 0)
+/// bump mapping is the flat technique and parallax mapping is normal mapping, both to within
+/// FLIP 0.005 over the model; with the default ratio each differs from its base by more than
+/// that (the negative case), and parallax keeps the mesh's silhouette.
+#[test]
+fn bump_and_parallax_reduce_to_their_bases_without_height() {
+    const SAME: f32 = 0.005;
+    let mut h = Harness::new();
+    let bg = background(&mut h, &RenderSettings::default());
+    let camera = Camera::looking_at(glam::Vec3::new(1.3, 1.0, 2.0), glam::Vec3::ZERO, 50f32.to_radians());
+    for model in [BuiltinModel::Cube, BuiltinModel::Sphere] {
+        let scene = Scene::load(&spec(model, Some("bricks"))).unwrap();
+        for (detail, base) in
+            [(SurfaceDetail::Bump, SurfaceDetail::Flat), (SurfaceDetail::Parallax, SurfaceDetail::NormalMap)]
+        {
+            let name = tessera::render::techniques::info(detail).name;
+            let at = |h: &mut Harness, d, ratio| {
+                h.render(
+                    &scene,
+                    &camera,
+                    &RenderSettings { detail: d, displace_ratio: ratio, ..Default::default() },
+                    W,
+                    H,
+                )
+            };
+            let (flat, reference) = (at(&mut h, detail, 0.0), at(&mut h, base, 0.0));
+            let mask = covered(&reference, bg);
+            let e = flip_mean_masked(&reference, &flat, &mask);
+            let raised = at(&mut h, detail, 0.1);
+            let moved = flip_mean_masked(&reference, &raised, &mask);
+            eprintln!("{} {name}: ratio 0 against its base {e:.5}; ratio 0.1 {moved:.5}", model.name());
+            assert!(e < SAME, "{} {name}: {e}", model.name());
+            assert!(moved > SAME, "{} {name}: height changes nothing ({moved})", model.name());
+            if detail == SurfaceDetail::Parallax {
+                assert_eq!(covered(&raised, bg), mask, "{}: parallax changed the silhouette", model.name());
+            }
+        }
+    }
+    h.assert_no_errors();
+}

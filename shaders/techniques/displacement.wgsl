@@ -6,6 +6,7 @@
 #include "shading.wgsl"
 #include "varyings.wgsl"
 #include "tess_common.wgsl"
+#include "bump.wgsl"
 
 // Rust twin: `render::techniques::displacement::PartUniforms`.
 struct PartUniforms {
@@ -167,24 +168,13 @@ fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instan
     return evaluate(slot, instance);
 }
 
-// The thesis' fragment stage: the normal is bump-mapped from the height map by central
-// differences one texel apart, then lit with Blinn-Phong and the specular map.
+// The thesis' fragment stage: the normal is bump-mapped from the height map (bump.wgsl), then
+// lit with the specular map.
 @fragment
 fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let tbn = tangent_frame(in);
-    let size = height_size();
-    let h = height_cross(in.uv);
-    // Height slopes per uv unit. The GPU's v runs down the image while the bitangent points up
-    // it (towards the OBJ's +v), hence the sign of the v slope.
-    let dh_du = (h.x - h.y) * 0.5 * size.x;
-    let dh_dv = -(h.z - h.w) * 0.5 * size.y;
-    // The displace ratio is in world units per unit of height, and the bump factor is the bump
-    // scale over the mesh's world length per uv unit, so the default shades the displaced
-    // surface's own slope.
-    let k = frame.displace_ratio * frame.bump_factor;
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
-    p.normal = safe_normalize(tbn[2] - k * (dh_du * tbn[0] + dh_dv * tbn[1]));
+    p.normal = bump_normal(in);
     let t = material_texels(in.uv, false);
     p.albedo = surface_albedo(t);
     p.specular = t.specular;

@@ -276,6 +276,8 @@ impl Viewer {
             KeyCode::Digit1 => Some(SurfaceDetail::Flat),
             KeyCode::Digit2 => Some(SurfaceDetail::NormalMap),
             KeyCode::Digit3 => Some(SurfaceDetail::Displacement),
+            KeyCode::Digit4 => Some(SurfaceDetail::Bump),
+            KeyCode::Digit5 => Some(SurfaceDetail::Parallax),
             _ => None,
         };
         if let Some(t) = technique {

@@ -133,7 +133,7 @@ fn lighting_params(ui: &mut egui::Ui, settings: &mut RenderSettings) {
 }
 
 fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
-    ui.label("Technique (keys 1, 2, 3)");
+    ui.label("Technique (keys 1 to 5)");
     for t in SurfaceDetail::ALL {
         let info = crate::render::techniques::info(t);
         if ui.radio_value(&mut settings.detail, t, info.label).changed() {
@@ -163,16 +163,22 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     if ui.add(egui::Slider::new(&mut settings.lod_bias, -max_bias..=max_bias).text("texture LOD bias")).changed() {
         log::info!("texture LOD bias: {:.2}", settings.lod_bias);
     }
-    ui.add_enabled_ui(settings.detail == SurfaceDetail::Displacement, |ui| {
+    let info = crate::render::techniques::info(settings.detail);
+    let tessellated = info.geometry == crate::render::techniques::Geometry::Tessellated;
+    ui.add_enabled_ui(tessellated, |ui| {
         if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
             log::info!("tessellation level: {}", settings.tess_level);
         }
+    });
+    ui.add_enabled_ui(info.uses_height, |ui| {
         if ui.add(egui::Slider::new(&mut settings.displace_ratio, -0.5..=0.5).text("displace ratio")).changed() {
             log::info!("displace ratio: {:.3}", settings.displace_ratio);
         }
         if ui.add(egui::Slider::new(&mut settings.bump_scale, 0.0..=4.0).text("bump scale")).changed() {
             log::info!("bump scale: {:.2}", settings.bump_scale);
         }
+    });
+    ui.add_enabled_ui(tessellated, |ui| {
         if ui.checkbox(&mut settings.watertight, "Watertight (shared edges)").changed() {
             log::info!("watertight displacement: {}", if settings.watertight { "on" } else { "off (thesis: cracks)" });
         }

@@ -180,7 +180,7 @@ impl Renderer {
     ) -> FrameStats {
         let Frame { scene, camera, settings } = prepared.frame;
         let aspect = targets.width as f32 / targets.height.max(1) as f32;
-        let bump = prepared.displaced.map_or(0.0, |d| settings.bump_scale / d.world_per_uv);
+        let bump = settings.bump_scale / scene.mesh.world_per_uv;
         let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
         gpu.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         if let Some(d) = prepared.displaced {

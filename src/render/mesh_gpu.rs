@@ -22,6 +22,8 @@ pub struct GpuMesh {
     /// POLYGON_MODE_LINE, every triangle edge once.
     pub line_indices: Option<(wgpu::Buffer, Vec<Range<u32>>)>,
     pub triangles: u64,
+    /// Mean world length per uv unit (`tess::patches::world_per_uv`), for bump mapping.
+    pub world_per_uv: f32,
 }
 
 impl GpuMesh {
@@ -59,6 +61,7 @@ impl GpuMesh {
             });
             (buffer, ranges)
         });
-        Self { vertices, indices, parts, line_indices, triangles: mesh.triangle_count() as u64 }
+        let world_per_uv = crate::tess::patches::world_per_uv(mesh);
+        Self { vertices, indices, parts, line_indices, triangles: mesh.triangle_count() as u64, world_per_uv }
     }
 }

@@ -16,6 +16,7 @@ use crate::settings::{LightingModel, SurfaceDetail};
 /// `lighting::MODELS` and `techniques::info`, hold those), by file name, as compiled in.
 const EMBEDDED: &[(&str, &str)] = &[
     ("feedback.wgsl", include_str!("../../shaders/feedback.wgsl")),
+    ("bump.wgsl", include_str!("../../shaders/bump.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
     ("light_vectors.wgsl", include_str!("../../shaders/light_vectors.wgsl")),
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),

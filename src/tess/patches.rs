@@ -95,7 +95,6 @@ impl PatchData {
         let uv = |i: u32| Vec2::from(mesh.vertices[i as usize].uv);
         let mut canonical: HashMap<(u32, u32), (Vec2, Vec2)> = HashMap::new();
         let mut corner_log2 = vec![f32::MAX; groups];
-        let (mut world_sum, mut uv_sum) = (0.0f64, 0.0f64);
         let triangles = mesh.indices.len() / 3;
         let mut edges = Vec::with_capacity(triangles);
         for t in mesh.indices.chunks_exact(3) {
@@ -117,13 +116,6 @@ impl PatchData {
                 for g in [ga, gb] {
                     corner_log2[g as usize] = corner_log2[g as usize].min(log2);
                 }
-                let world = (Vec3::from(mesh.vertices[a as usize].position)
-                    - Vec3::from(mesh.vertices[b as usize].position))
-                .length();
-                if len > 0.0 && world.is_finite() && len.is_finite() {
-                    world_sum += f64::from(world);
-                    uv_sum += f64::from(len);
-                }
             }
             edges.push(record);
         }
@@ -136,9 +128,26 @@ impl PatchData {
                 WeldRecord { direction: d.into(), corner_log2_uv: lod, corner_uv: c.into(), _pad: [0.0; 2] }
             })
             .collect();
-        let world_per_uv = if uv_sum > 0.0 { (world_sum / uv_sum) as f32 } else { 1.0 };
-        Self { weld, edges, world_per_uv }
+        Self { weld, edges, world_per_uv: world_per_uv(mesh) }
     }
+}
+
+/// Mean world (model) length per uv unit over the mesh's triangle edges (1 where no edge has a
+/// uv length): what turns height slopes per uv unit into surface slopes for bump mapping.
+pub fn world_per_uv(mesh: &Mesh) -> f32 {
+    let (mut world_sum, mut uv_sum) = (0.0f64, 0.0f64);
+    for t in mesh.indices.chunks_exact(3) {
+        for e in 0..3 {
+            let (a, b) = (&mesh.vertices[t[e] as usize], &mesh.vertices[t[(e + 1) % 3] as usize]);
+            let len = (Vec2::from(a.uv) - Vec2::from(b.uv)).length();
+            let world = (Vec3::from(a.position) - Vec3::from(b.position)).length();
+            if len > 0.0 && world.is_finite() && len.is_finite() {
+                world_sum += f64::from(world);
+                uv_sum += f64::from(len);
+            }
+        }
+    }
+    if uv_sum > 0.0 { (world_sum / uv_sum) as f32 } else { 1.0 }
 }
 
 #[cfg(test)]

@@ -32,6 +32,7 @@ pub const INFO: super::DetailInfo = super::DetailInfo {
     fragment: "fs_displace",
     geometry: super::Geometry::Tessellated,
     needs_uvs: true,
+    uses_height: true,
 };
 
 crate::gpu_struct! {

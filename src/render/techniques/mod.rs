@@ -2,9 +2,11 @@
 //! model, `render::lighting`, then lights it). Each is one module here and one WGSL file under
 //! `shaders/techniques/`; [`info`] is the registry, one line per technique.
 
+pub mod bump;
 pub mod displacement;
 pub mod flat;
 pub mod normal_map;
+pub mod parallax;
 
 use crate::settings::SurfaceDetail;
 
@@ -38,6 +40,8 @@ pub struct DetailInfo {
     pub geometry: Geometry,
     /// Whether it reads textures across the surface, which needs UVs.
     pub needs_uvs: bool,
+    /// Whether it reads the height map, so that the displace ratio and the bump scale apply.
+    pub uses_height: bool,
 }
 
 /// A technique's WGSL file: its path under the shader folder and its text, compiled in.
@@ -55,6 +59,8 @@ pub fn info(detail: SurfaceDetail) -> &'static DetailInfo {
         SurfaceDetail::Flat => &flat::INFO,
         SurfaceDetail::NormalMap => &normal_map::INFO,
         SurfaceDetail::Displacement => &displacement::INFO,
+        SurfaceDetail::Bump => &bump::INFO,
+        SurfaceDetail::Parallax => &parallax::INFO,
     }
 }
 

@@ -14,5 +14,6 @@ pub const INFO: DetailInfo = DetailInfo {
     vertex: "vs_main",
     fragment: "fs_normal_map",
     geometry: Geometry::Mesh,
+    uses_height: false,
     needs_uvs: true,
 };

@@ -1,0 +1,15 @@
+// Bump mapping (Blinn 1978): the mesh's own surface, its normal tilted by the height map's
+// slopes (bump.wgsl), as displacement shades, without moving a vertex.
+#include "mesh_vertex.wgsl"
+#include "bump.wgsl"
+
+@fragment
+fn fs_bump(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let t = material_texels(in.uv, false);
+    var p: SurfacePoint;
+    p.world_pos = in.world_pos;
+    p.normal = bump_normal(in);
+    p.albedo = surface_albedo(t);
+    p.specular = t.specular;
+    return facing_output(shade(p), front);
+}
