@@ -176,23 +176,27 @@ pub enum CullArg {
 
 /// `R,G,B`, each 0..=255.
 fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
-    let parts: Vec<u8> = s
-        .split(',')
-        .map(|c| c.trim().parse::<u8>().map_err(|_| format!("'{}' is not a colour channel 0..=255", c.trim())))
-        .collect::<Result<_, _>>()?;
-    parts.try_into().map_err(|p: Vec<u8>| format!("'{s}' has {} channels, not 3 (R,G,B)", p.len()))
+    let channel = |c: &str| c.parse::<u8>().map_err(|_| format!("'{c}' is not a colour channel 0..=255"));
+    parse_three(s, "channels, not 3 (R,G,B)", channel)
 }
 
 /// `X,Y,Z`, each a finite number.
 fn parse_point(s: &str) -> Result<[f32; 3], String> {
-    let parts: Vec<f32> = s
-        .split(',')
-        .map(|c| match c.trim().parse::<f32>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(format!("'{}' is not a finite number", c.trim())),
-        })
-        .collect::<Result<_, _>>()?;
-    parts.try_into().map_err(|p: Vec<f32>| format!("'{s}' has {} coordinates, not 3 (X,Y,Z)", p.len()))
+    let coordinate = |c: &str| match c.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("'{c}' is not a finite number")),
+    };
+    parse_three(s, "coordinates, not 3 (X,Y,Z)", coordinate)
+}
+
+/// Three comma-separated values, each parsed by `item`; `what` names a wrong count.
+fn parse_three<T: std::fmt::Debug>(
+    s: &str,
+    what: &str,
+    item: impl Fn(&str) -> Result<T, String>,
+) -> Result<[T; 3], String> {
+    let parts: Vec<T> = s.split(',').map(|c| item(c.trim())).collect::<Result<_, _>>()?;
+    parts.try_into().map_err(|p: Vec<T>| format!("'{s}' has {} {what}", p.len()))
 }
 
 fn parse_fov(s: &str) -> Result<f32, String> {
@@ -505,8 +509,7 @@ pub struct PatternArgs {
 pub struct OuterLevels([f32; 3]);
 
 fn parse_outer_levels(s: &str) -> Result<OuterLevels, String> {
-    let levels: Vec<f32> = s.split(',').map(|l| parse_tess_level(l.trim())).collect::<Result<_, _>>()?;
-    levels.try_into().map(OuterLevels).map_err(|l: Vec<f32>| format!("'{s}' has {} levels, not 3", l.len()))
+    parse_three(s, "levels, not 3", parse_tess_level).map(OuterLevels)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
