@@ -59,14 +59,11 @@ pub struct PatchData {
     pub weld: Vec<WeldRecord>,
     /// Per triangle.
     pub edges: Vec<PatchRecord>,
-    /// Mean world (model) length per uv unit over the mesh's edges: it turns height slopes per
-    /// uv unit into surface slopes for bump mapping.
-    pub world_per_uv: f32,
 }
 
 impl PatchData {
-    // One function on purpose: the weld groups, the canonical edges and the uv scale are three
-    // passes over the same triangles whose shared indexing reads best in one place.
+    // One function on purpose: the weld groups and the canonical edges are two passes over the
+    // same triangles whose shared indexing reads best in one place.
     pub fn new(mesh: &Mesh) -> Self {
         let key = |i: u32| mesh.vertices[i as usize].position.map(f32::to_bits);
         let mut group_of_position: HashMap<[u32; 3], u32> = HashMap::new();
@@ -128,7 +125,7 @@ impl PatchData {
                 WeldRecord { direction: d.into(), corner_log2_uv: lod, corner_uv: c.into(), _pad: [0.0; 2] }
             })
             .collect();
-        Self { weld, edges, world_per_uv: world_per_uv(mesh) }
+        Self { weld, edges }
     }
 }
 
@@ -209,7 +206,7 @@ mod tests {
     #[test]
     fn world_per_uv_measures_the_mapping() {
         // The cube's faces are 2 units wide and map to one uv tile.
-        let data = PatchData::new(&cube());
-        assert!((data.world_per_uv - 2.0).abs() < 1e-4, "{}", data.world_per_uv);
+        let w = world_per_uv(&cube());
+        assert!((w - 2.0).abs() < 1e-4, "{w}");
     }
 }

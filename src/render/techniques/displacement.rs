@@ -92,7 +92,6 @@ pub struct DisplaceScene {
     part_uniforms: wgpu::Buffer,
     /// (first triangle, triangles, material) of each part.
     pub parts: Vec<(u32, u32, usize)>,
-    pub world_per_uv: f32,
     pub patches: u64,
     /// Per mesh vertex, a `WeldRecord`; also a vertex buffer, through which
     /// the feedback pass reads each corner's uv length ([`WELD_LOD_LAYOUT`]).
@@ -214,8 +213,7 @@ impl DisplacePass {
             edges.as_entire_binding(),
         ];
         let draw_group = pipeline::bind_group(device, "displaced draw", &self.draw_layout, draw_resources);
-        let world_per_uv = data.world_per_uv;
-        Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, world_per_uv, patches, weld })
+        Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, patches, weld })
     }
 
     /// Records the pre-pass for `level`: the pattern's points and indices.
