@@ -29,20 +29,7 @@ fn displaced(level: u32, ratio: f32) -> RenderSettings {
 }
 
 fn read_buffer(gpu: &GpuContext, buffer: &wgpu::Buffer, bytes: u64) -> Vec<u8> {
-    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: bytes,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
-    gpu.queue.submit([encoder.finish()]);
-    staging.slice(..).map_async(wgpu::MapMode::Read, |r| r.unwrap());
-    gpu.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
-    let data = staging.slice(..).get_mapped_range().unwrap().to_vec();
-    staging.unmap();
-    data
+    tessera::gpu::read_buffer(&gpu.device, &gpu.queue, buffer, bytes).unwrap()
 }
 
 #[test]
