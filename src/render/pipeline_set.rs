@@ -146,10 +146,9 @@ impl PipelineSet {
     /// not, so a reload refuses a broken file whichever model it belongs to. Returns the set
     /// and how many modules were made anew.
     pub fn rebuild(b: &PipelineBuild, previous: Option<&PipelineSet>) -> Result<(Self, usize)> {
+        let mut composed: HashMap<Composition, Vec<(SurfaceDetail, String)>> = HashMap::new();
         for composition in Composition::all() {
-            for detail in SurfaceDetail::ALL {
-                b.shaders.load_composed(techniques::info(detail).file, composition)?;
-            }
+            composed.insert(composition, Self::compose(b, composition)?);
         }
         let mut set = Self::empty();
         let mut made = 0;
@@ -158,7 +157,8 @@ impl PipelineSet {
             None => Self::startup().collect(),
         };
         for composition in compositions {
-            made += set.add_composition(b, composition, previous)?;
+            let sources = composed.remove(&composition).unwrap_or_default();
+            made += set.add_composition(b, composition, sources, previous);
         }
         // The feedback pass lights nothing: one set, built with the default lighting model.
         let composition = Composition { material: MaterialVariant::Virtual, ..Default::default() };
@@ -182,7 +182,7 @@ impl PipelineSet {
             return;
         }
         let start = std::time::Instant::now();
-        match self.add_composition(b, composition, None) {
+        match Self::compose(b, composition).map(|sources| self.add_composition(b, composition, sources, None)) {
             Ok(_) => log::info!(
                 "pipelines for {} with {:?} textures built in {:.0} ms",
                 super::lighting::LightingInfo::of(composition.lighting).name,
@@ -196,17 +196,25 @@ impl PipelineSet {
         }
     }
 
-    /// Every technique's modules of `composition`, each taken from `previous` where its source
-    /// is unchanged; returns how many were made anew.
+    /// Every technique's shader in `composition`, composed and validated.
+    fn compose(b: &PipelineBuild, composition: Composition) -> Result<Vec<(SurfaceDetail, String)>> {
+        SurfaceDetail::ALL
+            .into_iter()
+            .map(|detail| Ok((detail, b.shaders.load_composed(techniques::info(detail).file, composition)?)))
+            .collect()
+    }
+
+    /// The modules of `composition` from its composed `sources`, each taken from `previous`
+    /// where its source is unchanged; returns how many were made anew.
     fn add_composition(
         &mut self,
         b: &PipelineBuild,
         composition: Composition,
+        sources: Vec<(SurfaceDetail, String)>,
         previous: Option<&PipelineSet>,
-    ) -> Result<usize> {
+    ) -> usize {
         let mut made = 0;
-        for detail in SurfaceDetail::ALL {
-            let source = b.shaders.load_composed(techniques::info(detail).file, composition)?;
+        for (detail, source) in sources {
             let key = (composition, Some(detail));
             match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
                 Some(p) => {
@@ -222,7 +230,7 @@ impl PipelineSet {
             self.sources.insert(key, source);
         }
         self.built.insert(composition);
-        Ok(made)
+        made
     }
 
     /// One technique's pipelines in one composition, for every variant and rasteriser state.
