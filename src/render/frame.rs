@@ -12,7 +12,7 @@ use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
 use crate::gpu::GpuContext;
 use crate::scene::camera::Camera;
-use crate::settings::{RenderSettings, SurfaceDetail};
+use crate::settings::RenderSettings;
 
 /// What one frame draws: the scene, from where, and how.
 #[derive(Clone, Copy)]
@@ -27,10 +27,15 @@ impl Frame<'_> {
     /// to normal mapping and says so in the panel; a headless frame (a test, `tessera render`)
     /// must not pass off the fallback as displacement.
     pub fn require_displacement(&self) -> Result<()> {
-        match (&self.scene.displace, self.settings.detail) {
-            (Err(why), SurfaceDetail::Displacement) => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
+        match &self.scene.displace {
+            Err(why) if self.tessellated() => Err(anyhow::anyhow!("displacement is unavailable: {why}")),
             _ => Ok(()),
         }
+    }
+
+    /// Whether its technique tessellates (`Geometry::Tessellated` in the registry).
+    fn tessellated(&self) -> bool {
+        super::techniques::info(self.settings.detail).geometry == super::techniques::Geometry::Tessellated
     }
 }
 
@@ -125,7 +130,7 @@ impl Renderer {
     /// Decides what `frame` draws: displacement or not, and the tessellation level.
     pub fn prepare<'a>(&self, frame: &Frame<'a>) -> PreparedFrame<'a> {
         let settings = frame.settings;
-        let asked = settings.detail == SurfaceDetail::Displacement;
+        let asked = frame.tessellated();
         let displaced = frame.scene.displace.as_ref().ok().filter(|_| asked);
         let (tess_level, tess_clamped) = displaced.map_or((0, false), |d| Self::tess_level(d, settings));
         PreparedFrame {
