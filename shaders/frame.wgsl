@@ -42,6 +42,13 @@ struct FrameUniforms {
     fresnel_f0: f32,
     diffuse_share: f32,
     metallic: f32,
+    // Adaptive tessellation (`tess_adaptive` 1): an edge's level is its world length times
+    // `tess_per_length` over its distance from the eye, clamped to 1..tess_max.
+    tess_per_length: f32,
+    tess_max: f32,
+    // The mesh's mean world length per uv unit (corner levels from uv lengths).
+    world_per_uv: f32,
+    tess_adaptive: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

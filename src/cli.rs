@@ -127,10 +127,26 @@ pub struct SceneArgs {
     /// Metallic of gltf, 0..=1.
     #[arg(long, default_value_t = Reflectance::default().metallic, value_parser = parse_unit)]
     pub metallic: f32,
-    /// Tessellation level of `--technique displacement`, 1..=64; a fractional level rounds up,
-    /// as OpenGL's equal_spacing does.
-    #[arg(long = "tess", default_value_t = crate::settings::DEFAULT_TESS_LEVEL as f32, value_parser = parse_tess_level, value_name = "LEVEL")]
-    pub tess_level: f32,
+    /// Tessellation of `--technique displacement`: `auto` (each edge's level from its length
+    /// on screen) or one level for every patch, 1..=64 (a fractional level rounds up, as
+    /// OpenGL's equal_spacing does).
+    #[arg(long = "tess", default_value = "auto", value_parser = parse_tess, value_name = "auto|LEVEL")]
+    pub tess: TessArg,
+    /// Adaptive mode's target pixels per segment (an edge's level is its length in pixels over
+    /// this), above 0.
+    #[arg(long, default_value_t = crate::settings::DEFAULT_TESS_PIXELS, value_parser = parse_tess_pixels, value_name = "P")]
+    pub tess_pixels: f32,
+    /// Adaptive mode's highest level, 1..=64.
+    #[arg(long, default_value_t = crate::tess::MAX_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64), value_name = "LEVEL")]
+    pub tess_max: u32,
+    /// Adaptive mode's triangle budget: above it every level is lowered (and the panel and the
+    /// log say so). It sizes the emitted lists, 12 bytes a triangle.
+    #[arg(long, default_value_t = crate::settings::DEFAULT_TESS_BUDGET, value_parser = clap::value_parser!(u32).range(1..=(1 << 24)), value_name = "N")]
+    pub tess_budget: u32,
+    /// Adaptive mode's spacing (OpenGL's): fractional spacings let levels change without
+    /// popping.
+    #[arg(long, value_enum, default_value_t = SpacingArg::FractionalOdd)]
+    pub tess_spacing: SpacingArg,
     /// Displace ratio: world units per unit of height (negative pushes inwards).
     #[arg(long = "displace", default_value_t = crate::settings::DEFAULT_DISPLACE_RATIO, value_parser = parse_displace, value_name = "RATIO", allow_negative_numbers = true)]
     pub displace_ratio: f32,
@@ -256,6 +272,25 @@ fn parse_tess_level(s: &str) -> Result<f32, String> {
     parse_in(s, 1.0, crate::tess::MAX_LEVEL as f32)
 }
 
+/// `--tess`: `auto`, or a uniform level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TessArg {
+    Auto,
+    Level(f32),
+}
+
+fn parse_tess(s: &str) -> Result<TessArg, String> {
+    if s == "auto" {
+        return Ok(TessArg::Auto);
+    }
+    parse_tess_level(s).map(TessArg::Level).map_err(|e| format!("{e} (or auto)"))
+}
+
+fn parse_tess_pixels(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if v.is_finite() && v > 0.0 && v <= 1000.0 { Ok(v) } else { Err(format!("{v} is not above 0 and at most 1000")) }
+}
+
 fn parse_displace(s: &str) -> Result<f32, String> {
     parse_in(s, -10.0, 10.0)
 }
@@ -324,7 +359,20 @@ impl SceneArgs {
                 diffuse_share: self.diffuse_share,
                 metallic: self.metallic,
             },
-            tess_level: crate::tess::effective_level(self.tess_level),
+            tess_level: match self.tess {
+                TessArg::Level(l) => crate::tess::effective_level(l),
+                TessArg::Auto => crate::settings::DEFAULT_TESS_LEVEL,
+            },
+            tess_mode: match self.tess {
+                TessArg::Level(_) => crate::settings::TessMode::Uniform,
+                TessArg::Auto => crate::settings::TessMode::Adaptive,
+            },
+            adaptive: crate::settings::AdaptiveTess {
+                pixels: self.tess_pixels,
+                max_level: self.tess_max,
+                budget: self.tess_budget,
+                spacing: self.tess_spacing.into(),
+            },
             displace_ratio: self.displace_ratio,
             bump_scale: self.bump_scale,
             vt_debug: self.vt_debug.into(),

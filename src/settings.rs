@@ -2,6 +2,8 @@
 
 use glam::Vec3;
 
+use crate::tess::general::Spacing;
+
 /// How a surface's detail is found before it is lit: one of the surface-detail techniques of
 /// `render::techniques`, whose registry names and describes each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -110,8 +112,12 @@ pub struct RenderSettings {
     pub clear_color: [f64; 4],
     /// Cull back faces (the default); tests turn it off to look for cracks.
     pub cull_back_faces: bool,
-    /// Tessellation level of the displacement technique, 1..=64 (thesis: `tess_level`).
+    /// Uniform mode's tessellation level of the displacement technique, 1..=64 (thesis:
+    /// `tess_level`).
     pub tess_level: u32,
+    /// One level for every patch, or levels from the screen.
+    pub tess_mode: TessMode,
+    pub adaptive: AdaptiveTess,
     /// World units per unit of height: position += direction × height × ratio. Negative
     /// values push inwards (thesis: `displace_ratio`).
     pub displace_ratio: f32,
@@ -130,6 +136,44 @@ pub struct RenderSettings {
     /// Mip levels added to every material lookup, direct or virtual (negative: sharper).
     /// The virtual texture adds its own bias while its cache is oversubscribed.
     pub lod_bias: f32,
+}
+
+/// How displacement picks its tessellation levels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TessMode {
+    /// `tess_level` for every patch, in equal spacing: the thesis' pipeline (`--tess LEVEL`).
+    #[default]
+    Uniform,
+    /// Each edge's level from its length on screen (`--tess auto`).
+    Adaptive,
+}
+
+/// Adaptive tessellation's controls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveTess {
+    /// Target pixels per segment: an edge's level is its length in pixels over this.
+    pub pixels: f32,
+    /// The highest level, 1..=64.
+    pub max_level: u32,
+    /// The most triangles one frame may emit; above it every level is lowered.
+    pub budget: u32,
+    pub spacing: Spacing,
+}
+
+/// The target pixels per segment by default.
+pub const DEFAULT_TESS_PIXELS: f32 = 4.0;
+/// The triangle budget by default: 2²¹, 24 MiB of emitted indices.
+pub const DEFAULT_TESS_BUDGET: u32 = 1 << 21;
+
+impl Default for AdaptiveTess {
+    fn default() -> Self {
+        Self {
+            pixels: DEFAULT_TESS_PIXELS,
+            max_level: crate::tess::MAX_LEVEL,
+            budget: DEFAULT_TESS_BUDGET,
+            spacing: Spacing::FractionalOdd,
+        }
+    }
 }
 
 /// The colour `flag_back_faces` draws back faces in (8-bit sRGB, as it reads back).
@@ -179,6 +223,8 @@ impl Default for RenderSettings {
             cull_back_faces: true,
             vt_debug: VtDebug::Off,
             tess_level: DEFAULT_TESS_LEVEL,
+            tess_mode: TessMode::Uniform,
+            adaptive: AdaptiveTess::default(),
             displace_ratio: DEFAULT_DISPLACE_RATIO,
             bump_scale: 1.0,
             watertight: true,

@@ -11,8 +11,9 @@ use super::techniques::displacement::DisplaceScene;
 use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
 use crate::gpu::GpuContext;
+use crate::render::adaptive::Capacity;
 use crate::scene::camera::Camera;
-use crate::settings::RenderSettings;
+use crate::settings::{RenderSettings, TessMode};
 
 /// What one frame draws: the scene, from where, and how.
 #[derive(Clone, Copy)]
@@ -54,6 +55,8 @@ pub struct PreparedFrame<'a> {
     pub displacement_unavailable: bool,
     /// The wireframe is drawn as a line list (no POLYGON_MODE_LINE).
     line_list: bool,
+    /// Levels from the screen (`TessMode::Adaptive`), where the scene's adaptive half exists.
+    pub adaptive: bool,
 }
 
 impl<'a> PreparedFrame<'a> {
@@ -132,7 +135,12 @@ impl Renderer {
         let settings = frame.settings;
         let asked = frame.tessellated();
         let displaced = frame.scene.displace.as_ref().ok().filter(|_| asked);
-        let (tess_level, tess_clamped) = displaced.map_or((0, false), |d| Self::tess_level(d, settings));
+        let adaptive = settings.tess_mode == TessMode::Adaptive && displaced.is_some_and(|d| d.adaptive.is_some());
+        let (tess_level, tess_clamped) = match displaced {
+            Some(_) if adaptive => (0, false),
+            Some(d) => Self::tess_level(d, settings),
+            None => (0, false),
+        };
         PreparedFrame {
             frame: *frame,
             displaced,
@@ -140,6 +148,29 @@ impl Renderer {
             tess_clamped,
             displacement_unavailable: asked && displaced.is_none(),
             line_list: settings.wireframe && self.wireframe_mode == WireframeMode::LineList,
+            adaptive,
+        }
+    }
+
+    /// Makes the scene's adaptive half for `settings` where an adaptive frame of a displaced
+    /// scene needs it. A budget this adapter cannot hold is logged, and the frame falls back
+    /// to uniform mode.
+    fn ensure_adaptive(&self, gpu: &GpuContext, scene: &mut GpuScene, settings: &RenderSettings) {
+        let asked = settings.tess_mode == TessMode::Adaptive
+            && super::techniques::info(settings.detail).geometry == super::techniques::Geometry::Tessellated;
+        let Ok(d) = &mut scene.displace else { return };
+        if !asked {
+            return;
+        }
+        let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
+        match Capacity::new(gpu, settings.adaptive.budget, d.patches as u32, line_list) {
+            Ok(capacity) => d.ensure_adaptive(gpu, &self.adaptive, &scene.mesh, capacity),
+            Err(e) => {
+                if d.adaptive.take().is_some() || !self.adaptive_refused.get() {
+                    log::error!("adaptive tessellation: {e:#}; drawing uniform levels instead");
+                }
+                self.adaptive_refused.set(true);
+            }
         }
     }
 
@@ -162,14 +193,31 @@ impl Renderer {
         extras: FrameExtras,
     ) -> Result<FrameStats> {
         self.ensure_pipelines(gpu, scene.variant(settings).composition);
+        self.ensure_adaptive(gpu, scene, settings);
         let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let prepared = self.prepare(&Frame { scene, camera, settings });
-        let stats = self.record(gpu, &mut encoder, &prepared, view);
+        let adaptive = prepared.adaptive;
+        let mut stats = self.record(gpu, &mut encoder, &prepared, view);
+        if adaptive
+            && let Ok(d) = &mut scene.displace
+            && let Some(a) = &mut d.adaptive
+        {
+            a.copy_out(&gpu.device, &mut encoder);
+        }
         if let Some(after) = extras.after {
             after(&mut encoder);
         }
         gpu.queue.submit(extras.before.into_iter().chain([encoder.finish()]));
         self.end_frame(&gpu.queue);
+        if adaptive
+            && let Ok(d) = &mut scene.displace
+            && let Some(a) = &mut d.adaptive
+        {
+            a.after_submit();
+            stats.adaptive = a.stats(&gpu.device, extras.wait).or(self.last_adaptive.get());
+            self.last_adaptive.set(stats.adaptive);
+            stats.triangles = stats.adaptive.map_or(0, |s| s.triangles);
+        }
         self.update_virtual_textures(gpu, scene, extras.wait)?;
         Ok(stats)
     }
@@ -186,7 +234,16 @@ impl Renderer {
         let Frame { scene, camera, settings } = prepared.frame;
         let aspect = targets.width as f32 / targets.height.max(1) as f32;
         let bump = settings.bump_scale / scene.mesh.world_per_uv;
-        let uniforms = FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
+        let mut uniforms =
+            FrameUniforms::new(camera, settings, Mat4::IDENTITY, aspect, self.color_format.is_srgb(), bump);
+        uniforms.world_per_uv = scene.mesh.world_per_uv;
+        if prepared.adaptive {
+            // Pixels per world unit at distance 1, over the target pixels per segment.
+            let pixels_per_length = targets.height as f32 / (2.0 * (camera.fov_y / 2.0).tan());
+            uniforms.tess_per_length = pixels_per_length / settings.adaptive.pixels;
+            uniforms.tess_max = settings.adaptive.max_level as f32;
+            uniforms.tess_adaptive = 1;
+        }
         gpu.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         if let Some(d) = prepared.displaced {
             self.record_prepass(gpu, encoder, d, prepared);
@@ -221,8 +278,23 @@ impl Renderer {
                 label: Some("tessellation pre-pass"),
                 timestamp_writes: query.as_ref().and_then(|q| q.compute_pass_timestamp_writes()),
             });
-            let watertight = prepared.frame.settings.watertight;
-            self.displace.record_prepass(gpu, &mut pass, d, prepared.tess_level, prepared.line_list, watertight);
+            let settings = prepared.frame.settings;
+            match &d.adaptive {
+                Some(a) if prepared.adaptive => {
+                    self.displace.write_part_uniforms(gpu, d, settings.watertight);
+                    pass.set_bind_group(0, &self.frame.group, &[]);
+                    let switches = (settings.cull_back_faces, settings.watertight);
+                    a.record_compute(gpu, &self.adaptive, &mut pass, &settings.adaptive, switches);
+                }
+                _ => self.displace.record_prepass(
+                    gpu,
+                    &mut pass,
+                    d,
+                    prepared.tess_level,
+                    prepared.line_list,
+                    settings.watertight,
+                ),
+            }
         }
         if let (Some(p), Some(q)) = (&self.profiler, query) {
             p.end_query(encoder, q);
@@ -262,7 +334,7 @@ impl Renderer {
     ) {
         uniforms.lod_offset = self.feedback.lod_offset();
         if prepared.displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests) {
-            uniforms.feedback_tess_log2 = (prepared.tess_level as f32).log2();
+            uniforms.feedback_tess_log2 = (prepared.tess_level.max(1) as f32).log2();
             uniforms.feedback_vertex_heights = 1;
         }
         gpu.queue.write_buffer(&self.frame.feedback_buffer, 0, bytemuck::bytes_of(&uniforms));

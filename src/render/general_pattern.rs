@@ -51,7 +51,7 @@ pub const SPACING_EQUAL: u32 = 0;
 pub const SPACING_FRACTIONAL_ODD: u32 = 1;
 pub const SPACING_FRACTIONAL_EVEN: u32 = 2;
 
-fn spacing_code(spacing: Spacing) -> u32 {
+pub fn spacing_code(spacing: Spacing) -> u32 {
     match spacing {
         Spacing::Equal => SPACING_EQUAL,
         Spacing::FractionalOdd => SPACING_FRACTIONAL_ODD,

@@ -91,6 +91,11 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<crate::tess::patches::WeldRecord>(),
         RustLayout::of::<crate::tess::patches::EdgeRecord>(),
         RustLayout::of::<crate::tess::patches::PatchRecord>(),
+        RustLayout::of::<super::adaptive::AdaptiveParams>(),
+        RustLayout::of::<super::adaptive::AdaptiveEdge>(),
+        RustLayout::of::<super::adaptive::EmittedPoint>(),
+        RustLayout::of::<super::adaptive::DrawArgs>(),
+        RustLayout::of::<super::adaptive::AdaptiveCounters>(),
     ]
 }
 

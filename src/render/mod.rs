@@ -3,6 +3,7 @@
 //! pre-pass, GPU timers); a [`GpuScene`] holds one scene's buffers and textures;
 //! [`Renderer::render`] records one frame into any texture view of the configured format.
 
+pub mod adaptive;
 pub mod feedback;
 pub mod frame;
 pub mod general_pattern;
@@ -114,6 +115,9 @@ pub struct FrameStats {
     /// Displacement was asked for but this mesh cannot have it (see `GpuScene::displace`), so
     /// the frame fell back to normal mapping.
     pub displacement_unavailable: bool,
+    /// Adaptive tessellation's counters: this frame's where the frame waited for the GPU
+    /// (headless), otherwise the newest that have come back.
+    pub adaptive: Option<adaptive::AdaptiveStats>,
 }
 
 /// GPU time of the parts of a frame, in milliseconds, from timestamp queries.
@@ -206,6 +210,11 @@ pub struct Renderer {
     feedback_fault: Option<FeedbackFault>,
     pipelines: PipelineSet,
     displace: DisplacePass,
+    adaptive: adaptive::AdaptivePass,
+    /// Adaptive mode was refused for a budget this adapter cannot hold (logged once).
+    adaptive_refused: std::cell::Cell<bool>,
+    /// The newest adaptive counters, for frames whose own have not come back yet.
+    last_adaptive: std::cell::Cell<Option<adaptive::AdaptiveStats>>,
     profiler: Option<wgpu_profiler::GpuProfiler>,
     /// The newest GPU times the profiler has delivered (they arrive a few frames late).
     pub gpu_times: GpuTimes,
@@ -224,11 +233,13 @@ impl Renderer {
         let frame = frame::FrameBindings::new(device, config.anisotropy);
         let materials = MaterialUploader::new(gpu, config.anisotropy, config.feedback_fault);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
+        let adaptive_source = config.shaders.load_validated(adaptive::ADAPTIVE_SHADER)?;
+        let adaptive = adaptive::AdaptivePass::new(device, &frame.layout, &adaptive_source);
         let layouts = Layouts::all(
             device,
             &frame.layout,
             (&materials.direct_layout, &materials.virtual_layout),
-            &displace.draw_layout,
+            (&displace.draw_layout, &adaptive.draw_layout),
         );
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
@@ -252,6 +263,9 @@ impl Renderer {
             feedback_fault: config.feedback_fault,
             pipelines,
             displace,
+            adaptive,
+            adaptive_refused: std::cell::Cell::new(false),
+            last_adaptive: std::cell::Cell::new(None),
             profiler,
             gpu_times: GpuTimes::default(),
         };
@@ -267,7 +281,10 @@ impl Renderer {
     }
 
     fn shader_stamp_now(&self) -> Option<std::time::SystemTime> {
-        PipelineSet::entry_files().chain([PATTERN_SHADER]).filter_map(|s| self.shaders.modified(s)).max()
+        PipelineSet::entry_files()
+            .chain([PATTERN_SHADER, adaptive::ADAPTIVE_SHADER])
+            .filter_map(|s| self.shaders.modified(s))
+            .max()
     }
 
     /// Builds the pipelines of `composition` if no frame has drawn with it yet.
@@ -288,16 +305,18 @@ impl Renderer {
         }
         self.shader_stamp = stamp;
         let pattern = self.shaders.load_validated(PATTERN_SHADER);
+        let adaptive = self.shaders.load_validated(adaptive::ADAPTIVE_SHADER);
         let build =
             pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
-        match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern) {
-            (Ok((p, made)), Ok(pattern)) => {
+        match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern, adaptive) {
+            (Ok((p, made)), Ok(pattern), Ok(adaptive)) => {
                 self.pipelines = p;
                 let pre_pass = if self.displace.reload(&gpu.device, &pattern) { " and the pre-pass" } else { "" };
-                log::info!("shaders reloaded: {made} shader modules made anew{pre_pass}");
+                let passes = if self.adaptive.reload(&gpu.device, &adaptive) { " and the adaptive passes" } else { "" };
+                log::info!("shaders reloaded: {made} shader modules made anew{pre_pass}{passes}");
                 true
             }
-            (Err(e), _) | (_, Err(e)) => {
+            (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
                 log::error!("shader reload failed, keeping the previous shaders: {e:#}");
                 false
             }
@@ -354,6 +373,24 @@ impl Renderer {
         let Frame { scene, settings, .. } = prepared.frame;
         let line_list = prepared.line_list();
         match prepared.displaced() {
+            Some(d)
+                if prepared.adaptive
+                    && let Some(a) = &d.adaptive =>
+            {
+                let stage = pipeline_set::VertexStage::Adaptive;
+                let raster = RasterKey::of(settings);
+                pass.set_pipeline(self.pipelines.technique_stage(
+                    scene.variant(settings),
+                    settings.detail,
+                    raster,
+                    stage,
+                ));
+                a.record_draws(pass, |pass, i| {
+                    pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]);
+                    pass.set_bind_group(2, &d.draw_group, &[self.displace.part_offset(i)]);
+                });
+                stats.draw_calls = d.parts.len() as u32;
+            }
             Some(d) => {
                 pass.set_pipeline(self.pipelines.technique(
                     scene.variant(settings),

@@ -59,6 +59,8 @@ impl RasterKey {
 pub struct Layouts {
     mesh: wgpu::PipelineLayout,
     tessellated: wgpu::PipelineLayout,
+    /// The tessellated draw's groups and adaptive mode's own (group 3).
+    adaptive: wgpu::PipelineLayout,
 }
 
 impl Layouts {
@@ -68,7 +70,7 @@ impl Layouts {
         device: &wgpu::Device,
         frame: &wgpu::BindGroupLayout,
         (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
-        tessellated_draw: &wgpu::BindGroupLayout,
+        (tessellated_draw, adaptive_draw): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
     ) -> HashMap<MaterialVariant, Layouts> {
         MaterialVariant::ALL
             .into_iter()
@@ -80,7 +82,9 @@ impl Layouts {
                 let mesh = pipeline::pipeline_layout(device, "mesh", &[frame, material]);
                 let tessellated =
                     pipeline::pipeline_layout(device, "tessellated", &[frame, material, tessellated_draw]);
-                (v, Layouts { mesh, tessellated })
+                let adaptive =
+                    pipeline::pipeline_layout(device, "adaptive", &[frame, material, tessellated_draw, adaptive_draw]);
+                (v, Layouts { mesh, tessellated, adaptive })
             })
             .collect()
     }
@@ -101,8 +105,20 @@ pub struct PipelineBuild<'a> {
 /// pass's) in one composition.
 type ModuleKey = (Composition, Option<SurfaceDetail>);
 
+/// One technique's pipeline: its variant, rasteriser state and vertex stage.
+type TechniqueKey = (Variant, SurfaceDetail, RasterKey, VertexStage);
+
+/// Which of a technique's vertex stages a pipeline runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum VertexStage {
+    /// `DetailInfo::vertex`: the mesh, or uniform tessellation's pattern.
+    Standard,
+    /// `DetailInfo::adaptive_vertex`: adaptive tessellation's emitted points.
+    Adaptive,
+}
+
 pub struct PipelineSet {
-    techniques: HashMap<(Variant, SurfaceDetail, RasterKey), wgpu::RenderPipeline>,
+    techniques: HashMap<TechniqueKey, wgpu::RenderPipeline>,
     /// The feedback pass, by (culling, displaced: whether it also asks for the vertex stage's
     /// height pages).
     feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
@@ -218,8 +234,7 @@ impl PipelineSet {
             let key = (composition, Some(detail));
             match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
                 Some(p) => {
-                    let same =
-                        |(v, d, _): &(Variant, SurfaceDetail, RasterKey)| v.composition == composition && *d == detail;
+                    let same = |(v, d, _, _): &TechniqueKey| v.composition == composition && *d == detail;
                     self.techniques.extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
                 }
                 None => {
@@ -236,10 +251,16 @@ impl PipelineSet {
     /// One technique's pipelines in one composition, for every variant and rasteriser state.
     fn add_technique(&mut self, b: &PipelineBuild, (composition, detail): (Composition, SurfaceDetail), source: &str) {
         let module = pipeline::shader_module(b.device, techniques::info(detail).file, source);
+        let stages: &[VertexStage] = match techniques::info(detail).adaptive_vertex {
+            Some(_) => &[VertexStage::Standard, VertexStage::Adaptive],
+            None => &[VertexStage::Standard],
+        };
         for variant in Variant::of(composition) {
             for raster in Self::raster_keys() {
-                self.techniques
-                    .insert((variant, detail, raster), b.technique_pipeline(&module, variant, detail, raster));
+                for &stage in stages {
+                    let key = (variant, detail, raster, stage);
+                    self.techniques.insert(key, b.technique_pipeline(&module, key));
+                }
             }
         }
     }
@@ -251,10 +272,22 @@ impl PipelineSet {
     /// The pipeline, or where its composition failed to build (see [`ensure`](Self::ensure)),
     /// the default lighting model's.
     pub fn technique(&self, variant: Variant, detail: SurfaceDetail, raster: RasterKey) -> &wgpu::RenderPipeline {
-        self.techniques.get(&(variant, detail, raster)).unwrap_or_else(|| {
+        self.technique_stage(variant, detail, raster, VertexStage::Standard)
+    }
+
+    /// [`technique`](Self::technique) with the vertex stage named (a technique without an
+    /// adaptive stage has only the standard one).
+    pub fn technique_stage(
+        &self,
+        variant: Variant,
+        detail: SurfaceDetail,
+        raster: RasterKey,
+        stage: VertexStage,
+    ) -> &wgpu::RenderPipeline {
+        self.techniques.get(&(variant, detail, raster, stage)).unwrap_or_else(|| {
             let lighting = crate::settings::LightingModel::default();
             let fallback = Variant { composition: Composition { lighting, ..variant.composition }, ..variant };
-            &self.techniques[&(fallback, detail, raster)]
+            &self.techniques[&(fallback, detail, raster, stage)]
         })
     }
 
@@ -272,22 +305,26 @@ impl PipelineBuild<'_> {
     fn technique_pipeline(
         &self,
         module: &wgpu::ShaderModule,
-        variant: Variant,
-        detail: SurfaceDetail,
-        raster: RasterKey,
+        (variant, detail, raster, stage): TechniqueKey,
     ) -> wgpu::RenderPipeline {
         let info = techniques::info(detail);
         let layouts = &self.layouts[&variant.composition.material];
-        let (layout, buffers): (_, &[Option<wgpu::VertexBufferLayout>]) = match info.geometry {
-            Geometry::Mesh => (&layouts.mesh, &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-            // The vertex stage reads the pattern and the mesh from storage buffers.
-            Geometry::Tessellated => (&layouts.tessellated, &[]),
+        let (layout, buffers): (_, &[Option<wgpu::VertexBufferLayout>]) = match (info.geometry, stage) {
+            (Geometry::Mesh, _) => (&layouts.mesh, &[Some(mesh_gpu::VERTEX_LAYOUT)]),
+            // The vertex stage reads the pattern (or the emitted points) and the mesh from
+            // storage buffers.
+            (Geometry::Tessellated, VertexStage::Standard) => (&layouts.tessellated, &[]),
+            (Geometry::Tessellated, VertexStage::Adaptive) => (&layouts.adaptive, &[]),
+        };
+        let vertex = match stage {
+            VertexStage::Standard => info.vertex,
+            VertexStage::Adaptive => info.adaptive_vertex.unwrap_or(info.vertex),
         };
         let line_list = raster.wireframe && self.line_list_wireframe;
         RenderPipelineSpec {
             layout,
             module,
-            vertex: info.vertex,
+            vertex,
             buffers,
             fragment: info.fragment,
             constants: variant.constants(),

@@ -22,10 +22,16 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
     ("material_vt.wgsl", include_str!("../../shaders/material_vt.wgsl")),
     ("mesh_vertex.wgsl", include_str!("../../shaders/mesh_vertex.wgsl")),
+    ("patch_data.wgsl", include_str!("../../shaders/patch_data.wgsl")),
     ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
     ("shading.wgsl", include_str!("../../shaders/shading.wgsl")),
+    ("tess_adaptive.wgsl", include_str!("../../shaders/tess_adaptive.wgsl")),
+    ("tess_adaptive_common.wgsl", include_str!("../../shaders/tess_adaptive_common.wgsl")),
     ("tess_common.wgsl", include_str!("../../shaders/tess_common.wgsl")),
+    ("tess_fixed.wgsl", include_str!("../../shaders/tess_fixed.wgsl")),
     ("tess_general.wgsl", include_str!("../../shaders/tess_general.wgsl")),
+    ("tess_general_core.wgsl", include_str!("../../shaders/tess_general_core.wgsl")),
+    ("tess_levels.wgsl", include_str!("../../shaders/tess_levels.wgsl")),
     ("tess_pattern.wgsl", include_str!("../../shaders/tess_pattern.wgsl")),
     ("varyings.wgsl", include_str!("../../shaders/varyings.wgsl")),
 ];
@@ -38,7 +44,7 @@ pub fn material_shaders() -> impl Iterator<Item = &'static str> {
 
 /// The files that are shaders in their own right (the rest are only included).
 pub fn entry_shaders() -> impl Iterator<Item = &'static str> {
-    material_shaders().chain(["tess_pattern.wgsl", "tess_general.wgsl", "raw.wgsl"])
+    material_shaders().chain(["tess_pattern.wgsl", "tess_general.wgsl", "tess_adaptive.wgsl", "raw.wgsl"])
 }
 
 /// Every WGSL file compiled in, by its path under the shader folder.

@@ -44,6 +44,14 @@ crate::gpu_struct! {
         pub fresnel_f0: f32,
         pub diffuse_share: f32,
         pub metallic: f32,
+        /// Adaptive tessellation: an edge's level is its world length × `tess_per_length` /
+        /// its distance from the eye, clamped to 1..=`tess_max` (0 and 1 in uniform mode).
+        pub tess_per_length: f32,
+        pub tess_max: f32,
+        /// The mesh's mean world length per uv unit.
+        pub world_per_uv: f32,
+        /// 1 in adaptive mode.
+        pub tess_adaptive: u32,
         pub _pad: [u32; 2],
     }
 }
@@ -84,6 +92,10 @@ impl FrameUniforms {
             fresnel_f0: settings.reflectance.fresnel_f0,
             diffuse_share: settings.reflectance.diffuse_share,
             metallic: settings.reflectance.metallic,
+            tess_per_length: 0.0,
+            tess_max: 1.0,
+            world_per_uv: 1.0,
+            tess_adaptive: 0,
             _pad: [0; 2],
         }
     }

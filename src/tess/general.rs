@@ -254,6 +254,26 @@ pub fn tessellate(levels: TessLevels, spacing: Spacing) -> GeneralPattern {
     GeneralPattern { points: out.points, triangles: out.triangles }
 }
 
+/// How many points and triangles [`tessellate`] makes of these levels, without making them:
+/// what the adaptive draw allocates before it tessellates (`pattern_counts` in
+/// tess_general_core.wgsl mirrors it). The outer ring has one point per outer segment; each
+/// inner ring three sides of `inner.points − 1 − 2·ring` points; an even inner level adds the
+/// centre. The pattern triangulates a disc, so V points of which B lie on the boundary make
+/// 2V − B − 2 triangles.
+pub fn counts(levels: TessLevels, spacing: Spacing) -> (u32, u32) {
+    let Some(p) = process(levels, spacing) else {
+        return (0, 0);
+    };
+    if p.minimal {
+        return (3, 1);
+    }
+    let boundary: u32 = p.outer.iter().map(|f| f.points - 1).sum();
+    let inner = p.inner;
+    let rings: u32 = (1..inner.points / 2).map(|ring| 3 * (inner.points - 1 - 2 * ring)).sum();
+    let points = boundary + rings + u32::from(!inner.odd);
+    (points, 2 * points - boundary - 2)
+}
+
 /// Point and triangle lists as the reference tessellator fills them.
 #[derive(Default)]
 struct Builder {
@@ -532,6 +552,27 @@ mod tests {
         assert!(edges.values().all(|&c| c == 1), "{what}: an edge is used twice the same way");
         let boundary = edges.keys().filter(|(x, y)| !edges.contains_key(&(*y, *x))).count();
         assert_eq!(boundary, outer_ring(levels, spacing), "{what}: boundary edges");
+    }
+
+    #[test]
+    fn counts_are_what_tessellate_makes() {
+        let check = |levels: TessLevels, spacing: Spacing| {
+            let p = tessellate(levels, spacing);
+            let made = (p.points.len() as u32, p.triangles.len() as u32);
+            assert_eq!(counts(levels, spacing), made, "{levels:?} {spacing:?}");
+        };
+        let mut rng = Rng(0x51ab_c0de);
+        for spacing in Spacing::ALL {
+            for o in 0..8 * 8 * 8 * 8 {
+                let l = |k: u32| (1 + (o >> (3 * k)) % 8) as f32;
+                check(TessLevels { outer: [l(0), l(1), l(2)], inner: l(3) }, spacing);
+            }
+            for _ in 0..2000 {
+                check(rng.levels(64.0), spacing);
+            }
+            check(TessLevels::uniform(64.0), spacing);
+            check(TessLevels { outer: [0.0, 3.0, 3.0], inner: 3.0 }, spacing);
+        }
     }
 
     #[test]

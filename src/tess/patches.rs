@@ -43,6 +43,18 @@ crate::gpu_struct! {
         pub log2_uv_length: f32,
         /// 1 where the canonical order runs against the patch's, from corner e+1 to corner e.
         pub reversed: u32,
+        /// The edge's index in [`PatchData::canonical`], the same for both patches.
+        pub id: u32,
+        pub _pad: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// One distinct edge of the mesh (`CanonicalEdge` in tess_adaptive.wgsl): a vertex at its
+    /// canonical start and one at its end, whose positions the adaptive level pass measures.
+    pub struct CanonicalEdge {
+        pub start: u32,
+        pub end: u32,
     }
 }
 
@@ -59,6 +71,8 @@ pub struct PatchData {
     pub weld: Vec<WeldRecord>,
     /// Per triangle.
     pub edges: Vec<PatchRecord>,
+    /// Per distinct edge, in the order of first use.
+    pub canonical: Vec<CanonicalEdge>,
 }
 
 impl PatchData {
@@ -90,7 +104,8 @@ impl PatchData {
 
         // Canonical edges: ordered by group id, with the first triangle's UVs.
         let uv = |i: u32| Vec2::from(mesh.vertices[i as usize].uv);
-        let mut canonical: HashMap<(u32, u32), (Vec2, Vec2)> = HashMap::new();
+        let mut canonical: HashMap<(u32, u32), (Vec2, Vec2, u32)> = HashMap::new();
+        let mut distinct = Vec::new();
         let mut corner_log2 = vec![f32::MAX; groups];
         let triangles = mesh.indices.len() / 3;
         let mut edges = Vec::with_capacity(triangles);
@@ -101,7 +116,10 @@ impl PatchData {
                 let (ga, gb) = (group[a as usize], group[b as usize]);
                 let flip = ga > gb;
                 let (lo, hi) = if flip { (b, a) } else { (a, b) };
-                let (uv_lo, uv_hi) = *canonical.entry((ga.min(gb), ga.max(gb))).or_insert((uv(lo), uv(hi)));
+                let (uv_lo, uv_hi, id) = *canonical.entry((ga.min(gb), ga.max(gb))).or_insert_with(|| {
+                    distinct.push(CanonicalEdge { start: lo, end: hi });
+                    (uv(lo), uv(hi), distinct.len() as u32 - 1)
+                });
                 let len = (uv_hi - uv_lo).length();
                 let log2 = if len > 0.0 && len.is_finite() { len.log2() } else { NO_UV_LENGTH };
                 record.edges[e] = EdgeRecord {
@@ -109,6 +127,8 @@ impl PatchData {
                     end_uv: uv_hi.into(),
                     log2_uv_length: log2,
                     reversed: u32::from(flip),
+                    id,
+                    _pad: 0,
                 };
                 for g in [ga, gb] {
                     corner_log2[g as usize] = corner_log2[g as usize].min(log2);
@@ -125,7 +145,7 @@ impl PatchData {
                 WeldRecord { direction: d.into(), corner_log2_uv: lod, corner_uv: c.into(), _pad: [0.0; 2] }
             })
             .collect();
-        Self { weld, edges }
+        Self { weld, edges, canonical: distinct }
     }
 }
 
@@ -185,18 +205,19 @@ mod tests {
         let data = PatchData::new(&mesh);
         let key = |i: u32| mesh.vertices[i as usize].position.map(f32::to_bits);
         type PositionKey = [u32; 3];
-        let mut seen: HashMap<(PositionKey, PositionKey), Vec<[f32; 5]>> = HashMap::new();
+        let mut seen: HashMap<(PositionKey, PositionKey), Vec<[f32; 6]>> = HashMap::new();
         for (t, tri) in mesh.indices.chunks_exact(3).enumerate() {
             for e in 0..3 {
                 let (a, b) = (key(tri[e]), key(tri[(e + 1) % 3]));
                 let r = &data.edges[t].edges[e];
                 let k = if a < b { (a, b) } else { (b, a) };
                 let [s, n] = [r.start_uv, r.end_uv];
-                seen.entry(k).or_default().push([s[0], s[1], n[0], n[1], r.log2_uv_length]);
+                seen.entry(k).or_default().push([s[0], s[1], n[0], n[1], r.log2_uv_length, r.id as f32]);
             }
         }
         // 12 triangles, 18 distinct edges (12 cube edges + 6 face diagonals), each used twice.
         assert_eq!(seen.len(), 18);
+        assert_eq!(data.canonical.len(), 18);
         for (k, uses) in &seen {
             assert_eq!(uses.len(), 2, "{k:?}");
             assert_eq!(uses[0], uses[1], "{k:?}");

@@ -12,10 +12,11 @@ use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
 
 use crate::gpu::GpuContext;
+use crate::render::adaptive::{AdaptivePass, AdaptiveScene, Capacity, MeshBuffers};
 use crate::render::mesh_gpu::GpuMesh;
 use crate::render::pipeline::{self, entry};
 use crate::scene::Scene;
-use crate::tess::patches::{PatchRecord, WeldRecord};
+use crate::tess::patches::{CanonicalEdge, PatchRecord, WeldRecord};
 use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
 
 const WORKGROUP: u32 = 64;
@@ -29,6 +30,7 @@ pub const INFO: super::DetailInfo = super::DetailInfo {
     file: SHADER.0,
     source: SHADER.1,
     vertex: "vs_displace",
+    adaptive_vertex: Some("vs_displace_adaptive"),
     fragment: "fs_displace",
     geometry: super::Geometry::Tessellated,
     needs_uvs: true,
@@ -88,7 +90,7 @@ pub struct DisplacePass {
 /// One scene's half: its patch data, per-part draws and bind groups.
 pub struct DisplaceScene {
     compute_group: wgpu::BindGroup,
-    draw_group: wgpu::BindGroup,
+    pub draw_group: wgpu::BindGroup,
     part_uniforms: wgpu::Buffer,
     /// (first triangle, triangles, material) of each part.
     pub parts: Vec<(u32, u32, usize)>,
@@ -96,6 +98,31 @@ pub struct DisplaceScene {
     /// Per mesh vertex, a `WeldRecord`; also a vertex buffer, through which
     /// the feedback pass reads each corner's uv length ([`WELD_LOD_LAYOUT`]).
     pub weld: wgpu::Buffer,
+    /// Per patch, its `PatchRecord`.
+    patch_records: wgpu::Buffer,
+    /// The mesh's distinct edges, which adaptive mode gives levels.
+    canonical: Vec<CanonicalEdge>,
+    /// Adaptive mode's half, made when a frame first asks for it (and again when its budget
+    /// or wireframe kind changes).
+    pub adaptive: Option<AdaptiveScene>,
+}
+
+impl DisplaceScene {
+    /// Makes the adaptive half for `capacity` unless it exists with it; on failure (the
+    /// capacity does not fit this adapter) returns why.
+    pub fn ensure_adaptive(&mut self, gpu: &GpuContext, pass: &AdaptivePass, mesh: &GpuMesh, capacity: Capacity) {
+        if self.adaptive.as_ref().is_some_and(|a| a.capacity == capacity) {
+            return;
+        }
+        let buffers = MeshBuffers {
+            vertices: &mesh.vertices,
+            indices: &mesh.indices,
+            weld: &self.weld,
+            patches: &self.patch_records,
+        };
+        let parts = self.parts.iter().map(|&(first, n, _)| (first, n)).collect();
+        self.adaptive = Some(AdaptiveScene::new(gpu, pass, buffers, &self.canonical, parts, capacity));
+    }
 }
 
 /// The weld records as a vertex buffer of one attribute: the corner's log2 uv length.
@@ -176,7 +203,7 @@ impl DisplacePass {
             contents: bytemuck::cast_slice(&data.weld),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX,
         });
-        let edges = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let patch_records = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("patch edges"),
             contents: bytemuck::cast_slice(&data.edges),
             usage: wgpu::BufferUsages::STORAGE,
@@ -210,10 +237,21 @@ impl DisplacePass {
             mesh.vertices.as_entire_binding(),
             mesh.indices.as_entire_binding(),
             weld.as_entire_binding(),
-            edges.as_entire_binding(),
+            patch_records.as_entire_binding(),
         ];
         let draw_group = pipeline::bind_group(device, "displaced draw", &self.draw_layout, draw_resources);
-        Ok(DisplaceScene { compute_group, draw_group, part_uniforms, parts, patches, weld })
+        let canonical = data.canonical;
+        Ok(DisplaceScene {
+            compute_group,
+            draw_group,
+            part_uniforms,
+            parts,
+            patches,
+            weld,
+            patch_records,
+            canonical,
+            adaptive: None,
+        })
     }
 
     /// Records the pre-pass for `level`: the pattern's points and indices.
@@ -233,14 +271,24 @@ impl DisplacePass {
             indices_per_triangle: if line_list { 6 } else { 3 },
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-        for (i, (base, _, _)) in scene.parts.iter().enumerate() {
-            let u = PartUniforms { base_triangle: *base, watertight: u32::from(watertight) };
-            gpu.queue.write_buffer(&scene.part_uniforms, i as u64 * self.part_stride, bytemuck::bytes_of(&u));
-        }
+        self.write_part_uniforms(gpu, scene, watertight);
         pass.set_pipeline(&self.compute);
         pass.set_bind_group(0, &scene.compute_group, &[]);
         let threads = params.triangles.max(params.points);
         pass.dispatch_workgroups(threads.div_ceil(WORKGROUP), 1, 1);
+    }
+
+    /// Each part's uniforms, which both modes' draws read.
+    pub fn write_part_uniforms(&self, gpu: &GpuContext, scene: &DisplaceScene, watertight: bool) {
+        for (i, (base, _, _)) in scene.parts.iter().enumerate() {
+            let u = PartUniforms { base_triangle: *base, watertight: u32::from(watertight) };
+            gpu.queue.write_buffer(&scene.part_uniforms, i as u64 * self.part_stride, bytemuck::bytes_of(&u));
+        }
+    }
+
+    /// The dynamic offset of part `i`'s uniforms in the draw's bind group.
+    pub fn part_offset(&self, i: usize) -> u32 {
+        (i as u64 * self.part_stride) as u32
     }
 
     /// Records the displaced draws of every part (materials are bound by `bind_material`) and

@@ -1,0 +1,300 @@
+// Adaptive tessellation's compute passes, in the order the renderer dispatches them
+// (src/render/adaptive.rs):
+//   measure_edges  every distinct edge gets its level from its projected length;
+//   count_patches  every visible patch's triangle count at those levels, summed;
+//   fit_budget     one invocation: the scale that keeps the sum within the triangle budget;
+//   scale_edges    every edge's final level (the scale applied, clamped);
+//   emit_patches   per mesh part: every visible patch tessellated into the emitted lists, at
+//                  the offsets an atomic counter hands out;
+//   close_part     one invocation per part: the part's indexed indirect draw.
+// Culled patches emit nothing. A patch that does not fit the lists is dropped, with every
+// patch after it in the lists, so no draw reads what was not written this frame.
+#include "frame.wgsl"
+#include "tess_general_core.wgsl"
+#include "patch_data.wgsl"
+#include "tess_adaptive_common.wgsl"
+
+// Rust twin: `render::adaptive::AdaptiveParams`. One copy per mesh part, at a dynamic offset.
+struct AdaptiveParams {
+    // This part's patches: mesh triangles first_patch .. first_patch + part_patches.
+    first_patch: u32,
+    part_patches: u32,
+    // Which entry of `state.args` this part's draw is.
+    part: u32,
+    // Every patch and distinct edge of the mesh.
+    patches: u32,
+    edges: u32,
+    // SPACING_* (tess_general_core.wgsl).
+    spacing: u32,
+    // 1: patches that face away are culled too (back-face culling is on).
+    cull_back: u32,
+    // 3 for triangles, 6 for the line-list wireframe.
+    indices_per_triangle: u32,
+    // The most triangles a frame may emit, and the lists' room.
+    budget: u32,
+    triangle_room: u32,
+    point_room: u32,
+    // 1: displace as the thesis does (no shared-edge rule), so the bounds follow it.
+    watertight: u32,
+}
+
+// Rust twin: `render::adaptive::DrawArgs` (wgpu's DrawIndexedIndirectArgs).
+struct DrawArgs {
+    index_count: u32,
+    instance_count: u32,
+    first_index: u32,
+    base_vertex: i32,
+    first_instance: u32,
+}
+
+// The frame's counters, reset by the renderer before the passes. Rust twin:
+// `render::adaptive::AdaptiveCounters` (which reads them back for the stats).
+struct AdaptiveCounters {
+    // Triangles the visible patches want at the unscaled levels.
+    wanted: atomic<u32>,
+    // Triangles and points handed out.
+    triangles: atomic<u32>,
+    points: atomic<u32>,
+    // The first triangle offset that did not fit (0xffffffff: none).
+    overflow_at: atomic<u32>,
+    culled: atomic<u32>,
+    dropped: atomic<u32>,
+    // Where the next part's triangles start (close_part writes it).
+    part_start: u32,
+    // The budget's scale of every level (1: within budget).
+    scale: f32,
+    // Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64 and above.
+    histogram: array<atomic<u32>, 8>,
+}
+
+// The counters, then each mesh part's draw (copied to the indirect buffer after the passes).
+struct AdaptiveState {
+    counters: AdaptiveCounters,
+    args: array<DrawArgs>,
+}
+
+@group(1) @binding(0) var<uniform> params: AdaptiveParams;
+@group(1) @binding(1) var<storage, read> mesh_vertices: array<f32>;
+@group(1) @binding(2) var<storage, read> mesh_indices: array<u32>;
+@group(1) @binding(3) var<storage, read> weld: array<WeldRecord>;
+@group(1) @binding(4) var<storage, read> patches: array<PatchRecord>;
+@group(1) @binding(5) var<storage, read_write> adaptive_edges: array<AdaptiveEdge>;
+@group(1) @binding(6) var<storage, read_write> state: AdaptiveState;
+@group(1) @binding(7) var<storage, read_write> emitted_points: array<EmittedPoint>;
+@group(1) @binding(8) var<storage, read_write> emitted_indices: array<u32>;
+
+const NO_OVERFLOW: u32 = 0xffffffffu;
+// Culling's spare room: bounds are grown by this share of the displacement range.
+const BOUNDS_SLACK: f32 = 0.05;
+
+fn world_position(p: vec3<f32>) -> vec3<f32> {
+    return (frame.model * vec4<f32>(p, 1.0)).xyz;
+}
+
+fn world_direction(d: vec3<f32>) -> vec3<f32> {
+    let nm = mat3x3<f32>(frame.normal_matrix[0].xyz, frame.normal_matrix[1].xyz, frame.normal_matrix[2].xyz);
+    return normalize(nm * d);
+}
+
+@compute @workgroup_size(64)
+fn measure_edges(@builtin(global_invocation_id) id: vec3<u32>) {
+    let e = id.x;
+    if e >= params.edges {
+        return;
+    }
+    let a = world_position(vertex_position(adaptive_edges[e].start));
+    let c = world_position(vertex_position(adaptive_edges[e].end));
+    adaptive_edges[e].level = level_for(distance(a, c), distance(0.5 * (a + c), frame.camera_pos));
+}
+
+// The patch's six bounding points: each corner at the lowest and the highest displacement.
+struct Prism {
+    low: array<vec3<f32>, 3>,
+    high: array<vec3<f32>, 3>,
+    directions: array<vec3<f32>, 3>,
+}
+
+fn patch_prism(tri: u32) -> Prism {
+    let idx = patch_corners(tri);
+    let r = frame.displace_ratio;
+    var p: Prism;
+    for (var i = 0u; i < 3u; i++) {
+        let pos = world_position(vertex_position(idx[i]));
+        var dir = world_direction(displace_direction(idx[i]));
+        if params.watertight == 0u {
+            dir = world_direction(vertex_normal(idx[i]));
+        }
+        p.directions[i] = dir;
+        p.low[i] = pos + dir * min(r, 0.0);
+        p.high[i] = pos + dir * max(r, 0.0);
+    }
+    return p;
+}
+
+// Outside the view frustum, with the bounding sphere of the prism grown by how far the
+// interpolated (renormalised) directions can bow out past it.
+fn outside_frustum(p: Prism) -> bool {
+    var centre = vec3<f32>(0.0);
+    for (var i = 0u; i < 3u; i++) {
+        centre += (p.low[i] + p.high[i]) / 6.0;
+    }
+    var radius = 0.0;
+    var cos_min = 1.0;
+    for (var i = 0u; i < 3u; i++) {
+        radius = max(radius, max(distance(centre, p.low[i]), distance(centre, p.high[i])));
+        cos_min = min(cos_min, dot(p.directions[i], p.directions[(i + 1u) % 3u]));
+    }
+    radius += abs(frame.displace_ratio) * ((1.0 - max(cos_min, 0.0)) + BOUNDS_SLACK);
+    let m = frame.view_proj;
+    let row = array<vec4<f32>, 4>(
+        vec4<f32>(m[0][0], m[1][0], m[2][0], m[3][0]),
+        vec4<f32>(m[0][1], m[1][1], m[2][1], m[3][1]),
+        vec4<f32>(m[0][2], m[1][2], m[2][2], m[3][2]),
+        vec4<f32>(m[0][3], m[1][3], m[2][3], m[3][3]),
+    );
+    // wgpu's clip volume: -w <= x, y <= w and 0 <= z <= w.
+    let planes = array<vec4<f32>, 6>(row[3] + row[0], row[3] - row[0], row[3] + row[1], row[3] - row[1], row[2], row[3] - row[2]);
+    for (var k = 0u; k < 6u; k++) {
+        let n = planes[k];
+        let len = length(n.xyz);
+        if len > 0.0 && (dot(n.xyz, centre) + n.w) / len < -radius {
+            return true;
+        }
+    }
+    return false;
+}
+
+// Facing away for every displacement between the prism's ends: the eye is behind the face's
+// plane and behind every corner direction's plane, through all six points.
+fn faces_away(p: Prism) -> bool {
+    let face = cross(p.low[1] - p.low[0], p.low[2] - p.low[0]);
+    for (var j = 0u; j < 6u; j++) {
+        var q = p.low[j % 3u];
+        if j >= 3u {
+            q = p.high[j % 3u];
+        }
+        let to_eye = frame.camera_pos - q;
+        if dot(face, to_eye) >= 0.0 {
+            return false;
+        }
+        for (var i = 0u; i < 3u; i++) {
+            if dot(p.directions[i], to_eye) >= 0.0 {
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+fn patch_visible(tri: u32) -> bool {
+    let p = patch_prism(tri);
+    return !outside_frustum(p) && !(params.cull_back != 0u && faces_away(p));
+}
+
+fn patch_levels(tri: u32) -> PatchLevels {
+    let outer = patch_outer_levels(tri);
+    return PatchLevels(outer, inner_from_outer(outer));
+}
+
+@compute @workgroup_size(64)
+fn count_patches(@builtin(global_invocation_id) id: vec3<u32>) {
+    let tri = id.x;
+    if tri >= params.patches || !patch_visible(tri) {
+        return;
+    }
+    atomicAdd(&state.counters.wanted, pattern_counts(patch_levels(tri), params.spacing).y);
+}
+
+@compute @workgroup_size(1)
+fn fit_budget() {
+    let wanted = f32(atomicLoad(&state.counters.wanted));
+    let budget = f32(params.budget);
+    // Triangles grow with the square of the level. The 0.9 leaves room for levels that round
+    // up and for patches that cannot go below level 1.
+    state.counters.scale = select(1.0, sqrt(budget / wanted) * 0.9, wanted > budget);
+}
+
+@compute @workgroup_size(64)
+fn scale_edges(@builtin(global_invocation_id) id: vec3<u32>) {
+    let e = id.x;
+    if e >= params.edges {
+        return;
+    }
+    adaptive_edges[e].level = clamp_level(adaptive_edges[e].level * state.counters.scale);
+}
+
+// The patch `emit_patches` is tessellating, for `store_point`.
+var<private> current_patch: u32;
+
+fn store_point(b: ptr<function, Builder>, index: u32, u: u32, v: u32) {
+    emitted_points[(*b).point_base + index] = EmittedPoint(current_patch, u, v);
+}
+
+fn store_triangle(b: ptr<function, Builder>, index: u32, x: u32, y: u32, z: u32) {
+    let base = (*b).point_base;
+    let at = params.indices_per_triangle * ((*b).triangle_base + index);
+    if params.indices_per_triangle == 6u {
+        // The line-list wireframe: the triangle's three edges.
+        emitted_indices[at] = base + x;
+        emitted_indices[at + 1u] = base + y;
+        emitted_indices[at + 2u] = base + y;
+        emitted_indices[at + 3u] = base + z;
+        emitted_indices[at + 4u] = base + z;
+        emitted_indices[at + 5u] = base + x;
+        return;
+    }
+    emitted_indices[at] = base + x;
+    emitted_indices[at + 1u] = base + y;
+    emitted_indices[at + 2u] = base + z;
+}
+
+fn histogram_bucket(inner: f32) -> u32 {
+    return min(u32(floor(log2(max(inner, 1.0)))), 6u);
+}
+
+@compute @workgroup_size(64)
+fn emit_patches(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= params.part_patches {
+        return;
+    }
+    let tri = params.first_patch + id.x;
+    if !patch_visible(tri) {
+        atomicAdd(&state.counters.culled, 1u);
+        return;
+    }
+    let levels = patch_levels(tri);
+    let counts = pattern_counts(levels, params.spacing);
+    // Once the lists are full nothing more is handed out, so the counters cannot wrap.
+    if atomicLoad(&state.counters.triangles) > params.triangle_room || atomicLoad(&state.counters.points) > params.point_room {
+        atomicAdd(&state.counters.dropped, 1u);
+        return;
+    }
+    let first_triangle = atomicAdd(&state.counters.triangles, counts.y);
+    let first_point = atomicAdd(&state.counters.points, counts.x);
+    let fits_triangles = first_triangle <= params.triangle_room && counts.y <= params.triangle_room - first_triangle;
+    let fits_points = first_point <= params.point_room && counts.x <= params.point_room - first_point;
+    if !(fits_triangles && fits_points) {
+        atomicMin(&state.counters.overflow_at, first_triangle);
+        atomicAdd(&state.counters.dropped, 1u);
+        return;
+    }
+    atomicAdd(&state.counters.histogram[histogram_bucket(levels.inner)], 1u);
+    current_patch = tri;
+    var b: Builder;
+    b.point_base = first_point;
+    b.triangle_base = first_triangle;
+    b.point_room = counts.x;
+    b.triangle_room = counts.y;
+    tessellate(&b, levels, params.spacing);
+}
+
+@compute @workgroup_size(1)
+fn close_part() {
+    let handed_out = atomicLoad(&state.counters.triangles);
+    let end = min(min(handed_out, atomicLoad(&state.counters.overflow_at)), params.triangle_room);
+    let start = state.counters.part_start;
+    let count = select(0u, end - start, end > start);
+    let ipt = params.indices_per_triangle;
+    state.args[params.part] = DrawArgs(count * ipt, 1u, start * ipt, 0, 0u);
+    state.counters.part_start = max(handed_out, start);
+}

@@ -1,0 +1,492 @@
+//! Adaptive tessellation on the GPU (shaders/tess_adaptive.wgsl): each frame, compute passes
+//! give every distinct mesh edge a level from its length on screen, cull the patches that
+//! cannot be seen, fit the levels to the triangle budget, and tessellate each visible patch
+//! with OpenGL's general tessellator into one bounded list of emitted points and triangles;
+//! an indexed indirect draw per mesh part then displaces them (`vs_displace_adaptive`). The
+//! CPU never waits for any of it: the frame's counters come back a frame or more later, for
+//! the stats.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+use anyhow::{Result, bail};
+use wgpu::util::DeviceExt;
+
+use super::general_pattern::{MAX_PATCH_POINTS, spacing_code};
+use super::pipeline::{self, entry};
+use crate::gpu::GpuContext;
+use crate::settings::AdaptiveTess;
+use crate::tess::patches::CanonicalEdge;
+
+pub const ADAPTIVE_SHADER: &str = "tess_adaptive.wgsl";
+const WORKGROUP: u32 = 64;
+/// `overflow_at` when nothing overflowed.
+const NO_OVERFLOW: u32 = u32::MAX;
+/// Buckets of the level histogram: inner levels 1, 2–3, 4–7, … 32–63, 64.
+pub const HISTOGRAM_BUCKETS: usize = 7;
+
+crate::gpu_struct! {
+    /// One mesh part's dispatch parameters (`AdaptiveParams` in tess_adaptive.wgsl).
+    pub struct AdaptiveParams {
+        pub first_patch: u32,
+        pub part_patches: u32,
+        pub part: u32,
+        pub patches: u32,
+        pub edges: u32,
+        pub spacing: u32,
+        pub cull_back: u32,
+        pub indices_per_triangle: u32,
+        pub budget: u32,
+        pub triangle_room: u32,
+        pub point_room: u32,
+        pub watertight: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// One distinct mesh edge and its level this frame (`AdaptiveEdge`, tess_adaptive_common.wgsl).
+    pub struct AdaptiveEdge {
+        pub start: u32,
+        pub end: u32,
+        pub level: f32,
+    }
+}
+
+crate::gpu_struct! {
+    /// One emitted point: its patch and its (u, v) in 16.16 fixed point (`EmittedPoint`).
+    pub struct EmittedPoint {
+        pub patch_index: u32,
+        pub u: u32,
+        pub v: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// wgpu's indexed indirect arguments, as `close_part` writes them (`DrawArgs`).
+    pub struct DrawArgs {
+        pub index_count: u32,
+        pub instance_count: u32,
+        pub first_index: u32,
+        pub base_vertex: i32,
+        pub first_instance: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// The frame's counters (`AdaptiveCounters`): reset before the passes, read back after.
+    pub struct AdaptiveCounters {
+        pub wanted: u32,
+        pub triangles: u32,
+        pub points: u32,
+        pub overflow_at: u32,
+        pub culled: u32,
+        pub dropped: u32,
+        pub part_start: u32,
+        pub scale: f32,
+        pub histogram: [u32; 8],
+    }
+}
+
+impl AdaptiveCounters {
+    fn reset() -> Self {
+        Self { overflow_at: NO_OVERFLOW, scale: 1.0, ..bytemuck::Zeroable::zeroed() }
+    }
+}
+
+/// What one adaptive frame emitted, from its counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AdaptiveStats {
+    /// Triangles drawn.
+    pub triangles: u64,
+    /// Triangles the visible patches wanted before the budget lowered their levels.
+    pub wanted: u64,
+    pub patches_culled: u32,
+    /// Patches that did not fit the emitted lists (zero unless the budget scale fell short).
+    pub patches_dropped: u32,
+    /// The budget lowered every level this frame.
+    pub budget_scaled: bool,
+    /// Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64.
+    pub histogram: [u32; HISTOGRAM_BUCKETS],
+}
+
+impl AdaptiveStats {
+    fn of(c: &AdaptiveCounters, triangle_room: u32) -> Self {
+        let drawn = c.triangles.min(c.overflow_at).min(triangle_room);
+        let mut histogram = [0; HISTOGRAM_BUCKETS];
+        histogram.copy_from_slice(&c.histogram[..HISTOGRAM_BUCKETS]);
+        Self {
+            triangles: u64::from(drawn),
+            wanted: u64::from(c.wanted),
+            patches_culled: c.culled,
+            patches_dropped: c.dropped,
+            budget_scaled: c.scale < 1.0,
+            histogram,
+        }
+    }
+}
+
+/// The passes, in dispatch order (entry points of tess_adaptive.wgsl).
+struct Pipelines {
+    measure_edges: wgpu::ComputePipeline,
+    count_patches: wgpu::ComputePipeline,
+    fit_budget: wgpu::ComputePipeline,
+    scale_edges: wgpu::ComputePipeline,
+    emit_patches: wgpu::ComputePipeline,
+    close_part: wgpu::ComputePipeline,
+}
+
+impl Pipelines {
+    fn new(device: &wgpu::Device, layout: &wgpu::PipelineLayout, source: &str) -> Self {
+        let module = pipeline::shader_module(device, ADAPTIVE_SHADER, source);
+        let make = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Self {
+            measure_edges: make("measure_edges"),
+            count_patches: make("count_patches"),
+            fit_budget: make("fit_budget"),
+            scale_edges: make("scale_edges"),
+            emit_patches: make("emit_patches"),
+            close_part: make("close_part"),
+        }
+    }
+}
+
+/// The long-lived half: the passes and their layouts.
+pub struct AdaptivePass {
+    pipelines: Pipelines,
+    source: String,
+    pipeline_layout: wgpu::PipelineLayout,
+    compute_layout: wgpu::BindGroupLayout,
+    /// Group 3 of the adaptive draw: the edges' levels and the emitted points.
+    pub draw_layout: wgpu::BindGroupLayout,
+    params_stride: u64,
+}
+
+impl AdaptivePass {
+    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout, source: &str) -> Self {
+        let c = wgpu::ShaderStages::COMPUTE;
+        let read = |b| entry::storage(b, c, true);
+        let write = |b| entry::storage(b, c, false);
+        let entries =
+            [entry::uniform_dynamic(0, c), read(1), read(2), read(3), read(4), write(5), write(6), write(7), write(8)];
+        let compute_layout = pipeline::bind_group_layout(device, "adaptive tessellation", &entries);
+        let v = wgpu::ShaderStages::VERTEX;
+        let draw_entries = [entry::storage(0, v, true), entry::storage(1, v, true)];
+        let draw_layout = pipeline::bind_group_layout(device, "adaptive draw", &draw_entries);
+        let pipeline_layout =
+            pipeline::pipeline_layout(device, "adaptive tessellation", &[frame_layout, &compute_layout]);
+        let pipelines = Pipelines::new(device, &pipeline_layout, source);
+        let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
+        let params_stride = (std::mem::size_of::<AdaptiveParams>() as u64).div_ceil(align) * align;
+        Self { pipelines, source: source.to_string(), pipeline_layout, compute_layout, draw_layout, params_stride }
+    }
+
+    /// The passes made from `source`, unless that is what they run already. Returns whether
+    /// they were made anew.
+    pub fn reload(&mut self, device: &wgpu::Device, source: &str) -> bool {
+        if self.source == source {
+            return false;
+        }
+        self.pipelines = Pipelines::new(device, &self.pipeline_layout, source);
+        self.source = source.to_string();
+        true
+    }
+}
+
+/// The mesh buffers the passes read, which the displacement technique already holds.
+pub struct MeshBuffers<'a> {
+    pub vertices: &'a wgpu::Buffer,
+    pub indices: &'a wgpu::Buffer,
+    pub weld: &'a wgpu::Buffer,
+    pub patches: &'a wgpu::Buffer,
+}
+
+/// How large the emitted lists are, and what they hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capacity {
+    pub budget: u32,
+    pub triangle_room: u32,
+    pub point_room: u32,
+    /// 3, or 6 for the line-list wireframe.
+    pub indices_per_triangle: u32,
+}
+
+impl Capacity {
+    /// Room for `budget` triangles: a patch of T triangles has at most T + 2 points. Fails
+    /// where the lists would not fit one storage binding of this adapter.
+    pub fn new(gpu: &GpuContext, budget: u32, patches: u32, line_list: bool) -> Result<Self> {
+        let indices_per_triangle = if line_list { 6 } else { 3 };
+        let point_room = budget.saturating_add(2 * patches.min(budget)).max(MAX_PATCH_POINTS);
+        let limits = gpu.device.limits();
+        let max = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let index_bytes = u64::from(budget) * u64::from(indices_per_triangle) * 4;
+        let point_bytes = u64::from(point_room) * std::mem::size_of::<EmittedPoint>() as u64;
+        if index_bytes.max(point_bytes) > max {
+            bail!(
+                "a triangle budget of {budget} needs {} bytes of emitted data, more than this adapter's storage binding limit ({max} bytes); lower --tess-budget",
+                index_bytes.max(point_bytes)
+            );
+        }
+        Ok(Self { budget, triangle_room: budget, point_room, indices_per_triangle })
+    }
+}
+
+/// One scene's half: the edges' levels, the emitted lists and the draws.
+pub struct AdaptiveScene {
+    pub capacity: Capacity,
+    edges: u32,
+    patches: u32,
+    /// (first patch, patches) of each part.
+    parts: Vec<(u32, u32)>,
+    params: wgpu::Buffer,
+    state: wgpu::Buffer,
+    args: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    compute_group: wgpu::BindGroup,
+    pub draw_group: wgpu::BindGroup,
+    readback: CounterReadback,
+}
+
+impl AdaptiveScene {
+    pub fn new(
+        gpu: &GpuContext,
+        pass: &AdaptivePass,
+        mesh: MeshBuffers,
+        canonical: &[CanonicalEdge],
+        parts: Vec<(u32, u32)>,
+        capacity: Capacity,
+    ) -> Self {
+        let device = &gpu.device;
+        let edges: Vec<AdaptiveEdge> =
+            canonical.iter().map(|e| AdaptiveEdge { start: e.start, end: e.end, level: 1.0 }).collect();
+        let edge_bytes: &[u8] = if edges.is_empty() { &[0; 12] } else { bytemuck::cast_slice(&edges) };
+        let edge_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("adaptive edges"),
+            contents: edge_bytes,
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let buffer = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let storage = wgpu::BufferUsages::STORAGE;
+        let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
+        let args_bytes = parts.len() as u64 * std::mem::size_of::<DrawArgs>() as u64;
+        let state = buffer(
+            "adaptive state",
+            counters + args_bytes,
+            storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        );
+        let args = buffer("adaptive draws", args_bytes, wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST);
+        let point_bytes = u64::from(capacity.point_room) * std::mem::size_of::<EmittedPoint>() as u64;
+        let points = buffer("emitted points", point_bytes, storage);
+        let index_bytes = u64::from(capacity.triangle_room) * u64::from(capacity.indices_per_triangle) * 4;
+        let indices = buffer("emitted indices", index_bytes, storage | wgpu::BufferUsages::INDEX);
+        let params = buffer(
+            "adaptive params",
+            pass.params_stride * parts.len().max(1) as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let params_binding = wgpu::BufferBinding {
+            buffer: &params,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<AdaptiveParams>() as u64),
+        };
+        let resources = vec![
+            wgpu::BindingResource::Buffer(params_binding),
+            mesh.vertices.as_entire_binding(),
+            mesh.indices.as_entire_binding(),
+            mesh.weld.as_entire_binding(),
+            mesh.patches.as_entire_binding(),
+            edge_buffer.as_entire_binding(),
+            state.as_entire_binding(),
+            points.as_entire_binding(),
+            indices.as_entire_binding(),
+        ];
+        let compute_group = pipeline::bind_group(device, "adaptive tessellation", &pass.compute_layout, resources);
+        let draw_resources = vec![edge_buffer.as_entire_binding(), points.as_entire_binding()];
+        let draw_group = pipeline::bind_group(device, "adaptive draw", &pass.draw_layout, draw_resources);
+        let patches = parts.iter().map(|p| p.1).sum();
+        Self {
+            capacity,
+            edges: edges.len() as u32,
+            patches,
+            parts,
+            params,
+            state,
+            args,
+            indices,
+            compute_group,
+            draw_group,
+            readback: CounterReadback::default(),
+        }
+    }
+
+    /// Records the compute passes of one frame into `pass` (after writing their parameters
+    /// and resetting the counters through the queue).
+    pub fn record_compute(
+        &self,
+        gpu: &GpuContext,
+        adaptive: &AdaptivePass,
+        pass: &mut wgpu::ComputePass<'_>,
+        tess: &AdaptiveTess,
+        (cull_back, watertight): (bool, bool),
+    ) {
+        let c = self.capacity;
+        for (i, &(first_patch, part_patches)) in self.parts.iter().enumerate() {
+            let params = AdaptiveParams {
+                first_patch,
+                part_patches,
+                part: i as u32,
+                patches: self.patches,
+                edges: self.edges,
+                spacing: spacing_code(tess.spacing),
+                cull_back: u32::from(cull_back),
+                indices_per_triangle: c.indices_per_triangle,
+                budget: c.budget,
+                triangle_room: c.triangle_room,
+                point_room: c.point_room,
+                watertight: u32::from(watertight),
+            };
+            gpu.queue.write_buffer(&self.params, i as u64 * adaptive.params_stride, bytemuck::bytes_of(&params));
+        }
+        gpu.queue.write_buffer(&self.state, 0, bytemuck::bytes_of(&AdaptiveCounters::reset()));
+        let p = &adaptive.pipelines;
+        let groups = |n: u32| n.div_ceil(WORKGROUP);
+        let mut dispatch = |pipeline: &wgpu::ComputePipeline, part: usize, n: u32| {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(1, &self.compute_group, &[(part as u64 * adaptive.params_stride) as u32]);
+            pass.dispatch_workgroups(n, 1, 1);
+        };
+        dispatch(&p.measure_edges, 0, groups(self.edges));
+        dispatch(&p.count_patches, 0, groups(self.patches));
+        dispatch(&p.fit_budget, 0, 1);
+        dispatch(&p.scale_edges, 0, groups(self.edges));
+        for (i, &(_, n)) in self.parts.iter().enumerate() {
+            dispatch(&p.emit_patches, i, groups(n));
+            dispatch(&p.close_part, i, 1);
+        }
+    }
+
+    /// After the compute pass: the draws' arguments into the indirect buffer, and the
+    /// counters into a readback slot when one is free.
+    pub fn copy_out(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
+        let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
+        encoder.copy_buffer_to_buffer(
+            &self.state,
+            counters,
+            &self.args,
+            0,
+            self.args.size().min(self.state.size() - counters),
+        );
+        self.readback.copy(device, encoder, &self.state, counters);
+    }
+
+    pub fn after_submit(&mut self) {
+        self.readback.after_submit();
+    }
+
+    /// The newest counters that have come back, as stats (`wait`: wait for the GPU first).
+    pub fn stats(&mut self, device: &wgpu::Device, wait: bool) -> Option<AdaptiveStats> {
+        if wait && self.readback.pending() {
+            let _ = device.poll(wgpu::PollType::wait_indefinitely());
+        }
+        self.readback.take().map(|c| AdaptiveStats::of(&c, self.capacity.triangle_room))
+    }
+
+    /// Records each part's indirect draw (materials are bound by `bind_material`, with the
+    /// part's index).
+    pub fn record_draws(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        mut bind_material: impl FnMut(&mut wgpu::RenderPass<'_>, usize),
+    ) {
+        pass.set_bind_group(3, &self.draw_group, &[]);
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for i in 0..self.parts.len() {
+            bind_material(pass, i);
+            pass.draw_indexed_indirect(&self.args, (i * std::mem::size_of::<DrawArgs>()) as u64);
+        }
+    }
+}
+
+const IDLE: u8 = 0;
+const COPIED: u8 = 1;
+const MAPPING: u8 = 2;
+const READY: u8 = 3;
+const RING: usize = 3;
+
+/// A ring of small mappable buffers the counters are copied into, mapped asynchronously.
+#[derive(Default)]
+struct CounterReadback {
+    slots: Vec<(wgpu::Buffer, Arc<AtomicU8>, u64)>,
+    copies: u64,
+}
+
+impl CounterReadback {
+    fn copy(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder, state: &wgpu::Buffer, bytes: u64) {
+        let idle = self.slots.iter().position(|s| s.1.load(Ordering::Acquire) == IDLE);
+        let index = match idle {
+            Some(i) => i,
+            None if self.slots.len() < RING => {
+                let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("adaptive counters readback"),
+                    size: bytes,
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                });
+                self.slots.push((buffer, Arc::new(AtomicU8::new(IDLE)), 0));
+                self.slots.len() - 1
+            }
+            None => return,
+        };
+        self.copies += 1;
+        let slot = &mut self.slots[index];
+        encoder.copy_buffer_to_buffer(state, 0, &slot.0, 0, bytes);
+        slot.2 = self.copies;
+        slot.1.store(COPIED, Ordering::Release);
+    }
+
+    fn after_submit(&mut self) {
+        for (buffer, state, _) in &self.slots {
+            if state.load(Ordering::Acquire) == COPIED {
+                state.store(MAPPING, Ordering::Release);
+                let state = state.clone();
+                buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                    state.store(if r.is_ok() { READY } else { IDLE }, Ordering::Release);
+                });
+            }
+        }
+    }
+
+    fn pending(&self) -> bool {
+        self.slots.iter().any(|s| matches!(s.1.load(Ordering::Acquire), COPIED | MAPPING))
+    }
+
+    /// The newest counters that arrived; older arrivals are dropped.
+    fn take(&mut self) -> Option<AdaptiveCounters> {
+        let ready = |s: &(wgpu::Buffer, Arc<AtomicU8>, u64)| s.1.load(Ordering::Acquire) == READY;
+        let newest = self.slots.iter().filter(|s| ready(s)).map(|s| s.2).max()?;
+        let mut out = None;
+        for (buffer, state, copy) in self.slots.iter().filter(|s| ready(s)) {
+            if *copy == newest {
+                out = buffer.slice(..).get_mapped_range().ok().map(|d| bytemuck::pod_read_unaligned(&d[..]));
+            }
+            buffer.unmap();
+            state.store(IDLE, Ordering::Release);
+        }
+        out
+    }
+}
