@@ -34,8 +34,10 @@ struct AdaptiveParams {
     budget: u32,
     triangle_room: u32,
     point_room: u32,
-    // 1: displace as the thesis does (no shared-edge rule), so the bounds follow it.
+    // 0: displace as the thesis does (no shared-edge rule), so the bounds follow it.
     watertight: u32,
+    // 0: no patch is culled (the tests compare against it).
+    cull_patches: u32,
 }
 
 // Rust twin: `render::adaptive::DrawArgs` (wgpu's DrawIndexedIndirectArgs).
@@ -50,8 +52,11 @@ struct DrawArgs {
 // The frame's counters, reset by the renderer before the passes. Rust twin:
 // `render::adaptive::AdaptiveCounters` (which reads them back for the stats).
 struct AdaptiveCounters {
-    // Triangles the visible patches want at the unscaled levels.
+    // Triangles the visible patches want at the current scale (counted, then reset, by each
+    // count and fit).
     wanted: atomic<u32>,
+    // The first count: at the unscaled levels.
+    first_wanted: u32,
     // Triangles and points handed out.
     triangles: atomic<u32>,
     points: atomic<u32>,
@@ -86,6 +91,8 @@ struct AdaptiveState {
 const NO_OVERFLOW: u32 = 0xffffffffu;
 // Culling's spare room: bounds are grown by this share of the displacement range.
 const BOUNDS_SLACK: f32 = 0.05;
+// sin(15°): how far past edge-on a patch must face away to be culled.
+const BACK_MARGIN: f32 = 0.26;
 
 fn world_position(p: vec3<f32>) -> vec3<f32> {
     return (frame.model * vec4<f32>(p, 1.0)).xyz;
@@ -164,21 +171,24 @@ fn outside_frustum(p: Prism) -> bool {
     return false;
 }
 
-// Facing away for every displacement between the prism's ends: the eye is behind the face's
-// plane and behind every corner direction's plane, through all six points.
+// Facing away: the eye is behind the face's plane and behind every corner direction's plane,
+// through all six points, by at least BACK_MARGIN (the sine of the angle). The margin keeps
+// the patches near the silhouette, whose relief can turn single micro-triangles towards the
+// eye; steeper relief than that margin allows can still lose a silhouette pixel
+// (ARCHITECTURE.md, Known limits).
 fn faces_away(p: Prism) -> bool {
-    let face = cross(p.low[1] - p.low[0], p.low[2] - p.low[0]);
+    let face = normalize(cross(p.low[1] - p.low[0], p.low[2] - p.low[0]));
     for (var j = 0u; j < 6u; j++) {
         var q = p.low[j % 3u];
         if j >= 3u {
             q = p.high[j % 3u];
         }
-        let to_eye = frame.camera_pos - q;
-        if dot(face, to_eye) >= 0.0 {
+        let to_eye = normalize(frame.camera_pos - q);
+        if dot(face, to_eye) > -BACK_MARGIN {
             return false;
         }
         for (var i = 0u; i < 3u; i++) {
-            if dot(p.directions[i], to_eye) >= 0.0 {
+            if dot(p.directions[i], to_eye) > -BACK_MARGIN {
                 return false;
             }
         }
@@ -187,6 +197,9 @@ fn faces_away(p: Prism) -> bool {
 }
 
 fn patch_visible(tri: u32) -> bool {
+    if params.cull_patches == 0u {
+        return true;
+    }
     let p = patch_prism(tri);
     return !outside_frustum(p) && !(params.cull_back != 0u && faces_away(p));
 }
@@ -196,22 +209,40 @@ fn patch_levels(tri: u32) -> PatchLevels {
     return PatchLevels(outer, inner_from_outer(outer));
 }
 
+// The patch's levels at the budget's current scale, before `scale_edges` makes them final.
+fn scaled_levels(tri: u32) -> PatchLevels {
+    let e = patches[tri].edges;
+    let k = state.counters.scale;
+    let outer = array<f32, 3>(
+        clamp_level(adaptive_edges[e[1].id].level * k),
+        clamp_level(adaptive_edges[e[2].id].level * k),
+        clamp_level(adaptive_edges[e[0].id].level * k),
+    );
+    return PatchLevels(outer, inner_from_outer(outer));
+}
+
 @compute @workgroup_size(64)
 fn count_patches(@builtin(global_invocation_id) id: vec3<u32>) {
     let tri = id.x;
     if tri >= params.patches || !patch_visible(tri) {
         return;
     }
-    atomicAdd(&state.counters.wanted, pattern_counts(patch_levels(tri), params.spacing).y);
+    atomicAdd(&state.counters.wanted, pattern_counts(scaled_levels(tri), params.spacing).y);
 }
 
+// Run after each count: lowers the scale where the count exceeds the budget. Triangles grow
+// with the square of the level, but levels round up and cannot go below 1, so one step falls
+// short; the renderer counts and fits a few times.
 @compute @workgroup_size(1)
 fn fit_budget() {
-    let wanted = f32(atomicLoad(&state.counters.wanted));
-    let budget = f32(params.budget);
-    // Triangles grow with the square of the level. The 0.9 leaves room for levels that round
-    // up and for patches that cannot go below level 1.
-    state.counters.scale = select(1.0, sqrt(budget / wanted) * 0.9, wanted > budget);
+    let wanted = atomicLoad(&state.counters.wanted);
+    if state.counters.first_wanted == 0u {
+        state.counters.first_wanted = wanted;
+    }
+    if wanted > params.budget {
+        state.counters.scale *= sqrt(f32(params.budget) / f32(wanted)) * 0.95;
+    }
+    atomicStore(&state.counters.wanted, 0u);
 }
 
 @compute @workgroup_size(64)

@@ -372,6 +372,7 @@ impl SceneArgs {
                 max_level: self.tess_max,
                 budget: self.tess_budget,
                 spacing: self.tess_spacing.into(),
+                ..Default::default()
             },
             displace_ratio: self.displace_ratio,
             bump_scale: self.bump_scale,

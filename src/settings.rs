@@ -158,6 +158,9 @@ pub struct AdaptiveTess {
     /// The most triangles one frame may emit; above it every level is lowered.
     pub budget: u32,
     pub spacing: Spacing,
+    /// Cull patches outside the view (and, with back-face culling, those facing away); off
+    /// only to show that culling changes no pixel.
+    pub cull_patches: bool,
 }
 
 /// The target pixels per segment by default.
@@ -172,6 +175,7 @@ impl Default for AdaptiveTess {
             max_level: crate::tess::MAX_LEVEL,
             budget: DEFAULT_TESS_BUDGET,
             spacing: Spacing::FractionalOdd,
+            cull_patches: true,
         }
     }
 }

@@ -22,6 +22,9 @@ pub const ADAPTIVE_SHADER: &str = "tess_adaptive.wgsl";
 const WORKGROUP: u32 = 64;
 /// `overflow_at` when nothing overflowed.
 const NO_OVERFLOW: u32 = u32::MAX;
+/// Counts and fits of the levels to the budget per frame (`fit_budget` in the shader says why
+/// one is not enough).
+const BUDGET_ROUNDS: usize = 3;
 /// Buckets of the level histogram: inner levels 1, 2–3, 4–7, … 32–63, 64.
 pub const HISTOGRAM_BUCKETS: usize = 7;
 
@@ -40,6 +43,7 @@ crate::gpu_struct! {
         pub triangle_room: u32,
         pub point_room: u32,
         pub watertight: u32,
+        pub cull_patches: u32,
     }
 }
 
@@ -76,6 +80,7 @@ crate::gpu_struct! {
     /// The frame's counters (`AdaptiveCounters`): reset before the passes, read back after.
     pub struct AdaptiveCounters {
         pub wanted: u32,
+        pub first_wanted: u32,
         pub triangles: u32,
         pub points: u32,
         pub overflow_at: u32,
@@ -116,7 +121,7 @@ impl AdaptiveStats {
         histogram.copy_from_slice(&c.histogram[..HISTOGRAM_BUCKETS]);
         Self {
             triangles: u64::from(drawn),
-            wanted: u64::from(c.wanted),
+            wanted: u64::from(c.first_wanted),
             patches_culled: c.culled,
             patches_dropped: c.dropped,
             budget_scaled: c.scale < 1.0,
@@ -359,6 +364,7 @@ impl AdaptiveScene {
                 triangle_room: c.triangle_room,
                 point_room: c.point_room,
                 watertight: u32::from(watertight),
+                cull_patches: u32::from(tess.cull_patches),
             };
             gpu.queue.write_buffer(&self.params, i as u64 * adaptive.params_stride, bytemuck::bytes_of(&params));
         }
@@ -371,8 +377,10 @@ impl AdaptiveScene {
             pass.dispatch_workgroups(n, 1, 1);
         };
         dispatch(&p.measure_edges, 0, groups(self.edges));
-        dispatch(&p.count_patches, 0, groups(self.patches));
-        dispatch(&p.fit_budget, 0, 1);
+        for _ in 0..BUDGET_ROUNDS {
+            dispatch(&p.count_patches, 0, groups(self.patches));
+            dispatch(&p.fit_budget, 0, 1);
+        }
         dispatch(&p.scale_edges, 0, groups(self.edges));
         for (i, &(_, n)) in self.parts.iter().enumerate() {
             dispatch(&p.emit_patches, i, groups(n));
@@ -380,9 +388,9 @@ impl AdaptiveScene {
         }
     }
 
-    /// After the compute pass: the draws' arguments into the indirect buffer, and the
-    /// counters into a readback slot when one is free.
-    pub fn copy_out(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
+    /// After the compute pass and before the draws: the draws' arguments into the indirect
+    /// buffer.
+    pub fn copy_args(&self, encoder: &mut wgpu::CommandEncoder) {
         let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
         encoder.copy_buffer_to_buffer(
             &self.state,
@@ -391,6 +399,11 @@ impl AdaptiveScene {
             0,
             self.args.size().min(self.state.size() - counters),
         );
+    }
+
+    /// The counters into a readback slot, when one is free.
+    pub fn copy_counters(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
+        let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
         self.readback.copy(device, encoder, &self.state, counters);
     }
 

@@ -202,7 +202,7 @@ impl Renderer {
             && let Ok(d) = &mut scene.displace
             && let Some(a) = &mut d.adaptive
         {
-            a.copy_out(&gpu.device, &mut encoder);
+            a.copy_counters(&gpu.device, &mut encoder);
         }
         if let Some(after) = extras.after {
             after(&mut encoder);
@@ -252,6 +252,7 @@ impl Renderer {
             tess_level: prepared.tess_level,
             tess_clamped: prepared.tess_clamped,
             displacement_unavailable: prepared.displacement_unavailable,
+            tess_adaptive: prepared.adaptive,
             ..Default::default()
         };
         self.record_main(encoder, prepared, (targets, view), &mut stats);
@@ -298,6 +299,9 @@ impl Renderer {
         }
         if let (Some(p), Some(q)) = (&self.profiler, query) {
             p.end_query(encoder, q);
+        }
+        if let Some(a) = d.adaptive.as_ref().filter(|_| prepared.adaptive) {
+            a.copy_args(encoder);
         }
     }
 
@@ -394,6 +398,17 @@ impl Renderer {
             vm.update(&gpu.queue, mine.as_ref(), pause);
         }
         Ok(())
+    }
+
+    /// The newest adaptive counters of `scene`, waiting for the GPU to finish what it was
+    /// given (for headless callers that want a frame's own).
+    pub fn adaptive_stats(&self, gpu: &GpuContext, scene: &mut GpuScene) -> Option<super::adaptive::AdaptiveStats> {
+        let a = scene.displace.as_mut().ok()?.adaptive.as_mut()?;
+        let stats = a.stats(&gpu.device, true);
+        if stats.is_some() {
+            self.last_adaptive.set(stats);
+        }
+        stats
     }
 
     /// Closes the profiler's frame and picks up GPU times that have arrived (a few frames

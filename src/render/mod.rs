@@ -115,6 +115,8 @@ pub struct FrameStats {
     /// Displacement was asked for but this mesh cannot have it (see `GpuScene::displace`), so
     /// the frame fell back to normal mapping.
     pub displacement_unavailable: bool,
+    /// The frame tessellated adaptively (`TessMode::Adaptive` on a displaced mesh).
+    pub tess_adaptive: bool,
     /// Adaptive tessellation's counters: this frame's where the frame waited for the GPU
     /// (headless), otherwise the newest that have come back.
     pub adaptive: Option<adaptive::AdaptiveStats>,

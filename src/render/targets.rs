@@ -223,6 +223,12 @@ impl Offscreen {
         let stats =
             renderer.draw_frame(gpu, scene, (&self.targets, &self.view), (camera, settings), FrameExtras::default())?;
         let image = read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?;
+        let mut stats = stats;
+        if stats.tess_adaptive {
+            // This frame's own counters, now that it has run.
+            stats.adaptive = renderer.adaptive_stats(gpu, scene).or(stats.adaptive);
+            stats.triangles = stats.adaptive.map_or(0, |a| a.triangles);
+        }
         Ok((image, stats))
     }
 }

@@ -2,6 +2,7 @@
 //! reference-image comparison by FLIP, and a check that no wgpu error went unnoticed.
 #![allow(dead_code)]
 
+pub mod cracks;
 pub mod tess_cases;
 
 use std::path::{Path, PathBuf};

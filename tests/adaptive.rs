@@ -1,0 +1,249 @@
+//! Adaptive tessellation on the default adapter: displaced meshes stay closed over a camera
+//! sweep where neighbouring patches get different levels and levels change between frames;
+//! the picture is that of a fine uniform level for far fewer triangles; culling changes no
+//! pixel; the triangle budget holds.
+
+mod common;
+
+use common::cracks::{back_face_pixels, enclosed_background};
+use common::{H, Harness, W, covered, flip_mean_masked};
+use glam::Vec3;
+use tessera::assets::models::BuiltinModel;
+use tessera::gpu::ReadbackImage;
+use tessera::render::FrameStats;
+use tessera::render::{Offscreen, adaptive::AdaptiveStats};
+use tessera::scene::camera::Camera;
+use tessera::scene::{ModelChoice, Scene, SceneSpec};
+use tessera::settings::{AdaptiveTess, RenderSettings, SurfaceDetail, TessMode};
+
+const MAGENTA: [f64; 4] = [1.0, 0.0, 1.0, 1.0];
+
+fn scene(model: BuiltinModel) -> Scene {
+    Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() }).unwrap()
+}
+
+fn adaptive(pixels: f32, ratio: f32) -> RenderSettings {
+    RenderSettings {
+        detail: SurfaceDetail::Displacement,
+        tess_mode: TessMode::Adaptive,
+        adaptive: AdaptiveTess { pixels, ..Default::default() },
+        displace_ratio: ratio,
+        ..Default::default()
+    }
+}
+
+/// One frame and its stats (the frame's own adaptive counters).
+fn render(
+    h: &mut Harness,
+    s: &Scene,
+    camera: &Camera,
+    settings: &RenderSettings,
+    size: (u32, u32),
+) -> (ReadbackImage, FrameStats) {
+    let mut gpu_scene = h.renderer.upload_scene(&h.gpu, s);
+    let off = Offscreen::new(&h.gpu, &h.renderer, size.0, size.1);
+    let out = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, settings).expect("render");
+    h.assert_no_errors();
+    out
+}
+
+fn adaptive_stats(stats: &FrameStats) -> AdaptiveStats {
+    stats.adaptive.expect("an adaptive frame reports its counters")
+}
+
+/// From far to grazing-close: four directions at falling distances, then two views skimming
+/// the top of the model. Every model fits the unit box, so 1.9 stays outside the cube's
+/// corners (1.73) and their displacement.
+fn sweep() -> Vec<Camera> {
+    let mut views = Vec::new();
+    for dir in
+        [Vec3::new(0.5, 0.4, 0.9), Vec3::new(-0.8, -0.5, 0.4), Vec3::new(0.1, 1.0, 0.1), Vec3::new(0.9, 0.05, -0.4)]
+    {
+        for distance in [9.0, 4.0, 2.6, 1.9] {
+            views.push(Camera::looking_at(dir.normalize() * distance, Vec3::ZERO, 50f32.to_radians()));
+        }
+    }
+    views.push(Camera::looking_at(Vec3::new(2.2, 1.25, 0.4), Vec3::new(-1.0, 0.9, -0.2), 60f32.to_radians()));
+    views.push(Camera::looking_at(Vec3::new(-0.3, 1.3, 2.1), Vec3::new(0.2, 0.95, -1.0), 60f32.to_radians()));
+    views
+}
+
+const SWEEP_RATIOS: [f32; 2] = [0.1, -0.06];
+/// Coarse enough at 200² that levels range over 1..64 along the sweep (the stats' histogram
+/// shows it), so neighbouring patches meet at different levels.
+const SWEEP_PIXELS: f32 = 3.0;
+
+/// Crack pixels of `model` at each view of the sweep: culling off over magenta, back faces
+/// flagged, as the uniform crack test counts them.
+fn sweep_cracks(h: &mut Harness, model: BuiltinModel, ratio: f32, watertight: bool) -> (Vec<usize>, [u32; 7]) {
+    let s = scene(model);
+    let mut histogram = [0; 7];
+    let counts = sweep()
+        .iter()
+        .enumerate()
+        .map(|(v, camera)| {
+            let settings = RenderSettings {
+                clear_color: MAGENTA,
+                cull_back_faces: false,
+                flag_back_faces: true,
+                watertight,
+                ..adaptive(SWEEP_PIXELS, ratio)
+            };
+            let (img, stats) = render(h, &s, camera, &settings, (200, 200));
+            for (sum, n) in histogram.iter_mut().zip(adaptive_stats(&stats).histogram) {
+                *sum += n;
+            }
+            let holes = enclosed_background(&img) + back_face_pixels(&img);
+            if holes > 0 {
+                let name = format!("adaptive-crack-{}-{ratio}-{v}-watertight-{watertight}.png", model.name());
+                common::save(&img, &common::output_dir().join(name));
+            }
+            holes
+        })
+        .collect();
+    (counts, histogram)
+}
+
+#[test]
+fn adaptive_meshes_are_watertight_over_a_camera_sweep() {
+    // The sphere and the cylinder have a uv seam (their first and last columns meet with
+    // different u), the cube hard edges: both kinds of shared edge are swept.
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    let mut cracked = Vec::new();
+    for model in BuiltinModel::ALL {
+        for ratio in SWEEP_RATIOS {
+            let (counts, histogram) = sweep_cracks(&mut h, model, ratio, true);
+            eprintln!(
+                "{} ratio {ratio}: crack pixels per view {counts:?}, patches by level {histogram:?}",
+                model.name()
+            );
+            // Neighbouring patches must meet at different levels somewhere in the sweep.
+            assert!(histogram.iter().filter(|&&n| n > 0).count() >= 3, "{}: levels {histogram:?}", model.name());
+            if counts.iter().any(|&c| c > 0) {
+                cracked.push(format!("{} ratio {ratio}: {counts:?}", model.name()));
+            }
+        }
+    }
+    assert!(cracked.is_empty(), "{cracked:#?}");
+}
+
+#[test]
+fn the_sweep_finds_holes_without_the_shared_edge_rule() {
+    // The very loop above with shared edge data off: the cube's faces move apart along their
+    // own normals, so every non-zero ratio must show holes.
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    for ratio in SWEEP_RATIOS {
+        let (counts, _) = sweep_cracks(&mut h, BuiltinModel::Cube, ratio, false);
+        eprintln!("thesis-style cube, ratio {ratio}: crack pixels per view {counts:?}");
+        assert!(counts.iter().sum::<usize>() > 0, "ratio {ratio}: no hole seen");
+    }
+}
+
+/// Mean FLIP over the pixels either image covers.
+fn flip_over(a: &ReadbackImage, b: &ReadbackImage, background: [u8; 4]) -> f32 {
+    let mask: Vec<bool> = covered(a, background).iter().zip(covered(b, background)).map(|(x, y)| *x || y).collect();
+    flip_mean_masked(a, b, &mask)
+}
+
+/// Segments of about a third of a pixel: at 160×120 the sphere's patches are a few pixels
+/// wide, and relief finer than a pixel still moves what a pixel shows.
+const QUALITY_PIXELS: f32 = 0.35;
+/// FLIP allowed above uniform 32's own (its aliasing floor at this size: 0.144 on the sphere,
+/// 0.116 on the cylinder, on lavapipe). Measured there: adaptive 0.014 and 0.011 above, with
+/// 6 % and 37 % of uniform 32's triangles; normal mapping, which has the texture but not the
+/// relief, 0.165 and 0.10 above.
+const QUALITY_MARGIN: f32 = 0.02;
+
+/// `img` box-filtered to half its size (in sRGB bytes, as the benchmark's quality check does).
+fn half(img: &ReadbackImage) -> ReadbackImage {
+    let (w, h) = (img.width / 2, img.height / 2);
+    let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            for c in 0..4 {
+                let at = |dx: u32, dy: u32| u32::from(img.pixel(2 * x + dx, 2 * y + dy)[c]);
+                rgba.push(((at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4) as u8);
+            }
+        }
+    }
+    ReadbackImage { width: w, height: h, rgba }
+}
+
+#[test]
+fn adaptive_looks_like_a_fine_uniform_level_for_far_fewer_triangles() {
+    let mut h = Harness::new();
+    let background = common::background(&mut h, &RenderSettings::default());
+    for model in [BuiltinModel::Sphere, BuiltinModel::Cylinder] {
+        let s = scene(model);
+        let camera = Camera::default();
+        let uniform = RenderSettings { tess_mode: TessMode::Uniform, tess_level: 32, ..adaptive(1.0, 0.1) };
+        // The reference: uniform 32 at twice the size, box-filtered down, which averages out
+        // the aliasing of relief finer than a pixel.
+        let reference = half(&render(&mut h, &s, &camera, &uniform, (2 * W, 2 * H)).0);
+        let (fine, fine_stats) = render(&mut h, &s, &camera, &uniform, (W, H));
+        let (img, stats) = render(&mut h, &s, &camera, &adaptive(QUALITY_PIXELS, 0.1), (W, H));
+        let normal_mapped = RenderSettings { detail: SurfaceDetail::NormalMap, ..uniform };
+        let (flat, _) = render(&mut h, &s, &camera, &normal_mapped, (W, H));
+        let floor = flip_over(&reference, &fine, background);
+        let (error, wrong) = (flip_over(&reference, &img, background), flip_over(&reference, &flat, background));
+        eprintln!(
+            "{}: adaptive {} triangles FLIP {error:.4}; uniform 32 {} triangles FLIP {floor:.4}; normal mapping FLIP {wrong:.4}",
+            model.name(),
+            stats.triangles,
+            fine_stats.triangles
+        );
+        let threshold = floor + QUALITY_MARGIN;
+        assert!(error < threshold, "{}: adaptive FLIP {error}, uniform 32 {floor}", model.name());
+        assert!(wrong > threshold + 0.05, "{}: the check cannot tell normal mapping ({wrong}) from it", model.name());
+        assert!(stats.triangles * 2 < fine_stats.triangles, "{}: {} triangles", model.name(), stats.triangles);
+    }
+}
+
+#[test]
+fn culling_drops_patches_and_changes_no_pixel() {
+    let mut h = Harness::new();
+    let s = scene(BuiltinModel::Sphere);
+    // Close to the sphere: most of it is outside the view, and half of it faces away.
+    let camera = Camera::looking_at(Vec3::new(0.4, 0.3, 1.8), Vec3::new(0.9, 0.2, 0.0), 50f32.to_radians());
+    let culled = adaptive(2.0, 0.1);
+    let kept = RenderSettings { adaptive: AdaptiveTess { cull_patches: false, ..culled.adaptive }, ..culled };
+    let (a, sa) = render(&mut h, &s, &camera, &culled, (W, H));
+    let (b, sb) = render(&mut h, &s, &camera, &kept, (W, H));
+    let (sa, sb) = (adaptive_stats(&sa), adaptive_stats(&sb));
+    eprintln!("culled: {sa:?}\nkept: {sb:?}");
+    let patches = BuiltinModel::Sphere.triangle_count() as u32;
+    assert!(sa.patches_culled > patches / 2, "{} of {patches} culled", sa.patches_culled);
+    assert_eq!(sb.patches_culled, 0);
+    assert!(sa.triangles < sb.triangles / 2);
+    let differ = |x: &ReadbackImage, y: &ReadbackImage| {
+        x.rgba.chunks_exact(4).zip(y.rgba.chunks_exact(4)).filter(|(p, q)| p != q).count()
+    };
+    let culled_frustum_only = RenderSettings { cull_back_faces: false, ..culled };
+    let kept_no_back = RenderSettings { cull_back_faces: false, ..kept };
+    let (c, _) = render(&mut h, &s, &camera, &culled_frustum_only, (W, H));
+    let (d, _) = render(&mut h, &s, &camera, &kept_no_back, (W, H));
+    eprintln!("differ: back {} frustum {}", differ(&a, &b), differ(&c, &d));
+    assert_eq!(differ(&a, &b), 0, "culling changed pixels");
+    // The comparison sees a change far smaller than a missing patch: levels a little finer.
+    let (finer, _) = render(&mut h, &s, &camera, &adaptive(1.8, 0.1), (W, H));
+    assert!(differ(&a, &finer) > 20, "pixel equality cannot tell slightly other levels apart");
+}
+
+#[test]
+fn the_budget_lowers_every_level_and_keeps_the_mesh_closed() {
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    let s = scene(BuiltinModel::Sphere);
+    let camera = Camera::looking_at(Vec3::new(1.2, 0.9, 2.2), Vec3::ZERO, 50f32.to_radians());
+    let free = RenderSettings { clear_color: MAGENTA, cull_back_faces: false, ..adaptive(1.0, 0.1) };
+    let (_, unbounded) = render(&mut h, &s, &camera, &free, (160, 160));
+    let unbounded = adaptive_stats(&unbounded);
+    assert!(!unbounded.budget_scaled, "{unbounded:?}");
+    let budget = (unbounded.triangles / 5) as u32;
+    let tight = RenderSettings { adaptive: AdaptiveTess { budget, ..free.adaptive }, ..free };
+    let (img, stats) = render(&mut h, &s, &camera, &tight, (160, 160));
+    let a = adaptive_stats(&stats);
+    eprintln!("unbounded {unbounded:?}\nbudget {budget}: {a:?}");
+    assert!(a.budget_scaled && a.patches_dropped == 0, "{a:?}");
+    assert!(a.triangles <= u64::from(budget) && a.triangles > u64::from(budget) / 3, "{a:?}");
+    assert_eq!(enclosed_background(&img), 0, "the lowered levels opened cracks");
+}
