@@ -15,6 +15,7 @@ fn main() {
         force: false,
         vt: tessera::bench::BenchVt::On,
         models: Vec::new(),
+        adaptive: false,
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

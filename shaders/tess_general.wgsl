@@ -19,6 +19,9 @@ struct GeneralParams {
 struct PatchCounts {
     points: u32,
     triangles: u32,
+    // What `pattern_counts` says the patch has, which the adaptive draw allocates by.
+    counted_points: u32,
+    counted_triangles: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: GeneralParams;
@@ -53,5 +56,6 @@ fn build_general(@builtin(global_invocation_id) id: vec3<u32>) {
     b.point_room = params.points_per_patch;
     b.triangle_room = params.triangles_per_patch;
     tessellate(&b, levels[p], params.spacing);
-    counts[p] = PatchCounts(b.points, b.triangles);
+    let counted = pattern_counts(levels[p], params.spacing);
+    counts[p] = PatchCounts(b.points, b.triangles, counted.x, counted.y);
 }

@@ -667,6 +667,12 @@ pub struct BenchArgs {
     /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
     #[arg(long, value_delimiter = ',', value_parser = parse_builtin_model)]
     pub models: Vec<BuiltinModel>,
+    /// Instead of Table 7.1: adaptive tessellation at several target pixels per segment
+    /// against uniform levels 16 and 64 and normal mapping (triangles, time, GPU time per
+    /// pass, and FLIP against uniform 64 at twice the size), on the sphere and the cylinder
+    /// unless --models says otherwise.
+    #[arg(long, conflicts_with = "vt")]
+    pub adaptive: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -702,6 +708,7 @@ impl BenchArgs {
                 BenchVtArg::Compare => BenchVt::Compare,
             },
             models: self.models.clone(),
+            adaptive: self.adaptive,
         }
     }
 }

@@ -6,7 +6,7 @@
 mod common;
 
 use common::cracks::{back_face_pixels, enclosed_background};
-use common::{H, Harness, W, covered, flip_mean_masked};
+use common::{H, Harness, W, flip_over_model};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::ReadbackImage;
@@ -139,12 +139,6 @@ fn the_sweep_finds_holes_without_the_shared_edge_rule() {
     }
 }
 
-/// Mean FLIP over the pixels either image covers.
-fn flip_over(a: &ReadbackImage, b: &ReadbackImage, background: [u8; 4]) -> f32 {
-    let mask: Vec<bool> = covered(a, background).iter().zip(covered(b, background)).map(|(x, y)| *x || y).collect();
-    flip_mean_masked(a, b, &mask)
-}
-
 /// Segments of about a third of a pixel: at 160×120 the sphere's patches are a few pixels
 /// wide, and relief finer than a pixel still moves what a pixel shows.
 const QUALITY_PIXELS: f32 = 0.35;
@@ -153,21 +147,6 @@ const QUALITY_PIXELS: f32 = 0.35;
 /// 6 % and 37 % of uniform 32's triangles; normal mapping, which has the texture but not the
 /// relief, 0.165 and 0.10 above.
 const QUALITY_MARGIN: f32 = 0.02;
-
-/// `img` box-filtered to half its size (in sRGB bytes, as the benchmark's quality check does).
-fn half(img: &ReadbackImage) -> ReadbackImage {
-    let (w, h) = (img.width / 2, img.height / 2);
-    let mut rgba = Vec::with_capacity((w * h * 4) as usize);
-    for y in 0..h {
-        for x in 0..w {
-            for c in 0..4 {
-                let at = |dx: u32, dy: u32| u32::from(img.pixel(2 * x + dx, 2 * y + dy)[c]);
-                rgba.push(((at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4) as u8);
-            }
-        }
-    }
-    ReadbackImage { width: w, height: h, rgba }
-}
 
 #[test]
 fn adaptive_looks_like_a_fine_uniform_level_for_far_fewer_triangles() {
@@ -179,13 +158,14 @@ fn adaptive_looks_like_a_fine_uniform_level_for_far_fewer_triangles() {
         let uniform = RenderSettings { tess_mode: TessMode::Uniform, tess_level: 32, ..adaptive(1.0, 0.1) };
         // The reference: uniform 32 at twice the size, box-filtered down, which averages out
         // the aliasing of relief finer than a pixel.
-        let reference = half(&render(&mut h, &s, &camera, &uniform, (2 * W, 2 * H)).0);
+        let reference = render(&mut h, &s, &camera, &uniform, (2 * W, 2 * H)).0.half();
         let (fine, fine_stats) = render(&mut h, &s, &camera, &uniform, (W, H));
         let (img, stats) = render(&mut h, &s, &camera, &adaptive(QUALITY_PIXELS, 0.1), (W, H));
         let normal_mapped = RenderSettings { detail: SurfaceDetail::NormalMap, ..uniform };
         let (flat, _) = render(&mut h, &s, &camera, &normal_mapped, (W, H));
-        let floor = flip_over(&reference, &fine, background);
-        let (error, wrong) = (flip_over(&reference, &img, background), flip_over(&reference, &flat, background));
+        let floor = flip_over_model(&reference, &fine, background);
+        let (error, wrong) =
+            (flip_over_model(&reference, &img, background), flip_over_model(&reference, &flat, background));
         eprintln!(
             "{}: adaptive {} triangles FLIP {error:.4}; uniform 32 {} triangles FLIP {floor:.4}; normal mapping FLIP {wrong:.4}",
             model.name(),

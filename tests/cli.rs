@@ -457,7 +457,8 @@ fn bench_quick_reports_every_case_of_its_models() {
     // The Markdown table: one row per test of the cube, as Table 7.1 has.
     let stdout = String::from_utf8_lossy(&o.stdout);
     let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| cube |")).collect();
-    assert_eq!(rows.len(), 4, "{stdout}");
+    // Table 7.1's four tests, then the adaptive row.
+    assert_eq!(rows.len(), 5, "{stdout}");
     assert!(!stdout.lines().any(|l| l.starts_with("| sphere |") || l.starts_with("| cylinder |")), "{stdout}");
 
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -466,11 +467,20 @@ fn bench_quick_reports_every_case_of_its_models() {
     assert_eq!(report["virtual_textures"], true);
     let cases = report["cases"].as_array().unwrap();
     let levels: Vec<u64> = cases.iter().map(|c| c["level"].as_u64().unwrap()).collect();
-    assert_eq!(levels, [0, 1, 32, 64]);
+    assert_eq!(levels, [0, 1, 32, 64, 0]);
+    let modes: Vec<&str> = cases.iter().map(|c| c["tessellation"].as_str().unwrap()).collect();
+    assert_eq!(modes, ["none", "uniform", "uniform", "uniform", "adaptive"]);
     for c in cases {
         let level = c["level"].as_u64().unwrap() as u32;
-        let per_patch = if level == 0 { 1 } else { u64::from(tessera::tess::triangle_count(level)) };
-        assert_eq!(c["triangles_per_frame"].as_u64(), Some(12 * per_patch), "{c}");
+        let triangles = c["triangles_per_frame"].as_u64().unwrap();
+        if c["tessellation"] == "adaptive" {
+            // Culled patches draw nothing; the rest at least their one triangle.
+            assert!((1..12 * u64::from(tessera::tess::triangle_count(64))).contains(&triangles), "{c}");
+            assert!(c["thesis_fps_gtx970"].is_null(), "{c}");
+        } else {
+            let per_patch = if level == 0 { 1 } else { u64::from(tessera::tess::triangle_count(level)) };
+            assert_eq!(triangles, 12 * per_patch, "{c}");
+        }
         let (ms, fps) = (c["ms_per_frame"].as_f64().unwrap(), c["fps"].as_f64().unwrap());
         assert!(ms > 0.0 && ms.is_finite() && (fps * ms - 1000.0).abs() < 1e-6, "{c}");
         // The raw-triangle yardstick is drawn beside the level-64 case only.

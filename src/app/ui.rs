@@ -8,7 +8,7 @@ use egui::{Color32, Pos2, Stroke};
 
 use crate::assets::models::BuiltinModel;
 use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
-use crate::settings::{Light, RenderSettings, SurfaceDetail};
+use crate::settings::{Light, RenderSettings, SurfaceDetail, TessMode};
 use crate::tess::MAX_LEVEL;
 
 const HISTORY: usize = 240;
@@ -165,11 +165,7 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     }
     let info = crate::render::techniques::info(settings.detail);
     let tessellated = info.geometry == crate::render::techniques::Geometry::Tessellated;
-    ui.add_enabled_ui(tessellated, |ui| {
-        if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
-            log::info!("tessellation level: {}", settings.tess_level);
-        }
-    });
+    ui.add_enabled_ui(tessellated, |ui| tessellation_controls(ui, settings));
     ui.add_enabled_ui(info.uses_height, |ui| {
         if ui.add(egui::Slider::new(&mut settings.displace_ratio, -0.5..=0.5).text("displace ratio")).changed() {
             log::info!("displace ratio: {:.3}", settings.displace_ratio);
@@ -183,6 +179,41 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
             log::info!("watertight displacement: {}", if settings.watertight { "on" } else { "off (thesis: cracks)" });
         }
     });
+}
+
+/// Uniform or adaptive tessellation, and the chosen mode's controls.
+fn tessellation_controls(ui: &mut egui::Ui, settings: &mut RenderSettings) {
+    ui.horizontal(|ui| {
+        for (mode, label) in [(TessMode::Uniform, "uniform level"), (TessMode::Adaptive, "adaptive")] {
+            if ui.selectable_value(&mut settings.tess_mode, mode, label).changed() {
+                log::info!("tessellation: {label}");
+            }
+        }
+    });
+    match settings.tess_mode {
+        TessMode::Uniform => {
+            if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
+                log::info!("tessellation level: {}", settings.tess_level);
+            }
+        }
+        TessMode::Adaptive => {
+            let a = &mut settings.adaptive;
+            let pixels = egui::Slider::new(&mut a.pixels, 0.25..=32.0).logarithmic(true).text("pixels a segment");
+            if ui.add(pixels).changed() {
+                log::info!("adaptive tessellation: {:.2} pixels a segment", a.pixels);
+            }
+            if ui.add(egui::Slider::new(&mut a.max_level, 1..=MAX_LEVEL).text("highest level")).changed() {
+                log::info!("adaptive tessellation: highest level {}", a.max_level);
+            }
+            egui::ComboBox::from_label("spacing").selected_text(a.spacing.glsl()).show_ui(ui, |ui| {
+                for spacing in crate::tess::general::Spacing::ALL {
+                    if ui.selectable_value(&mut a.spacing, spacing, spacing.glsl()).changed() {
+                        log::info!("adaptive tessellation: {}", spacing.glsl());
+                    }
+                }
+            });
+        }
+    }
 }
 
 fn scene_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
@@ -296,6 +327,9 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     if info.stats.tess_level > 0 {
         ui.label(format!("tessellation level {}", info.stats.tess_level));
     }
+    if let Some(a) = &info.stats.adaptive {
+        adaptive_stats(ui, a);
+    }
     if info.stats.tess_clamped {
         ui.colored_label(Color32::from_rgb(255, 190, 90), "level clamped: the mesh would exceed the triangle budget");
     }
@@ -310,6 +344,26 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
     ui.label(format!("GPU: {}", info.adapter));
     ui.small("F1 panel, F12 screenshot, Esc quit");
+}
+
+/// What adaptive tessellation made of the last frame whose counters came back.
+fn adaptive_stats(ui: &mut egui::Ui, a: &crate::render::adaptive::AdaptiveStats) {
+    ui.label(format!("adaptive: {} patches culled", a.patches_culled));
+    if a.budget_scaled {
+        ui.colored_label(
+            Color32::from_rgb(255, 190, 90),
+            format!("over the triangle budget: {} wanted, every level lowered", a.wanted),
+        );
+    }
+    if a.patches_dropped > 0 {
+        ui.colored_label(
+            Color32::from_rgb(255, 120, 90),
+            format!("{} patches did not fit the budget", a.patches_dropped),
+        );
+    }
+    let labels = ["1", "2–3", "4–7", "8–15", "16–31", "32–63", "64"];
+    let histogram: Vec<String> = labels.iter().zip(a.histogram).map(|(l, n)| format!("{l}: {n}")).collect();
+    ui.small(format!("patches by inner level: {}", histogram.join(", ")));
 }
 
 /// Frame times as a line over the last few seconds, scaled to the slowest frame shown.

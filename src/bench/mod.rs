@@ -3,6 +3,8 @@
 //! averaged, timed at GPU completion. A raw draw of the same number of flat-shaded triangles
 //! measures how close the displaced draw runs to the rasteriser's own limit.
 
+pub mod adaptive;
+pub mod quality;
 pub mod vt;
 
 use std::path::PathBuf;
@@ -19,7 +21,7 @@ use crate::render::vt_gpu::VtConfig;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{RenderSettings, SurfaceDetail};
+use crate::settings::{RenderSettings, SurfaceDetail, TessMode};
 
 /// What `tessera bench` runs (the command line's `bench` options).
 #[derive(Debug, Clone)]
@@ -49,6 +51,9 @@ pub struct BenchOptions {
     pub vt: BenchVt,
     /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
     pub models: Vec<BuiltinModel>,
+    /// Instead of Table 7.1, adaptive tessellation against uniform levels, with quality
+    /// (`adaptive::run`).
+    pub adaptive: bool,
 }
 
 impl BenchOptions {
@@ -79,14 +84,18 @@ const LEVELS: [u32; 4] = [0, 1, 32, 64];
 pub struct CaseResult {
     pub model: String,
     pub technique: String,
+    /// How displacement picks its levels: "uniform" (at `level`), "adaptive" (`level` 0, the
+    /// default target pixels per segment) or, for normal mapping, "none".
+    pub tessellation: String,
     pub level: u32,
     pub triangles_per_frame: u64,
     pub ms_per_frame: f64,
     pub fps: f64,
     /// fps over this model's normal-mapping fps.
     pub ratio_to_normal_mapping: f64,
-    pub thesis_fps_gtx660ti: f64,
-    pub thesis_fps_gtx970: f64,
+    /// The thesis measured no adaptive row: `null` there.
+    pub thesis_fps_gtx660ti: Option<f64>,
+    pub thesis_fps_gtx970: Option<f64>,
     /// The raw draw of the same number of flat-shaded triangles (displacement at 64 only).
     pub raw_ms_per_frame: Option<f64>,
 }
@@ -156,7 +165,8 @@ impl Bencher<'_> {
     }
 }
 
-/// Runs the benchmark; returns Table 7.1's report (`None` for `--vt`, which prints its own).
+/// Runs the benchmark; returns Table 7.1's report (`None` for `--vt` and `--adaptive`, which
+/// print their own).
 pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     if let Some(p) = &args.json {
         refuse_overwrite(p, args.force)?;
@@ -183,6 +193,18 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         return Ok(None);
     }
     let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
+    if args.adaptive {
+        eprintln!(
+            "tessera bench --adaptive on {}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case",
+            gpu.adapter_name(),
+            bench.renderer.samples
+        );
+        let reference = Offscreen::new(&gpu, &bench.renderer, 2 * width, 2 * height);
+        let report = adaptive::run(args, &mut bench, &reference)?;
+        println!("{}", adaptive::markdown(&report));
+        write_json(args, &report)?;
+        return Ok(None);
+    }
     let virtual_textures = args.vt == BenchVt::On;
     eprintln!(
         "tessera bench on {}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case, {} textures",
@@ -230,30 +252,42 @@ impl Bencher<'_> {
             return Err(anyhow!("{e}"));
         }
         let (mut cases, mut normal_fps) = (Vec::new(), 0.0);
-        for (&level, &(t660, t970)) in LEVELS.iter().zip(thesis) {
-            let settings = if level == 0 {
-                RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() }
-            } else {
-                RenderSettings { detail: SurfaceDetail::Displacement, tess_level: level, ..Default::default() }
+        let rows = LEVELS.iter().zip(thesis).map(|(&level, &fps)| (level, Some(fps))).chain([(0, None)]);
+        for (i, (level, thesis_fps)) in rows.enumerate() {
+            let (settings, technique, tessellation) = match (i, level) {
+                (0, _) => (
+                    RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() },
+                    "normal mapping",
+                    "none",
+                ),
+                (_, 0) => (adaptive_settings(), "displacement", "adaptive"),
+                _ => (
+                    RenderSettings { detail: SurfaceDetail::Displacement, tess_level: level, ..Default::default() },
+                    "displacement",
+                    "uniform",
+                ),
             };
             let (ms, triangles) = self.case(&mut gpu_scene, &settings)?;
             let fps = 1000.0 / ms;
-            if level == 0 {
+            if i == 0 {
                 normal_fps = fps;
             }
             let raw_ms = (level == 64).then(|| self.raw_triangles(raw, triangles)).transpose()?;
-            let technique = if level == 0 { "normal mapping" } else { "displacement" };
-            eprintln!("  {} {technique} {level}: {ms:.2} ms a frame, {triangles} triangles", model.name());
+            eprintln!(
+                "  {} {technique} {tessellation} {level}: {ms:.2} ms a frame, {triangles} triangles",
+                model.name()
+            );
             cases.push(CaseResult {
                 model: model.name().to_string(),
                 technique: technique.to_string(),
+                tessellation: tessellation.to_string(),
                 level,
                 triangles_per_frame: triangles,
                 ms_per_frame: ms,
                 fps,
                 ratio_to_normal_mapping: fps / normal_fps,
-                thesis_fps_gtx660ti: t660,
-                thesis_fps_gtx970: t970,
+                thesis_fps_gtx660ti: thesis_fps.map(|t| t.0),
+                thesis_fps_gtx970: thesis_fps.map(|t| t.1),
                 raw_ms_per_frame: raw_ms,
             });
         }
@@ -271,6 +305,11 @@ impl Bencher<'_> {
             Ok(())
         })
     }
+}
+
+/// Displacement in adaptive mode with every default (`--tess auto`).
+fn adaptive_settings() -> RenderSettings {
+    RenderSettings { detail: SurfaceDetail::Displacement, tess_mode: TessMode::Adaptive, ..Default::default() }
 }
 
 /// Three significant digits, so that 0.031 fps and 2500 fps both read well.
@@ -297,31 +336,49 @@ pub fn markdown(r: &BenchReport) -> String {
         r.runs
     );
     for c in &r.cases {
-        let thesis_nm = r.cases.iter().find(|n| n.model == c.model && n.level == 0);
-        let (n660, n970) = thesis_nm.map_or((1.0, 1.0), |n| (n.thesis_fps_gtx660ti, n.thesis_fps_gtx970));
-        let test = if c.level == 0 { "normal mapping".to_string() } else { format!("displacement, level {}", c.level) };
+        let thesis_nm = r.cases.iter().find(|n| n.model == c.model && n.tessellation == "none");
+        let thesis = |fps: Option<f64>, nm: Option<f64>| match (fps, nm) {
+            (Some(f), Some(n)) => format!("{f:.0} ({:.1} %)", f / n * 100.0),
+            _ => "–".to_string(),
+        };
+        let test = match c.tessellation.as_str() {
+            "none" => "normal mapping".to_string(),
+            "adaptive" => format!("displacement, adaptive ({} px a segment)", crate::settings::DEFAULT_TESS_PIXELS),
+            _ => format!("displacement, level {}", c.level),
+        };
         out += &format!(
-            "| {} | {test} | {} | {} | {} | {} % | {:.0} ({:.1} %) | {:.0} ({:.1} %) |\n",
+            "| {} | {test} | {} | {} | {} | {} % | {} | {} |\n",
             c.model,
             c.triangles_per_frame,
             significant(c.ms_per_frame),
             significant(c.fps),
             significant(c.ratio_to_normal_mapping * 100.0),
-            c.thesis_fps_gtx660ti,
-            c.thesis_fps_gtx660ti / n660 * 100.0,
-            c.thesis_fps_gtx970,
-            c.thesis_fps_gtx970 / n970 * 100.0,
+            thesis(c.thesis_fps_gtx660ti, thesis_nm.and_then(|n| n.thesis_fps_gtx660ti)),
+            thesis(c.thesis_fps_gtx970, thesis_nm.and_then(|n| n.thesis_fps_gtx970)),
         );
     }
     out.push('\n');
+    for c in r.cases.iter().filter(|c| c.tessellation == "adaptive") {
+        if let Some(u) = r.cases.iter().find(|u| u.model == c.model && u.tessellation == "uniform" && u.level == 64) {
+            out += &format!(
+                "- {} adaptive: {} % of level 64's triangles at {} % of normal mapping's frame rate (level 64: {} %).\n",
+                c.model,
+                significant(c.triangles_per_frame as f64 / u.triangles_per_frame as f64 * 100.0),
+                significant(c.ratio_to_normal_mapping * 100.0),
+                significant(u.ratio_to_normal_mapping * 100.0),
+            );
+        }
+    }
     for c in r.cases.iter().filter(|c| c.raw_ms_per_frame.is_some()) {
-        if let Some(n) = r.cases.iter().find(|n| n.model == c.model && n.level == 0) {
+        let thesis_nm = r.cases.iter().find(|n| n.model == c.model && n.tessellation == "none");
+        if let Some(n) = thesis_nm {
+            let share = |f: Option<f64>, n: Option<f64>| f.zip(n).map_or(f64::NAN, |(f, n)| f / n * 100.0);
             out += &format!(
                 "- {} at level 64 keeps {} % of normal mapping's frame rate (the thesis: {:.1} % on the GTX 660 Ti, {:.1} % on the GTX 970).\n",
                 c.model,
                 significant(c.ratio_to_normal_mapping * 100.0),
-                c.thesis_fps_gtx660ti / n.thesis_fps_gtx660ti * 100.0,
-                c.thesis_fps_gtx970 / n.thesis_fps_gtx970 * 100.0,
+                share(c.thesis_fps_gtx660ti, n.thesis_fps_gtx660ti),
+                share(c.thesis_fps_gtx970, n.thesis_fps_gtx970),
             );
         }
         let raw = c.raw_ms_per_frame.unwrap_or(f64::NAN);

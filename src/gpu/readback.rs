@@ -19,6 +19,27 @@ impl ReadbackImage {
         let i = ((y * self.width + x) * 4) as usize;
         [self.rgba[i], self.rgba[i + 1], self.rgba[i + 2], self.rgba[i + 3]]
     }
+
+    /// Box-filtered to half the size (each output pixel the rounded mean of four, in the stored
+    /// bytes): a reference rendered at twice the size, with its aliasing averaged out.
+    pub fn half(&self) -> ReadbackImage {
+        let (w, h) = (self.width / 2, self.height / 2);
+        let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                for c in 0..4 {
+                    let at = |dx: u32, dy: u32| u32::from(self.pixel(2 * x + dx, 2 * y + dy)[c]);
+                    rgba.push(((at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4) as u8);
+                }
+            }
+        }
+        ReadbackImage { width: w, height: h, rgba }
+    }
+
+    /// Pixels that differ from `background`.
+    pub fn covered(&self, background: [u8; 4]) -> Vec<bool> {
+        self.rgba.chunks_exact(4).map(|p| p != background).collect()
+    }
 }
 
 /// Reads mip 0 of an RGBA8 or BGRA8 texture (either colour space: the bytes are returned as

@@ -11,7 +11,7 @@ use super::techniques::displacement::DisplaceScene;
 use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
 use crate::gpu::GpuContext;
-use crate::render::adaptive::Capacity;
+use crate::render::adaptive::{AdaptiveStats, Capacity};
 use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, TessMode};
 
@@ -116,6 +116,20 @@ impl FrameBindings {
     }
 }
 
+/// Says in the log when adaptive frames go over the triangle budget, and when they are back
+/// within it.
+fn log_budget_change(before: Option<AdaptiveStats>, now: Option<AdaptiveStats>) {
+    let scaled = |s: Option<AdaptiveStats>| s.is_some_and(|s| s.budget_scaled);
+    match (scaled(before), now) {
+        (false, Some(s)) if s.budget_scaled => log::warn!(
+            "adaptive tessellation: {} triangles wanted, over the budget of --tess-budget; every level lowered",
+            s.wanted
+        ),
+        (true, Some(s)) if !s.budget_scaled => log::info!("adaptive tessellation: within the triangle budget again"),
+        _ => {}
+    }
+}
+
 /// What a frame's caller adds around the renderer's passes.
 #[derive(Default)]
 pub struct FrameExtras<'a> {
@@ -214,7 +228,9 @@ impl Renderer {
             && let Some(a) = &mut d.adaptive
         {
             a.after_submit();
-            stats.adaptive = a.stats(&gpu.device, extras.wait).or(self.last_adaptive.get());
+            let previous = self.last_adaptive.get();
+            stats.adaptive = a.stats(&gpu.device, extras.wait).or(previous);
+            log_budget_change(previous, stats.adaptive);
             self.last_adaptive.set(stats.adaptive);
             stats.triangles = stats.adaptive.map_or(0, |s| s.triangles);
         }

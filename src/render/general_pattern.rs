@@ -39,10 +39,13 @@ crate::gpu_struct! {
 }
 
 crate::gpu_struct! {
-    /// What the shader made of a patch (counted past its room, so an overflow shows).
+    /// What the shader made of a patch (counted past its room, so an overflow shows), and
+    /// what its `pattern_counts` says it has (the adaptive draw allocates by that).
     pub struct PatchCounts {
         pub points: u32,
         pub triangles: u32,
+        pub counted_points: u32,
+        pub counted_triangles: u32,
     }
 }
 
@@ -100,7 +103,7 @@ impl GeneralPatternPass {
         };
         let points = storage("general points", n * u64::from(MAX_PATCH_POINTS) * 8);
         let triangles = storage("general triangles", n * u64::from(MAX_PATCH_TRIANGLES) * 12);
-        let counts = storage("general counts", n * 8);
+        let counts = storage("general counts", n * std::mem::size_of::<PatchCounts>() as u64);
         let levels: Vec<PatchLevels> = patches.iter().map(|l| PatchLevels { outer: l.outer, inner: l.inner }).collect();
         let params = GeneralParams {
             patches: patches.len() as u32,
@@ -137,6 +140,15 @@ impl GeneralPatternPass {
 fn unpack(p: usize, count: PatchCounts, points: &[[u32; 2]], triangles: &[[u32; 3]]) -> Result<GeneralPattern> {
     if count.points > MAX_PATCH_POINTS || count.triangles > MAX_PATCH_TRIANGLES {
         bail!("patch {p}: {} points and {} triangles, more than a patch's room", count.points, count.triangles);
+    }
+    if (count.counted_points, count.counted_triangles) != (count.points, count.triangles) {
+        bail!(
+            "patch {p}: pattern_counts says {} points and {} triangles, the tessellator made {} and {}",
+            count.counted_points,
+            count.counted_triangles,
+            count.points,
+            count.triangles
+        );
     }
     let (pb, tb) = (p * MAX_PATCH_POINTS as usize, p * MAX_PATCH_TRIANGLES as usize);
     Ok(GeneralPattern {

@@ -106,11 +106,7 @@ pub fn flip_mean(reference: &ReadbackImage, test: &ReadbackImage) -> f32 {
 
 /// Mean FLIP error over the pixels where `mask` is set.
 pub fn flip_mean_masked(reference: &ReadbackImage, test: &ReadbackImage, mask: &[bool]) -> f32 {
-    let r = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &to_rgb8(reference));
-    let t = nv_flip::FlipImageRgb8::with_data(test.width, test.height, &to_rgb8(test));
-    let map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec();
-    let (sum, n) = map.iter().zip(mask).filter(|(_, m)| **m).fold((0.0, 0), |(s, n), (e, _)| (s + e, n + 1));
-    sum / n.max(1) as f32
+    tessera::bench::quality::flip_mean_masked(reference, test, mask)
 }
 
 pub fn output_dir() -> PathBuf {
@@ -170,15 +166,16 @@ pub fn check_references(cases: &[(String, ReadbackImage)], background: [u8; 4], 
 
 /// Mean FLIP over the pixels that differ from `background` in either image.
 pub fn flip_over_model(reference: &ReadbackImage, test: &ReadbackImage, background: [u8; 4]) -> f32 {
-    let mask: Vec<bool> =
-        covered(reference, background).iter().zip(covered(test, background)).map(|(a, b)| *a || b).collect();
-    assert!(mask.iter().any(|m| *m), "neither image shows the model");
-    flip_mean_masked(reference, test, &mask)
+    assert!(
+        reference.covered(background).iter().any(|m| *m) || test.covered(background).iter().any(|m| *m),
+        "neither image shows the model"
+    );
+    tessera::bench::quality::flip_over_model(reference, test, background)
 }
 
 /// Pixels that differ from the clear colour.
 pub fn covered(img: &ReadbackImage, background: [u8; 4]) -> Vec<bool> {
-    img.rgba.chunks_exact(4).map(|p| p != background).collect()
+    img.covered(background)
 }
 
 /// The clear colour as it reads back from an sRGB target.

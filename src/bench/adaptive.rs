@@ -1,0 +1,199 @@
+//! `tessera bench --adaptive`: adaptive tessellation against uniform levels and normal
+//! mapping at Table 7.1's camera and size: triangles, time, the share of normal mapping's
+//! frame rate, and quality as mean FLIP over the model's pixels against uniform level 64
+//! rendered at twice the size and box-filtered down (its aliasing averaged out), beside the
+//! same FLIP for uniform 64 at 1×. Plain textures, so that no frame waits for pages.
+
+use anyhow::Result;
+use serde::Serialize;
+
+use super::quality::flip_over_model;
+use super::{BenchOptions, Bencher, significant};
+use crate::assets::models::BuiltinModel;
+use crate::gpu::{GpuContext, ReadbackImage};
+use crate::render::{GpuScene, Offscreen};
+use crate::scene::camera::Camera;
+use crate::scene::{ModelChoice, Scene, SceneSpec};
+use crate::settings::{AdaptiveTess, RenderSettings, SurfaceDetail, TessMode};
+
+/// The target pixels per segment the report tries.
+const PIXELS: [f32; 6] = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
+
+#[derive(Serialize, Debug, Clone)]
+pub struct AdaptiveRow {
+    pub model: String,
+    /// "normal mapping", "uniform" (at `level`) or "adaptive" (at `pixels`).
+    pub test: String,
+    pub level: Option<u32>,
+    pub pixels: Option<f32>,
+    pub triangles_per_frame: u64,
+    /// Triangles over uniform 64's.
+    pub share_of_level_64: f64,
+    pub ms_per_frame: f64,
+    pub fps: f64,
+    pub ratio_to_normal_mapping: f64,
+    /// Mean FLIP over the model's pixels against the reference.
+    pub flip: f32,
+    /// `flip` less uniform 64's at 1× (its own aliasing floor).
+    pub flip_over_level_64: f32,
+    /// GPU time of the compute passes and of the draw (timestamp queries), where available.
+    pub gpu_compute_ms: Option<f64>,
+    pub gpu_draw_ms: Option<f64>,
+    pub patches_culled: Option<u32>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct AdaptiveReport {
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    pub msaa: u32,
+    pub frames: u32,
+    pub runs: u32,
+    pub rows: Vec<AdaptiveRow>,
+}
+
+/// One measured case before it is compared.
+struct Measured {
+    test: &'static str,
+    level: Option<u32>,
+    pixels: Option<f32>,
+    ms: f64,
+    image: ReadbackImage,
+    triangles: u64,
+    gpu: (Option<f64>, Option<f64>),
+    culled: Option<u32>,
+}
+
+pub(super) fn run(args: &BenchOptions, bench: &mut Bencher, reference: &Offscreen) -> Result<AdaptiveReport> {
+    let models: Vec<BuiltinModel> =
+        if args.models.is_empty() { vec![BuiltinModel::Sphere, BuiltinModel::Cylinder] } else { args.models.clone() };
+    let mut rows = Vec::new();
+    for model in models {
+        rows.extend(model_rows(bench, reference, model)?);
+    }
+    let (width, height) = (bench.offscreen.targets.width, bench.offscreen.targets.height);
+    let (frames, runs, msaa) = (bench.frames, bench.runs, bench.renderer.samples);
+    Ok(AdaptiveReport { adapter: bench.gpu.adapter_name(), width, height, msaa, frames, runs, rows })
+}
+
+fn displaced(tess_mode: TessMode, level: u32, pixels: f32) -> RenderSettings {
+    RenderSettings {
+        detail: SurfaceDetail::Displacement,
+        tess_mode,
+        tess_level: level,
+        adaptive: AdaptiveTess { pixels, ..Default::default() },
+        ..Default::default()
+    }
+}
+
+fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -> Result<Vec<AdaptiveRow>> {
+    let gpu = bench.gpu;
+    let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
+    let mut gpu_scene = bench.renderer.upload_scene(gpu, &scene);
+    let uniform64 = displaced(TessMode::Uniform, 64, 1.0);
+    let (truth, _) = reference.render(gpu, &mut bench.renderer, &mut gpu_scene, &Camera::default(), &uniform64)?;
+    let truth = truth.half();
+    let background = truth.pixel(0, 0);
+    let normal = RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() };
+    let mut cases = vec![
+        measure(bench, gpu, &mut gpu_scene, ("normal mapping", None, None), &normal)?,
+        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(16), None), &displaced(TessMode::Uniform, 16, 1.0))?,
+        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(64), None), &uniform64)?,
+    ];
+    for p in PIXELS {
+        let settings = displaced(TessMode::Adaptive, 16, p);
+        cases.push(measure(bench, gpu, &mut gpu_scene, ("adaptive", None, Some(p)), &settings)?);
+    }
+    let normal_ms = cases[0].ms;
+    let level64 = &cases[2];
+    let floor = flip_over_model(&truth, &level64.image, background);
+    let level64_triangles = level64.triangles as f64;
+    Ok(cases
+        .iter()
+        .map(|c| {
+            let flip = flip_over_model(&truth, &c.image, background);
+            AdaptiveRow {
+                model: model.name().to_string(),
+                test: c.test.to_string(),
+                level: c.level,
+                pixels: c.pixels,
+                triangles_per_frame: c.triangles,
+                share_of_level_64: c.triangles as f64 / level64_triangles,
+                ms_per_frame: c.ms,
+                fps: 1000.0 / c.ms,
+                ratio_to_normal_mapping: normal_ms / c.ms,
+                flip,
+                flip_over_level_64: flip - floor,
+                gpu_compute_ms: c.gpu.0,
+                gpu_draw_ms: c.gpu.1,
+                patches_culled: c.culled,
+            }
+        })
+        .collect())
+}
+
+/// Times one case as Table 7.1 does, then draws it once more for its picture and counters.
+fn measure(
+    bench: &mut Bencher,
+    gpu: &GpuContext,
+    scene: &mut GpuScene,
+    (test, level, pixels): (&'static str, Option<u32>, Option<f32>),
+    settings: &RenderSettings,
+) -> Result<Measured> {
+    let (ms, _) = bench.case(scene, settings)?;
+    let (image, stats) = bench.offscreen.render(gpu, &mut bench.renderer, scene, &Camera::default(), settings)?;
+    let times = bench.renderer.gpu_times;
+    eprintln!("  {test} {level:?} {pixels:?}: {ms:.1} ms a frame, {} triangles", stats.triangles);
+    Ok(Measured {
+        test,
+        level,
+        pixels,
+        ms,
+        image,
+        triangles: stats.triangles,
+        gpu: (times.prepass_ms, times.draw_ms),
+        culled: stats.adaptive.map(|a| a.patches_culled),
+    })
+}
+
+pub fn markdown(r: &AdaptiveReport) -> String {
+    let mut out = format!(
+        "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. FLIP: mean over the model's pixels against uniform level 64 at {}×{}, box-filtered to {}×{}.\n\n\
+         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU compute ms | GPU draw ms | patches culled |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        r.adapter,
+        r.width,
+        r.height,
+        r.msaa,
+        r.frames,
+        r.runs,
+        2 * r.width,
+        2 * r.height,
+        r.width,
+        r.height
+    );
+    let opt = |v: Option<f64>| v.map_or("–".to_string(), significant);
+    for c in &r.rows {
+        let test = match (c.level, c.pixels) {
+            (Some(l), _) => format!("uniform {l}"),
+            (_, Some(p)) => format!("adaptive, {p} px a segment"),
+            _ => c.test.clone(),
+        };
+        out += &format!(
+            "| {} | {test} | {} | {} % | {} | {} | {} % | {:.4} | {:+.4} | {} | {} | {} |\n",
+            c.model,
+            c.triangles_per_frame,
+            significant(c.share_of_level_64 * 100.0),
+            significant(c.ms_per_frame),
+            significant(c.fps),
+            significant(c.ratio_to_normal_mapping * 100.0),
+            c.flip,
+            c.flip_over_level_64,
+            opt(c.gpu_compute_ms),
+            opt(c.gpu_draw_ms),
+            c.patches_culled.map_or("–".to_string(), |n| n.to_string()),
+        );
+    }
+    out
+}
