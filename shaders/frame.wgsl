@@ -49,6 +49,8 @@ struct FrameUniforms {
     // The mesh's mean world length per uv unit (corner levels from uv lengths).
     world_per_uv: f32,
     tess_adaptive: u32,
+    // 1: displacement shows its tessellation levels (tess_level_colour) instead of shading.
+    tess_debug: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

@@ -6,6 +6,8 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent: vec4<f32>,
+    // Displacement's tessellation level at the vertex, for the level view (0 elsewhere).
+    @location(5) tess_level: f32,
 }
 
 // What the virtual texture's feedback pass hands its fragment stage: the uv, and the mip at
@@ -45,5 +47,6 @@ fn surface_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, tangent
     out.normal = nm * normal;
     out.uv = uv;
     out.tangent = vec4<f32>(m3 * tangent.xyz, tangent.w);
+    out.tess_level = 0.0;
     return out;
 }

@@ -143,6 +143,10 @@ pub struct SceneArgs {
     /// log say so). It sizes the emitted lists, 12 bytes a triangle.
     #[arg(long, default_value_t = crate::settings::DEFAULT_TESS_BUDGET, value_parser = clap::value_parser!(u32).range(1..=(1 << 24)), value_name = "N")]
     pub tess_budget: u32,
+    /// Show displacement's tessellation levels instead of shading: each patch's interior in
+    /// its inner level's colour, each edge in its own (the panel has the legend).
+    #[arg(long)]
+    pub show_tess_levels: bool,
     /// Adaptive mode's spacing (OpenGL's): fractional spacings let levels change without
     /// popping.
     #[arg(long, value_enum, default_value_t = SpacingArg::FractionalOdd)]
@@ -363,6 +367,7 @@ impl SceneArgs {
                 TessArg::Level(l) => crate::tess::effective_level(l),
                 TessArg::Auto => crate::settings::DEFAULT_TESS_LEVEL,
             },
+            show_tess_levels: self.show_tess_levels,
             tess_mode: match self.tess {
                 TessArg::Level(_) => crate::settings::TessMode::Uniform,
                 TessArg::Auto => crate::settings::TessMode::Adaptive,

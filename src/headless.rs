@@ -30,6 +30,19 @@ pub struct RenderStats {
     /// With `--vt on`: the virtual textures once settled, one entry per material.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vt: Option<VtReport>,
+    /// What adaptive tessellation made of the frame (`--tess auto` with displacement).
+    pub tessellation: Option<AdaptiveReport>,
+}
+
+#[derive(Serialize, Debug)]
+pub struct AdaptiveReport {
+    /// Triangles the visible patches wanted before the budget lowered their levels.
+    pub triangles_wanted: u64,
+    pub patches_culled: u32,
+    pub patches_dropped: u32,
+    pub budget_scaled: bool,
+    /// Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64.
+    pub patches_by_level: Vec<u32>,
 }
 
 #[derive(Serialize, Debug)]
@@ -110,6 +123,13 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
         texture_bytes: gpu_scene.texture_bytes(),
         time_to_first_frame_ms: elapsed,
         vt,
+        tessellation: frame.adaptive.map(|a| AdaptiveReport {
+            triangles_wanted: a.wanted,
+            patches_culled: a.patches_culled,
+            patches_dropped: a.patches_dropped,
+            budget_scaled: a.budget_scaled,
+            patches_by_level: a.histogram.to_vec(),
+        }),
     };
     log::info!("wrote {} ({} triangles, first frame after {:.0} ms)", args.out.display(), stats.triangles, elapsed);
     if let Some(path) = &args.stats {

@@ -129,6 +129,9 @@ pub struct RenderSettings {
     pub watertight: bool,
     /// A virtual texture debug view in place of the colour map (unlit).
     pub vt_debug: VtDebug,
+    /// Displacement shows its tessellation levels instead of shading: each patch's interior
+    /// in its inner level's colour, each edge in its own level's.
+    pub show_tess_levels: bool,
     /// Draw back faces in [`BACK_FACE_FLAG`] instead of shading them. Seen from outside, a
     /// closed surface shows only front faces, so every flagged pixel is a look through a crack
     /// at the inside of the far surface (the crack tests count them).
@@ -164,7 +167,7 @@ pub struct AdaptiveTess {
 }
 
 /// The target pixels per segment by default.
-pub const DEFAULT_TESS_PIXELS: f32 = 4.0;
+pub const DEFAULT_TESS_PIXELS: f32 = 1.0;
 /// The triangle budget by default: 2²¹, 24 MiB of emitted indices.
 pub const DEFAULT_TESS_BUDGET: u32 = 1 << 21;
 
@@ -226,6 +229,7 @@ impl Default for RenderSettings {
             clear_color: [0.02, 0.025, 0.035, 1.0],
             cull_back_faces: true,
             vt_debug: VtDebug::Off,
+            show_tess_levels: false,
             tess_level: DEFAULT_TESS_LEVEL,
             tess_mode: TessMode::Uniform,
             adaptive: AdaptiveTess::default(),

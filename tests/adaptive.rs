@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::cracks::{back_face_pixels, enclosed_background};
+use common::cracks::{MAGENTA, crack_pixels, crack_settings, enclosed_background};
 use common::{H, Harness, W, flip_over_model};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
@@ -15,8 +15,6 @@ use tessera::render::{Offscreen, adaptive::AdaptiveStats};
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::{AdaptiveTess, RenderSettings, SurfaceDetail, TessMode};
-
-const MAGENTA: [f64; 4] = [1.0, 0.0, 1.0, 1.0];
 
 fn scene(model: BuiltinModel) -> Scene {
     Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() }).unwrap()
@@ -82,18 +80,12 @@ fn sweep_cracks(h: &mut Harness, model: BuiltinModel, ratio: f32, watertight: bo
         .iter()
         .enumerate()
         .map(|(v, camera)| {
-            let settings = RenderSettings {
-                clear_color: MAGENTA,
-                cull_back_faces: false,
-                flag_back_faces: true,
-                watertight,
-                ..adaptive(SWEEP_PIXELS, ratio)
-            };
+            let settings = crack_settings(adaptive(SWEEP_PIXELS, ratio), watertight);
             let (img, stats) = render(h, &s, camera, &settings, (200, 200));
             for (sum, n) in histogram.iter_mut().zip(adaptive_stats(&stats).histogram) {
                 *sum += n;
             }
-            let holes = enclosed_background(&img) + back_face_pixels(&img);
+            let holes = crack_pixels(&img);
             if holes > 0 {
                 let name = format!("adaptive-crack-{}-{ratio}-{v}-watertight-{watertight}.png", model.name());
                 common::save(&img, &common::output_dir().join(name));
@@ -143,10 +135,10 @@ fn the_sweep_finds_holes_without_the_shared_edge_rule() {
 /// wide, and relief finer than a pixel still moves what a pixel shows.
 const QUALITY_PIXELS: f32 = 0.35;
 /// FLIP allowed above uniform 32's own (its aliasing floor at this size: 0.144 on the sphere,
-/// 0.116 on the cylinder, on lavapipe). Measured there: adaptive 0.014 and 0.011 above, with
-/// 6 % and 37 % of uniform 32's triangles; normal mapping, which has the texture but not the
-/// relief, 0.165 and 0.10 above.
-const QUALITY_MARGIN: f32 = 0.02;
+/// 0.116 on the cylinder, on lavapipe). Measured there: adaptive 0.0015 above on the sphere and
+/// 0.0009 below on the cylinder, with 6 % and 37 % of uniform 32's triangles; normal mapping,
+/// which has the texture but not the relief, 0.165 and 0.10 above.
+const QUALITY_MARGIN: f32 = 0.01;
 
 #[test]
 fn adaptive_looks_like_a_fine_uniform_level_for_far_fewer_triangles() {
@@ -226,4 +218,37 @@ fn the_budget_lowers_every_level_and_keeps_the_mesh_closed() {
     assert!(a.budget_scaled && a.patches_dropped == 0, "{a:?}");
     assert!(a.triangles <= u64::from(budget) && a.triangles > u64::from(budget) / 3, "{a:?}");
     assert_eq!(enclosed_background(&img), 0, "the lowered levels opened cracks");
+}
+
+/// A debug colour (0..1, as shown) in the bytes an image stores.
+fn srgb8(shown: [f32; 3]) -> [u8; 3] {
+    shown.map(|c| (c * 255.0).round() as u8)
+}
+
+#[test]
+fn the_level_view_shows_each_level_in_its_legend_colour() {
+    use tessera::render::adaptive::LEVEL_COLOURS;
+    let mut h = Harness::new();
+    let s = scene(BuiltinModel::Cube);
+    let centre = |settings: &RenderSettings, h: &mut Harness| {
+        let (img, _) = render(h, &s, &Camera::default(), settings, (W, H));
+        let p = img.pixel(W / 2, H / 2);
+        [p[0], p[1], p[2]]
+    };
+    // Uniform levels: every point of every patch at one level, so the face is one colour.
+    for (level, bucket) in [(1, 0), (3, 1), (4, 2), (8, 3), (16, 4), (32, 5), (64, 6)] {
+        let settings = RenderSettings {
+            detail: SurfaceDetail::Displacement,
+            tess_level: level,
+            show_tess_levels: true,
+            ..Default::default()
+        };
+        let (got, want) = (centre(&settings, &mut h), srgb8(LEVEL_COLOURS[bucket]));
+        let close = got.iter().zip(want).all(|(g, w)| g.abs_diff(w) <= 1);
+        assert!(close, "level {level}: {got:?}, the legend says {want:?}");
+    }
+    // Shading on: not a legend colour.
+    let shaded = RenderSettings { detail: SurfaceDetail::Displacement, tess_level: 4, ..Default::default() };
+    let got = centre(&shaded, &mut h);
+    assert!(LEVEL_COLOURS.iter().all(|&c| srgb8(c) != got), "{got:?}");
 }

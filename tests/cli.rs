@@ -264,6 +264,26 @@ fn render_stats_report_the_settled_virtual_texture() {
     assert_eq!(json["texture_bytes"], m["gpu_bytes"]);
 }
 
+#[test]
+fn render_stats_report_adaptive_tessellation_and_tess_level_keeps_the_uniform_pattern() {
+    let small =
+        ["--model", "sphere", "--vt", "off", "--technique", "displacement", "--width", "160", "--height", "120"];
+    let auto = render_stats("tess-auto", &small);
+    let t = &auto["tessellation"];
+    let by_level: Vec<u64> = t["patches_by_level"].as_array().unwrap().iter().map(|n| n.as_u64().unwrap()).collect();
+    assert_eq!(by_level.len(), 7, "{auto}");
+    // The default camera sees some of the sphere's 5120 patches; most others face away.
+    let (drawn, culled) = (by_level.iter().sum::<u64>(), t["patches_culled"].as_u64().unwrap());
+    assert_eq!(drawn + culled, 5120, "{auto}");
+    assert!(culled > 0 && drawn > 0, "{auto}");
+    assert_eq!(t["budget_scaled"], false);
+    assert_eq!(auto["triangles"], t["triangles_wanted"], "{auto}");
+    // `--tess 8`: the uniform pattern on every patch, and no adaptive report.
+    let uniform = render_stats("tess-8", &[&small[..], &["--tess", "8"]].concat());
+    assert!(uniform["tessellation"].is_null(), "{uniform}");
+    assert_eq!(uniform["triangles"].as_u64(), Some(5120 * u64::from(tessera::tess::triangle_count(8))));
+}
+
 fn assert_ok(o: &Output, what: &str) {
     assert!(o.status.success(), "{what}: {}", stderr(o));
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::cracks::{back_face_pixels, enclosed_background};
+use common::cracks::{back_face_pixels, crack_pixels, crack_settings};
 use common::{H, Harness, W, check_references, covered, flip_mean};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
@@ -13,8 +13,6 @@ use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::{RenderSettings, SurfaceDetail};
 use tessera::tess::{MAX_LEVEL, TessPattern, triangle_count};
-
-const MAGENTA: [f64; 4] = [1.0, 0.0, 1.0, 1.0];
 
 fn scene(model: BuiltinModel) -> Scene {
     Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() }).unwrap()
@@ -126,10 +124,6 @@ fn crack_views() -> Vec<Camera> {
         .collect()
 }
 
-/// Back-face culling is off, as the issue states the test: every displaced triangle is drawn,
-/// so the only background inside the silhouette is background seen through a crack. (With
-/// culling on, a large ratio folds the strip between a hard edge and the face interior over
-/// itself, and a culled fold shows the background without any crack.)
 const CRACK_RATIOS: [f32; 3] = [0.0, 0.1, -0.06];
 const CRACK_LEVELS: [u32; 2] = [3, 8];
 
@@ -141,15 +135,8 @@ fn crack_counts(h: &mut Harness, model: BuiltinModel, level: u32, ratio: f32, wa
         .iter()
         .enumerate()
         .map(|(v, camera)| {
-            let settings = RenderSettings {
-                clear_color: MAGENTA,
-                cull_back_faces: false,
-                flag_back_faces: true,
-                watertight,
-                ..displaced(level, ratio)
-            };
-            let img = h.render(&s, camera, &settings, 200, 200);
-            let holes = enclosed_background(&img) + back_face_pixels(&img);
+            let img = h.render(&s, camera, &crack_settings(displaced(level, ratio), watertight), 200, 200);
+            let holes = crack_pixels(&img);
             if holes > 0 {
                 let name = format!("crack-{}-{level}-{ratio}-{v}-watertight-{watertight}.png", model.name());
                 common::save(&img, &common::output_dir().join(name));

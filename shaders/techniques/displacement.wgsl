@@ -11,6 +11,7 @@
 #include "patch_data.wgsl"
 #include "tess_adaptive_common.wgsl"
 #include "bump.wgsl"
+#include "tess_levels.wgsl"
 
 // Rust twin: `render::techniques::displacement::PartUniforms`.
 struct PartUniforms {
@@ -40,6 +41,8 @@ struct DisplaceInput {
     direction: vec3<f32>,
     uv: vec2<f32>,
     log2_uv_step: f32,
+    // The level the point was tessellated at (its edge's on an edge), for the level view.
+    level: f32,
 }
 
 // Boundary points are evaluated from data both neighbouring patches share, in a canonical
@@ -51,7 +54,7 @@ fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) 
     }
     if pt.kind == POINT_CORNER {
         let v = idx[pt.index];
-        return corner_input(v, weld[v].corner_log2_uv - log2(n));
+        return corner_input(v, weld[v].corner_log2_uv - log2(n), n);
     }
     if pt.kind == POINT_EDGE {
         return edge_input(idx, tri, pt.index, pt.step, pt.level, n);
@@ -66,7 +69,8 @@ fn unwelded_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32) -> Dis
     d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
     d.direction = normalize(b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]));
     d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-    d.log2_uv_step = patches[tri].edges[0].log2_uv_length - log2(level);
+    d.log2_uv_step = patches[tri].edges[0].log2_uv_length - log2(height_level(level));
+    d.level = level;
     return d;
 }
 
@@ -78,7 +82,8 @@ fn interior_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32) -> Dis
     d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
     let edges = patches[tri].edges;
     let e = max(max(edges[0].log2_uv_length, edges[1].log2_uv_length), edges[2].log2_uv_length);
-    d.log2_uv_step = e - log2(level);
+    d.log2_uv_step = e - log2(height_level(level));
+    d.level = level;
     return d;
 }
 
@@ -102,16 +107,18 @@ fn edge_input(idx: array<u32, 3>, tri: u32, e: u32, step: u32, segments: u32, le
     let da = displace_direction(a);
     d.direction = normalize(da + (displace_direction(c) - da) * t);
     d.uv = edge.start_uv + (edge.end_uv - edge.start_uv) * t;
-    d.log2_uv_step = edge.log2_uv_length - log2(level);
+    d.log2_uv_step = edge.log2_uv_length - log2(height_level(level));
+    d.level = level;
     return d;
 }
 
-fn corner_input(v: u32, log2_uv_step: f32) -> DisplaceInput {
+fn corner_input(v: u32, log2_uv_step: f32, level: f32) -> DisplaceInput {
     var d: DisplaceInput;
     d.position = vertex_position(v);
     d.direction = displace_direction(v);
     d.uv = weld[v].corner_uv;
     d.log2_uv_step = log2_uv_step;
+    d.level = level;
     return d;
 }
 
@@ -129,7 +136,9 @@ fn displaced_vertex(d: DisplaceInput, idx: array<u32, 3>, b: vec3<f32>) -> Verte
     let tangent = b.x * vertex_tangent(idx[0]) + b.y * vertex_tangent(idx[1]) + b.z * vertex_tangent(idx[2]);
     let uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
     let sign = select(-1.0, 1.0, vertex_tangent(idx[0]).w >= 0.0);
-    return surface_vertex(displaced, normal, uv, vec4<f32>(tangent.xyz, sign));
+    var out = surface_vertex(displaced, normal, uv, vec4<f32>(tangent.xyz, sign));
+    out.tess_level = d.level;
+    return out;
 }
 
 fn evaluate(slot: u32, instance: u32) -> VertexOut {
@@ -161,7 +170,7 @@ fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> Displace
     if corner < 3u {
         let v = idx[corner];
         let world = (frame.model * vec4<f32>(vertex_position(v), 1.0)).xyz;
-        return corner_input(v, corner_log2_step(world, weld[v].corner_log2_uv));
+        return corner_input(v, corner_log2_step(world, weld[v].corner_log2_uv), inner_from_outer(outer));
     }
     // Patch edge e runs from corner e to corner e + 1, where weight e + 2 is zero.
     if w == 0u {
@@ -199,6 +208,9 @@ fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instan
 // lit with the specular map.
 @fragment
 fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if frame.tess_debug != 0u {
+        return facing_output(raw_output(tess_level_colour(in.tess_level)), front);
+    }
     var p: SurfacePoint;
     p.world_pos = in.world_pos;
     p.normal = bump_normal(in);

@@ -183,6 +183,12 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
 
 /// Uniform or adaptive tessellation, and the chosen mode's controls.
 fn tessellation_controls(ui: &mut egui::Ui, settings: &mut RenderSettings) {
+    if ui.checkbox(&mut settings.show_tess_levels, "Show tessellation levels").changed() {
+        log::info!("tessellation level view: {}", if settings.show_tess_levels { "on" } else { "off" });
+    }
+    if settings.show_tess_levels {
+        level_legend(ui);
+    }
     ui.horizontal(|ui| {
         for (mode, label) in [(TessMode::Uniform, "uniform level"), (TessMode::Adaptive, "adaptive")] {
             if ui.selectable_value(&mut settings.tess_mode, mode, label).changed() {
@@ -340,10 +346,28 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
         );
     }
     let ms = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} ms"));
-    ui.label(format!("GPU: pre-pass {}, draw {}", ms(info.gpu_times.prepass_ms), ms(info.gpu_times.draw_ms)));
+    let t = &info.gpu_times;
+    if info.stats.tess_adaptive {
+        ui.label(format!("GPU: levels {}, patterns {}, draw {}", ms(t.levels_ms), ms(t.patterns_ms), ms(t.draw_ms)));
+    } else {
+        ui.label(format!("GPU: pre-pass {}, draw {}", ms(t.prepass_ms), ms(t.draw_ms)));
+    }
     ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
     ui.label(format!("GPU: {}", info.adapter));
     ui.small("F1 panel, F12 screenshot, Esc quit");
+}
+
+/// The level view's colours and the levels each stands for.
+fn level_legend(ui: &mut egui::Ui) {
+    use crate::render::adaptive::{BUCKET_LABELS, LEVEL_COLOURS};
+    ui.horizontal_wrapped(|ui| {
+        for (label, [r, g, b]) in BUCKET_LABELS.iter().zip(LEVEL_COLOURS) {
+            let byte = |v: f32| (v * 255.0).round() as u8;
+            let c = Color32::from_rgb(byte(r), byte(g), byte(b));
+            ui.label(egui::RichText::new(format!("■ {label}")).color(c));
+        }
+    });
+    ui.small("patch interiors by inner level, edges by their own level");
 }
 
 /// What adaptive tessellation made of the last frame whose counters came back.
@@ -361,7 +385,7 @@ fn adaptive_stats(ui: &mut egui::Ui, a: &crate::render::adaptive::AdaptiveStats)
             format!("{} patches did not fit the budget", a.patches_dropped),
         );
     }
-    let labels = ["1", "2–3", "4–7", "8–15", "16–31", "32–63", "64"];
+    let labels = crate::render::adaptive::BUCKET_LABELS;
     let histogram: Vec<String> = labels.iter().zip(a.histogram).map(|(l, n)| format!("{l}: {n}")).collect();
     ui.small(format!("patches by inner level: {}", histogram.join(", ")));
 }

@@ -11,7 +11,7 @@ use super::quality::flip_over_model;
 use super::{BenchOptions, Bencher, significant};
 use crate::assets::models::BuiltinModel;
 use crate::gpu::{GpuContext, ReadbackImage};
-use crate::render::{GpuScene, Offscreen};
+use crate::render::{GpuScene, GpuTimes, Offscreen};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{AdaptiveTess, RenderSettings, SurfaceDetail, TessMode};
@@ -36,8 +36,11 @@ pub struct AdaptiveRow {
     pub flip: f32,
     /// `flip` less uniform 64's at 1× (its own aliasing floor).
     pub flip_over_level_64: f32,
-    /// GPU time of the compute passes and of the draw (timestamp queries), where available.
-    pub gpu_compute_ms: Option<f64>,
+    /// GPU time (timestamp queries, where the adapter has them) of uniform mode's pre-pass,
+    /// adaptive mode's level pass and pattern pass, and the draw.
+    pub gpu_prepass_ms: Option<f64>,
+    pub gpu_level_pass_ms: Option<f64>,
+    pub gpu_pattern_pass_ms: Option<f64>,
     pub gpu_draw_ms: Option<f64>,
     pub patches_culled: Option<u32>,
 }
@@ -61,7 +64,7 @@ struct Measured {
     ms: f64,
     image: ReadbackImage,
     triangles: u64,
-    gpu: (Option<f64>, Option<f64>),
+    gpu: GpuTimes,
     culled: Option<u32>,
 }
 
@@ -125,8 +128,10 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
                 ratio_to_normal_mapping: normal_ms / c.ms,
                 flip,
                 flip_over_level_64: flip - floor,
-                gpu_compute_ms: c.gpu.0,
-                gpu_draw_ms: c.gpu.1,
+                gpu_prepass_ms: c.gpu.prepass_ms.filter(|_| c.test == "uniform"),
+                gpu_level_pass_ms: c.gpu.levels_ms.filter(|_| c.test == "adaptive"),
+                gpu_pattern_pass_ms: c.gpu.patterns_ms.filter(|_| c.test == "adaptive"),
+                gpu_draw_ms: c.gpu.draw_ms,
                 patches_culled: c.culled,
             }
         })
@@ -152,7 +157,7 @@ fn measure(
         ms,
         image,
         triangles: stats.triangles,
-        gpu: (times.prepass_ms, times.draw_ms),
+        gpu: times,
         culled: stats.adaptive.map(|a| a.patches_culled),
     })
 }
@@ -160,7 +165,7 @@ fn measure(
 pub fn markdown(r: &AdaptiveReport) -> String {
     let mut out = format!(
         "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. FLIP: mean over the model's pixels against uniform level 64 at {}×{}, box-filtered to {}×{}.\n\n\
-         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU compute ms | GPU draw ms | patches culled |\n\
+         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass / level pass + pattern pass ms | GPU draw ms | patches culled |\n\
          |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
         r.width,
@@ -190,7 +195,11 @@ pub fn markdown(r: &AdaptiveReport) -> String {
             significant(c.ratio_to_normal_mapping * 100.0),
             c.flip,
             c.flip_over_level_64,
-            opt(c.gpu_compute_ms),
+            match (c.gpu_prepass_ms, c.gpu_level_pass_ms, c.gpu_pattern_pass_ms) {
+                (Some(p), _, _) => significant(p),
+                (_, Some(l), Some(p)) => format!("{} + {}", significant(l), significant(p)),
+                _ => "–".to_string(),
+            },
             opt(c.gpu_draw_ms),
             c.patches_culled.map_or("–".to_string(), |n| n.to_string()),
         );

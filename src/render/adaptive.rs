@@ -27,6 +27,20 @@ const NO_OVERFLOW: u32 = u32::MAX;
 const BUDGET_ROUNDS: usize = 3;
 /// Buckets of the level histogram: inner levels 1, 2–3, 4–7, … 32–63, 64.
 pub const HISTOGRAM_BUCKETS: usize = 7;
+/// The buckets' names, for the panel and reports.
+pub const BUCKET_LABELS: [&str; HISTOGRAM_BUCKETS] = ["1", "2–3", "4–7", "8–15", "16–31", "32–63", "64"];
+/// The level view's colour of each bucket, as shown (sRGB, 0..1: `raw_output` writes it to the
+/// image unchanged), as `tess_level_colour` in
+/// tess_levels.wgsl; `tests/adaptive.rs` holds the two together).
+pub const LEVEL_COLOURS: [[f32; 3]; HISTOGRAM_BUCKETS] = [
+    [0.2, 0.2, 0.8],
+    [0.1, 0.6, 0.9],
+    [0.1, 0.8, 0.4],
+    [0.7, 0.9, 0.1],
+    [1.0, 0.7, 0.1],
+    [1.0, 0.3, 0.1],
+    [0.9, 0.1, 0.6],
+];
 
 crate::gpu_struct! {
     /// One mesh part's dispatch parameters (`AdaptiveParams` in tess_adaptive.wgsl).
@@ -339,13 +353,12 @@ impl AdaptiveScene {
         }
     }
 
-    /// Records the compute passes of one frame into `pass` (after writing their parameters
-    /// and resetting the counters through the queue).
-    pub fn record_compute(
+    /// Writes the frame's parameters and resets the counters, through the queue (before the
+    /// passes are submitted).
+    pub fn write_params(
         &self,
         gpu: &GpuContext,
         adaptive: &AdaptivePass,
-        pass: &mut wgpu::ComputePass<'_>,
         tess: &AdaptiveTess,
         (cull_back, watertight): (bool, bool),
     ) {
@@ -369,22 +382,37 @@ impl AdaptiveScene {
             gpu.queue.write_buffer(&self.params, i as u64 * adaptive.params_stride, bytemuck::bytes_of(&params));
         }
         gpu.queue.write_buffer(&self.state, 0, bytemuck::bytes_of(&AdaptiveCounters::reset()));
+    }
+
+    fn dispatch(
+        &self,
+        adaptive: &AdaptivePass,
+        pass: &mut wgpu::ComputePass<'_>,
+        (pipeline, part, invocations): (&wgpu::ComputePipeline, usize, u32),
+    ) {
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(1, &self.compute_group, &[(part as u64 * adaptive.params_stride) as u32]);
+        pass.dispatch_workgroups(invocations.div_ceil(WORKGROUP), 1, 1);
+    }
+
+    /// The level pass: every edge's level, fitted to the budget.
+    pub fn record_levels(&self, adaptive: &AdaptivePass, pass: &mut wgpu::ComputePass<'_>) {
         let p = &adaptive.pipelines;
-        let groups = |n: u32| n.div_ceil(WORKGROUP);
-        let mut dispatch = |pipeline: &wgpu::ComputePipeline, part: usize, n: u32| {
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(1, &self.compute_group, &[(part as u64 * adaptive.params_stride) as u32]);
-            pass.dispatch_workgroups(n, 1, 1);
-        };
-        dispatch(&p.measure_edges, 0, groups(self.edges));
+        self.dispatch(adaptive, pass, (&p.measure_edges, 0, self.edges));
         for _ in 0..BUDGET_ROUNDS {
-            dispatch(&p.count_patches, 0, groups(self.patches));
-            dispatch(&p.fit_budget, 0, 1);
+            self.dispatch(adaptive, pass, (&p.count_patches, 0, self.patches));
+            self.dispatch(adaptive, pass, (&p.fit_budget, 0, 1));
         }
-        dispatch(&p.scale_edges, 0, groups(self.edges));
+        self.dispatch(adaptive, pass, (&p.scale_edges, 0, self.edges));
+    }
+
+    /// The pattern pass: each part's visible patches tessellated into the emitted lists, and
+    /// its draw's arguments.
+    pub fn record_patterns(&self, adaptive: &AdaptivePass, pass: &mut wgpu::ComputePass<'_>) {
+        let p = &adaptive.pipelines;
         for (i, &(_, n)) in self.parts.iter().enumerate() {
-            dispatch(&p.emit_patches, i, groups(n));
-            dispatch(&p.close_part, i, 1);
+            self.dispatch(adaptive, pass, (&p.emit_patches, i, n));
+            self.dispatch(adaptive, pass, (&p.close_part, i, 1));
         }
     }
 

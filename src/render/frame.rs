@@ -15,6 +15,11 @@ use crate::render::adaptive::{AdaptiveStats, Capacity};
 use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, TessMode};
 
+/// The timed compute passes' labels.
+const PRE_PASS: &str = "tessellation pre-pass";
+const LEVEL_PASS: &str = "adaptive level pass";
+const PATTERN_PASS: &str = "adaptive pattern pass";
+
 /// What one frame draws: the scene, from where, and how.
 #[derive(Clone, Copy)]
 pub struct Frame<'a> {
@@ -281,7 +286,8 @@ impl Renderer {
         stats
     }
 
-    /// The tessellation pre-pass: the pattern's points and indices at the frame's level.
+    /// The tessellation pre-pass: the pattern's points and indices at the frame's level; in
+    /// adaptive mode the level pass and the pattern pass, then the draws' arguments.
     fn record_prepass(
         &self,
         gpu: &GpuContext,
@@ -289,35 +295,50 @@ impl Renderer {
         d: &DisplaceScene,
         prepared: &PreparedFrame,
     ) {
-        let query = self.profiler.as_ref().map(|p| p.begin_pass_query("tessellation pre-pass", encoder));
+        let settings = prepared.frame.settings;
+        match d.adaptive.as_ref().filter(|_| prepared.adaptive) {
+            Some(a) => {
+                self.displace.write_part_uniforms(gpu, d, settings.watertight);
+                a.write_params(
+                    gpu,
+                    &self.adaptive,
+                    &settings.adaptive,
+                    (settings.cull_back_faces, settings.watertight),
+                );
+                self.timed_compute(encoder, LEVEL_PASS, |pass| {
+                    pass.set_bind_group(0, &self.frame.group, &[]);
+                    a.record_levels(&self.adaptive, pass);
+                });
+                self.timed_compute(encoder, PATTERN_PASS, |pass| {
+                    pass.set_bind_group(0, &self.frame.group, &[]);
+                    a.record_patterns(&self.adaptive, pass);
+                });
+                a.copy_args(encoder);
+            }
+            None => self.timed_compute(encoder, PRE_PASS, |pass| {
+                let level = prepared.tess_level;
+                self.displace.record_prepass(gpu, pass, d, level, prepared.line_list, settings.watertight);
+            }),
+        }
+    }
+
+    /// One compute pass, timed under `label` where the adapter has timestamp queries.
+    fn timed_compute(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        label: &str,
+        record: impl FnOnce(&mut wgpu::ComputePass<'_>),
+    ) {
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(label, encoder));
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("tessellation pre-pass"),
+                label: Some(label),
                 timestamp_writes: query.as_ref().and_then(|q| q.compute_pass_timestamp_writes()),
             });
-            let settings = prepared.frame.settings;
-            match &d.adaptive {
-                Some(a) if prepared.adaptive => {
-                    self.displace.write_part_uniforms(gpu, d, settings.watertight);
-                    pass.set_bind_group(0, &self.frame.group, &[]);
-                    let switches = (settings.cull_back_faces, settings.watertight);
-                    a.record_compute(gpu, &self.adaptive, &mut pass, &settings.adaptive, switches);
-                }
-                _ => self.displace.record_prepass(
-                    gpu,
-                    &mut pass,
-                    d,
-                    prepared.tess_level,
-                    prepared.line_list,
-                    settings.watertight,
-                ),
-            }
+            record(&mut pass);
         }
         if let (Some(p), Some(q)) = (&self.profiler, query) {
             p.end_query(encoder, q);
-        }
-        if let Some(a) = d.adaptive.as_ref().filter(|_| prepared.adaptive) {
-            a.copy_args(encoder);
         }
     }
 
@@ -443,7 +464,12 @@ impl Renderer {
                     .and_then(|r| r.time.as_ref())
                     .map(|t| (t.end - t.start) * 1000.0)
             };
-            self.gpu_times = GpuTimes { prepass_ms: ms("tessellation pre-pass"), draw_ms: ms("draw") };
+            self.gpu_times = GpuTimes {
+                prepass_ms: ms(PRE_PASS),
+                levels_ms: ms(LEVEL_PASS),
+                patterns_ms: ms(PATTERN_PASS),
+                draw_ms: ms("draw"),
+            };
         }
     }
 }

@@ -125,8 +125,12 @@ pub struct FrameStats {
 /// GPU time of the parts of a frame, in milliseconds, from timestamp queries.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GpuTimes {
-    /// The tessellation pre-pass (compute).
+    /// Uniform mode's tessellation pre-pass (compute).
     pub prepass_ms: Option<f64>,
+    /// Adaptive mode's level pass (edge levels, culling, the budget) and pattern pass (the
+    /// patches tessellated into the emitted lists).
+    pub levels_ms: Option<f64>,
+    pub patterns_ms: Option<f64>,
     /// The main render pass.
     pub draw_ms: Option<f64>,
 }

@@ -52,7 +52,9 @@ crate::gpu_struct! {
         pub world_per_uv: f32,
         /// 1 in adaptive mode.
         pub tess_adaptive: u32,
-        pub _pad: [u32; 2],
+        /// 1: displacement shows its levels (`RenderSettings::show_tess_levels`).
+        pub tess_debug: u32,
+        pub _pad: u32,
     }
 }
 
@@ -96,7 +98,8 @@ impl FrameUniforms {
             tess_max: 1.0,
             world_per_uv: 1.0,
             tess_adaptive: 0,
-            _pad: [0; 2],
+            tess_debug: u32::from(settings.show_tess_levels),
+            _pad: 0,
         }
     }
 }

@@ -1,31 +1,45 @@
 //! Crack detection in displaced frames: background enclosed by the silhouette, and back faces
 //! seen through the surface.
 
+use tessera::settings::RenderSettings;
+
+pub const MAGENTA: [f64; 4] = [1.0, 0.0, 1.0, 1.0];
+
+/// `settings` as the crack tests draw: over magenta, back faces drawn and flagged. Back-face
+/// culling is off, as the issue states the test: every displaced triangle is drawn, so the
+/// only background inside the silhouette is background seen through a crack. (With culling
+/// on, a large ratio folds the strip between a hard edge and the face interior over itself,
+/// and a culled fold shows the background without any crack.)
+pub fn crack_settings(settings: RenderSettings, watertight: bool) -> RenderSettings {
+    RenderSettings { clear_color: MAGENTA, cull_back_faces: false, flag_back_faces: true, watertight, ..settings }
+}
+
+/// Crack pixels of a frame drawn with [`crack_settings`].
+pub fn crack_pixels(img: &tessera::gpu::ReadbackImage) -> usize {
+    enclosed_background(img) + back_face_pixels(img)
+}
+
 /// Magenta pixels not connected to the image border through magenta: holes inside the
-/// silhouette. The test models are closed, so every one is a crack.
+/// silhouette. The test models are closed, so every one is a crack. Connection counts the
+/// diagonals too: the outline's staircase can leave a background pixel that touches the
+/// outside only at a corner, which is the outline, not a hole.
 pub fn enclosed_background(img: &tessera::gpu::ReadbackImage) -> usize {
-    let (w, h) = (img.width as usize, img.height as usize);
+    let (w, h) = (img.width as i64, img.height as i64);
     let magenta: Vec<bool> = img.rgba.chunks_exact(4).map(|p| p[0] == 255 && p[1] == 0 && p[2] == 255).collect();
-    let mut outside = vec![false; w * h];
-    let mut stack: Vec<usize> =
-        (0..w).flat_map(|x| [x, (h - 1) * w + x]).chain((0..h).flat_map(|y| [y * w, y * w + w - 1])).collect();
-    while let Some(i) = stack.pop() {
+    let mut outside = vec![false; (w * h) as usize];
+    let border = (0..w).flat_map(|x| [(x, 0), (x, h - 1)]).chain((0..h).flat_map(|y| [(0, y), (w - 1, y)]));
+    let mut stack: Vec<(i64, i64)> = border.collect();
+    while let Some((x, y)) = stack.pop() {
+        let i = (y * w + x) as usize;
         if !magenta[i] || outside[i] {
             continue;
         }
         outside[i] = true;
-        let (x, y) = (i % w, i / w);
-        if x > 0 {
-            stack.push(i - 1);
-        }
-        if x + 1 < w {
-            stack.push(i + 1);
-        }
-        if y > 0 {
-            stack.push(i - w);
-        }
-        if y + 1 < h {
-            stack.push(i + w);
+        for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            let (nx, ny) = (x + dx, y + dy);
+            if (0..w).contains(&nx) && (0..h).contains(&ny) {
+                stack.push((nx, ny));
+            }
         }
     }
     magenta.iter().zip(&outside).filter(|(m, o)| **m && !**o).count()
