@@ -19,16 +19,21 @@ fn vs_feedback(v: VertexIn) -> FeedbackOut {
 }
 
 // For displacement: `corner_log2` is the vertex's weld record (src/tess/patches.rs), the log2
-// uv length of its shortest edge. Over its tessellation level (uniform mode) or the level its
-// shortest edge gets from the screen (adaptive mode) that is the uv step of the pattern, whose
-// mip is the one techniques/displacement.wgsl reads heights at (for the patch's corners, and
-// within about one level elsewhere).
+// uv length of its shortest edge. Over its tessellation level that is the uv step of the
+// pattern, whose mip is the one techniques/displacement.wgsl reads heights at (for the
+// patch's corners, and within one level elsewhere).
 @vertex
 fn vs_feedback_displaced(v: VertexIn, @location(4) corner_log2: f32) -> FeedbackOut {
     let size = height_size();
-    var step = corner_log2 - frame.feedback_tess_log2;
-    if frame.tess_adaptive != 0u {
-        step = corner_log2_step((frame.model * vec4<f32>(v.position, 1.0)).xyz, corner_log2);
-    }
+    return feedback_vertex(v, max(corner_log2 - frame.feedback_tess_log2 + log2(max(size.x, size.y)), 0.0));
+}
+
+// Adaptive displacement: the same from the level the vertex's shortest edge gets from the
+// screen, as the displaced vertex stage reads its corners (tess_levels.wgsl). A stage of its
+// own, so that uniform frames run none of it.
+@vertex
+fn vs_feedback_adaptive(v: VertexIn, @location(4) corner_log2: f32) -> FeedbackOut {
+    let size = height_size();
+    let step = corner_log2_step((frame.model * vec4<f32>(v.position, 1.0)).xyz, corner_log2);
     return feedback_vertex(v, max(step + log2(max(size.x, size.y)), 0.0));
 }

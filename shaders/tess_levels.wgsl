@@ -27,11 +27,9 @@ fn level_for(world_length: f32, distance: f32) -> f32 {
 // spacing, 0.0057 at eight times finer.
 const HEIGHT_DETAIL: f32 = 8.0;
 
-// The level whose pattern spacing a point's height is read at: its own in uniform mode.
+// The level whose pattern spacing an adaptive point's height is read at (uniform mode reads
+// at the point's own level).
 fn height_level(level: f32) -> f32 {
-    if frame.tess_adaptive == 0u {
-        return level;
-    }
     return min(level * HEIGHT_DETAIL, max(frame.tess_max, level));
 }
 

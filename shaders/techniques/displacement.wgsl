@@ -49,47 +49,48 @@ struct DisplaceInput {
 // order, with the same operations: their positions agree to the bit and the mesh stays closed.
 fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) -> DisplaceInput {
     let n = f32(pt.level);
+    let log2_n = log2(n);
     if part.watertight == 0u {
-        return unwelded_input(idx, tri, b, n);
+        return unwelded_input(idx, tri, b, n, log2_n);
     }
     if pt.kind == POINT_CORNER {
         let v = idx[pt.index];
-        return corner_input(v, weld[v].corner_log2_uv - log2(n), n);
+        return corner_input(v, weld[v].corner_log2_uv - log2_n, n);
     }
     if pt.kind == POINT_EDGE {
-        return edge_input(idx, tri, pt.index, pt.step, pt.level, n);
+        return edge_input(idx, tri, pt.index, pt.step, pt.level, n, log2_n);
     }
-    return interior_input(idx, tri, b, n);
+    return interior_input(idx, tri, b, n, log2_n);
 }
 
 // The thesis' way, without the shared-edge rule: interpolated normal and the patch's own uv,
 // with the mip of the patch's `level`. It cracks at hard edges and uv seams.
-fn unwelded_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32) -> DisplaceInput {
+fn unwelded_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32, log2_height: f32) -> DisplaceInput {
     var d: DisplaceInput;
     d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
     d.direction = normalize(b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]));
     d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-    d.log2_uv_step = patches[tri].edges[0].log2_uv_length - log2(height_level(level));
+    d.log2_uv_step = patches[tri].edges[0].log2_uv_length - log2_height;
     d.level = level;
     return d;
 }
 
 // An interior point: the patch's own data, with the mip of its finest edge at `level`.
-fn interior_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32) -> DisplaceInput {
+fn interior_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32, log2_height: f32) -> DisplaceInput {
     var d: DisplaceInput;
     d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
     d.direction = normalize(b.x * displace_direction(idx[0]) + b.y * displace_direction(idx[1]) + b.z * displace_direction(idx[2]));
     d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
     let edges = patches[tri].edges;
     let e = max(max(edges[0].log2_uv_length, edges[1].log2_uv_length), edges[2].log2_uv_length);
-    d.log2_uv_step = e - log2(height_level(level));
+    d.log2_uv_step = e - log2_height;
     d.level = level;
     return d;
 }
 
 // A point on patch edge `e` at `t` (0..1 from corner e to corner e+1, as a fraction
 // `step / segments` whose two parts both patches hold), from the canonical edge record.
-fn edge_input(idx: array<u32, 3>, tri: u32, e: u32, step: u32, segments: u32, level: f32) -> DisplaceInput {
+fn edge_input(idx: array<u32, 3>, tri: u32, e: u32, step: u32, segments: u32, level: f32, log2_height: f32) -> DisplaceInput {
     var a = idx[e];
     var c = idx[(e + 1u) % 3u];
     let edge = patches[tri].edges[e];
@@ -107,7 +108,7 @@ fn edge_input(idx: array<u32, 3>, tri: u32, e: u32, step: u32, segments: u32, le
     let da = displace_direction(a);
     d.direction = normalize(da + (displace_direction(c) - da) * t);
     d.uv = edge.start_uv + (edge.end_uv - edge.start_uv) * t;
-    d.log2_uv_step = edge.log2_uv_length - log2(height_level(level));
+    d.log2_uv_step = edge.log2_uv_length - log2_height;
     d.level = level;
     return d;
 }
@@ -156,7 +157,8 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
 fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> DisplaceInput {
     let outer = patch_outer_levels(p.patch_index);
     if part.watertight == 0u {
-        return unwelded_input(idx, p.patch_index, b, inner_from_outer(outer));
+        let inner = inner_from_outer(outer);
+        return unwelded_input(idx, p.patch_index, b, inner, log2(height_level(inner)));
     }
     let w = FXP_ONE - p.u - p.v;
     var corner = 3u;
@@ -174,15 +176,16 @@ fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> Displace
     }
     // Patch edge e runs from corner e to corner e + 1, where weight e + 2 is zero.
     if w == 0u {
-        return edge_input(idx, p.patch_index, 0u, p.v, FXP_ONE, outer[2]);
+        return edge_input(idx, p.patch_index, 0u, p.v, FXP_ONE, outer[2], log2(height_level(outer[2])));
     }
     if p.u == 0u {
-        return edge_input(idx, p.patch_index, 1u, w, FXP_ONE, outer[0]);
+        return edge_input(idx, p.patch_index, 1u, w, FXP_ONE, outer[0], log2(height_level(outer[0])));
     }
     if p.v == 0u {
-        return edge_input(idx, p.patch_index, 2u, p.u, FXP_ONE, outer[1]);
+        return edge_input(idx, p.patch_index, 2u, p.u, FXP_ONE, outer[1], log2(height_level(outer[1])));
     }
-    return interior_input(idx, p.patch_index, b, inner_from_outer(outer));
+    let inner = inner_from_outer(outer);
+    return interior_input(idx, p.patch_index, b, inner, log2(height_level(inner)));
 }
 
 // Adaptive mode: the vertex is an emitted point, through the index list the compute passes

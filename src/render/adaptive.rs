@@ -180,7 +180,10 @@ impl Pipelines {
 
 /// The long-lived half: the passes and their layouts.
 pub struct AdaptivePass {
-    pipelines: Pipelines,
+    /// Made when a frame first draws adaptive tessellation: llvmpipe keeps compiled code, and
+    /// uniform-only runs need none of it.
+    pipelines: std::cell::OnceCell<Pipelines>,
+    device: wgpu::Device,
     source: String,
     pipeline_layout: wgpu::PipelineLayout,
     compute_layout: wgpu::BindGroupLayout,
@@ -202,21 +205,35 @@ impl AdaptivePass {
         let draw_layout = pipeline::bind_group_layout(device, "adaptive draw", &draw_entries);
         let pipeline_layout =
             pipeline::pipeline_layout(device, "adaptive tessellation", &[frame_layout, &compute_layout]);
-        let pipelines = Pipelines::new(device, &pipeline_layout, source);
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
         let params_stride = (std::mem::size_of::<AdaptiveParams>() as u64).div_ceil(align) * align;
-        Self { pipelines, source: source.to_string(), pipeline_layout, compute_layout, draw_layout, params_stride }
+        Self {
+            pipelines: std::cell::OnceCell::new(),
+            device: device.clone(),
+            source: source.to_string(),
+            pipeline_layout,
+            compute_layout,
+            draw_layout,
+            params_stride,
+        }
     }
 
     /// The passes made from `source`, unless that is what they run already. Returns whether
     /// they were made anew.
-    pub fn reload(&mut self, device: &wgpu::Device, source: &str) -> bool {
+    pub fn reload(&mut self, source: &str) -> bool {
         if self.source == source {
             return false;
         }
-        self.pipelines = Pipelines::new(device, &self.pipeline_layout, source);
         self.source = source.to_string();
+        // Made again from the new source when a frame next needs them.
+        self.pipelines.take();
         true
+    }
+}
+
+impl AdaptivePass {
+    fn pipelines(&self) -> &Pipelines {
+        self.pipelines.get_or_init(|| Pipelines::new(&self.device, &self.pipeline_layout, &self.source))
     }
 }
 
@@ -265,13 +282,72 @@ pub struct AdaptiveScene {
     patches: u32,
     /// (first patch, patches) of each part.
     parts: Vec<(u32, u32)>,
-    params: wgpu::Buffer,
-    state: wgpu::Buffer,
-    args: wgpu::Buffer,
-    indices: wgpu::Buffer,
+    buffers: Buffers,
     compute_group: wgpu::BindGroup,
     pub draw_group: wgpu::BindGroup,
     readback: CounterReadback,
+}
+
+/// One scene's buffers for adaptive mode: the edges' levels, the counters and draws, and the
+/// emitted lists sized for a capacity.
+struct Buffers {
+    edges: wgpu::Buffer,
+    params: wgpu::Buffer,
+    state: wgpu::Buffer,
+    args: wgpu::Buffer,
+    points: wgpu::Buffer,
+    indices: wgpu::Buffer,
+}
+
+impl Buffers {
+    fn new(device: &wgpu::Device, pass: &AdaptivePass, edges: &[AdaptiveEdge], parts: usize, c: Capacity) -> Self {
+        let edge_bytes: &[u8] = if edges.is_empty() { &[0; 12] } else { bytemuck::cast_slice(edges) };
+        let edges = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("adaptive edges"),
+            contents: edge_bytes,
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let buffer = |label, size: u64, usage| {
+            let size = size.max(16);
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        use wgpu::BufferUsages as U;
+        let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
+        let args_bytes = parts as u64 * std::mem::size_of::<DrawArgs>() as u64;
+        let point_bytes = u64::from(c.point_room) * std::mem::size_of::<EmittedPoint>() as u64;
+        let index_bytes = u64::from(c.triangle_room) * u64::from(c.indices_per_triangle) * 4;
+        Self {
+            edges,
+            params: buffer("adaptive params", pass.params_stride * parts.max(1) as u64, U::UNIFORM | U::COPY_DST),
+            state: buffer("adaptive state", counters + args_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST),
+            args: buffer("adaptive draws", args_bytes, U::INDIRECT | U::COPY_DST),
+            points: buffer("emitted points", point_bytes, U::STORAGE),
+            indices: buffer("emitted indices", index_bytes, U::STORAGE | U::INDEX),
+        }
+    }
+
+    /// The compute passes' group 1 and the draw's group 3.
+    fn bind_groups(&self, device: &wgpu::Device, pass: &AdaptivePass, mesh: MeshBuffers) -> [wgpu::BindGroup; 2] {
+        let params = wgpu::BufferBinding {
+            buffer: &self.params,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<AdaptiveParams>() as u64),
+        };
+        let resources = vec![
+            wgpu::BindingResource::Buffer(params),
+            mesh.vertices.as_entire_binding(),
+            mesh.indices.as_entire_binding(),
+            mesh.weld.as_entire_binding(),
+            mesh.patches.as_entire_binding(),
+            self.edges.as_entire_binding(),
+            self.state.as_entire_binding(),
+            self.points.as_entire_binding(),
+            self.indices.as_entire_binding(),
+        ];
+        let compute = pipeline::bind_group(device, "adaptive tessellation", &pass.compute_layout, resources);
+        let draw_resources = vec![self.edges.as_entire_binding(), self.points.as_entire_binding()];
+        [compute, pipeline::bind_group(device, "adaptive draw", &pass.draw_layout, draw_resources)]
+    }
 }
 
 impl AdaptiveScene {
@@ -283,70 +359,16 @@ impl AdaptiveScene {
         parts: Vec<(u32, u32)>,
         capacity: Capacity,
     ) -> Self {
-        let device = &gpu.device;
         let edges: Vec<AdaptiveEdge> =
             canonical.iter().map(|e| AdaptiveEdge { start: e.start, end: e.end, level: 1.0 }).collect();
-        let edge_bytes: &[u8] = if edges.is_empty() { &[0; 12] } else { bytemuck::cast_slice(&edges) };
-        let edge_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("adaptive edges"),
-            contents: edge_bytes,
-            usage: wgpu::BufferUsages::STORAGE,
-        });
-        let buffer = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16),
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        let storage = wgpu::BufferUsages::STORAGE;
-        let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
-        let args_bytes = parts.len() as u64 * std::mem::size_of::<DrawArgs>() as u64;
-        let state = buffer(
-            "adaptive state",
-            counters + args_bytes,
-            storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-        );
-        let args = buffer("adaptive draws", args_bytes, wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST);
-        let point_bytes = u64::from(capacity.point_room) * std::mem::size_of::<EmittedPoint>() as u64;
-        let points = buffer("emitted points", point_bytes, storage);
-        let index_bytes = u64::from(capacity.triangle_room) * u64::from(capacity.indices_per_triangle) * 4;
-        let indices = buffer("emitted indices", index_bytes, storage | wgpu::BufferUsages::INDEX);
-        let params = buffer(
-            "adaptive params",
-            pass.params_stride * parts.len().max(1) as u64,
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        );
-        let params_binding = wgpu::BufferBinding {
-            buffer: &params,
-            offset: 0,
-            size: wgpu::BufferSize::new(std::mem::size_of::<AdaptiveParams>() as u64),
-        };
-        let resources = vec![
-            wgpu::BindingResource::Buffer(params_binding),
-            mesh.vertices.as_entire_binding(),
-            mesh.indices.as_entire_binding(),
-            mesh.weld.as_entire_binding(),
-            mesh.patches.as_entire_binding(),
-            edge_buffer.as_entire_binding(),
-            state.as_entire_binding(),
-            points.as_entire_binding(),
-            indices.as_entire_binding(),
-        ];
-        let compute_group = pipeline::bind_group(device, "adaptive tessellation", &pass.compute_layout, resources);
-        let draw_resources = vec![edge_buffer.as_entire_binding(), points.as_entire_binding()];
-        let draw_group = pipeline::bind_group(device, "adaptive draw", &pass.draw_layout, draw_resources);
-        let patches = parts.iter().map(|p| p.1).sum();
+        let buffers = Buffers::new(&gpu.device, pass, &edges, parts.len(), capacity);
+        let [compute_group, draw_group] = buffers.bind_groups(&gpu.device, pass, mesh);
         Self {
             capacity,
             edges: edges.len() as u32,
-            patches,
+            patches: parts.iter().map(|p| p.1).sum(),
             parts,
-            params,
-            state,
-            args,
-            indices,
+            buffers,
             compute_group,
             draw_group,
             readback: CounterReadback::default(),
@@ -379,9 +401,13 @@ impl AdaptiveScene {
                 watertight: u32::from(watertight),
                 cull_patches: u32::from(tess.cull_patches),
             };
-            gpu.queue.write_buffer(&self.params, i as u64 * adaptive.params_stride, bytemuck::bytes_of(&params));
+            gpu.queue.write_buffer(
+                &self.buffers.params,
+                i as u64 * adaptive.params_stride,
+                bytemuck::bytes_of(&params),
+            );
         }
-        gpu.queue.write_buffer(&self.state, 0, bytemuck::bytes_of(&AdaptiveCounters::reset()));
+        gpu.queue.write_buffer(&self.buffers.state, 0, bytemuck::bytes_of(&AdaptiveCounters::reset()));
     }
 
     fn dispatch(
@@ -397,7 +423,7 @@ impl AdaptiveScene {
 
     /// The level pass: every edge's level, fitted to the budget.
     pub fn record_levels(&self, adaptive: &AdaptivePass, pass: &mut wgpu::ComputePass<'_>) {
-        let p = &adaptive.pipelines;
+        let p = adaptive.pipelines();
         self.dispatch(adaptive, pass, (&p.measure_edges, 0, self.edges));
         for _ in 0..BUDGET_ROUNDS {
             self.dispatch(adaptive, pass, (&p.count_patches, 0, self.patches));
@@ -409,7 +435,7 @@ impl AdaptiveScene {
     /// The pattern pass: each part's visible patches tessellated into the emitted lists, and
     /// its draw's arguments.
     pub fn record_patterns(&self, adaptive: &AdaptivePass, pass: &mut wgpu::ComputePass<'_>) {
-        let p = &adaptive.pipelines;
+        let p = adaptive.pipelines();
         for (i, &(_, n)) in self.parts.iter().enumerate() {
             self.dispatch(adaptive, pass, (&p.emit_patches, i, n));
             self.dispatch(adaptive, pass, (&p.close_part, i, 1));
@@ -420,19 +446,14 @@ impl AdaptiveScene {
     /// buffer.
     pub fn copy_args(&self, encoder: &mut wgpu::CommandEncoder) {
         let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
-        encoder.copy_buffer_to_buffer(
-            &self.state,
-            counters,
-            &self.args,
-            0,
-            self.args.size().min(self.state.size() - counters),
-        );
+        let (state, args) = (&self.buffers.state, &self.buffers.args);
+        encoder.copy_buffer_to_buffer(state, counters, args, 0, args.size().min(state.size() - counters));
     }
 
     /// The counters into a readback slot, when one is free.
     pub fn copy_counters(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
         let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
-        self.readback.copy(device, encoder, &self.state, counters);
+        self.readback.copy(device, encoder, &self.buffers.state, counters);
     }
 
     pub fn after_submit(&mut self) {
@@ -455,10 +476,10 @@ impl AdaptiveScene {
         mut bind_material: impl FnMut(&mut wgpu::RenderPass<'_>, usize),
     ) {
         pass.set_bind_group(3, &self.draw_group, &[]);
-        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.set_index_buffer(self.buffers.indices.slice(..), wgpu::IndexFormat::Uint32);
         for i in 0..self.parts.len() {
             bind_material(pass, i);
-            pass.draw_indexed_indirect(&self.args, (i * std::mem::size_of::<DrawArgs>()) as u64);
+            pass.draw_indexed_indirect(&self.buffers.args, (i * std::mem::size_of::<DrawArgs>()) as u64);
         }
     }
 }

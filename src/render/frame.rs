@@ -7,6 +7,7 @@ use anyhow::Result;
 use glam::Mat4;
 
 use super::pipeline::entry;
+use super::pipeline_set::FeedbackHeights;
 use super::techniques::displacement::DisplaceScene;
 use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
@@ -211,8 +212,11 @@ impl Renderer {
         (camera, settings): (&Camera, &RenderSettings),
         extras: FrameExtras,
     ) -> Result<FrameStats> {
-        self.ensure_pipelines(gpu, scene.variant(settings).composition);
         self.ensure_adaptive(gpu, scene, settings);
+        let adaptive_frame = Frame { scene, camera, settings }.tessellated()
+            && settings.tess_mode == TessMode::Adaptive
+            && scene.displace.as_ref().is_ok_and(|d| d.adaptive.is_some());
+        self.ensure_pipelines(gpu, scene.variant(settings).composition, adaptive_frame);
         let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let prepared = self.prepare(&Frame { scene, camera, settings });
         let adaptive = prepared.adaptive;
@@ -413,7 +417,13 @@ impl Renderer {
         // the vertex work. The weld records add the vertex stage's height mips.
         let mut ignored = FrameStats::default();
         let Frame { scene, settings, .. } = prepared.frame;
-        self.draw_mesh(&mut pass, scene, settings, false, PassKind::Feedback(prepared.displaced), &mut ignored);
+        let heights = match (prepared.displaced, prepared.adaptive) {
+            (None, _) => FeedbackHeights::None,
+            (Some(_), false) => FeedbackHeights::Uniform,
+            (Some(_), true) => FeedbackHeights::Adaptive,
+        };
+        let kind = PassKind::Feedback(prepared.displaced, heights);
+        self.draw_mesh(&mut pass, scene, settings, false, kind, &mut ignored);
         drop(pass);
         self.feedback.copy_out(&gpu.device, encoder);
     }

@@ -183,7 +183,7 @@ impl GpuScene {
 enum PassKind<'a> {
     Main,
     /// The virtual textures' feedback, with the displacement whose heights it also asks for.
-    Feedback(Option<&'a DisplaceScene>),
+    Feedback(Option<&'a DisplaceScene>, pipeline_set::FeedbackHeights),
 }
 
 /// What the pipeline set is built for, from the renderer's parts.
@@ -293,11 +293,15 @@ impl Renderer {
             .max()
     }
 
-    /// Builds the pipelines of `composition` if no frame has drawn with it yet.
-    fn ensure_pipelines(&mut self, gpu: &GpuContext, composition: Composition) {
+    /// Builds the pipelines of `composition` if no frame has drawn with it yet, and its
+    /// adaptive stages if this frame is the first to draw adaptive tessellation with it.
+    fn ensure_pipelines(&mut self, gpu: &GpuContext, composition: Composition, adaptive: bool) {
         let build =
             pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
         self.pipelines.ensure(&build, composition);
+        if adaptive {
+            self.pipelines.ensure_adaptive(&build, composition);
+        }
     }
 
     /// Rebuilds the pipelines if the shader files changed on disk (with `--shader-dir`): those
@@ -318,7 +322,7 @@ impl Renderer {
             (Ok((p, made)), Ok(pattern), Ok(adaptive)) => {
                 self.pipelines = p;
                 let pre_pass = if self.displace.reload(&gpu.device, &pattern) { " and the pre-pass" } else { "" };
-                let passes = if self.adaptive.reload(&gpu.device, &adaptive) { " and the adaptive passes" } else { "" };
+                let passes = if self.adaptive.reload(&adaptive) { " and the adaptive passes" } else { "" };
                 log::info!("shaders reloaded: {made} shader modules made anew{pre_pass}{passes}");
                 true
             }
@@ -426,10 +430,10 @@ impl Renderer {
         let detail = techniques::mesh_stand_in(settings.detail);
         pass.set_pipeline(match kind {
             PassKind::Main => self.pipelines.technique(scene.variant(settings), detail, RasterKey::of(settings)),
-            PassKind::Feedback(d) => self.pipelines.feedback(settings.cull_back_faces, d.is_some()),
+            PassKind::Feedback(_, heights) => self.pipelines.feedback(settings.cull_back_faces, heights),
         });
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
-        if let PassKind::Feedback(Some(d)) = kind {
+        if let PassKind::Feedback(Some(d), _) = kind {
             pass.set_vertex_buffer(1, d.weld.slice(..));
         }
         match (&scene.mesh.line_indices, line_list) {

@@ -105,6 +105,17 @@ pub struct PipelineBuild<'a> {
 /// pass's) in one composition.
 type ModuleKey = (Composition, Option<SurfaceDetail>);
 
+/// Which vertex-stage height pages the feedback pass asks for besides the pixels' own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FeedbackHeights {
+    None,
+    /// Uniform displacement's, at the frame's level (`vs_feedback_displaced`).
+    Uniform,
+    /// Adaptive displacement's, at the level each corner gets from the screen
+    /// (`vs_feedback_adaptive`).
+    Adaptive,
+}
+
 /// One technique's pipeline: its variant, rasteriser state and vertex stage.
 type TechniqueKey = (Variant, SurfaceDetail, RasterKey, VertexStage);
 
@@ -119,9 +130,8 @@ pub enum VertexStage {
 
 pub struct PipelineSet {
     techniques: HashMap<TechniqueKey, wgpu::RenderPipeline>,
-    /// The feedback pass, by (culling, displaced: whether it also asks for the vertex stage's
-    /// height pages).
-    feedback: HashMap<(bool, bool), wgpu::RenderPipeline>,
+    /// The feedback pass, by culling and which vertex-stage height pages it also asks for.
+    feedback: HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
     sources: HashMap<ModuleKey, String>,
     /// The compositions built: the default lighting model's from the start, the others when a
@@ -130,6 +140,12 @@ pub struct PipelineSet {
     /// Compositions whose shaders failed to build since the last reload: frames draw them
     /// with the default lighting model instead of trying again every frame.
     failed: HashSet<Composition>,
+    /// The compositions whose adaptive vertex stages are built: each when a frame first draws
+    /// adaptive tessellation with it (llvmpipe keeps every compiled pipeline's code, so a set
+    /// that uniform-only runs never use is not built for them).
+    adaptive: HashSet<Composition>,
+    /// Each technique module made, for building its adaptive stage later.
+    modules: HashMap<ModuleKey, wgpu::ShaderModule>,
 }
 
 impl PipelineSet {
@@ -147,6 +163,8 @@ impl PipelineSet {
             sources: HashMap::new(),
             built: HashSet::new(),
             failed: HashSet::new(),
+            adaptive: HashSet::new(),
+            modules: HashMap::new(),
         }
     }
 
@@ -221,7 +239,8 @@ impl PipelineSet {
     }
 
     /// The modules of `composition` from its composed `sources`, each taken from `previous`
-    /// where its source is unchanged; returns how many were made anew.
+    /// where its source is unchanged (with the adaptive stages `previous` had); returns how
+    /// many were made anew.
     fn add_composition(
         &mut self,
         b: &PipelineBuild,
@@ -230,39 +249,70 @@ impl PipelineSet {
         previous: Option<&PipelineSet>,
     ) -> usize {
         let mut made = 0;
+        let adaptive = previous.is_some_and(|p| p.adaptive.contains(&composition));
         for (detail, source) in sources {
             let key = (composition, Some(detail));
             match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
                 Some(p) => {
                     let same = |(v, d, _, _): &TechniqueKey| v.composition == composition && *d == detail;
                     self.techniques.extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
+                    if let Some(m) = p.modules.get(&key) {
+                        self.modules.insert(key, m.clone());
+                    }
                 }
                 None => {
                     made += 1;
-                    self.add_technique(b, (composition, detail), &source);
+                    let module = pipeline::shader_module(b.device, techniques::info(detail).file, &source);
+                    self.add_stage(b, (composition, detail), &module, VertexStage::Standard);
+                    if adaptive {
+                        self.add_stage(b, (composition, detail), &module, VertexStage::Adaptive);
+                    }
+                    self.modules.insert(key, module);
                 }
             }
             self.sources.insert(key, source);
         }
         self.built.insert(composition);
+        if adaptive {
+            self.adaptive.insert(composition);
+        }
         made
     }
 
-    /// One technique's pipelines in one composition, for every variant and rasteriser state.
-    fn add_technique(&mut self, b: &PipelineBuild, (composition, detail): (Composition, SurfaceDetail), source: &str) {
-        let module = pipeline::shader_module(b.device, techniques::info(detail).file, source);
-        let stages: &[VertexStage] = match techniques::info(detail).adaptive_vertex {
-            Some(_) => &[VertexStage::Standard, VertexStage::Adaptive],
-            None => &[VertexStage::Standard],
-        };
+    /// One technique's pipelines of one vertex stage in one composition, for every variant and
+    /// rasteriser state. A technique without an adaptive stage has none to add.
+    fn add_stage(
+        &mut self,
+        b: &PipelineBuild,
+        (composition, detail): (Composition, SurfaceDetail),
+        module: &wgpu::ShaderModule,
+        stage: VertexStage,
+    ) {
+        if stage == VertexStage::Adaptive && techniques::info(detail).adaptive_vertex.is_none() {
+            return;
+        }
         for variant in Variant::of(composition) {
             for raster in Self::raster_keys() {
-                for &stage in stages {
-                    let key = (variant, detail, raster, stage);
-                    self.techniques.insert(key, b.technique_pipeline(&module, key));
-                }
+                let key = (variant, detail, raster, stage);
+                self.techniques.insert(key, b.technique_pipeline(module, key));
             }
         }
+    }
+
+    /// Builds the adaptive vertex stages of `composition` (or, where it failed to build, of
+    /// the default lighting model's, which frames draw instead) if none has been built.
+    pub fn ensure_adaptive(&mut self, b: &PipelineBuild, composition: Composition) {
+        let lighting = crate::settings::LightingModel::default();
+        let c = if self.built.contains(&composition) { composition } else { Composition { lighting, ..composition } };
+        if !self.adaptive.insert(c) {
+            return;
+        }
+        for detail in SurfaceDetail::ALL {
+            if let Some(module) = self.modules.get(&(c, Some(detail))).cloned() {
+                self.add_stage(b, (c, detail), &module, VertexStage::Adaptive);
+            }
+        }
+        log::info!("adaptive tessellation's pipelines built");
     }
 
     fn raster_keys() -> impl Iterator<Item = RasterKey> {
@@ -291,8 +341,8 @@ impl PipelineSet {
         })
     }
 
-    pub fn feedback(&self, cull: bool, displaced: bool) -> &wgpu::RenderPipeline {
-        &self.feedback[&(cull, displaced)]
+    pub fn feedback(&self, cull: bool, heights: FeedbackHeights) -> &wgpu::RenderPipeline {
+        &self.feedback[&(cull, heights)]
     }
 
     /// The shader files the pipelines are built from, for the reload check.
@@ -335,15 +385,20 @@ impl PipelineBuild<'_> {
         .build(self.device)
     }
 
-    fn feedback_pipelines(&self, module: &wgpu::ShaderModule) -> HashMap<(bool, bool), wgpu::RenderPipeline> {
+    fn feedback_pipelines(
+        &self,
+        module: &wgpu::ShaderModule,
+    ) -> HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline> {
         let layout = &self.layouts[&MaterialVariant::Virtual].mesh;
         let mut out = HashMap::new();
+        let welded: &[Option<wgpu::VertexBufferLayout>] =
+            &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displacement::WELD_LOD_LAYOUT)];
         for cull in [true, false] {
-            for displaced in [false, true] {
-                let (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if displaced {
-                    ("vs_feedback_displaced", &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displacement::WELD_LOD_LAYOUT)])
-                } else {
-                    ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)])
+            for heights in [FeedbackHeights::None, FeedbackHeights::Uniform, FeedbackHeights::Adaptive] {
+                let (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = match heights {
+                    FeedbackHeights::None => ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
+                    FeedbackHeights::Uniform => ("vs_feedback_displaced", welded),
+                    FeedbackHeights::Adaptive => ("vs_feedback_adaptive", welded),
                 };
                 let spec = RenderPipelineSpec {
                     layout,
@@ -356,7 +411,7 @@ impl PipelineBuild<'_> {
                     target: pipeline::opaque_target(feedback::FORMAT),
                     samples: 1,
                 };
-                out.insert((cull, displaced), spec.build(self.device));
+                out.insert((cull, heights), spec.build(self.device));
             }
         }
         out

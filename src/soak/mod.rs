@@ -232,6 +232,9 @@ pub fn run(config: &SoakConfig) -> Result<SoakReport> {
         }
         run.edit_shaders(step, frame_no)?;
         run.draw(step, frame_no)?;
+        if std::env::var_os("SOAKDBG").is_some() {
+            eprintln!("SOAKDBG {frame_no} {:?} {:?}", heap_in_use().map(|b| b >> 20), step.changes);
+        }
         if memory.contains(&frame_no) {
             run.sample_memory(step, frame_no);
         }

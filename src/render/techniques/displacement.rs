@@ -1,6 +1,7 @@
-//! The displacement detail: a compute pre-pass that builds the tessellation pattern (points
-//! and indices), and an instanced draw that evaluates (patch, pattern point) in the vertex
-//! stage. Vertices are never stored: the thesis' sphere at level 64 makes 31 million triangles,
+//! The displacement detail in uniform mode: a compute pre-pass that builds the tessellation
+//! pattern (points and indices), and an instanced draw that evaluates (patch, pattern point) in
+//! the vertex stage (adaptive mode's passes and draws are `render::adaptive`'s; the per-scene
+//! mesh data here serves both). Vertices are never stored: the thesis' sphere at level 64 makes 31 million triangles,
 //! whose vertices would not fit a buffer binding, while one patch's pattern is 3169 points and
 //! 6144 triangles at most.
 //!
@@ -108,8 +109,8 @@ pub struct DisplaceScene {
 }
 
 impl DisplaceScene {
-    /// Makes the adaptive half for `capacity` unless it exists with it; on failure (the
-    /// capacity does not fit this adapter) returns why.
+    /// Makes the adaptive half for `capacity` (which `Capacity::new` has checked against the
+    /// adapter) unless it exists with it.
     pub fn ensure_adaptive(&mut self, gpu: &GpuContext, pass: &AdaptivePass, mesh: &GpuMesh, capacity: Capacity) {
         if self.adaptive.as_ref().is_some_and(|a| a.capacity == capacity) {
             return;
