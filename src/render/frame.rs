@@ -42,8 +42,17 @@ impl Frame<'_> {
 
     /// Whether its technique tessellates (`Geometry::Tessellated` in the registry).
     fn tessellated(&self) -> bool {
-        super::techniques::info(self.settings.detail).geometry == super::techniques::Geometry::Tessellated
+        tessellated(self.settings)
     }
+}
+
+fn tessellated(settings: &RenderSettings) -> bool {
+    super::techniques::info(settings.detail).geometry == super::techniques::Geometry::Tessellated
+}
+
+/// Whether `settings` ask for adaptive tessellation (a tessellated technique in adaptive mode).
+fn adaptive_asked(settings: &RenderSettings) -> bool {
+    settings.tess_mode == TessMode::Adaptive && tessellated(settings)
 }
 
 /// A frame with what the renderer decided for it before recording: whether it displaces, and
@@ -155,7 +164,7 @@ impl Renderer {
         let settings = frame.settings;
         let asked = frame.tessellated();
         let displaced = frame.scene.displace.as_ref().ok().filter(|_| asked);
-        let adaptive = settings.tess_mode == TessMode::Adaptive && displaced.is_some_and(|d| d.adaptive.is_some());
+        let adaptive = adaptive_asked(settings) && displaced.is_some_and(|d| d.adaptive.is_some());
         let (tess_level, tess_clamped) = match displaced {
             Some(_) if adaptive => (0, false),
             Some(d) => Self::tess_level(d, settings),
@@ -176,10 +185,8 @@ impl Renderer {
     /// scene needs it. A budget this adapter cannot hold is logged, and the frame falls back
     /// to uniform mode.
     fn ensure_adaptive(&self, gpu: &GpuContext, scene: &mut GpuScene, settings: &RenderSettings) {
-        let asked = settings.tess_mode == TessMode::Adaptive
-            && super::techniques::info(settings.detail).geometry == super::techniques::Geometry::Tessellated;
         let Ok(d) = &mut scene.displace else { return };
-        if !asked {
+        if !adaptive_asked(settings) {
             return;
         }
         let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
@@ -213,13 +220,10 @@ impl Renderer {
         extras: FrameExtras,
     ) -> Result<FrameStats> {
         self.ensure_adaptive(gpu, scene, settings);
-        let adaptive_frame = Frame { scene, camera, settings }.tessellated()
-            && settings.tess_mode == TessMode::Adaptive
-            && scene.displace.as_ref().is_ok_and(|d| d.adaptive.is_some());
-        self.ensure_pipelines(gpu, scene.variant(settings).composition, adaptive_frame);
-        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let prepared = self.prepare(&Frame { scene, camera, settings });
         let adaptive = prepared.adaptive;
+        self.ensure_pipelines(gpu, prepared.frame.scene.variant(settings).composition, adaptive);
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut stats = self.record(gpu, &mut encoder, &prepared, view);
         if adaptive
             && let Ok(d) = &mut scene.displace
