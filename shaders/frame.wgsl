@@ -51,6 +51,8 @@ struct FrameUniforms {
     tess_adaptive: u32,
     // 1: displacement shows its tessellation levels (tess_level_colour) instead of shading.
     tess_debug: u32,
+    // Adaptive mode's flatness threshold, in the units `level_for` returns (0: off).
+    tess_flat_level: f32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

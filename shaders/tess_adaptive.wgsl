@@ -1,6 +1,7 @@
 // Adaptive tessellation's compute passes, in the order the renderer dispatches them
 // (src/render/adaptive.rs):
-//   measure_edges  every distinct edge gets its level from its projected length;
+//   measure_edges  every distinct edge gets its level from its projected length (1 where
+//                  its heights are flat on screen);
 //   count_patches  every visible patch's triangle count at those levels, summed;
 //   fit_budget     one invocation: the scale that keeps the sum within the triangle budget;
 //   scale_edges    every edge's final level (the scale applied, clamped);
@@ -64,6 +65,8 @@ struct AdaptiveCounters {
     overflow_at: atomic<u32>,
     culled: atomic<u32>,
     dropped: atomic<u32>,
+    // Emitted patches whose inner level the flatness rule lowered.
+    flat: atomic<u32>,
     // Where the next part's triangles start (close_part writes it).
     part_start: u32,
     // The budget's scale of every level (1: within budget).
@@ -87,6 +90,7 @@ struct AdaptiveState {
 @group(1) @binding(6) var<storage, read_write> state: AdaptiveState;
 @group(1) @binding(7) var<storage, read_write> emitted_points: array<EmittedPoint>;
 @group(1) @binding(8) var<storage, read_write> emitted_indices: array<u32>;
+@group(1) @binding(9) var<storage, read_write> adaptive_patches: array<AdaptivePatch>;
 
 const NO_OVERFLOW: u32 = 0xffffffffu;
 // Culling's spare room: bounds are grown by this share of the displacement range.
@@ -109,9 +113,44 @@ fn measure_edges(@builtin(global_invocation_id) id: vec3<u32>) {
     if e >= params.edges {
         return;
     }
-    let a = world_position(vertex_position(adaptive_edges[e].start));
-    let c = world_position(vertex_position(adaptive_edges[e].end));
-    adaptive_edges[e].level = level_for(distance(a, c), distance(0.5 * (a + c), frame.camera_pos));
+    let edge = adaptive_edges[e];
+    let a = world_position(vertex_position(edge.start));
+    let c = world_position(vertex_position(edge.end));
+    let screen = level_for(distance(a, c), distance(0.5 * (a + c), frame.camera_pos));
+    let directions = array<vec3<f32>, 3>(
+        world_direction(displace_direction(edge.start)),
+        world_direction(displace_direction(edge.end)),
+        world_direction(displace_direction(edge.end)),
+    );
+    let extent = displacement_extent(vec2<f32>(edge.height_min, edge.height_max), directions);
+    let near = min(distance(a, frame.camera_pos), distance(c, frame.camera_pos));
+    adaptive_edges[e].screen = screen;
+    adaptive_edges[e].level = select(screen, 1.0, is_flat(extent, near));
+}
+
+// How far apart, in world units, the points of a piece of surface with heights in `h` can be
+// displaced from the flat triangle through its corners: the heights' range, and how far the
+// interpolated (renormalised) directions bow out at the highest height.
+fn displacement_extent(h: vec2<f32>, directions: array<vec3<f32>, 3>) -> f32 {
+    var cos_min = 1.0;
+    for (var i = 0u; i < 3u; i++) {
+        cos_min = min(cos_min, dot(directions[i], directions[(i + 1u) % 3u]));
+    }
+    let r = abs(frame.displace_ratio);
+    return r * ((h.y - h.x) + max(abs(h.x), abs(h.y)) * (1.0 - cos_min));
+}
+
+// The patch's heights project to under the flatness threshold from its nearest corner.
+fn patch_flat(tri: u32) -> bool {
+    let idx = patch_corners(tri);
+    var directions: array<vec3<f32>, 3>;
+    var near = 3.4e38;
+    for (var i = 0u; i < 3u; i++) {
+        directions[i] = world_direction(displace_direction(idx[i]));
+        near = min(near, distance(world_position(vertex_position(idx[i])), frame.camera_pos));
+    }
+    let h = adaptive_patches[tri];
+    return is_flat(displacement_extent(vec2<f32>(h.height_min, h.height_max), directions), near);
 }
 
 // The patch's six bounding points: each corner at the lowest and the highest displacement.
@@ -204,21 +243,16 @@ fn patch_visible(tri: u32) -> bool {
     return !outside_frustum(p) && !(params.cull_back != 0u && faces_away(p));
 }
 
-fn patch_levels(tri: u32) -> PatchLevels {
-    let outer = patch_outer_levels(tri);
-    return PatchLevels(outer, inner_from_outer(outer));
-}
-
-// The patch's levels at the budget's current scale, before `scale_edges` makes them final.
-fn scaled_levels(tri: u32) -> PatchLevels {
+// The patch's levels at the budget's scale `k` (1 once `scale_edges` has made them final).
+fn scaled_levels(tri: u32, k: f32, flat: bool) -> PatchLevels {
     let e = patches[tri].edges;
-    let k = state.counters.scale;
     let outer = array<f32, 3>(
         clamp_level(adaptive_edges[e[1].id].level * k),
         clamp_level(adaptive_edges[e[2].id].level * k),
         clamp_level(adaptive_edges[e[0].id].level * k),
     );
-    return PatchLevels(outer, inner_from_outer(outer));
+    let screen = max(max(adaptive_edges[e[0].id].screen, adaptive_edges[e[1].id].screen), adaptive_edges[e[2].id].screen);
+    return PatchLevels(outer, inner_from_outer(outer, clamp_level(screen * k), flat));
 }
 
 @compute @workgroup_size(64)
@@ -227,7 +261,8 @@ fn count_patches(@builtin(global_invocation_id) id: vec3<u32>) {
     if tri >= params.patches || !patch_visible(tri) {
         return;
     }
-    atomicAdd(&state.counters.wanted, pattern_counts(scaled_levels(tri), params.spacing).y);
+    let levels = scaled_levels(tri, state.counters.scale, patch_flat(tri));
+    atomicAdd(&state.counters.wanted, pattern_counts(levels, params.spacing).y);
 }
 
 // Run after each count: lowers the scale where the count exceeds the budget. Triangles grow
@@ -251,7 +286,9 @@ fn scale_edges(@builtin(global_invocation_id) id: vec3<u32>) {
     if e >= params.edges {
         return;
     }
-    adaptive_edges[e].level = clamp_level(adaptive_edges[e].level * state.counters.scale);
+    let k = state.counters.scale;
+    adaptive_edges[e].level = clamp_level(adaptive_edges[e].level * k);
+    adaptive_edges[e].screen = clamp_level(adaptive_edges[e].screen * k);
 }
 
 // The patch `emit_patches` is tessellating, for `store_point`.
@@ -293,7 +330,8 @@ fn emit_patches(@builtin(global_invocation_id) id: vec3<u32>) {
         atomicAdd(&state.counters.culled, 1u);
         return;
     }
-    let levels = patch_levels(tri);
+    let flat = patch_flat(tri);
+    let levels = scaled_levels(tri, 1.0, flat);
     let counts = pattern_counts(levels, params.spacing);
     // Once the lists are full nothing more is handed out, so the counters cannot wrap.
     if atomicLoad(&state.counters.triangles) > params.triangle_room || atomicLoad(&state.counters.points) > params.point_room {
@@ -310,6 +348,10 @@ fn emit_patches(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     atomicAdd(&state.counters.histogram[histogram_bucket(levels.inner)], 1u);
+    if flat && levels.inner < scaled_levels(tri, 1.0, false).inner {
+        atomicAdd(&state.counters.flat, 1u);
+    }
+    adaptive_patches[tri].inner = levels.inner;
     current_patch = tri;
     var b: Builder;
     b.point_base = first_point;

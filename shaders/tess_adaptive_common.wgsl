@@ -1,8 +1,8 @@
 // What adaptive tessellation's compute passes (tess_adaptive.wgsl) and the displaced vertex
 // stage share: the records they hand over and the rules that turn an edge's record into its
 // level. Both sides derive a shared point from the same record with the same operations, so
-// neighbouring patches agree to the bit. The including shader binds `adaptive_edges` and
-// `patches` (patch_data.wgsl).
+// neighbouring patches agree to the bit. The including shader binds `adaptive_edges`,
+// `adaptive_patches` and `patches` (patch_data.wgsl).
 #include "tess_fixed.wgsl"
 #include "tess_levels.wgsl"
 
@@ -12,7 +12,24 @@
 struct AdaptiveEdge {
     start: u32,
     end: u32,
+    // 1 where the edge is flat (its heights project to under `frame.tess_flat_level`'s
+    // pixels), else `screen`.
     level: f32,
+    // The level from the edge's length on screen alone, which the patches' inner levels start
+    // from.
+    screen: f32,
+    // The heights the edge can be displaced by (tess::flatness), in 0..1.
+    height_min: f32,
+    height_max: f32,
+}
+
+// What adaptive mode keeps per patch. Rust twin: `render::adaptive::AdaptivePatch`.
+struct AdaptivePatch {
+    // The heights the patch can be displaced by, in 0..1.
+    height_min: f32,
+    height_max: f32,
+    // The inner level the pattern pass tessellated the patch at this frame.
+    inner: f32,
 }
 
 // One emitted pattern point: its patch (mesh triangle) and its gl_TessCoord (u, v) in 16.16
@@ -36,7 +53,10 @@ fn patch_outer_levels(tri: u32) -> array<f32, 3> {
 
 // The inner level is the finest outer one: the interior's triangles are then no larger than
 // the finest edge's segments, and it changes only where an edge's level does (ARCHITECTURE.md).
-fn inner_from_outer(outer: array<f32, 3>) -> f32 {
-    return max(max(outer[0], outer[1]), outer[2]);
+// Where the height map is flat that is all; elsewhere it is at least the finest edge's level
+// from the screen alone (`screen`), so a bump inside a patch with flat edges keeps its points.
+fn inner_from_outer(outer: array<f32, 3>, screen: f32, flat: bool) -> f32 {
+    let finest = max(max(outer[0], outer[1]), outer[2]);
+    return select(max(finest, screen), finest, flat);
 }
 

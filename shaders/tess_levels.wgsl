@@ -20,6 +20,13 @@ fn level_for(world_length: f32, distance: f32) -> f32 {
     return world_length * frame.tess_per_length / max(distance, 1e-6);
 }
 
+// Flat: `extent` world units of displacement at `distance` from the eye project to less than
+// the flatness threshold (`frame.tess_flat_level`, in the units `level_for` returns; 0 when
+// the flatness rule is off).
+fn is_flat(extent: f32, distance: f32) -> bool {
+    return level_for(extent, distance) < frame.tess_flat_level;
+}
+
 // Adaptive mode reads heights this many times finer than its points lie apart (but never
 // finer than the highest level's spacing): its points then sit on the surface a fine uniform
 // level shows, instead of on a smoothed one. Measured against uniform 64 on the sphere at one

@@ -9,7 +9,6 @@ use crate::output::refuse_overwrite;
 use crate::scene::material::MaterialSpec;
 use crate::vt::layout::Wrap;
 use crate::vt::page_file;
-use crate::vt::procedural::ProceduralRock;
 use crate::vt::source::{MemorySource, PageSource};
 
 /// What `tessera bake` does: `input` into the page file `out`.
@@ -51,15 +50,10 @@ fn check_image(path: &Path, max_gib: f64) -> Result<()> {
 
 /// The source `input` names.
 pub fn source_for(input: &str, wrap: Wrap, max_gib: f64) -> Result<Box<dyn PageSource>> {
-    if let Some(size) = input.strip_prefix("procedural:") {
-        let size: u32 = size.parse().map_err(|_| anyhow!("{input}: the size after procedural: must be a number"))?;
-        if !size.is_power_of_two() || size < 128 {
-            bail!("{input}: the procedural rock's size must be a power of two of at least 128");
-        }
-        if wrap != Wrap::Repeat {
-            bail!("{input}: the procedural rock tiles, so it bakes with --wrap repeat only");
-        }
-        return Ok(Box::new(ProceduralRock::new(size, 1)?));
+    if input.contains(':')
+        && let Some(generated) = crate::vt::Generated::parse(input)
+    {
+        return generated?.bake_source(wrap);
     }
     let path = Path::new(input);
     let spec = if path.is_file() {

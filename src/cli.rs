@@ -64,14 +64,16 @@ pub enum Command {
 
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
-    /// Model: cube, cylinder, sphere (the thesis' test models, bundled) or a path to an OBJ file.
-    #[arg(long, default_value = "sphere", value_name = "cube|cylinder|sphere|PATH.obj", value_parser = parse_model)]
+    /// Model: terrain (a 64×64 grid, the default scene), cube, cylinder, sphere (the thesis'
+    /// test models), all bundled, or a path to an OBJ file.
+    #[arg(long, default_value = "terrain", value_name = "terrain|cube|cylinder|sphere|PATH.obj", value_parser = parse_model)]
     pub model: String,
     /// Material: a bundled name (bricks, cobblestone), `procedural[:SIZE]` (the paged rock,
-    /// 131072² unless SIZE), a folder holding color, normal, specular and height images, or a
-    /// `.tvt` page file from `tessera bake`. Without it, the bundled sphere wears the procedural
-    /// rock (with `--vt on`); other models use their MTL maps where they exist, and bricks
-    /// elsewhere.
+    /// 131072² unless SIZE), `terrain[:SIZE]` (the paged terrain, likewise), a folder holding
+    /// color, normal, specular and height images, or a `.tvt` page file from `tessera bake`.
+    /// Without it (and with `--vt on`), the bundled terrain wears the procedural terrain and
+    /// the sphere the procedural rock; other models use their MTL maps where they exist, and
+    /// bricks elsewhere.
     #[arg(long, value_name = "NAME|DIR|FILE.tvt")]
     pub material: Option<String>,
     /// Colour (albedo, sRGB) map, replacing the material's.
@@ -87,9 +89,10 @@ pub struct SceneArgs {
     #[arg(long, value_name = "FILE")]
     pub height_map: Option<PathBuf>,
     /// Surface-detail technique (each is a module under src/render/techniques/): blinn-phong
-    /// (also: flat), normal-map or displacement. The lighting model is --lighting's.
-    #[arg(long, default_value = "normal-map", value_parser = parse_technique, value_name = "NAME")]
-    pub technique: SurfaceDetail,
+    /// (also: flat), normal-map or displacement; by default displacement on the terrain and
+    /// normal-map elsewhere. The lighting model is --lighting's.
+    #[arg(long, value_parser = parse_technique, value_name = "NAME")]
+    pub technique: Option<SurfaceDetail>,
     /// Lighting model (each is a WGSL file under shaders/lighting/): blinn-phong, lambert,
     /// phong, cook-torrance or gltf.
     #[arg(long, default_value = "blinn-phong", value_parser = parse_lighting, value_name = "NAME")]
@@ -151,9 +154,15 @@ pub struct SceneArgs {
     /// popping.
     #[arg(long, value_enum, default_value_t = SpacingArg::FractionalOdd)]
     pub tess_spacing: SpacingArg,
-    /// Displace ratio: world units per unit of height (negative pushes inwards).
-    #[arg(long = "displace", default_value_t = crate::settings::DEFAULT_DISPLACE_RATIO, value_parser = parse_displace, value_name = "RATIO", allow_negative_numbers = true)]
-    pub displace_ratio: f32,
+    /// Adaptive mode's flatness rule: level 1 for edges and patches whose heights, times the
+    /// displace ratio, span under a quarter of a pixel on screen (from the height map's
+    /// min/max pyramid).
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub tess_flatness: OnOff,
+    /// Displace ratio: world units per unit of height (negative pushes inwards); by default
+    /// 0.06, and 0.12 for the terrain, whose material is made for it.
+    #[arg(long = "displace", value_parser = parse_displace, value_name = "RATIO", allow_negative_numbers = true)]
+    pub displace_ratio: Option<f32>,
     /// Bump-mapping strength of the displacement technique, relative to the displaced
     /// surface's own slope (1 matches the geometry).
     #[arg(long, default_value_t = 1.0, value_parser = parse_bump_scale, allow_negative_numbers = true)]
@@ -329,6 +338,15 @@ fn parse_lod_bias(s: &str) -> Result<f32, String> {
     parse_in(s, -crate::settings::MAX_LOD_BIAS, crate::settings::MAX_LOD_BIAS)
 }
 
+/// The surface-detail technique a model is shown with unless the user picks one: the terrain
+/// is displaced (what it is for), the rest normal-mapped.
+fn default_detail(model: &ModelChoice) -> SurfaceDetail {
+    match model {
+        ModelChoice::Builtin(BuiltinModel::Terrain) => SurfaceDetail::Displacement,
+        _ => SurfaceDetail::NormalMap,
+    }
+}
+
 impl SceneArgs {
     pub fn scene_spec(&self) -> SceneSpec {
         let overrides = MapOverrides {
@@ -338,12 +356,12 @@ impl SceneArgs {
             height: self.height_map.clone(),
         };
         let model = ModelChoice::parse(&self.model);
-        // The default scene shows what virtual texturing is for: the bundled sphere wears the
-        // procedural rock, a texture far larger than memory. `--material bricks` gives the
-        // thesis' look; without virtual textures the rock cannot be had, so bricks it is.
-        let default_scene = model == ModelChoice::Builtin(BuiltinModel::Sphere) && overrides == MapOverrides::default();
+        // The bundled terrain and sphere show what virtual texturing is for: they wear the
+        // generated terrain and rock, textures far larger than memory. `--material bricks`
+        // gives the thesis' look; without virtual textures those cannot be had, so bricks it is.
+        let own = model.default_virtual_material().filter(|_| overrides == MapOverrides::default());
         let material = match &self.material {
-            None if default_scene && self.vt == OnOff::On => Some(crate::scene::DEFAULT_SCENE_MATERIAL.to_string()),
+            None if self.vt == OnOff::On => own.map(str::to_string),
             m => m.clone(),
         };
         SceneSpec { model, material, overrides }
@@ -351,7 +369,7 @@ impl SceneArgs {
 
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
-            detail: self.technique,
+            detail: self.technique.unwrap_or_else(|| default_detail(&ModelChoice::parse(&self.model))),
             lighting: self.lighting,
             color_texture: !self.no_color_texture,
             show_normals: self.show_normals,
@@ -377,9 +395,13 @@ impl SceneArgs {
                 max_level: self.tess_max,
                 budget: self.tess_budget,
                 spacing: self.tess_spacing.into(),
+                flatness: self.tess_flatness == OnOff::On,
                 ..Default::default()
             },
-            displace_ratio: self.displace_ratio,
+            displace_ratio: self
+                .displace_ratio
+                .or_else(|| ModelChoice::parse(&self.model).own_displace_ratio())
+                .unwrap_or(crate::settings::DEFAULT_DISPLACE_RATIO),
             bump_scale: self.bump_scale,
             vt_debug: self.vt_debug.into(),
             lod_bias: self.lod_bias,
@@ -469,10 +491,12 @@ pub struct RenderArgs {
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
-    /// Camera position (default 1.9,1.6,3.6: the model from the front, right and above).
+    /// Camera position (default 1.9,1.6,3.6: the model from the front, right and above; for
+    /// the terrain 0,0.42,1.3, above its near edge).
     #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_negative_numbers = true)]
     pub camera: Option<[f32; 3]>,
-    /// The point the camera looks at (default the origin, the model's centre).
+    /// The point the camera looks at (default the origin, the model's centre; for the terrain
+    /// 0,0,-0.35, across it).
     #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_negative_numbers = true)]
     pub look_at: Option<[f32; 3]>,
     /// Vertical field of view in degrees, 1..=170 (default 50).
@@ -491,11 +515,14 @@ impl RenderArgs {
         })
     }
 
-    /// The default camera, moved by whichever of `--camera`, `--look-at` and `--fov` are given.
+    /// The model's default camera, moved by whichever of `--camera`, `--look-at` and `--fov`
+    /// are given.
     fn camera(&self) -> Result<Camera> {
-        let default = Camera::default();
-        let position = self.camera.map_or(default.position, glam::Vec3::from);
-        let target = self.look_at.map_or(glam::Vec3::ZERO, glam::Vec3::from);
+        let model = ModelChoice::parse(&self.scene.model);
+        let (default_position, default_target) = model.default_view();
+        let default = model.default_camera();
+        let position = self.camera.map_or(default_position, glam::Vec3::from);
+        let target = self.look_at.map_or(default_target, glam::Vec3::from);
         if (target - position).length() < 1e-6 {
             bail!("--camera and --look-at: the camera cannot look at its own position ({position})");
         }

@@ -40,6 +40,8 @@ pub struct AdaptiveReport {
     pub triangles_wanted: u64,
     pub patches_culled: u32,
     pub patches_dropped: u32,
+    /// Emitted patches whose inner level the flatness rule lowered.
+    pub patches_flat: u32,
     pub budget_scaled: bool,
     /// Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64.
     pub patches_by_level: Vec<u32>,
@@ -127,6 +129,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
             triangles_wanted: a.wanted,
             patches_culled: a.patches_culled,
             patches_dropped: a.patches_dropped,
+            patches_flat: a.patches_flat,
             budget_scaled: a.budget_scaled,
             patches_by_level: a.histogram.to_vec(),
         }),

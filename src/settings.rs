@@ -164,7 +164,14 @@ pub struct AdaptiveTess {
     /// Cull patches outside the view (and, with back-face culling, those facing away); off
     /// only to show that culling changes no pixel.
     pub cull_patches: bool,
+    /// Level 1 where the height map is flat: where the heights an edge or patch can be
+    /// displaced by project to under [`FLATNESS_PIXELS`] (`--tess-flatness`).
+    pub flatness: bool,
 }
+
+/// The flatness rule's threshold: displacement that spans less than this many pixels on screen
+/// is drawn flat.
+pub const FLATNESS_PIXELS: f32 = 0.25;
 
 /// The target pixels per segment by default.
 pub const DEFAULT_TESS_PIXELS: f32 = 1.0;
@@ -179,6 +186,7 @@ impl Default for AdaptiveTess {
             budget: DEFAULT_TESS_BUDGET,
             spacing: Spacing::FractionalOdd,
             cull_patches: true,
+            flatness: true,
         }
     }
 }

@@ -85,7 +85,9 @@ fn sweep_cracks(h: &mut Harness, model: BuiltinModel, ratio: f32, watertight: bo
             for (sum, n) in histogram.iter_mut().zip(adaptive_stats(&stats).histogram) {
                 *sum += n;
             }
-            let holes = crack_pixels(&img);
+            // The terrain is an open sheet: from below and from its sides its back faces are
+            // seen without any crack, so only background inside its outline counts.
+            let holes = if model == BuiltinModel::Terrain { enclosed_background(&img) } else { crack_pixels(&img) };
             if holes > 0 {
                 let name = format!("adaptive-crack-{}-{ratio}-{v}-watertight-{watertight}.png", model.name());
                 common::save(&img, &common::output_dir().join(name));
@@ -99,7 +101,8 @@ fn sweep_cracks(h: &mut Harness, model: BuiltinModel, ratio: f32, watertight: bo
 #[test]
 fn adaptive_meshes_are_watertight_over_a_camera_sweep() {
     // The sphere and the cylinder have a uv seam (their first and last columns meet with
-    // different u), the cube hard edges: both kinds of shared edge are swept.
+    // different u), the cube hard edges: both kinds of shared edge are swept; the terrain is
+    // an open grid, seen from above and below.
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let mut cracked = Vec::new();
     for model in BuiltinModel::ALL {
@@ -251,4 +254,128 @@ fn the_level_view_shows_each_level_in_its_legend_colour() {
     let shaded = RenderSettings { detail: SurfaceDetail::Displacement, tess_level: 4, ..Default::default() };
     let got = centre(&shaded, &mut h);
     assert!(LEVEL_COLOURS.iter().all(|&c| srgb8(c) != got), "{got:?}");
+}
+
+/// A folder holding a colour map and a height map of one grey everywhere.
+fn flat_material(height: u16) -> std::path::PathBuf {
+    let dir = common::output_dir().join(format!("flat-material-{height}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([150, 120, 90])).save(dir.join("color.png")).unwrap();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_pixel(8, 8, image::Luma([height]))
+        .save(dir.join("height.png"))
+        .unwrap();
+    dir
+}
+
+fn without_flatness(settings: &RenderSettings) -> RenderSettings {
+    RenderSettings { adaptive: AdaptiveTess { flatness: false, ..settings.adaptive }, ..*settings }
+}
+
+#[test]
+fn a_flat_height_map_is_drawn_at_level_one_and_looks_the_same() {
+    let mut h = Harness::new();
+    let background = common::background(&mut h, &RenderSettings::default());
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Sphere),
+        material: Some(flat_material(40000).display().to_string()),
+        ..Default::default()
+    };
+    let s = Scene::load(&spec).unwrap();
+    let on = adaptive(1.0, 0.1);
+    let (flat, flat_stats) = render(&mut h, &s, &Camera::default(), &on, (W, H));
+    let (full, full_stats) = render(&mut h, &s, &Camera::default(), &without_flatness(&on), (W, H));
+    let (a, b) = (adaptive_stats(&flat_stats), adaptive_stats(&full_stats));
+    eprintln!("flatness on: {a:?}\noff: {b:?}");
+    // Every drawn patch is one triangle at level 1, flat on account of its heights alone.
+    let drawn: u32 = a.histogram.iter().sum();
+    assert_eq!(a.histogram[0], drawn, "{a:?}");
+    assert_eq!(a.triangles, u64::from(drawn));
+    assert!(a.patches_flat > 0 && b.patches_flat == 0, "{a:?} {b:?}");
+    assert!(b.triangles > 20 * a.triangles, "{b:?}");
+    // The same surface: a constant height displaces a level-1 patch as a fine one, to within
+    // how far its interpolated directions bow (which the rule counts).
+    let error = flip_over_model(&full, &flat, background);
+    eprintln!("FLIP of level 1 against the fine pattern over the model: {error:.4}");
+    assert!(error < FLATNESS_FLIP, "{error}");
+}
+
+/// FLIP over the model allowed between a frame with the flatness rule and one without.
+/// Measured on lavapipe: 0.0004 on a constant height, 0.0017 on the terrain; flattening
+/// everything (uniform level 1) instead: 0.09 on the terrain.
+const FLATNESS_FLIP: f32 = 0.01;
+
+#[test]
+fn the_terrain_s_lakes_are_flat_and_the_rule_changes_nothing_one_sees() {
+    use tessera::render::vt_gpu::VtConfig;
+    let mut h = Harness::new();
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Terrain),
+        material: Some(tessera::scene::DEFAULT_TERRAIN_MATERIAL.into()),
+        ..Default::default()
+    };
+    let s = Scene::load(&spec).unwrap();
+    let camera = spec.model.default_camera();
+    let on = adaptive(1.0, tessera::vt::terrain::DISPLACE_RATIO);
+    let mut frame = |settings: &RenderSettings| {
+        let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
+        let off = Offscreen::new(&h.gpu, &h.renderer, W, H);
+        off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, settings, 64).expect("settle");
+        let out = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, settings).expect("render");
+        h.assert_no_errors();
+        out
+    };
+    let (with, with_stats) = frame(&on);
+    let (without, without_stats) = frame(&without_flatness(&on));
+    let level_one = RenderSettings { tess_mode: TessMode::Uniform, tess_level: 1, ..on };
+    let (coarse, _) = frame(&level_one);
+    let background = without.pixel(0, 0);
+    let (a, b) = (adaptive_stats(&with_stats), adaptive_stats(&without_stats));
+    let (error, wrong) = (flip_over_model(&without, &with, background), flip_over_model(&without, &coarse, background));
+    eprintln!("terrain: with the rule {a:?}\nwithout {b:?}\nFLIP {error:.4}, level 1 everywhere {wrong:.4}");
+    assert!(a.patches_flat > 100 && a.triangles < b.triangles, "{a:?} {b:?}");
+    assert!(error < FLATNESS_FLIP, "the rule changed the picture: FLIP {error}");
+    assert!(wrong > 3.0 * FLATNESS_FLIP, "the check cannot tell level 1 everywhere ({wrong}) from it");
+}
+
+#[test]
+fn flying_low_over_the_terrain_shows_no_hole() {
+    use tessera::render::vt_gpu::VtConfig;
+    use tessera::vt::terrain::{DISPLACE_RATIO, ProceduralTerrain};
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Terrain),
+        material: Some(tessera::scene::DEFAULT_TERRAIN_MATERIAL.into()),
+        ..Default::default()
+    };
+    let s = Scene::load(&spec).unwrap();
+    let shape = ProceduralTerrain::new(tessera::vt::terrain::DEFAULT_SIZE, 1).unwrap();
+    // The ground's highest point near (x, z): the grid's u runs along +X, v along +Z.
+    let ground = |x: f32, z: f32| {
+        let at =
+            |x: f32, z: f32| shape.height(f64::from((x + 1.0) / 2.0), f64::from((z + 1.0) / 2.0), 0) * DISPLACE_RATIO;
+        [(0.0, 0.0), (0.04, 0.0), (-0.04, 0.0), (0.0, 0.04), (0.0, -0.04)]
+            .iter()
+            .map(|(dx, dz)| at(x + dx, z + dz))
+            .fold(0.0, f32::max)
+    };
+    let settings = crack_settings(adaptive(1.0, DISPLACE_RATIO), true);
+    let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
+    let off = Offscreen::new(&h.gpu, &h.renderer, 200, 150);
+    for (x, z, look) in [
+        (0.0, 0.9, Vec3::new(0.1, 0.0, -0.6)),
+        (-0.5, 0.2, Vec3::new(0.3, 0.0, -0.5)),
+        (0.6, -0.6, Vec3::new(-0.6, 0.0, 0.2)),
+    ] {
+        let eye = Vec3::new(x, ground(x, z) + 0.03, z);
+        let camera = Camera::looking_at(eye, eye + look - Vec3::new(0.0, 0.05, 0.0), 60f32.to_radians());
+        off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings, 64).expect("settle");
+        let (img, stats) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings).expect("render");
+        h.assert_no_errors();
+        let holes = enclosed_background(&img);
+        eprintln!("low over the terrain at {eye}: {} triangles, {holes} hole pixels", stats.triangles);
+        if holes > 0 {
+            common::save(&img, &common::output_dir().join(format!("terrain-low-{x}-{z}.png")));
+        }
+        assert_eq!(holes, 0, "holes at {eye}");
+    }
 }

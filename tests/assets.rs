@@ -8,7 +8,7 @@ use tessera::scene::mesh::Mesh;
 
 #[test]
 fn bundled_models_are_the_generators_output_with_the_thesis_triangle_counts() {
-    for (model, triangles) in BuiltinModel::ALL.iter().zip([12, 1508, 5120]) {
+    for (model, triangles) in BuiltinModel::ALL.iter().zip([12, 1508, 5120, 8192]) {
         let path = assets_dir().join("models").join(format!("{}.obj", model.name()));
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text, model.obj_text(), "{} differs from `tessera gen-assets`", path.display());

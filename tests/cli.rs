@@ -452,17 +452,23 @@ fn a_model_of_three_materials_pages_them_all() {
     assert!(r < g && g < b, "materials at x {r}, {g}, {b}");
 }
 
-/// The default scene (the bundled sphere, no `--material`) shows the procedural rock through
-/// the virtual texture, and the bundled bricks without one.
+/// The default scene (no `--model`, no `--material`) is the terrain in the procedural terrain,
+/// displaced adaptively through the virtual texture, with its lakes drawn flat; without virtual
+/// textures it wears the bundled bricks. The sphere wears the procedural rock.
 #[test]
-fn the_default_scene_wears_the_procedural_rock() {
+fn the_default_scene_is_the_displaced_terrain() {
     let small = ["--width", "160", "--height", "120"];
     let paged = render_stats("default-vt", &small);
-    assert_eq!(paged["model"], "sphere");
-    assert_eq!(paged["materials"][0], "procedural rock 131072²", "{paged}");
+    assert_eq!(paged["model"], "terrain");
+    assert_eq!(paged["technique"], "displacement", "{paged}");
+    assert_eq!(paged["materials"][0], "procedural terrain 131072²", "{paged}");
     assert_eq!(paged["vt"]["settled"], true, "{paged}");
+    assert!(paged["tessellation"]["patches_flat"].as_u64().unwrap() > 0, "{paged}");
     let direct = render_stats("default-direct", &[&small[..], &["--vt", "off"]].concat());
     assert_eq!(direct["materials"][0], "bricks", "{direct}");
+    let sphere = render_stats("default-sphere", &[&small[..], &["--model", "sphere"]].concat());
+    assert_eq!(sphere["materials"][0], "procedural rock 131072²", "{sphere}");
+    assert_eq!(sphere["technique"], "normal-map", "{sphere}");
     let cube = render_stats("default-cube", &[&small[..], &["--model", "cube"]].concat());
     assert_eq!(cube["materials"][0], "bricks", "{cube}");
 }

@@ -102,7 +102,7 @@ fn positive_ratios_grow_the_silhouette_and_negative_ones_shrink_it() {
     let mut h = Harness::new();
     let settings = RenderSettings { show_normals: true, ..displaced(16, 0.0) };
     let bg = common::background(&mut h, &settings);
-    for model in BuiltinModel::ALL {
+    for model in BuiltinModel::THESIS {
         let s = scene(model);
         let count = |h: &mut Harness, ratio: f32| {
             let img = h.render(&s, &Camera::default(), &RenderSettings { displace_ratio: ratio, ..settings }, W, H);
@@ -150,7 +150,7 @@ fn crack_counts(h: &mut Harness, model: BuiltinModel, level: u32, ratio: f32, wa
 fn displaced_meshes_are_watertight() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let mut cracked = Vec::new();
-    for model in BuiltinModel::ALL {
+    for model in BuiltinModel::THESIS {
         for level in CRACK_LEVELS {
             for ratio in CRACK_RATIOS {
                 let counts = crack_counts(&mut h, model, level, ratio, true);

@@ -27,7 +27,7 @@ fn every_model_and_technique_matches_its_reference() {
     let mut h = Harness::new();
     let bg = background(&mut h, &RenderSettings::default());
     // Displacement has references of its own, at several levels (tests/displacement.rs).
-    let cases: Vec<_> = BuiltinModel::ALL
+    let cases: Vec<_> = BuiltinModel::THESIS
         .into_iter()
         .flat_map(|model| [SurfaceDetail::Flat, SurfaceDetail::NormalMap].map(move |t| (model, t)))
         .map(|(model, t)| {
@@ -51,7 +51,7 @@ fn the_reference_check_tells_blinn_phong_from_normal_mapping() {
     // technique's render against the other's reference.
     let mut h = Harness::new();
     let bg = background(&mut h, &RenderSettings::default());
-    for model in BuiltinModel::ALL {
+    for model in BuiltinModel::THESIS {
         let reference = format!("tests/references/{}-blinn-phong.png", model.name());
         let bp = common::load_png(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(reference));
         let nm = h.render_spec(&spec(model, None), &settings(SurfaceDetail::NormalMap));
@@ -108,7 +108,7 @@ fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
         std::fs::copy(bricks.join(f), dir.join(f)).unwrap();
     }
     let mut h = Harness::new();
-    for model in BuiltinModel::ALL {
+    for model in BuiltinModel::THESIS {
         let s = SceneSpec { material: Some(dir.display().to_string()), ..spec(model, None) };
         let scene = Scene::load(&s).unwrap();
         let nm = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::NormalMap), W, H);
@@ -125,7 +125,7 @@ fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
 fn show_normals_writes_unit_normals_facing_the_camera() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
     for technique in SurfaceDetail::ALL {
-        for model in BuiltinModel::ALL {
+        for model in BuiltinModel::THESIS {
             let s = RenderSettings { detail: technique, show_normals: true, ..Default::default() };
             let bg = background(&mut h, &s);
             let scene = Scene::load(&spec(model, None)).unwrap();
@@ -179,7 +179,7 @@ fn line_list_wireframe_matches_polygon_mode_wireframe() {
     assert_eq!(lines.renderer.wireframe_mode, tessera::render::WireframeMode::LineList);
     let s = RenderSettings { wireframe: true, cull_back_faces: false, ..Default::default() };
     let bg = background(&mut poly, &s);
-    for model in BuiltinModel::ALL {
+    for model in BuiltinModel::THESIS {
         let a = poly.render_spec(&spec(model, None), &s);
         let b = lines.render_spec(&spec(model, None), &s);
         let (ca, cb) = (covered(&a, bg).iter().filter(|c| **c).count(), covered(&b, bg).iter().filter(|c| **c).count());

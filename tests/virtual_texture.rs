@@ -37,7 +37,7 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
     for (anisotropy, threshold) in [(1u16, VT_FLIP), (8, 0.03)] {
         let mut h = Harness::with_config(|c| c.anisotropy = anisotropy);
         let config = VtConfig { slots: 256, ..Default::default() };
-        for model in BuiltinModel::ALL {
+        for model in BuiltinModel::THESIS {
             let s = scene(model);
             for technique in [SurfaceDetail::Flat, SurfaceDetail::NormalMap, SurfaceDetail::Displacement] {
                 for (c, camera) in cameras().iter().enumerate() {
@@ -163,7 +163,7 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
         let settings = RenderSettings::default();
         let debug = RenderSettings { vt_debug: tessera::settings::VtDebug::Page, ..settings };
         let bg = common::background(&mut h, &settings);
-        for model in BuiltinModel::ALL {
+        for model in BuiltinModel::THESIS {
             let s = scene(model);
             for (c, camera) in cameras().iter().enumerate() {
                 let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);

@@ -30,9 +30,10 @@ struct PartUniforms {
 @group(2) @binding(4) var<storage, read> weld: array<WeldRecord>;
 // Per triangle.
 @group(2) @binding(5) var<storage, read> patches: array<PatchRecord>;
-// Adaptive mode only: the edges' levels and the emitted points.
+// Adaptive mode only: the edges' levels, the emitted points and the patches' inner levels.
 @group(3) @binding(0) var<storage, read> adaptive_edges: array<AdaptiveEdge>;
 @group(3) @binding(1) var<storage, read> emitted_points: array<EmittedPoint>;
+@group(3) @binding(2) var<storage, read> adaptive_patches: array<AdaptivePatch>;
 
 // What displacement needs at one point: where it is, which way it moves, where the height is
 // read and at which detail (log2 of the uv distance one pattern segment spans).
@@ -156,8 +157,8 @@ fn evaluate(slot: u32, instance: u32) -> VertexOut {
 // fraction is the weight of its end corner, out of FXP_ONE on both patches.
 fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> DisplaceInput {
     let outer = patch_outer_levels(p.patch_index);
+    let inner = adaptive_patches[p.patch_index].inner;
     if part.watertight == 0u {
-        let inner = inner_from_outer(outer);
         return unwelded_input(idx, p.patch_index, b, inner, log2(height_level(inner)));
     }
     let w = FXP_ONE - p.u - p.v;
@@ -172,7 +173,7 @@ fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> Displace
     if corner < 3u {
         let v = idx[corner];
         let world = (frame.model * vec4<f32>(vertex_position(v), 1.0)).xyz;
-        return corner_input(v, corner_log2_step(world, weld[v].corner_log2_uv), inner_from_outer(outer));
+        return corner_input(v, corner_log2_step(world, weld[v].corner_log2_uv), inner);
     }
     // Patch edge e runs from corner e to corner e + 1, where weight e + 2 is zero.
     if w == 0u {
@@ -184,7 +185,6 @@ fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> Displace
     if p.v == 0u {
         return edge_input(idx, p.patch_index, 2u, p.u, FXP_ONE, outer[1], log2(height_level(outer[1])));
     }
-    let inner = inner_from_outer(outer);
     return interior_input(idx, p.patch_index, b, inner, log2(height_level(inner)));
 }
 

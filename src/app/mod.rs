@@ -198,7 +198,7 @@ impl Viewer {
             overlay,
             panel: PanelState::new(!args.no_panel, input::DEFAULT_SPEED),
             settings,
-            camera: Camera::default(),
+            camera: scene.spec.model.default_camera(),
             input: FlyInput::default(),
             last_frame: Instant::now(),
             last_shader_poll: Instant::now(),
@@ -322,7 +322,7 @@ impl Viewer {
         match action {
             PanelAction::ResetCamera => {
                 let fov = self.camera.fov_y;
-                self.camera = Camera { fov_y: fov, ..Camera::default() };
+                self.camera = Camera { fov_y: fov, ..self.scene.spec.model.default_camera() };
                 log::info!("camera reset");
                 return;
             }

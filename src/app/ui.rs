@@ -218,6 +218,10 @@ fn tessellation_controls(ui: &mut egui::Ui, settings: &mut RenderSettings) {
                     }
                 }
             });
+            let flat = ui.checkbox(&mut a.flatness, "level 1 where the height map is flat");
+            if flat.on_hover_text("edges and patches whose heights span under ¼ pixel on screen").changed() {
+                log::info!("adaptive tessellation: flatness rule {}", if a.flatness { "on" } else { "off" });
+            }
         }
     }
 }
@@ -372,7 +376,7 @@ fn level_legend(ui: &mut egui::Ui) {
 
 /// What adaptive tessellation made of the last frame whose counters came back.
 fn adaptive_stats(ui: &mut egui::Ui, a: &crate::render::adaptive::AdaptiveStats) {
-    ui.label(format!("adaptive: {} patches culled", a.patches_culled));
+    ui.label(format!("adaptive: {} patches culled, {} drawn flat", a.patches_culled, a.patches_flat));
     if a.budget_scaled {
         ui.colored_label(
             Color32::from_rgb(255, 190, 90),

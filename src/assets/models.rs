@@ -1,7 +1,6 @@
-//! Built-in test meshes, generated procedurally and written out as Wavefront OBJ.
-//!
-//! The triangle counts match the meshes used in the thesis so that timings
-//! and tessellation statistics stay comparable.
+//! Built-in meshes, generated procedurally and written out as Wavefront OBJ: the thesis' three
+//! test meshes, whose triangle counts match the thesis' so that timings and tessellation
+//! statistics stay comparable, and the terrain grid of the default scene.
 //!
 //! Conventions: right-handed, +Y up, triangles counter-clockwise seen from
 //! outside. Texture coordinates follow OBJ: `v = 0` is the bottom of the
@@ -16,16 +15,21 @@ pub enum BuiltinModel {
     Cube,
     Cylinder,
     Sphere,
+    /// A flat grid of 64×64 quads, 2 units wide, facing +Y, wearing one texture once.
+    Terrain,
 }
 
 impl BuiltinModel {
-    pub const ALL: [BuiltinModel; 3] = [Self::Cube, Self::Cylinder, Self::Sphere];
+    pub const ALL: [BuiltinModel; 4] = [Self::Cube, Self::Cylinder, Self::Sphere, Self::Terrain];
+    /// The thesis' closed test meshes, which Table 7.1 and the reference frames use.
+    pub const THESIS: [BuiltinModel; 3] = [Self::Cube, Self::Cylinder, Self::Sphere];
 
     pub fn name(self) -> &'static str {
         match self {
             Self::Cube => "cube",
             Self::Cylinder => "cylinder",
             Self::Sphere => "sphere",
+            Self::Terrain => "terrain",
         }
     }
 
@@ -38,6 +42,7 @@ impl BuiltinModel {
             Self::Cube => 12,
             Self::Cylinder => 2 * CYL_SEGMENTS * CYL_ROWS + 2 * (CYL_SEGMENTS - 2),
             Self::Sphere => 2 * SPH_SEGMENTS * (SPH_BANDS - 2) + 2 * SPH_SEGMENTS,
+            Self::Terrain => 2 * TERRAIN_QUADS * TERRAIN_QUADS,
         }
     }
 
@@ -46,6 +51,7 @@ impl BuiltinModel {
             Self::Cube => cube(),
             Self::Cylinder => cylinder(),
             Self::Sphere => sphere(),
+            Self::Terrain => terrain(),
         };
         debug_assert_eq!(mesh.triangles.len(), self.triangle_count());
         mesh.to_obj(self.name())
@@ -58,6 +64,9 @@ const CYL_ROWS: usize = 20;
 /// about 2.09 per repeat against a height of 2 per repeat, so texels stay
 /// nearly square.
 const CYL_U_REPEATS: f32 = 3.0;
+
+/// Quads along each side of the terrain grid.
+const TERRAIN_QUADS: usize = 64;
 
 const SPH_SEGMENTS: usize = 64;
 /// Latitude bands from pole to pole; the two pole bands are triangle fans.
@@ -184,6 +193,21 @@ fn grid_triangles(mesh: &mut Mesh, first: u32, columns: usize, rows: usize) {
             mesh.triangles.push([a, c, d]);
         }
     }
+}
+
+/// The terrain grid: columns along +X, rows along -Z (up the image seen from above, from +Z),
+/// so the texture lies upright for a camera at +Z looking across it.
+fn terrain() -> Mesh {
+    let mut mesh = Mesh::new();
+    let n = TERRAIN_QUADS;
+    for row in 0..=n {
+        for col in 0..=n {
+            let (u, v) = (col as f32 / n as f32, row as f32 / n as f32);
+            mesh.vertex([2.0 * u - 1.0, 0.0, 1.0 - 2.0 * v], [u, v], [0.0, 1.0, 0.0]);
+        }
+    }
+    grid_triangles(&mut mesh, 0, n, n);
+    mesh
 }
 
 fn cylinder() -> Mesh {
@@ -332,8 +356,9 @@ mod tests {
         dot(a, a).sqrt()
     }
 
+    /// The closed meshes, whose properties the tests below hold.
     fn all_parsed() -> Vec<(BuiltinModel, Parsed)> {
-        BuiltinModel::ALL.into_iter().map(|m| (m, parse(&m.obj_text()))).collect()
+        BuiltinModel::THESIS.into_iter().map(|m| (m, parse(&m.obj_text()))).collect()
     }
 
     #[test]
@@ -342,6 +367,21 @@ mod tests {
             assert_eq!(BuiltinModel::from_name(model.name()), Some(model));
         }
         assert_eq!(BuiltinModel::from_name("teapot"), None);
+    }
+
+    #[test]
+    fn the_terrain_is_an_upright_grid_facing_up() {
+        let p = parse(&BuiltinModel::Terrain.obj_text());
+        assert_eq!(p.faces.len(), 8192);
+        for f in &p.faces {
+            let [a, b, c] = f.map(|corner| p.positions[corner[0]]);
+            let n = cross(sub(b, a), sub(c, a));
+            assert!(n[1] > 0.0 && n[0] == 0.0 && n[2] == 0.0, "{n:?}");
+        }
+        // Far (-Z) edge at the image's top (OBJ v = 1), +X to the right (u = 1).
+        for (pos, uv) in p.positions.iter().zip(&p.uvs) {
+            assert_eq!([uv[0], uv[1]], [(pos[0] + 1.0) / 2.0, (1.0 - pos[2]) / 2.0]);
+        }
     }
 
     #[test]

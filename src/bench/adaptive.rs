@@ -54,6 +54,10 @@ pub struct AdaptiveReport {
     pub frames: u32,
     pub runs: u32,
     pub rows: Vec<AdaptiveRow>,
+    /// What the flatness rule saves, per model and material.
+    pub flatness: Vec<super::terrain::FlatnessRow>,
+    /// Over the default scene, frame by frame.
+    pub fly_through: super::terrain::Flight,
 }
 
 /// One measured case before it is compared.
@@ -75,9 +79,21 @@ pub(super) fn run(args: &BenchOptions, bench: &mut Bencher, reference: &Offscree
     for model in models {
         rows.extend(model_rows(bench, reference, model)?);
     }
+    let flatness = super::terrain::flatness(bench)?;
+    let fly_through = super::terrain::fly(bench, if args.quick { 8 } else { 48 })?;
     let (width, height) = (bench.offscreen.targets.width, bench.offscreen.targets.height);
     let (frames, runs, msaa) = (bench.frames, bench.runs, bench.renderer.samples);
-    Ok(AdaptiveReport { adapter: bench.gpu.adapter_name(), width, height, msaa, frames, runs, rows })
+    Ok(AdaptiveReport {
+        adapter: bench.gpu.adapter_name(),
+        width,
+        height,
+        msaa,
+        frames,
+        runs,
+        rows,
+        flatness,
+        fly_through,
+    })
 }
 
 fn displaced(tess_mode: TessMode, level: u32, pixels: f32) -> RenderSettings {
@@ -204,5 +220,5 @@ pub fn markdown(r: &AdaptiveReport) -> String {
             c.patches_culled.map_or("–".to_string(), |n| n.to_string()),
         );
     }
-    out
+    out + &super::terrain::markdown(&r.flatness, &r.fly_through)
 }

@@ -5,6 +5,7 @@
 
 pub mod adaptive;
 pub mod quality;
+pub mod terrain;
 pub mod vt;
 
 use std::path::PathBuf;

@@ -111,7 +111,7 @@ pub fn run(
 ) -> Result<VtReport> {
     let config = VtConfig::default();
     let mut cases = Vec::new();
-    for model in BuiltinModel::ALL.into_iter().filter(|m| args.includes(*m)) {
+    for model in BuiltinModel::THESIS.into_iter().filter(|m| args.includes(*m)) {
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
         for (detail, level) in [(SurfaceDetail::NormalMap, 1), (SurfaceDetail::Displacement, 16)] {
             let case = Case { model, scene: &scene, detail, level };

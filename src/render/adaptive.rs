@@ -16,6 +16,7 @@ use super::general_pattern::{MAX_PATCH_POINTS, spacing_code};
 use super::pipeline::{self, entry};
 use crate::gpu::GpuContext;
 use crate::settings::AdaptiveTess;
+use crate::tess::flatness::HeightRanges;
 use crate::tess::patches::CanonicalEdge;
 
 pub const ADAPTIVE_SHADER: &str = "tess_adaptive.wgsl";
@@ -67,6 +68,19 @@ crate::gpu_struct! {
         pub start: u32,
         pub end: u32,
         pub level: f32,
+        pub screen: f32,
+        pub height_min: f32,
+        pub height_max: f32,
+    }
+}
+
+crate::gpu_struct! {
+    /// What adaptive mode keeps per patch: its heights' range and its inner level this frame
+    /// (`AdaptivePatch`, tess_adaptive_common.wgsl).
+    pub struct AdaptivePatch {
+        pub height_min: f32,
+        pub height_max: f32,
+        pub inner: f32,
     }
 }
 
@@ -100,6 +114,7 @@ crate::gpu_struct! {
         pub overflow_at: u32,
         pub culled: u32,
         pub dropped: u32,
+        pub flat: u32,
         pub part_start: u32,
         pub scale: f32,
         pub histogram: [u32; 8],
@@ -122,6 +137,8 @@ pub struct AdaptiveStats {
     pub patches_culled: u32,
     /// Patches that did not fit the emitted lists (zero unless the budget scale fell short).
     pub patches_dropped: u32,
+    /// Emitted patches whose inner level the flatness rule lowered.
+    pub patches_flat: u32,
     /// The budget lowered every level this frame.
     pub budget_scaled: bool,
     /// Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64.
@@ -138,6 +155,7 @@ impl AdaptiveStats {
             wanted: u64::from(c.first_wanted),
             patches_culled: c.culled,
             patches_dropped: c.dropped,
+            patches_flat: c.flat,
             budget_scaled: c.scale < 1.0,
             histogram,
         }
@@ -187,7 +205,7 @@ pub struct AdaptivePass {
     source: String,
     pipeline_layout: wgpu::PipelineLayout,
     compute_layout: wgpu::BindGroupLayout,
-    /// Group 3 of the adaptive draw: the edges' levels and the emitted points.
+    /// Group 3 of the adaptive draw: the edges' levels, the emitted points and the patches.
     pub draw_layout: wgpu::BindGroupLayout,
     params_stride: u64,
 }
@@ -197,11 +215,21 @@ impl AdaptivePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let read = |b| entry::storage(b, c, true);
         let write = |b| entry::storage(b, c, false);
-        let entries =
-            [entry::uniform_dynamic(0, c), read(1), read(2), read(3), read(4), write(5), write(6), write(7), write(8)];
+        let entries = [
+            entry::uniform_dynamic(0, c),
+            read(1),
+            read(2),
+            read(3),
+            read(4),
+            write(5),
+            write(6),
+            write(7),
+            write(8),
+            write(9),
+        ];
         let compute_layout = pipeline::bind_group_layout(device, "adaptive tessellation", &entries);
         let v = wgpu::ShaderStages::VERTEX;
-        let draw_entries = [entry::storage(0, v, true), entry::storage(1, v, true)];
+        let draw_entries = [entry::storage(0, v, true), entry::storage(1, v, true), entry::storage(2, v, true)];
         let draw_layout = pipeline::bind_group_layout(device, "adaptive draw", &draw_entries);
         let pipeline_layout =
             pipeline::pipeline_layout(device, "adaptive tessellation", &[frame_layout, &compute_layout]);
@@ -288,10 +316,17 @@ pub struct AdaptiveScene {
     readback: CounterReadback,
 }
 
+/// The records a scene's adaptive buffers start from.
+struct Records<'a> {
+    edges: &'a [AdaptiveEdge],
+    patches: &'a [AdaptivePatch],
+}
+
 /// One scene's buffers for adaptive mode: the edges' levels, the counters and draws, and the
 /// emitted lists sized for a capacity.
 struct Buffers {
     edges: wgpu::Buffer,
+    patches: wgpu::Buffer,
     params: wgpu::Buffer,
     state: wgpu::Buffer,
     args: wgpu::Buffer,
@@ -300,13 +335,17 @@ struct Buffers {
 }
 
 impl Buffers {
-    fn new(device: &wgpu::Device, pass: &AdaptivePass, edges: &[AdaptiveEdge], parts: usize, c: Capacity) -> Self {
-        let edge_bytes: &[u8] = if edges.is_empty() { &[0; 12] } else { bytemuck::cast_slice(edges) };
-        let edges = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("adaptive edges"),
-            contents: edge_bytes,
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+    fn new(device: &wgpu::Device, pass: &AdaptivePass, records: Records, parts: usize, c: Capacity) -> Self {
+        let storage = |label, bytes: &[u8], size: usize| {
+            let zeros = vec![0; size];
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: if bytes.is_empty() { &zeros } else { bytes },
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let edges = storage("adaptive edges", bytemuck::cast_slice(records.edges), size_of::<AdaptiveEdge>());
+        let patches = storage("adaptive patches", bytemuck::cast_slice(records.patches), size_of::<AdaptivePatch>());
         let buffer = |label, size: u64, usage| {
             let size = size.max(16);
             device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
@@ -318,6 +357,7 @@ impl Buffers {
         let index_bytes = u64::from(c.triangle_room) * u64::from(c.indices_per_triangle) * 4;
         Self {
             edges,
+            patches,
             params: buffer("adaptive params", pass.params_stride * parts.max(1) as u64, U::UNIFORM | U::COPY_DST),
             state: buffer("adaptive state", counters + args_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST),
             args: buffer("adaptive draws", args_bytes, U::INDIRECT | U::COPY_DST),
@@ -343,25 +383,43 @@ impl Buffers {
             self.state.as_entire_binding(),
             self.points.as_entire_binding(),
             self.indices.as_entire_binding(),
+            self.patches.as_entire_binding(),
         ];
         let compute = pipeline::bind_group(device, "adaptive tessellation", &pass.compute_layout, resources);
-        let draw_resources = vec![self.edges.as_entire_binding(), self.points.as_entire_binding()];
+        let draw_resources =
+            vec![self.edges.as_entire_binding(), self.points.as_entire_binding(), self.patches.as_entire_binding()];
         [compute, pipeline::bind_group(device, "adaptive draw", &pass.draw_layout, draw_resources)]
     }
 }
 
 impl AdaptiveScene {
+    /// `ranges`: the heights each edge and patch can be displaced by (`tess::flatness`).
     pub fn new(
         gpu: &GpuContext,
         pass: &AdaptivePass,
-        mesh: MeshBuffers,
-        canonical: &[CanonicalEdge],
+        (mesh, canonical, ranges): (MeshBuffers, &[CanonicalEdge], &HeightRanges),
         parts: Vec<(u32, u32)>,
         capacity: Capacity,
     ) -> Self {
-        let edges: Vec<AdaptiveEdge> =
-            canonical.iter().map(|e| AdaptiveEdge { start: e.start, end: e.end, level: 1.0 }).collect();
-        let buffers = Buffers::new(&gpu.device, pass, &edges, parts.len(), capacity);
+        let edges: Vec<AdaptiveEdge> = canonical
+            .iter()
+            .zip(&ranges.edges)
+            .map(|(e, &[height_min, height_max])| AdaptiveEdge {
+                start: e.start,
+                end: e.end,
+                level: 1.0,
+                screen: 1.0,
+                height_min,
+                height_max,
+            })
+            .collect();
+        let patches: Vec<AdaptivePatch> = ranges
+            .patches
+            .iter()
+            .map(|&[height_min, height_max]| AdaptivePatch { height_min, height_max, inner: 1.0 })
+            .collect();
+        let records = Records { edges: &edges, patches: &patches };
+        let buffers = Buffers::new(&gpu.device, pass, records, parts.len(), capacity);
         let [compute_group, draw_group] = buffers.bind_groups(&gpu.device, pass, mesh);
         Self {
             capacity,

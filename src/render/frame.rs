@@ -14,7 +14,7 @@ use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKin
 use crate::gpu::GpuContext;
 use crate::render::adaptive::{AdaptiveStats, Capacity};
 use crate::scene::camera::Camera;
-use crate::settings::{RenderSettings, TessMode};
+use crate::settings::{FLATNESS_PIXELS, RenderSettings, TessMode};
 
 /// The timed compute passes' labels.
 const PRE_PASS: &str = "tessellation pre-pass";
@@ -272,6 +272,9 @@ impl Renderer {
             uniforms.tess_per_length = pixels_per_length / settings.adaptive.pixels;
             uniforms.tess_max = settings.adaptive.max_level as f32;
             uniforms.tess_adaptive = 1;
+            if settings.adaptive.flatness {
+                uniforms.tess_flat_level = FLATNESS_PIXELS / settings.adaptive.pixels;
+            }
         }
         gpu.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         if let Some(d) = prepared.displaced {

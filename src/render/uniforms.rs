@@ -54,7 +54,9 @@ crate::gpu_struct! {
         pub tess_adaptive: u32,
         /// 1: displacement shows its levels (`RenderSettings::show_tess_levels`).
         pub tess_debug: u32,
-        pub _pad: u32,
+        /// Adaptive tessellation's flatness threshold in the units of a level: the flatness
+        /// pixels over the target pixels per segment (0: the flatness rule is off).
+        pub tess_flat_level: f32,
     }
 }
 
@@ -99,7 +101,7 @@ impl FrameUniforms {
             world_per_uv: 1.0,
             tess_adaptive: 0,
             tess_debug: u32::from(settings.show_tess_levels),
-            _pad: 0,
+            tess_flat_level: 0.0,
         }
     }
 }

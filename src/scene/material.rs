@@ -25,9 +25,9 @@ pub struct MaterialSpec {
     pub height: Option<PathBuf>,
     /// A `.tvt` page file holding every map (`tessera bake`); the map paths are then unset.
     pub page_file: Option<PathBuf>,
-    /// The procedural rock at this size (`procedural` or `procedural:SIZE`): pages made on
+    /// A generated material (`procedural[:SIZE]`, the rock; `terrain[:SIZE]`): pages made on
     /// demand, shown through the virtual texture only.
-    pub procedural: Option<u32>,
+    pub procedural: Option<crate::vt::Generated>,
 }
 
 /// Single-map overrides from `--color`, `--normal`, `--specular`, `--height`.
@@ -43,17 +43,9 @@ impl MaterialSpec {
     /// `NAME` (a folder under `assets/materials/`), a path to a material folder, or a `.tvt`
     /// page file.
     pub fn resolve(name_or_dir: &str) -> Result<Self> {
-        if let Some(rest) = name_or_dir.strip_prefix("procedural") {
-            let size = match rest.strip_prefix(':') {
-                Some(n) => n.parse().ok().filter(|s: &u32| s.is_power_of_two() && *s >= 128).ok_or_else(|| {
-                    anyhow::anyhow!("{name_or_dir}: the procedural rock's size must be a power of two of at least 128")
-                })?,
-                None if rest.is_empty() => crate::vt::procedural::DEFAULT_SIZE,
-                None => bail!("{name_or_dir}: unknown material; did you mean procedural or procedural:SIZE?"),
-            };
-            return Ok(Self {
-                name: format!("procedural rock {size}²"), procedural: Some(size), ..Default::default()
-            });
+        if let Some(generated) = crate::vt::Generated::parse(name_or_dir) {
+            let generated = generated?;
+            return Ok(Self { name: generated.label(), procedural: Some(generated), ..Default::default() });
         }
         let as_path = Path::new(name_or_dir);
         if as_path.extension().is_some_and(|e| e.eq_ignore_ascii_case("tvt")) {
@@ -155,8 +147,8 @@ impl MaterialSpec {
     /// Decodes every map; a map the spec lacks becomes its documented stand-in, and the log says
     /// which.
     pub fn load(&self) -> Result<Material> {
-        if let Some(size) = self.procedural {
-            return self.load_procedural(size);
+        if let Some(generated) = self.procedural {
+            return self.load_procedural(generated);
         }
         if let Some(path) = &self.page_file {
             return self.load_page_file(path);
@@ -164,9 +156,9 @@ impl MaterialSpec {
         self.load_images()
     }
 
-    /// The procedural rock: pages made on demand, with flat stand-ins for the direct path.
-    fn load_procedural(&self, size: u32) -> Result<Material> {
-        let source = std::sync::Arc::new(crate::vt::procedural::ProceduralRock::new(size, 1)?);
+    /// A generated material: pages made on demand, with flat stand-ins for the direct path.
+    fn load_procedural(&self, generated: crate::vt::Generated) -> Result<Material> {
+        let source = generated.source()?;
         Ok(Material {
             name: self.name.clone(),
             color: TextureData::constant_rgba(MapKind::Color, [128, 128, 128, 255]),

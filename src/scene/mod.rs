@@ -13,8 +13,12 @@ use crate::assets::models::BuiltinModel;
 use material::{DEFAULT_MATERIAL, MapOverrides, Material, MaterialSpec};
 use mesh::Mesh;
 
-/// The material of the default scene (the bundled sphere) with virtual textures on.
+/// The material the bundled sphere wears by default with virtual textures on.
 pub const DEFAULT_SCENE_MATERIAL: &str = "procedural";
+/// The material the bundled terrain (the default scene) wears by default with virtual textures on.
+pub const DEFAULT_TERRAIN_MATERIAL: &str = "terrain";
+/// The model of the default scene.
+pub const DEFAULT_MODEL: BuiltinModel = BuiltinModel::Terrain;
 
 /// Which model to load: a bundled one by name or any OBJ file.
 #[derive(Clone, Debug, PartialEq)]
@@ -40,6 +44,42 @@ impl ModelChoice {
         match self {
             ModelChoice::Builtin(m) => m.name().to_string(),
             ModelChoice::File(p) => p.display().to_string(),
+        }
+    }
+
+    /// Where the model is first seen from, and the point looked at: the terrain from above
+    /// its near edge, looking across it; any other model as `Camera::default()` shows it.
+    pub fn default_view(&self) -> (glam::Vec3, glam::Vec3) {
+        match self {
+            ModelChoice::Builtin(BuiltinModel::Terrain) => {
+                (glam::Vec3::new(0.0, 0.42, 1.3), glam::Vec3::new(0.0, 0.0, -0.35))
+            }
+            _ => (camera::Camera::default().position, glam::Vec3::ZERO),
+        }
+    }
+
+    pub fn default_camera(&self) -> camera::Camera {
+        let (position, target) = self.default_view();
+        camera::Camera::looking_at(position, target, camera::Camera::default().fov_y)
+    }
+
+    /// The displace ratio the model is shown with unless the user picks one, where it has its
+    /// own (`None`: the settings' default): the terrain's material is made for the terrain's.
+    pub fn own_displace_ratio(&self) -> Option<f32> {
+        match self {
+            ModelChoice::Builtin(BuiltinModel::Terrain) => Some(crate::vt::terrain::DISPLACE_RATIO),
+            _ => None,
+        }
+    }
+
+    /// The material the model wears by default where virtual textures are on (`None`: its MTL
+    /// maps where they exist, bricks elsewhere): the generated materials show what virtual
+    /// texturing is for, textures far larger than memory.
+    pub fn default_virtual_material(&self) -> Option<&'static str> {
+        match self {
+            ModelChoice::Builtin(BuiltinModel::Terrain) => Some(DEFAULT_TERRAIN_MATERIAL),
+            ModelChoice::Builtin(BuiltinModel::Sphere) => Some(DEFAULT_SCENE_MATERIAL),
+            _ => None,
         }
     }
 }

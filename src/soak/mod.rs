@@ -57,7 +57,7 @@ pub const QUIET_FRAMES: u64 = 8;
 pub const FRAMES_ON_OLD_SHADERS: u64 = 4;
 
 /// The models and materials the path loads.
-pub const MODELS: [BuiltinModel; 3] = BuiltinModel::ALL;
+pub const MODELS: [BuiltinModel; 3] = BuiltinModel::THESIS;
 pub const MATERIALS: [&str; 3] = ["bricks", "cobblestone", "procedural"];
 /// The path's starting scene, to which it returns before each memory reading.
 const BASE_MODEL: BuiltinModel = BuiltinModel::Sphere;

@@ -4,6 +4,7 @@
 //! keeps displaced meshes watertight.
 
 pub mod figure;
+pub mod flatness;
 pub mod general;
 pub mod patches;
 pub mod pattern;

@@ -2,8 +2,8 @@
 //! (131072² texels by default, 1024 times a 4096² cache), so the virtual texture has something
 //! to stream that no file or GPU texture could hold whole.
 //!
-//! Height is tiling gradient-noise fBm: octave o has a lattice of `BASE_CELLS << o` cells
-//! across the texture, taken modulo that count, so the surface repeats seamlessly. A texel of
+//! Height is tiling gradient-noise fBm (`noise`), `BASE_CELLS` lattice cells across the
+//! texture in its coarsest octave. A texel of
 //! level l stands for 2^l level-0 texels, so it sums only the octaves whose cells span at least
 //! two of its texels and fades the next one in: each level is a band-limited version of the one
 //! below, which is what its mip should be. Normals come from the same function's central
@@ -12,6 +12,7 @@
 use anyhow::Result;
 
 use super::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
+use super::noise::{Cells, GradientNoise};
 use super::source::{PageData, PageSource};
 
 pub const DEFAULT_SIZE: u32 = 1 << 17;
@@ -21,64 +22,8 @@ const GAIN: f32 = 0.5;
 
 pub struct ProceduralRock {
     layout: VtLayout,
-    seed: u32,
+    noise: GradientNoise,
     octaves: u32,
-}
-
-fn hash(x: u32, y: u32, octave: u32, seed: u32) -> u32 {
-    let mut h = x.wrapping_mul(0x8da6_b343) ^ y.wrapping_mul(0xd816_3841) ^ octave.wrapping_mul(0xcb1a_b31f) ^ seed;
-    h ^= h >> 15;
-    h = h.wrapping_mul(0x2c1b_3c6d);
-    h ^= h >> 12;
-    h = h.wrapping_mul(0x297a_2d39);
-    h ^ (h >> 15)
-}
-
-/// 16 unit gradients evenly around the circle: a table lookup instead of a sine and cosine per
-/// lattice corner keeps page generation cheap for the loader threads.
-const GRADIENTS: [(f32, f32); 16] = [
-    (1.0, 0.0),
-    (0.9238795, 0.38268343),
-    (0.70710677, 0.70710677),
-    (0.38268343, 0.9238795),
-    (0.0, 1.0),
-    (-0.38268343, 0.9238795),
-    (-0.70710677, 0.70710677),
-    (-0.9238795, 0.38268343),
-    (-1.0, 0.0),
-    (-0.9238795, -0.38268343),
-    (-0.70710677, -0.70710677),
-    (-0.38268343, -0.9238795),
-    (0.0, -1.0),
-    (0.38268343, -0.9238795),
-    (0.70710677, -0.70710677),
-    (0.9238795, -0.38268343),
-];
-
-fn gradient(x: u32, y: u32, octave: u32, seed: u32) -> (f32, f32) {
-    GRADIENTS[(hash(x, y, octave, seed) >> 28) as usize]
-}
-
-/// The four lattice gradients of the cell an octave last evaluated. Neighbouring texels mostly
-/// share a cell, so a page hashes each cell once rather than once per texel.
-#[derive(Clone, Copy)]
-struct Cell {
-    key: (i64, i64),
-    gradients: [(f32, f32); 4],
-}
-
-/// One [`Cell`] per octave, for a run of nearby lookups.
-type Cells = [Option<Cell>; 32];
-
-/// `f64::floor`, which on baseline x86-64 is a call into libm, for the noise's lattice
-/// coordinates (finite, far inside the range of i64).
-fn floor(x: f64) -> i64 {
-    let i = x as i64;
-    i - i64::from(i as f64 > x)
-}
-
-fn fade(t: f32) -> f32 {
-    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
 
 impl ProceduralRock {
@@ -86,34 +31,7 @@ impl ProceduralRock {
         let layout = VtLayout::new(size, size, Wrap::Repeat)?;
         // Down to cells of 2 level-0 texels.
         let octaves = (size / BASE_CELLS / 2).max(1).ilog2() + 1;
-        Ok(Self { layout, seed, octaves })
-    }
-
-    /// Gradient noise of one octave at `(u, v)` in 0..1 of the texture, about -0.7..0.7. The
-    /// cell's gradients come from `cell` when it holds them, and are left there.
-    fn noise(&self, u: f64, v: f64, octave: u32, cell: &mut Option<Cell>) -> f32 {
-        let cells = BASE_CELLS << octave;
-        let (x, y) = (u * f64::from(cells), v * f64::from(cells));
-        let key = (floor(x), floor(y));
-        let (tx, ty) = ((x - key.0 as f64) as f32, (y - key.1 as f64) as f32);
-        let g = match cell {
-            Some(c) if c.key == key => c.gradients,
-            _ => {
-                let (ix, iy) = (key.0.rem_euclid(i64::from(cells)) as u32, key.1.rem_euclid(i64::from(cells)) as u32);
-                let (jx, jy) = ((ix + 1) % cells, (iy + 1) % cells);
-                let gradients =
-                    [(ix, iy), (jx, iy), (ix, jy), (jx, jy)].map(|(cx, cy)| gradient(cx, cy, octave, self.seed));
-                *cell = Some(Cell { key, gradients });
-                gradients
-            }
-        };
-        let dot = |(gx, gy): (f32, f32), dx: f32, dy: f32| gx * dx + gy * dy;
-        let (a, b) = (dot(g[0], tx, ty), dot(g[1], tx - 1.0, ty));
-        let (c, d) = (dot(g[2], tx, ty - 1.0), dot(g[3], tx - 1.0, ty - 1.0));
-        let (sx, sy) = (fade(tx), fade(ty));
-        let top = a + (b - a) * sx;
-        let bottom = c + (d - c) * sx;
-        top + (bottom - top) * sy
+        Ok(Self { layout, noise: GradientNoise { seed, base_cells: BASE_CELLS }, octaves })
     }
 
     /// Height in 0..1 at `(u, v)`, band-limited for texels of `level`.
@@ -140,7 +58,7 @@ impl ProceduralRock {
             norm += amplitude;
             if weight > 0.0 {
                 // Ridged octaves above the first two give the rock its cracks.
-                let n = self.noise(u, v, o, &mut cells[o as usize]);
+                let n = self.noise.value(u, v, o, &mut cells[o as usize]);
                 let n = if o >= 2 { 0.7 - n.abs() * 2.0 } else { n };
                 sum += weight * amplitude * n;
             }
@@ -202,7 +120,7 @@ impl PageSource for ProceduralRock {
                 let shade = t * t * (3.0 - 2.0 * t);
                 let (x, y) = self.layout.source_texel(page, sx as u32, sy as u32);
                 let (u, v) = ((f64::from(x) + 0.5) / f64::from(w), (f64::from(y) + 0.5) / f64::from(h));
-                let tint = self.noise(u, v, 0, &mut tint_cell);
+                let tint = self.noise.value(u, v, 0, &mut tint_cell);
                 let warmth = 1.0 + 0.25 * tint;
                 let base = [
                     (0.05 + 0.42 * shade) * warmth,
@@ -253,14 +171,6 @@ mod tests {
                     );
                 }
             }
-        }
-    }
-
-    #[test]
-    fn the_gradient_table_holds_unit_vectors_around_the_circle() {
-        for (k, (x, y)) in GRADIENTS.iter().enumerate() {
-            let a = k as f32 * std::f32::consts::TAU / 16.0;
-            assert!((x - a.cos()).abs() < 1e-6 && (y - a.sin()).abs() < 1e-6, "{k}");
         }
     }
 

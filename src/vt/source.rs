@@ -3,6 +3,7 @@
 
 use anyhow::Result;
 
+use super::bounds::HeightBounds;
 use super::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
 use crate::texture::{MapKind, TextureData};
 
@@ -33,6 +34,11 @@ pub trait PageSource: Send + Sync {
     fn page(&self, page: PageId) -> Result<PageData>;
     /// What the log and the panel call it.
     fn describe(&self) -> String;
+    /// The height map's min/max pyramid, where the source can bound its heights without
+    /// reading every page (adaptive tessellation's flatness rule; `None`: any height anywhere).
+    fn height_bounds(&self) -> Option<HeightBounds> {
+        None
+    }
 }
 
 /// A texel of a constant map, widened to 4 bytes (height: u16 little-endian, then zeros).
@@ -101,6 +107,10 @@ impl PageSource for MemorySource {
 
     fn describe(&self) -> String {
         format!("material {} ({}×{})", self.name, self.layout.width, self.layout.height)
+    }
+
+    fn height_bounds(&self) -> Option<HeightBounds> {
+        HeightBounds::new(&self.maps[3])
     }
 }
 

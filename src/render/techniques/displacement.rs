@@ -17,6 +17,7 @@ use crate::render::adaptive::{AdaptivePass, AdaptiveScene, Capacity, MeshBuffers
 use crate::render::mesh_gpu::GpuMesh;
 use crate::render::pipeline::{self, entry};
 use crate::scene::Scene;
+use crate::tess::flatness::{HeightRanges, scene_height_ranges};
 use crate::tess::patches::{CanonicalEdge, PatchRecord, WeldRecord};
 use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
 
@@ -103,6 +104,9 @@ pub struct DisplaceScene {
     patch_records: wgpu::Buffer,
     /// The mesh's distinct edges, which adaptive mode gives levels.
     canonical: Vec<CanonicalEdge>,
+    /// The heights each distinct edge and patch can be displaced by, for adaptive mode's
+    /// flatness rule.
+    ranges: HeightRanges,
     /// Adaptive mode's half, made when a frame first asks for it (and again when its budget
     /// or wireframe kind changes).
     pub adaptive: Option<AdaptiveScene>,
@@ -122,7 +126,8 @@ impl DisplaceScene {
             patches: &self.patch_records,
         };
         let parts = self.parts.iter().map(|&(first, n, _)| (first, n)).collect();
-        self.adaptive = Some(AdaptiveScene::new(gpu, pass, buffers, &self.canonical, parts, capacity));
+        let records = (buffers, self.canonical.as_slice(), &self.ranges);
+        self.adaptive = Some(AdaptiveScene::new(gpu, pass, records, parts, capacity));
     }
 }
 
@@ -241,6 +246,7 @@ impl DisplacePass {
             patch_records.as_entire_binding(),
         ];
         let draw_group = pipeline::bind_group(device, "displaced draw", &self.draw_layout, draw_resources);
+        let ranges = scene_height_ranges(scene, &data);
         let canonical = data.canonical;
         Ok(DisplaceScene {
             compute_group,
@@ -251,6 +257,7 @@ impl DisplacePass {
             weld,
             patch_records,
             canonical,
+            ranges,
             adaptive: None,
         })
     }
