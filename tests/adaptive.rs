@@ -300,8 +300,8 @@ fn a_flat_height_map_is_drawn_at_level_one_and_looks_the_same() {
 }
 
 /// FLIP over the model allowed between a frame with the flatness rule and one without.
-/// Measured on lavapipe: 0.0004 on a constant height, 0.0017 on the terrain; flattening
-/// everything (uniform level 1) instead: 0.09 on the terrain.
+/// Measured on lavapipe: 0.0018 on a constant height, 0.0001 on the terrain; flattening
+/// everything (uniform level 1) instead: 0.078 on the terrain.
 const FLATNESS_FLIP: f32 = 0.01;
 
 #[test]

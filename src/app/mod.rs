@@ -536,6 +536,7 @@ impl PanelFacts {
     fn new(gpu: &GpuContext, scene: &Scene) -> Self {
         let mut bundled_materials = crate::assets::bundled_material_names();
         bundled_materials.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
+        bundled_materials.push(crate::scene::DEFAULT_TERRAIN_MATERIAL.to_string());
         Self { adapter: gpu.adapter_name(), bundled_materials, notes: scene.notes() }
     }
 }

@@ -156,9 +156,13 @@ fn terrain_settings() -> RenderSettings {
 pub struct FlatnessRow {
     pub model: String,
     pub material: String,
+    /// Triangles the visible patches want, before the budget lowers their levels.
+    pub wanted_without: u64,
+    pub wanted_with: u64,
+    /// Triangles drawn (the budget's 2²¹ at the most).
     pub triangles_without: u64,
     pub triangles_with: u64,
-    /// Triangles the rule saves, as a share of those without it.
+    /// Triangles wanted that the rule saves, as a share of those without it.
     pub saved: f64,
     pub patches_flat: u32,
     /// Mean FLIP over the model's pixels of the frame with the rule against the frame without.
@@ -212,18 +216,17 @@ fn flatness_row(bench: &mut Bencher, model: BuiltinModel, material: &str) -> Res
     let (image_on, stats_on) = frame(&on)?;
     let background = image_off.pixel(0, 0);
     let flat = stats_on.adaptive.map_or(0, |a| a.patches_flat);
-    eprintln!(
-        "  flatness on {} in {material}: {} → {} triangles",
-        model.name(),
-        stats_off.triangles,
-        stats_on.triangles
-    );
+    let wanted = |s: &crate::render::FrameStats| s.adaptive.map_or(s.triangles, |a| a.wanted);
+    let (wanted_without, wanted_with) = (wanted(&stats_off), wanted(&stats_on));
+    eprintln!("  flatness on {} in {material}: {wanted_without} → {wanted_with} triangles wanted", model.name());
     Ok(FlatnessRow {
         model: model.name().into(),
         material: scene.materials[0].name.clone(),
+        wanted_without,
+        wanted_with,
         triangles_without: stats_off.triangles,
         triangles_with: stats_on.triangles,
-        saved: 1.0 - stats_on.triangles as f64 / stats_off.triangles.max(1) as f64,
+        saved: 1.0 - wanted_with as f64 / wanted_without.max(1) as f64,
         patches_flat: flat,
         flip: flip_over_model(&image_off, &image_on, background),
     })
@@ -232,18 +235,21 @@ fn flatness_row(bench: &mut Bencher, model: BuiltinModel, material: &str) -> Res
 /// The two tables as Markdown.
 pub fn markdown(flatness: &[FlatnessRow], f: &Flight) -> String {
     let mut out = String::from(
-        "\nThe flatness rule (`--tess-flatness`), adaptive at 1 px a segment, one frame each way at the model's own camera:\n\n\
-         | model | material | triangles without | with | saved | patches drawn flat | FLIP with against without |\n\
-         |---|---|---:|---:|---:|---:|---:|\n",
+        "\nThe flatness rule (`--tess-flatness`), adaptive at 1 px a segment, one frame each way at the model's own camera; \
+         triangles wanted before the budget lowers the levels, and drawn:\n\n\
+         | model | material | wanted without | wanted with | saved | drawn without | drawn with | patches drawn flat | FLIP with against without |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in flatness {
         out += &format!(
-            "| {} | {} | {} | {} | {:.1} % | {} | {:.4} |\n",
+            "| {} | {} | {} | {} | {:.1} % | {} | {} | {} | {:.4} |\n",
             r.model,
             r.material,
+            r.wanted_without,
+            r.wanted_with,
+            r.saved * 100.0,
             r.triangles_without,
             r.triangles_with,
-            r.saved * 100.0,
             r.patches_flat,
             r.flip
         );

@@ -130,6 +130,26 @@ impl VtLayout {
         let y = i64::from(page.y) * i64::from(PAGE_PAYLOAD) + i64::from(sy) - i64::from(PAGE_BORDER);
         (self.wrap.apply(x, w), self.wrap.apply(y, h))
     }
+
+    /// `f(u, v)` at the centre of every texel of `page` and of a one-texel apron round it,
+    /// row by row, (`PAGE_STORED` + 2)² values: what a generator's central differences need.
+    /// The apron wraps as the layout does.
+    pub fn sample_with_apron<T>(&self, page: PageId, mut f: impl FnMut(f64, f64) -> T) -> Vec<T> {
+        let (w, h) = self.level_size(u32::from(page.level));
+        let apron = PAGE_STORED + 2;
+        let mut out = Vec::with_capacity((apron * apron) as usize);
+        for ay in 0..apron {
+            for ax in 0..apron {
+                let (x, y) = self.source_texel(page, ax, ay);
+                // The apron's texel -1 is the stored texel 0's left neighbour: shift by one,
+                // wrapping as the layout does.
+                let x = (i64::from(x) - 1).rem_euclid(i64::from(w));
+                let y = (i64::from(y) - 1).rem_euclid(i64::from(h));
+                out.push(f((x as f64 + 0.5) / f64::from(w), (y as f64 + 0.5) / f64::from(h)));
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]

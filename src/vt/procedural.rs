@@ -84,19 +84,8 @@ impl PageSource for ProceduralRock {
         let n = PAGE_STORED as usize;
         // Heights with a one-texel apron, for the normals' central differences.
         let apron = n + 2;
-        let mut heights = vec![0f32; apron * apron];
         let mut cells: Cells = [None; 32];
-        for ay in 0..apron {
-            for ax in 0..apron {
-                let (x, y) = self.layout.source_texel(page, ax as u32, ay as u32);
-                // The apron's texel -1 is the stored texel 0's left neighbour: shift by one,
-                // wrapping as the layout does.
-                let x = (i64::from(x) - 1).rem_euclid(i64::from(w));
-                let y = (i64::from(y) - 1).rem_euclid(i64::from(h));
-                let (u, v) = ((x as f64 + 0.5) / f64::from(w), (y as f64 + 0.5) / f64::from(h));
-                heights[ay * apron + ax] = self.height_in(u, v, level, &mut cells);
-            }
-        }
+        let heights = self.layout.sample_with_apron(page, |u, v| self.height_in(u, v, level, &mut cells));
         let mut color = Vec::with_capacity(n * n * 4);
         let mut normal = Vec::with_capacity(n * n * 4);
         let mut specular = Vec::with_capacity(n * n * 4);

@@ -203,21 +203,12 @@ impl PageSource for ProceduralTerrain {
 
     fn page(&self, page: PageId) -> Result<PageData> {
         let level = u32::from(page.level);
-        let (w, h) = self.layout.level_size(level);
+        let w = self.layout.level_size(level).0;
         let n = PAGE_STORED as usize;
         // Land and base with a one-texel apron, for the normals' central differences.
         let apron = n + 2;
-        let mut land = vec![(0f32, 0f32); apron * apron];
         let mut cells: Cells = [None; 32];
-        for ay in 0..apron {
-            for ax in 0..apron {
-                let (x, y) = self.layout.source_texel(page, ax as u32, ay as u32);
-                let x = (i64::from(x) - 1).rem_euclid(i64::from(w));
-                let y = (i64::from(y) - 1).rem_euclid(i64::from(h));
-                let (u, v) = ((x as f64 + 0.5) / f64::from(w), (y as f64 + 0.5) / f64::from(h));
-                land[ay * apron + ax] = self.land_in(u, v, level, &mut cells);
-            }
-        }
+        let land = self.layout.sample_with_apron(page, |u, v| self.land_in(u, v, level, &mut cells));
         // Height units per texel of this level that match the displaced surface's slopes.
         let relief = DISPLACE_RATIO * w as f32 / WORLD_SIZE;
         let mut out = PageMaps::with_capacity(n * n);
