@@ -2,6 +2,7 @@
 // is the virtual material module's (material_vt.wgsl), so this is composed with that module.
 #include "mesh_vertex.wgsl"
 #include "tess_levels.wgsl"
+#include "parallax_march.wgsl"
 
 // The virtual texture's feedback pass draws the undisplaced mesh, also for displacement: the
 // pixels ask for nearly the same pages at a fraction of the vertex work.
@@ -26,6 +27,18 @@ fn vs_feedback(v: VertexIn) -> FeedbackOut {
 fn vs_feedback_displaced(v: VertexIn, @location(4) corner_log2: f32) -> FeedbackOut {
     let size = height_size();
     return feedback_vertex(v, max(corner_log2 - frame.feedback_tess_log2 + log2(max(size.x, size.y)), 0.0));
+}
+
+// The techniques that march the view ray: its direction in the tangent frame, for
+// `fs_feedback_ray` (material_vt.wgsl) to march as the technique does.
+@vertex
+fn vs_feedback_ray(v: VertexIn) -> FeedbackRayOut {
+    let s = surface_vertex(v.position, v.normal, v.uv, v.tangent);
+    var out: FeedbackRayOut;
+    out.clip = s.clip;
+    out.uv = v.uv;
+    out.view = to_tangent_space(tangent_frame(s), frame.camera_pos - s.world_pos);
+    return out;
 }
 
 // Adaptive displacement: the same from the level the vertex's shortest edge gets from the

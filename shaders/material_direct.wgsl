@@ -41,6 +41,19 @@ fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
     return t;
 }
 
+// `material_texels` with the footprint of given derivatives (a uv that jumps between pixels,
+// as a parallax march's does, takes its surface's), biased as `material_texels` is.
+fn material_texels_grad(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal: bool) -> MaterialTexels {
+    let k = select(1.0, exp2(frame.lod_bias), LOD_BIASED);
+    var t: MaterialTexels;
+    t.color = textureSampleGrad(color_map, material_sampler, uv, dx * k, dy * k).rgb;
+    if with_normal {
+        t.normal = textureSampleGrad(normal_map, material_sampler, uv, dx * k, dy * k).xyz;
+    }
+    t.specular = material.specular_color * textureSampleGrad(specular_map, material_sampler, uv, dx * k, dy * k).rgb;
+    return t;
+}
+
 // `material_texels` biased by `frame.lod_bias`, as the virtual texture's lookups are. Only
 // with a bias: lavapipe's textureSampleBias with 0 is not textureSample to the bit.
 fn material_texels_biased(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {

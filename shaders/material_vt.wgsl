@@ -5,6 +5,8 @@
 //
 // Every texture read here is at level 0 of a one-level texture: the mip is chosen by address.
 // (lavapipe takes one level for several lanes when the level varies, see height_atlas.rs.)
+// The feedback pass of the techniques that march the view ray marches it as they do.
+#include "parallax_march.wgsl"
 
 const VT_PAYLOAD: u32 = 128u;
 const VT_BORDER: u32 = 4u;
@@ -115,8 +117,11 @@ struct VtGrad {
 }
 
 fn vt_grad(uv: vec2<f32>) -> VtGrad {
-    let dx = dpdx(uv);
-    let dy = dpdy(uv);
+    return vt_grad_from(dpdx(uv), dpdy(uv));
+}
+
+// `vt_grad` from given screen-space derivatives of the uv.
+fn vt_grad_from(dx: vec2<f32>, dy: vec2<f32>) -> VtGrad {
     let size = vec2<f32>(vt.size);
     let lx = length(dx * size);
     let ly = length(dy * size);
@@ -180,7 +185,13 @@ fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> Mate
 // levels and the page lookups (the maps share one slot layout). `with_normal` is a constant
 // at every call, so the normal cache is read only where shaded.
 fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
-    let g = vt_grad(uv_in);
+    return material_texels_grad(uv_in, dpdx(uv_in), dpdy(uv_in), with_normal);
+}
+
+// `material_texels` with the footprint of given derivatives (a uv that jumps between pixels,
+// as a parallax march's does, takes its surface's).
+fn material_texels_grad(uv_in: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal: bool) -> MaterialTexels {
+    let g = vt_grad_from(dx, dy);
     let uv = vt_wrap(uv_in);
     let l = vt_levels(g);
     var t = vt_texels_at(uv, u32(l.x), g, with_normal);
@@ -284,13 +295,28 @@ fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
 // lookups have no pixels of their own, and their mip can be finer than any the pixels want.
 @fragment
 fn fs_feedback(in: FeedbackOut) -> @location(0) vec2<u32> {
-    let uv = vt_wrap(in.uv);
+    return feedback_request(in.uv, vt_grad(in.uv), in.clip, in.height_mip);
+}
+
+// The feedback texel for a lookup at `uv_in` of footprint `g`.
+fn feedback_request(uv_in: vec2<f32>, g: VtGrad, clip: vec4<f32>, height_mip: f32) -> vec2<u32> {
+    let uv = vt_wrap(uv_in);
     let last = f32(vt.levels - 1u);
-    var level = u32(clamp(floor(vt_grad(in.uv).lod), 0.0, last));
-    let quad = (u32(in.clip.x) & 1u) | ((u32(in.clip.y) & 1u) << 1u);
+    var level = u32(clamp(floor(g.lod), 0.0, last));
+    let quad = (u32(clip.x) & 1u) | ((u32(clip.y) & 1u) << 1u);
     if frame.feedback_vertex_heights != 0u && quad >= 2u {
-        level = u32(clamp(floor(in.height_mip + vt.lod_bias + frame.lod_bias) + f32(quad - 2u), 0.0, last));
+        level = u32(clamp(floor(height_mip + vt.lod_bias + frame.lod_bias) + f32(quad - 2u), 0.0, last));
     }
     let page = vt_page(uv, level);
     return vec2<u32>((level << VT_FEEDBACK_LEVEL_SHIFT) | (page.y << VT_FEEDBACK_PAGE_BITS) | page.x, vt.feedback_id);
+}
+
+// The techniques that march the view ray ask for the page where it lands, the heights on the
+// way being coarser or at it.
+@fragment
+fn fs_feedback_ray(in: FeedbackRayOut) -> @location(0) vec2<u32> {
+    let view = normalize(in.view);
+    let mip = max(parallax_mip(in.uv) - frame.lod_offset, 0.0);
+    let hit = parallax_march(in.uv, view, mip, parallax_steps(view), true);
+    return feedback_request(hit.uv, vt_grad(in.uv), in.clip, -1.0);
 }

@@ -12,6 +12,14 @@ struct VertexOut {
 
 // What the virtual texture's feedback pass hands its fragment stage: the uv, and the mip at
 // which displacement's vertex stage reads heights there (negative: it reads none).
+// The feedback pass of the techniques that march the view ray (parallax_march.wgsl): the uv,
+// and the direction towards the eye in the surface's tangent frame, where the march starts.
+struct FeedbackRayOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(5) view: vec3<f32>,
+}
+
 struct FeedbackOut {
     @builtin(position) clip: vec4<f32>,
     @location(2) uv: vec2<f32>,

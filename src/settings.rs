@@ -18,16 +18,25 @@ pub enum SurfaceDetail {
     Bump,
     /// Normal mapping at the uv the view ray meets the height field (Kaneko 2001).
     Parallax,
+    /// The view ray marched through the height field in steps (McGuire and McGuire 2005).
+    SteepParallax,
+    /// Steep parallax with the hit refined between the last two steps (Tatarchuk 2006).
+    Pom,
+    /// Parallax occlusion mapping with soft self-shadowing towards the light.
+    PomShadow,
 }
 
 impl SurfaceDetail {
-    /// In the order of the viewer's keys 1 to 5.
-    pub const ALL: [SurfaceDetail; 5] = [
+    /// In the order of the viewer's keys 1 to 8.
+    pub const ALL: [SurfaceDetail; 8] = [
         SurfaceDetail::Flat,
         SurfaceDetail::NormalMap,
         SurfaceDetail::Displacement,
         SurfaceDetail::Bump,
         SurfaceDetail::Parallax,
+        SurfaceDetail::SteepParallax,
+        SurfaceDetail::Pom,
+        SurfaceDetail::PomShadow,
     ];
 }
 

@@ -278,6 +278,9 @@ impl Viewer {
             KeyCode::Digit3 => Some(SurfaceDetail::Displacement),
             KeyCode::Digit4 => Some(SurfaceDetail::Bump),
             KeyCode::Digit5 => Some(SurfaceDetail::Parallax),
+            KeyCode::Digit6 => Some(SurfaceDetail::SteepParallax),
+            KeyCode::Digit7 => Some(SurfaceDetail::Pom),
+            KeyCode::Digit8 => Some(SurfaceDetail::PomShadow),
             _ => None,
         };
         if let Some(t) = technique {

@@ -22,6 +22,12 @@ pub struct WgslFunction {
 pub const MATERIAL_FUNCTIONS: &[WgslFunction] = &[
     // Colour, normal (when asked) and specular at one uv, found together.
     WgslFunction { name: "material_texels", params: &["vec2<f32>", "bool"], result: "MaterialTexels" },
+    // The same with the footprint of given screen-space derivatives of the uv.
+    WgslFunction {
+        name: "material_texels_grad",
+        params: &["vec2<f32>", "vec2<f32>", "vec2<f32>", "bool"],
+        result: "MaterialTexels",
+    },
     // Heights one level-0 texel to either side: (+u, −u, +v, −v).
     WgslFunction { name: "height_cross", params: &["vec2<f32>"], result: "vec4<f32>" },
     // Level-0 size of the height map in texels.

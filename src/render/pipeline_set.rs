@@ -114,6 +114,9 @@ pub enum FeedbackHeights {
     /// Adaptive displacement's, at the level each corner gets from the screen
     /// (`vs_feedback_adaptive`).
     Adaptive,
+    /// None, but the pixels ask for the page where their view ray lands instead of their own
+    /// (`vs_feedback_ray`, `fs_feedback_ray`), for the techniques that march it.
+    Ray,
 }
 
 /// One technique's pipeline: its variant, rasteriser state and vertex stage.
@@ -394,18 +397,22 @@ impl PipelineBuild<'_> {
         let welded: &[Option<wgpu::VertexBufferLayout>] =
             &[Some(mesh_gpu::VERTEX_LAYOUT), Some(displacement::WELD_LOD_LAYOUT)];
         for cull in [true, false] {
-            for heights in [FeedbackHeights::None, FeedbackHeights::Uniform, FeedbackHeights::Adaptive] {
-                let (vertex, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = match heights {
-                    FeedbackHeights::None => ("vs_feedback", &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-                    FeedbackHeights::Uniform => ("vs_feedback_displaced", welded),
-                    FeedbackHeights::Adaptive => ("vs_feedback_adaptive", welded),
+            let mesh = &[Some(mesh_gpu::VERTEX_LAYOUT)];
+            for heights in
+                [FeedbackHeights::None, FeedbackHeights::Uniform, FeedbackHeights::Adaptive, FeedbackHeights::Ray]
+            {
+                let (vertex, buffers, fragment): (&str, &[Option<wgpu::VertexBufferLayout>], &str) = match heights {
+                    FeedbackHeights::None => ("vs_feedback", mesh, "fs_feedback"),
+                    FeedbackHeights::Uniform => ("vs_feedback_displaced", welded, "fs_feedback"),
+                    FeedbackHeights::Adaptive => ("vs_feedback_adaptive", welded, "fs_feedback"),
+                    FeedbackHeights::Ray => ("vs_feedback_ray", mesh, "fs_feedback_ray"),
                 };
                 let spec = RenderPipelineSpec {
                     layout,
                     module,
                     vertex,
                     buffers,
-                    fragment: "fs_feedback",
+                    fragment,
                     constants: &[],
                     primitive: pipeline::primitive_state(false, cull, false),
                     target: pipeline::opaque_target(feedback::FORMAT),

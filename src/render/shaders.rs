@@ -22,6 +22,8 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
     ("material_vt.wgsl", include_str!("../../shaders/material_vt.wgsl")),
     ("mesh_vertex.wgsl", include_str!("../../shaders/mesh_vertex.wgsl")),
+    ("parallax_march.wgsl", include_str!("../../shaders/parallax_march.wgsl")),
+    ("parallax_surface.wgsl", include_str!("../../shaders/parallax_surface.wgsl")),
     ("patch_data.wgsl", include_str!("../../shaders/patch_data.wgsl")),
     ("raw.wgsl", include_str!("../../shaders/raw.wgsl")),
     ("shading.wgsl", include_str!("../../shaders/shading.wgsl")),

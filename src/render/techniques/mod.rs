@@ -7,6 +7,7 @@ pub mod displacement;
 pub mod flat;
 pub mod normal_map;
 pub mod parallax;
+pub mod parallax_march;
 
 use crate::settings::SurfaceDetail;
 
@@ -64,6 +65,9 @@ pub fn info(detail: SurfaceDetail) -> &'static DetailInfo {
         SurfaceDetail::Displacement => &displacement::INFO,
         SurfaceDetail::Bump => &bump::INFO,
         SurfaceDetail::Parallax => &parallax::INFO,
+        SurfaceDetail::SteepParallax => &parallax_march::STEEP,
+        SurfaceDetail::Pom => &parallax_march::POM,
+        SurfaceDetail::PomShadow => &parallax_march::POM_SHADOW,
     }
 }
 

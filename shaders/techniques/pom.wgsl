@@ -1,0 +1,11 @@
+// Parallax occlusion mapping (Tatarchuk 2006): steep parallax mapping's march, with the hit
+// placed between the last step above the field and the first below, where the lines through
+// their heights cross, so the steps do not show as layers. The march is parallax_march.wgsl's.
+#include "mesh_vertex.wgsl"
+#include "parallax_march.wgsl"
+#include "parallax_surface.wgsl"
+
+@fragment
+fn fs_pom(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return facing_output(shade(parallax_point(in, true).point), front);
+}

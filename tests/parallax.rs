@@ -1,0 +1,186 @@
+//! The techniques that march the view ray through the height field (steep parallax mapping,
+//! parallax occlusion mapping and its self-shadowing), checked against what their geometry
+//! predicts: no depth, no change; a step moves by the pixels its height projects to; the mesh's
+//! silhouette stays; through the virtual texture the same picture, once the pages their rays
+//! land on have come.
+
+mod common;
+
+use std::path::PathBuf;
+
+use common::{H, Harness, W, flip_over_model};
+use glam::Vec3;
+use tessera::assets::models::BuiltinModel;
+use tessera::gpu::ReadbackImage;
+use tessera::scene::camera::Camera;
+use tessera::scene::{ModelChoice, Scene, SceneSpec};
+use tessera::settings::{RenderSettings, SurfaceDetail};
+
+const MARCHING: [SurfaceDetail; 3] = [SurfaceDetail::SteepParallax, SurfaceDetail::Pom, SurfaceDetail::PomShadow];
+
+fn settings(detail: SurfaceDetail, ratio: f32) -> RenderSettings {
+    RenderSettings { detail, displace_ratio: ratio, ..Default::default() }
+}
+
+fn scene(model: BuiltinModel, material: &str) -> Scene {
+    Scene::load(&SceneSpec {
+        model: ModelChoice::Builtin(model),
+        material: Some(material.into()),
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+/// A material folder of `size`² maps: colour and height from functions of the texel.
+fn material(name: &str, size: u32, color: impl Fn(u32, u32) -> [u8; 3], height: impl Fn(u32, u32) -> u16) -> String {
+    let dir: PathBuf = common::output_dir().join(format!("parallax-material-{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    image::RgbImage::from_fn(size, size, |x, y| image::Rgb(color(x, y))).save(dir.join("color.png")).unwrap();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_fn(size, size, |x, y| image::Luma([height(x, y)]))
+        .save(dir.join("height.png"))
+        .unwrap();
+    dir.display().to_string()
+}
+
+/// FLIP over the model allowed where a marching technique should equal normal mapping.
+/// Measured on lavapipe: 0.0033 on the bricks at ratio 0 (the sampler given derivatives does
+/// not round as it does from its own), 0.0000 on the constant maps; the bricks at ratio 0.1,
+/// where they must differ, land at 0.136 to 0.145.
+const SAME_FLIP: f32 = 0.005;
+/// FLIP over the model allowed between the virtual and the direct path, trilinear (as
+/// tests/virtual_texture.rs allows every other technique).
+const VT_FLIP: f32 = 0.01;
+
+#[test]
+fn without_depth_every_march_is_normal_mapping() {
+    // Trilinear: the marches read the maps with their surface's derivatives given
+    // (textureSampleGrad), and llvmpipe's anisotropic filter given derivatives is not its filter
+    // from implicit ones (FLIP 0.011 apart at 8 taps with no depth at all).
+    let mut h = Harness::with_config(|c| c.anisotropy = 1);
+    let background = common::background(&mut h, &RenderSettings::default());
+    let camera = Camera::default();
+    let bricks = scene(BuiltinModel::Cube, "bricks");
+    let cases = [
+        // The bricks at ratio 0: the field has no depth anywhere.
+        (&bricks, 0.0),
+        // A height that is one constant, under a colour that is one too: wherever a ray lands
+        // it reads the same maps.
+        (&scene(BuiltinModel::Sphere, &material("constant", 16, |_, _| [180, 120, 70], |_, _| 40000)), 0.1),
+    ];
+    for (s, ratio) in cases {
+        let normal = h.render(s, &camera, &settings(SurfaceDetail::NormalMap, ratio), W, H);
+        for detail in MARCHING {
+            let img = h.render(s, &camera, &settings(detail, ratio), W, H);
+            let e = flip_over_model(&normal, &img, background);
+            eprintln!("{detail:?} ratio {ratio} against normal mapping: FLIP {e:.4}");
+            assert!(e < SAME_FLIP, "{detail:?} at ratio {ratio}: FLIP {e}");
+        }
+    }
+    // With depth, each differs from normal mapping, and steep parallax from its refinement.
+    let normal = h.render(&bricks, &camera, &settings(SurfaceDetail::NormalMap, 0.1), W, H);
+    let mut images = Vec::new();
+    for detail in MARCHING {
+        let img = h.render(&bricks, &camera, &settings(detail, 0.1), W, H);
+        let e = flip_over_model(&normal, &img, background);
+        eprintln!("{detail:?} on the bricks at ratio 0.1 against normal mapping: FLIP {e:.4}");
+        assert!(e > 4.0 * SAME_FLIP, "{detail:?}: FLIP {e}, no depth seen");
+        images.push(img);
+    }
+    let refined = flip_over_model(&images[0], &images[1], background);
+    let shadowed = flip_over_model(&images[1], &images[2], background);
+    eprintln!("steep against refined: FLIP {refined:.4}; shadowed against not: {shadowed:.4}");
+    assert!(refined > 0.001 && shadowed > 0.001, "{refined} {shadowed}");
+}
+
+#[test]
+fn the_silhouette_is_the_mesh_s_not_displacement_s() {
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    let background = common::background(&mut h, &RenderSettings::default());
+    let s = scene(BuiltinModel::Sphere, "bricks");
+    let camera = Camera::default();
+    let coverage = |h: &mut Harness, settings: &RenderSettings| -> Vec<bool> {
+        h.render(&s, &camera, settings, W, H).covered(background)
+    };
+    let mesh = coverage(&mut h, &settings(SurfaceDetail::NormalMap, 0.1));
+    for detail in MARCHING {
+        assert_eq!(coverage(&mut h, &settings(detail, 0.1)), mesh, "{detail:?} changed the silhouette");
+    }
+    let displaced = RenderSettings { tess_level: 16, ..settings(SurfaceDetail::Displacement, 0.1) };
+    let differ = coverage(&mut h, &displaced).iter().zip(&mesh).filter(|(a, b)| a != b).count();
+    eprintln!("displacement's silhouette differs from the mesh's by {differ} pixels");
+    assert!(differ > 50, "the coverage check cannot see displacement's silhouette ({differ} pixels)");
+}
+
+/// The lowest row of the centre column (scanning up from the bottom, the near side) where the
+/// picture shows the blue low ground instead of the red raised half.
+fn step_row(img: &ReadbackImage) -> u32 {
+    let x = img.width / 2;
+    (0..img.height)
+        .rev()
+        .find(|&y| {
+            let p = img.pixel(x, y);
+            p[2] > 150 && p[0] < 100
+        })
+        .expect("the low ground shows")
+}
+
+#[test]
+fn a_step_hides_the_ground_behind_it_as_its_height_projects() {
+    let mut h = Harness::with_config(|c| c.msaa = 1);
+    // The terrain grid: u along +X. The half u > 0.5 (x > 0) is raised and red, the rest low
+    // and blue; a camera on the raised side looks down across the step at the low ground.
+    let size = 256;
+    let raised = |x: u32| x >= size / 2;
+    let folder = material(
+        "step",
+        size,
+        |x, _| if raised(x) { [220, 40, 30] } else { [30, 60, 220] },
+        |x, _| if raised(x) { 65535 } else { 0 },
+    );
+    let s = scene(BuiltinModel::Terrain, &folder);
+    let camera = Camera::looking_at(Vec3::new(1.2, 0.9, 0.0), Vec3::new(-0.3, 0.0, 0.0), 50f32.to_radians());
+    let ratio = 0.1;
+    // Normal mapping shows the low ground from the step's foot on; a march that meets the
+    // raised half's top first hides the ground up to the line of sight over its edge, so the
+    // ground shows from where the edge's top projects.
+    let (w, h_px) = (160, 120);
+    let project = |p: Vec3| {
+        let c = camera.view_projection(w as f32 / h_px as f32).project_point3(p);
+        (1.0 - c.y) / 2.0 * h_px as f32
+    };
+    let (foot, top) = (project(Vec3::ZERO), project(Vec3::new(0.0, ratio, 0.0)));
+    let normal = step_row(&h.render(&s, &camera, &settings(SurfaceDetail::NormalMap, ratio), w, h_px));
+    eprintln!("step: predicted last ground row {foot:.1} at the foot, {top:.1} over the edge; normal mapping {normal}");
+    // The pixel whose centre lies just above the projected line is the last one of the ground.
+    let expected = |row: f32| (row - 0.5).floor();
+    assert!(
+        (normal as f32 - expected(foot)).abs() <= 1.0,
+        "normal mapping's ground ends at {normal}, predicted {foot}"
+    );
+    assert!(foot - top > 4.0, "the step projects to too few pixels to tell ({foot} against {top})");
+    for detail in MARCHING {
+        let row = step_row(&h.render(&s, &camera, &settings(detail, ratio), w, h_px));
+        eprintln!("{detail:?}: ground ends at row {row}");
+        assert!((row as f32 - expected(top)).abs() <= 1.0, "{detail:?}: ground ends at row {row}, predicted {top}");
+    }
+}
+
+#[test]
+fn through_the_virtual_texture_the_march_settles_on_the_same_picture() {
+    use tessera::render::vt_gpu::VtConfig;
+    // Trilinear on both paths: the driver's anisotropic filter and the virtual texture's own
+    // probes differ by design (tests/virtual_texture.rs).
+    let mut h = Harness::with_config(|c| c.anisotropy = 1);
+    let background = common::background(&mut h, &RenderSettings::default());
+    let s = scene(BuiltinModel::Cube, "bricks");
+    let camera = Camera::default();
+    for detail in MARCHING {
+        let direct = h.render(&s, &camera, &settings(detail, 0.1), W, H);
+        let config = VtConfig { slots: 64, ..Default::default() };
+        let (paged, frames, stats) = h.render_virtual(&s, &camera, &settings(detail, 0.1), (W, H), config);
+        let e = flip_over_model(&direct, &paged, background);
+        eprintln!("{detail:?}: virtual against direct FLIP {e:.4} after {frames} frames ({:?})", stats[0]);
+        assert!(stats[0].faults_last_frame == 0, "{detail:?}: still faulting: {:?}", stats[0]);
+        assert!(e < VT_FLIP, "{detail:?}: FLIP {e}");
+    }
+}
