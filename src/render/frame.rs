@@ -425,7 +425,7 @@ impl Renderer {
         let mut ignored = FrameStats::default();
         let Frame { scene, settings, .. } = prepared.frame;
         let heights = match (prepared.displaced, prepared.adaptive) {
-            (None, _) if super::techniques::parallax_march::marches(settings.detail) => FeedbackHeights::Ray,
+            (None, _) if super::techniques::info(settings.detail).marches_view_ray => FeedbackHeights::Ray,
             (None, _) => FeedbackHeights::None,
             (Some(_), false) => FeedbackHeights::Uniform,
             (Some(_), true) => FeedbackHeights::Adaptive,

@@ -37,6 +37,7 @@ pub const INFO: super::DetailInfo = super::DetailInfo {
     geometry: super::Geometry::Tessellated,
     needs_uvs: true,
     uses_height: true,
+    marches_view_ray: false,
 };
 
 crate::gpu_struct! {

@@ -46,6 +46,9 @@ pub struct DetailInfo {
     pub needs_uvs: bool,
     /// Whether it reads the height map, so that the displace ratio and the bump scale apply.
     pub uses_height: bool,
+    /// Whether it reads the maps where the view ray meets the height field
+    /// (parallax_march.wgsl), so that its feedback pass marches the ray too.
+    pub marches_view_ray: bool,
 }
 
 /// A technique's WGSL file: its path under the shader folder and its text, compiled in.

@@ -16,5 +16,6 @@ pub const INFO: DetailInfo = DetailInfo {
     fragment: "fs_normal_map",
     geometry: Geometry::Mesh,
     uses_height: false,
+    marches_view_ray: false,
     needs_uvs: true,
 };

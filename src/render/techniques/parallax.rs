@@ -15,5 +15,6 @@ pub const INFO: DetailInfo = DetailInfo {
     fragment: "fs_parallax",
     geometry: Geometry::Mesh,
     uses_height: true,
+    marches_view_ray: false,
     needs_uvs: true,
 };

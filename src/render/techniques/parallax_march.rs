@@ -20,6 +20,7 @@ pub const STEEP: DetailInfo = DetailInfo {
     fragment: "fs_steep_parallax",
     geometry: Geometry::Mesh,
     uses_height: true,
+    marches_view_ray: true,
     needs_uvs: true,
 };
 
@@ -34,6 +35,7 @@ pub const POM: DetailInfo = DetailInfo {
     fragment: "fs_pom",
     geometry: Geometry::Mesh,
     uses_height: true,
+    marches_view_ray: true,
     needs_uvs: true,
 };
 
@@ -48,10 +50,6 @@ pub const POM_SHADOW: DetailInfo = DetailInfo {
     fragment: "fs_pom_shadow",
     geometry: Geometry::Mesh,
     uses_height: true,
+    marches_view_ray: true,
     needs_uvs: true,
 };
-
-/// Whether `detail` marches the view ray, so that its feedback must too.
-pub fn marches(detail: crate::settings::SurfaceDetail) -> bool {
-    [STEEP.name, POM.name, POM_SHADOW.name].contains(&super::info(detail).name)
-}
