@@ -16,6 +16,7 @@ fn main() {
         vt: tessera::bench::BenchVt::On,
         models: Vec::new(),
         adaptive: false,
+        techniques: false,
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

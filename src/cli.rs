@@ -705,6 +705,11 @@ pub struct BenchArgs {
     /// unless --models says otherwise.
     #[arg(long, conflicts_with = "vt")]
     pub adaptive: bool,
+    /// Instead of Table 7.1: every surface-detail technique with Blinn-Phong lighting (ms per
+    /// frame, fps relative to normal mapping, and FLIP against displacement at uniform level
+    /// 64 at twice the size), on the sphere and the cylinder unless --models says otherwise.
+    #[arg(long, conflicts_with_all = ["vt", "adaptive"])]
+    pub techniques: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -741,6 +746,7 @@ impl BenchArgs {
             },
             models: self.models.clone(),
             adaptive: self.adaptive,
+            techniques: self.techniques,
         }
     }
 }

@@ -474,6 +474,43 @@ fn the_default_scene_is_the_displaced_terrain() {
 }
 
 #[test]
+fn bench_techniques_reports_every_technique_against_the_truth() {
+    let json = temp("bench-techniques.json");
+    let _ = std::fs::remove_file(&json);
+    let args = ["bench", "--techniques", "--quick", "--models", "cube", "--width", "64", "--height", "48", "--json"];
+    let o = tessera(&[&args[..], &[json.to_str().unwrap()]].concat());
+    assert_ok(&o, "bench --techniques");
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r["technique"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "blinn-phong",
+            "normal-map",
+            "displacement, adaptive",
+            "bump",
+            "parallax",
+            "steep-parallax",
+            "pom",
+            "pom-shadow",
+            "displacement, level 64"
+        ],
+        "{report}"
+    );
+    let flip = |name: &str| rows.iter().find(|r| r["technique"] == name).unwrap()["flip"].as_f64().unwrap();
+    // The truth at 1× is nearer the truth at 2× than a flat cube is.
+    assert!(flip("displacement, level 64") < flip("blinn-phong"), "{report}");
+    for r in rows {
+        assert!(r["ms_per_frame"].as_f64().unwrap() > 0.0 && r["flip"].as_f64().unwrap() >= 0.0, "{r}");
+    }
+    let normal = rows.iter().find(|r| r["technique"] == "normal-map").unwrap();
+    assert_eq!(normal["ratio_to_normal_mapping"].as_f64(), Some(1.0), "{normal}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("| cube |")).count(), 9, "{stdout}");
+}
+
+#[test]
 fn bench_quick_reports_every_case_of_its_models() {
     let json = temp("bench.json");
     let _ = std::fs::remove_file(&json);

@@ -5,6 +5,7 @@
 
 pub mod adaptive;
 pub mod quality;
+pub mod techniques;
 pub mod terrain;
 pub mod vt;
 
@@ -55,6 +56,9 @@ pub struct BenchOptions {
     /// Instead of Table 7.1, adaptive tessellation against uniform levels, with quality
     /// (`adaptive::run`).
     pub adaptive: bool,
+    /// Instead of Table 7.1, every surface-detail technique's cost and quality
+    /// (`techniques::run`).
+    pub techniques: bool,
 }
 
 impl BenchOptions {
@@ -203,6 +207,18 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         let reference = Offscreen::new(&gpu, &bench.renderer, 2 * width, 2 * height);
         let report = adaptive::run(args, &mut bench, &reference)?;
         println!("{}", adaptive::markdown(&report));
+        write_json(args, &report)?;
+        return Ok(None);
+    }
+    if args.techniques {
+        eprintln!(
+            "tessera bench --techniques on {}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case",
+            gpu.adapter_name(),
+            bench.renderer.samples
+        );
+        let reference = Offscreen::new(&gpu, &bench.renderer, 2 * width, 2 * height);
+        let report = techniques::run(args, &mut bench, &reference)?;
+        println!("{}", techniques::markdown(&report));
         write_json(args, &report)?;
         return Ok(None);
     }
