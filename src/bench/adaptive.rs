@@ -111,9 +111,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
     let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
     let mut gpu_scene = bench.renderer.upload_scene(gpu, &scene);
     let uniform64 = displaced(TessMode::Uniform, 64, 1.0);
-    let (truth, _) = reference.render(gpu, &mut bench.renderer, &mut gpu_scene, &Camera::default(), &uniform64)?;
-    let truth = truth.half();
-    let background = truth.pixel(0, 0);
+    let (truth, background) = bench.truth(reference, &mut gpu_scene)?;
     let normal = RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() };
     let mut cases = vec![
         measure(bench, gpu, &mut gpu_scene, ("normal mapping", None, None), &normal)?,
@@ -180,7 +178,7 @@ fn measure(
 
 pub fn markdown(r: &AdaptiveReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. FLIP: mean over the model's pixels against uniform level 64 at {}×{}, box-filtered to {}×{}.\n\n\
+        "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. {}\n\n\
          | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass / level pass + pattern pass ms | GPU draw ms | patches culled |\n\
          |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
@@ -189,10 +187,7 @@ pub fn markdown(r: &AdaptiveReport) -> String {
         r.msaa,
         r.frames,
         r.runs,
-        2 * r.width,
-        2 * r.height,
-        r.width,
-        r.height
+        super::truth_caption(r.width, r.height)
     );
     let opt = |v: Option<f64>| v.map_or("–".to_string(), significant);
     for c in &r.rows {

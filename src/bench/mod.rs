@@ -127,6 +127,18 @@ struct Bencher<'a> {
 }
 
 impl Bencher<'_> {
+    /// The geometric truth the quality columns compare with: displacement at uniform level 64
+    /// from Table 7.1's camera, drawn into `reference` (twice the bench's size) and
+    /// box-filtered down, which averages out the aliasing of relief finer than a pixel; and
+    /// the clear colour, which the comparison leaves out.
+    fn truth(&mut self, reference: &Offscreen, scene: &mut GpuScene) -> Result<(crate::gpu::ReadbackImage, [u8; 4])> {
+        let (image, _) =
+            reference.render(self.gpu, &mut self.renderer, scene, &Camera::default(), &truth_settings())?;
+        let truth = image.half();
+        let background = truth.pixel(0, 0);
+        Ok((truth, background))
+    }
+
     /// Mean milliseconds per frame over the runs, each run timed from its first submission to
     /// the GPU finishing its last frame. `frame` draws and submits one frame.
     fn time(&mut self, mut frame: impl FnMut(&mut Renderer, &Offscreen) -> Result<()>) -> Result<f64> {
@@ -239,6 +251,25 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     println!("{}", markdown(&report));
     write_json(args, &report)?;
     Ok(Some(report))
+}
+
+/// Displacement at uniform level 64: the geometric truth of the quality columns.
+fn truth_settings() -> RenderSettings {
+    RenderSettings {
+        detail: SurfaceDetail::Displacement,
+        tess_mode: TessMode::Uniform,
+        tess_level: 64,
+        ..Default::default()
+    }
+}
+
+/// What the quality columns of a report at `width`×`height` compare with.
+fn truth_caption(width: u32, height: u32) -> String {
+    format!(
+        "FLIP: mean over the model's pixels against displacement at uniform level 64 at {}×{}, box-filtered to {width}×{height}.",
+        2 * width,
+        2 * height
+    )
 }
 
 fn write_json(args: &BenchOptions, report: &impl Serialize) -> Result<()> {

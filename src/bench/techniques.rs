@@ -55,17 +55,8 @@ fn cases() -> Vec<(String, RenderSettings)> {
             (name, settings)
         })
         .collect();
-    out.push(("displacement, level 64".into(), truth_settings()));
+    out.push(("displacement, level 64".into(), super::truth_settings()));
     out
-}
-
-fn truth_settings() -> RenderSettings {
-    RenderSettings {
-        detail: SurfaceDetail::Displacement,
-        tess_mode: TessMode::Uniform,
-        tess_level: 64,
-        ..Default::default()
-    }
 }
 
 pub(super) fn run(args: &BenchOptions, bench: &mut Bencher, reference: &Offscreen) -> Result<TechniquesReport> {
@@ -92,9 +83,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
     let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
     let mut gpu_scene = bench.renderer.upload_scene(gpu, &scene);
     let camera = Camera::default();
-    let (truth, _) = reference.render(gpu, &mut bench.renderer, &mut gpu_scene, &camera, &truth_settings())?;
-    let truth = truth.half();
-    let background = truth.pixel(0, 0);
+    let (truth, background) = bench.truth(reference, &mut gpu_scene)?;
     let mut measured = Vec::new();
     for (name, settings) in cases() {
         let (ms, _) = bench.case(&mut gpu_scene, &settings)?;
@@ -120,7 +109,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
 
 pub fn markdown(r: &TechniquesReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, {}× MSAA, Blinn-Phong lighting, plain textures, {} frames × {} runs per case. FLIP: mean over the model's pixels against displacement at uniform level 64 at {}×{}, box-filtered to {}×{}.\n\n\
+        "Adapter: {}, {}×{}, {}× MSAA, Blinn-Phong lighting, plain textures, {} frames × {} runs per case. {}\n\n\
          | model | technique | triangles/frame | ms/frame | fps | vs normal mapping | FLIP against the truth |\n\
          |---|---|---:|---:|---:|---:|---:|\n",
         r.adapter,
@@ -129,10 +118,7 @@ pub fn markdown(r: &TechniquesReport) -> String {
         r.msaa,
         r.frames,
         r.runs,
-        2 * r.width,
-        2 * r.height,
-        r.width,
-        r.height
+        super::truth_caption(r.width, r.height)
     );
     for c in &r.rows {
         out += &format!(
