@@ -91,9 +91,12 @@ fn parallax_steps(view: vec3<f32>) -> f32 {
 // from the hit up to the field's top; each step under the field darkens by how far under it
 // is, the more the nearer the hit (Tatarchuk's soft shadows). 1: lit, 0: in shadow.
 fn parallax_light_visibility(hit: ParallaxHit, light: vec3<f32>, mip: f32) -> f32 {
+    if light.z <= 0.0 {
+        return 0.0;
+    }
     let depth = parallax_depth();
-    if light.z <= 0.0 || depth == 0.0 {
-        return select(1.0, 0.0, light.z <= 0.0);
+    if depth == 0.0 {
+        return 1.0;
     }
     let top = max(depth, 0.0);
     let slope = parallax_slope(light);

@@ -117,25 +117,28 @@ fn measure_edges(@builtin(global_invocation_id) id: vec3<u32>) {
     let a = world_position(vertex_position(edge.start));
     let c = world_position(vertex_position(edge.end));
     let screen = level_for(distance(a, c), distance(0.5 * (a + c), frame.camera_pos));
-    let directions = array<vec3<f32>, 3>(
-        world_direction(displace_direction(edge.start)),
-        world_direction(displace_direction(edge.end)),
-        world_direction(displace_direction(edge.end)),
-    );
-    let extent = displacement_extent(vec2<f32>(edge.height_min, edge.height_max), directions);
+    let spread = min(dot(world_direction(displace_direction(edge.start)), world_direction(displace_direction(edge.end))), 1.0);
+    let extent = displacement_extent(vec2<f32>(edge.height_min, edge.height_max), spread);
     let near = min(distance(a, frame.camera_pos), distance(c, frame.camera_pos));
     adaptive_edges[e].screen = screen;
     adaptive_edges[e].level = select(screen, 1.0, is_flat(extent, near));
 }
 
-// How far apart, in world units, the points of a piece of surface with heights in `h` can be
-// displaced from the flat triangle through its corners: the heights' range, and how far the
-// interpolated (renormalised) directions bow out at the highest height.
-fn displacement_extent(h: vec2<f32>, directions: array<vec3<f32>, 3>) -> f32 {
+// The smallest cosine between the corners' displacement directions: how far interpolated
+// (renormalised) directions can bow out between them.
+fn direction_spread(directions: array<vec3<f32>, 3>) -> f32 {
     var cos_min = 1.0;
     for (var i = 0u; i < 3u; i++) {
         cos_min = min(cos_min, dot(directions[i], directions[(i + 1u) % 3u]));
     }
+    return cos_min;
+}
+
+// How far apart, in world units, the points of a piece of surface with heights in `h` can be
+// displaced from the flat triangle through its corners: the heights' range, and how far the
+// interpolated directions (of smallest cosine `cos_min` between corners) bow out at the
+// highest height.
+fn displacement_extent(h: vec2<f32>, cos_min: f32) -> f32 {
     let r = abs(frame.displace_ratio);
     return r * ((h.y - h.x) + max(abs(h.x), abs(h.y)) * (1.0 - cos_min));
 }
@@ -150,7 +153,7 @@ fn patch_flat(tri: u32) -> bool {
         near = min(near, distance(world_position(vertex_position(idx[i])), frame.camera_pos));
     }
     let h = adaptive_patches[tri];
-    return is_flat(displacement_extent(vec2<f32>(h.height_min, h.height_max), directions), near);
+    return is_flat(displacement_extent(vec2<f32>(h.height_min, h.height_max), direction_spread(directions)), near);
 }
 
 // The patch's six bounding points: each corner at the lowest and the highest displacement.
@@ -185,12 +188,10 @@ fn outside_frustum(p: Prism) -> bool {
         centre += (p.low[i] + p.high[i]) / 6.0;
     }
     var radius = 0.0;
-    var cos_min = 1.0;
     for (var i = 0u; i < 3u; i++) {
         radius = max(radius, max(distance(centre, p.low[i]), distance(centre, p.high[i])));
-        cos_min = min(cos_min, dot(p.directions[i], p.directions[(i + 1u) % 3u]));
     }
-    radius += abs(frame.displace_ratio) * ((1.0 - max(cos_min, 0.0)) + BOUNDS_SLACK);
+    radius += abs(frame.displace_ratio) * ((1.0 - max(direction_spread(p.directions), 0.0)) + BOUNDS_SLACK);
     let m = frame.view_proj;
     let row = array<vec4<f32>, 4>(
         vec4<f32>(m[0][0], m[1][0], m[2][0], m[3][0]),

@@ -349,15 +349,8 @@ fn flying_low_over_the_terrain_shows_no_hole() {
     };
     let s = Scene::load(&spec).unwrap();
     let shape = ProceduralTerrain::new(tessera::vt::terrain::DEFAULT_SIZE, 1).unwrap();
-    // The ground's highest point near (x, z): the grid's u runs along +X, v along +Z.
-    let ground = |x: f32, z: f32| {
-        let at =
-            |x: f32, z: f32| shape.height(f64::from((x + 1.0) / 2.0), f64::from((z + 1.0) / 2.0), 0) * DISPLACE_RATIO;
-        [(0.0, 0.0), (0.04, 0.0), (-0.04, 0.0), (0.0, 0.04), (0.0, -0.04)]
-            .iter()
-            .map(|(dx, dz)| at(x + dx, z + dz))
-            .fold(0.0, f32::max)
-    };
+    // The highest ground near (x, z), where a camera can fly without meeting a hill.
+    let ground = |x: f32, z: f32| tessera::bench::terrain::highest_ground_near(&shape, x, z, 0.04);
     let settings = crack_settings(adaptive(1.0, DISPLACE_RATIO), true);
     let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
     let off = Offscreen::new(&h.gpu, &h.renderer, 200, 150);

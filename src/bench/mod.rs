@@ -253,6 +253,21 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     Ok(Some(report))
 }
 
+/// The median of `v` (the mean of the middle two for an even count).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
+}
+
+/// The value at share `p` (0..1) of `sorted`, nearest rank; 0 for none.
+fn percentile(sorted: &[u32], p: f64) -> u32 {
+    if sorted.is_empty() {
+        return 0;
+    }
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
 /// Displacement at uniform level 64: the geometric truth of the quality columns.
 fn truth_settings() -> RenderSettings {
     RenderSettings {

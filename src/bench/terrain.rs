@@ -48,10 +48,21 @@ pub struct Flight {
 }
 
 /// The ground's height (world units) at (x, z) of the bundled terrain in its material.
-fn ground(terrain: &ProceduralTerrain, x: f32, z: f32) -> f32 {
+pub fn ground(terrain: &ProceduralTerrain, x: f32, z: f32) -> f32 {
     // The grid's uv: u along +X, v (image rows, after the OBJ flip) along +Z.
     let (u, v) = (f64::from((x + 1.0) / 2.0), f64::from((z + 1.0) / 2.0));
     terrain.height(u, v, 0) * terrain::DISPLACE_RATIO
+}
+
+/// The highest ground at (x, z) and at eight points `radius` round it: where a camera can fly
+/// without meeting a hill.
+pub fn highest_ground_near(terrain: &ProceduralTerrain, x: f32, z: f32, radius: f32) -> f32 {
+    (0..8)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / 8.0;
+            ground(terrain, x + radius * a.cos(), z + radius * a.sin())
+        })
+        .fold(ground(terrain, x, z), f32::max)
 }
 
 fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
@@ -68,12 +79,7 @@ fn flight_camera(terrain: &ProceduralTerrain, i: u32, n: u32) -> (Camera, f32) {
     let p = at(t);
     let ahead = (at(t + 0.01) - p).normalize();
     let clearance = 1.4 * (1.0 - t).powf(2.5) + 0.025;
-    let ground_near = (0..8)
-        .map(|k| {
-            let a = k as f32 * std::f32::consts::TAU / 8.0;
-            ground(terrain, p.x + 0.03 * a.cos(), p.z + 0.03 * a.sin())
-        })
-        .fold(ground(terrain, p.x, p.z), f32::max);
+    let ground_near = highest_ground_near(terrain, p.x, p.z, 0.03);
     let eye = Vec3::new(p.x, ground_near + clearance, p.z);
     let forward = eye + ahead * 0.6 - Vec3::new(0.0, 0.04 + 0.1 * clearance, 0.0);
     let target = Vec3::ZERO.lerp(forward, smoothstep(0.0, 0.6, t));
@@ -119,25 +125,23 @@ pub(super) fn fly(bench: &mut Bencher, frames: u32) -> Result<Flight> {
         faults_before = faults;
     }
     gpu.check_errors()?;
-    let mut ms: Vec<f64> = out.iter().map(|f| f.ms).collect();
-    ms.sort_by(f64::total_cmp);
-    let median_ms = ms[ms.len() / 2];
+    let ms: Vec<f64> = out.iter().map(|f| f.ms).collect();
+    let median_ms = super::median(ms.clone());
     let mut triangles: Vec<u64> = out.iter().map(|f| f.triangles).collect();
     triangles.sort_unstable();
     let vm = &paged.virtual_materials[0];
     let mut latencies = vm.latencies().to_vec();
     latencies.sort_unstable();
-    let pick = |p: f64| latencies.get(((latencies.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(0);
     Ok(Flight {
         material: vm.name.clone(),
         median_ms,
-        max_ms: ms[ms.len() - 1],
+        max_ms: ms.iter().copied().fold(0.0, f64::max),
         frames_over_3x_median: ms.iter().filter(|&&m| m > 3.0 * median_ms).count(),
         median_triangles: triangles[triangles.len() / 2],
         max_triangles: triangles[triangles.len() - 1],
         faults: faults_before,
-        latency_p50: pick(0.5),
-        latency_p95: pick(0.95),
+        latency_p50: super::percentile(&latencies, 0.5),
+        latency_p95: super::percentile(&latencies, 0.95),
         frames: out,
     })
 }

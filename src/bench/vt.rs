@@ -8,7 +8,7 @@ use anyhow::{Result, anyhow};
 use glam::Vec3;
 use serde::Serialize;
 
-use super::BenchOptions;
+use super::{BenchOptions, median, percentile};
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::render::techniques::{self, Geometry};
@@ -87,19 +87,6 @@ fn run_frames(
     gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
     gpu.check_errors()?;
     Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 }
-}
-
-fn percentile(sorted: &[u32], p: f64) -> u32 {
-    if sorted.is_empty() {
-        return 0;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
 pub fn run(
