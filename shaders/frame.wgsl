@@ -3,17 +3,32 @@
 // material_direct.wgsl or material_vt.wgsl (the `<material>` slot), which give the same
 // functions.
 
+// One light (`LightUniform` in src/render/uniforms.rs).
+struct LightUniform {
+    // A directional light's unit vector towards it (kind LIGHT_DIRECTIONAL), or a point
+    // light's world position (kind LIGHT_POINT).
+    vector: vec3<f32>,
+    kind: u32,
+    color: vec3<f32>,
+    // Directional: the irradiance scale. Point: the irradiance at one world unit.
+    intensity: f32,
+}
+
+const LIGHT_DIRECTIONAL: u32 = 0u;
+const LIGHT_POINT: u32 = 1u;
+const MAX_LIGHTS: u32 = 4u;
+
 struct FrameUniforms {
     view_proj: mat4x4<f32>,
     model: mat4x4<f32>,
     // Inverse transpose of the model matrix's upper 3×3, as a mat4 for alignment.
     normal_matrix: mat4x4<f32>,
+    // The first `light_count` are lit with.
+    lights: array<LightUniform, MAX_LIGHTS>,
     camera_pos: vec3<f32>,
     specular_power: f32,
-    // Unit vector towards the light.
-    light_dir: vec3<f32>,
     ambient: f32,
-    light_color: vec3<f32>,
+    light_count: u32,
     displace_ratio: f32,
     // Bump scale over the mesh's world length per uv unit.
     bump_factor: f32,

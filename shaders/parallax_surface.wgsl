@@ -26,13 +26,16 @@ fn parallax_point(in: VertexOut, refine: bool) -> ParallaxPoint {
     return ParallaxPoint(p, hit, mip, tbn);
 }
 
-// `shade`, with the light's share scaled by `visibility` (the ambient term stays): every
-// lighting model is ambient × albedo plus the light's term.
-fn shade_with_visibility(p: SurfacePoint, visibility: f32) -> vec4<f32> {
-    let lit = shade(p);
-    if show_normals_on() || frame.vt_debug != 0u {
-        return lit;
+// `shade`, with each light's share scaled by how much of it reaches the hit through the
+// height field (`parallax_light_visibility`); the ambient term stays.
+fn shade_self_shadowed(s: ParallaxPoint) -> vec4<f32> {
+    if debug_view_on() {
+        return debug_output(s.point);
     }
-    let ambient = frame.ambient * p.albedo;
-    return vec4<f32>(ambient + (lit.rgb - ambient) * visibility, lit.a);
+    var c = ambient_term(s.point);
+    for (var i = 0u; i < min(frame.light_count, MAX_LIGHTS); i++) {
+        let towards = to_tangent_space(s.tbn, light_towards(frame.lights[i], s.point.world_pos));
+        c += parallax_light_visibility(s.hit, towards, s.mip) * light_term(s.point, i);
+    }
+    return vec4<f32>(c, 1.0);
 }

@@ -1,7 +1,9 @@
 // Shading shared by every surface technique: the point a technique hands over, the albedo
-// switch, the debug views. The lighting model itself fills the `<lighting>` slot: one file
-// under lighting/, chosen by the composer (src/render/lighting.rs lists them), offering
-// `lighting_model` (the interface in src/render/gpu_interface.rs).
+// switch, the debug views, the ambient term and the sum over the frame's lights. The lighting
+// model itself fills the `<lighting>` slot: one file under lighting/, chosen by the composer
+// (src/render/lighting.rs lists them), offering `lighting_model`, one light's share (the
+// interface in src/render/gpu_interface.rs).
+#include "light_vectors.wgsl"
 #include <lighting>
 
 struct SurfacePoint {
@@ -17,14 +19,40 @@ fn surface_albedo(t: MaterialTexels) -> vec3<f32> {
     return select(vec3<f32>(1.0), t.color, color_texture_on());
 }
 
-// Shades a point, or shows its normal when that switch is on.
-fn shade(p: SurfacePoint) -> vec4<f32> {
+// Whether a debug view (the normal, or the virtual texture's colours) replaces shading.
+fn debug_view_on() -> bool {
+    return show_normals_on() || frame.vt_debug != 0u;
+}
+
+// What a debug view shows, unlit.
+fn debug_output(p: SurfacePoint) -> vec4<f32> {
     if show_normals_on() {
         return raw_output(p.normal * 0.5 + 0.5);
     }
-    // A debug view's colours are shown as they are, unlit.
-    if frame.vt_debug != 0u {
-        return raw_output(p.albedo);
+    return raw_output(p.albedo);
+}
+
+// Ambient × albedo (thesis 6.5), which every lighting model starts from.
+fn ambient_term(p: SurfacePoint) -> vec3<f32> {
+    return frame.ambient * p.albedo;
+}
+
+// The share of the frame's light `i` at `p`: the lighting model's response to it, times its
+// colour, intensity and falloff.
+fn light_term(p: SurfacePoint, i: u32) -> vec3<f32> {
+    let light = frame.lights[i];
+    let lv = light_vectors(p, light_towards(light, p.world_pos));
+    return light_irradiance(light, p.world_pos) * lighting_model(p, lv);
+}
+
+// Shades a point under every light of the frame, or shows a debug view.
+fn shade(p: SurfacePoint) -> vec4<f32> {
+    if debug_view_on() {
+        return debug_output(p);
     }
-    return vec4<f32>(lighting_model(p), 1.0);
+    var c = ambient_term(p);
+    for (var i = 0u; i < min(frame.light_count, MAX_LIGHTS); i++) {
+        c += light_term(p, i);
+    }
+    return vec4<f32>(c, 1.0);
 }

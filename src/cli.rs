@@ -12,7 +12,7 @@ use crate::output::refuse_overwrite;
 use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
-use crate::settings::{Reflectance, RenderSettings, SurfaceDetail, VtDebug};
+use crate::settings::{Light, LightKind, LightSet, Reflectance, RenderSettings, SurfaceDetail, VtDebug};
 
 /// Exit code for every error: bad input, a missing GPU, a failed render.
 pub const EXIT_ERROR: i32 = 2;
@@ -88,15 +88,27 @@ pub struct SceneArgs {
     /// Height map (8 or 16 bit), replacing the material's. (`--height` is the image height.)
     #[arg(long, value_name = "FILE")]
     pub height_map: Option<PathBuf>,
-    /// Surface-detail technique (each is a module under src/render/techniques/): blinn-phong
-    /// (also: flat), normal-map or displacement; by default displacement on the terrain and
-    /// normal-map elsewhere. The lighting model is --lighting's.
+    /// Surface-detail technique (each is a module under src/render/techniques/): flat (also:
+    /// blinn-phong), normal-map, displacement, bump, parallax, steep-parallax, pom or
+    /// pom-shadow; by default displacement on the terrain and normal-map elsewhere. The
+    /// lighting model is --lighting's.
     #[arg(long, value_parser = parse_technique, value_name = "NAME")]
     pub technique: Option<SurfaceDetail>,
     /// Lighting model (each is a WGSL file under shaders/lighting/): blinn-phong, lambert,
     /// phong, cook-torrance or gltf.
     #[arg(long, default_value = "blinn-phong", value_parser = parse_lighting, value_name = "NAME")]
     pub lighting: crate::settings::LightingModel,
+    /// A light; give it up to 4 times (the first replaces the default, sun:35,40).
+    /// `sun:AZIMUTH,ELEVATION` (degrees) or `dir:X,Y,Z` (towards the light) for a directional
+    /// light, `point:X,Y,Z` for a point light at that position (the model fills the box
+    /// -1..1); then optionally `@INTENSITY` (default 1; a point light's is its irradiance at
+    /// one unit away, falling with the squared distance) and `#RRGGBB` (sRGB, default white).
+    /// Example: --light sun:35,40 --light point:1.5,1,1.5@4#ffb060
+    #[arg(long = "light", value_parser = parse_light, value_name = "KIND:VALUES[@I][#RGB]")]
+    pub lights: Vec<Light>,
+    /// Ambient intensity: the ambient term is this times the albedo, 0..=1.
+    #[arg(long, default_value_t = LightSet::default().ambient, value_parser = parse_unit)]
+    pub ambient: f32,
     /// Width in pixels of the window or image.
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
@@ -207,6 +219,51 @@ pub enum CullArg {
 fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
     let channel = |c: &str| c.parse::<u8>().map_err(|_| format!("'{c}' is not a colour channel 0..=255"));
     parse_three(s, "channels, not 3 (R,G,B)", channel)
+}
+
+/// A `--light` value: `sun:AZ,EL`, `dir:X,Y,Z` or `point:X,Y,Z`, then `@INTENSITY` and
+/// `#RRGGBB`, each optional.
+fn parse_light(s: &str) -> Result<Light, String> {
+    let (rest, color) = match s.split_once('#') {
+        Some((rest, hex)) => (rest, parse_hex_color(hex)?),
+        None => (s, glam::Vec3::ONE),
+    };
+    let (rest, intensity) = match rest.split_once('@') {
+        Some((rest, i)) => (rest, parse_in(i, 0.0, 1.0e6)?),
+        None => (rest, 1.0),
+    };
+    let (kind, values) = rest.split_once(':').ok_or_else(|| format!("'{s}' has no KIND: (sun:, dir: or point:)"))?;
+    let light = match kind.trim() {
+        "sun" => {
+            let angles: Vec<f32> =
+                values.split(',').map(|v| parse_in(v.trim(), -360.0, 360.0)).collect::<Result<_, _>>()?;
+            let [az, el] = angles[..] else {
+                return Err(format!("'{values}' has {} angles, not 2 (AZIMUTH,ELEVATION)", angles.len()));
+            };
+            Light::sun(az, el)
+        }
+        "dir" => {
+            let d = glam::Vec3::from(parse_point(values)?);
+            if d.length() < 1e-6 {
+                return Err(format!("'{values}' is no direction"));
+            }
+            Light::sun(0.0, 90.0).towards(d)
+        }
+        "point" => Light { kind: LightKind::Point, ..Light::sun(0.0, 90.0) }.at(parse_point(values)?.into()),
+        other => return Err(format!("'{other}' is not a kind of light (sun, dir, point)")),
+    };
+    Ok(Light { color, intensity, ..light })
+}
+
+/// `RRGGBB`, sRGB, as linear light.
+fn parse_hex_color(hex: &str) -> Result<glam::Vec3, String> {
+    let bad = || format!("'#{hex}' is not a colour #RRGGBB");
+    if hex.len() != 6 || !hex.is_ascii() {
+        return Err(bad());
+    }
+    let channel = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
+    let linear = |i: usize| channel(i).map(|c| srgb_to_linear(c) as f32);
+    Ok(glam::Vec3::new(linear(0)?, linear(2)?, linear(4)?))
 }
 
 /// `X,Y,Z`, each a finite number.
@@ -367,10 +424,19 @@ impl SceneArgs {
         SceneSpec { model, material, overrides }
     }
 
+    /// The lights `--light` and `--ambient` ask for; more than `MAX_LIGHTS` is an error
+    /// (`main` checks before anything runs).
+    pub fn light_set(&self) -> Result<LightSet, String> {
+        let default = [Light::default()];
+        let lights = if self.lights.is_empty() { &default[..] } else { &self.lights[..] };
+        LightSet::new(self.ambient, lights).map_err(|e| format!("--light given {e}"))
+    }
+
     pub fn settings(&self) -> RenderSettings {
         RenderSettings {
             detail: self.technique.unwrap_or_else(|| default_detail(&ModelChoice::parse(&self.model))),
             lighting: self.lighting,
+            lights: self.light_set().unwrap_or_default(),
             color_texture: !self.no_color_texture,
             show_normals: self.show_normals,
             wireframe: self.wireframe,
@@ -502,6 +568,21 @@ pub struct RenderArgs {
     /// Vertical field of view in degrees, 1..=170 (default 50).
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]
     pub fov: Option<f32>,
+    /// A split picture: the left side drawn with one choice, the right with another, each
+    /// `LIGHTING:TECHNIQUE` (for example blinn-phong:normal-map gltf:pom), one camera;
+    /// --lighting and --technique are then unused.
+    #[arg(long, num_args = 2, value_names = ["LEFT", "RIGHT"], value_parser = parse_side)]
+    pub compare: Option<Vec<crate::render::compare::Side>>,
+    /// With --compare: where the divider stands, as a fraction of the width, 0..=1.
+    #[arg(long, default_value_t = 0.5, value_parser = parse_unit, requires = "compare")]
+    pub divider: f32,
+}
+
+/// `LIGHTING:TECHNIQUE`, as --compare takes each side.
+fn parse_side(s: &str) -> Result<crate::render::compare::Side, String> {
+    let (lighting, technique) =
+        s.split_once(':').ok_or_else(|| format!("'{s}' is not LIGHTING:TECHNIQUE (for example blinn-phong:pom)"))?;
+    Ok(crate::render::compare::Side { lighting: parse_lighting(lighting)?, detail: parse_technique(technique)? })
 }
 
 impl RenderArgs {
@@ -512,6 +593,11 @@ impl RenderArgs {
             stats: self.stats.clone(),
             force: self.force,
             camera: self.camera()?,
+            compare: self.compare.as_ref().map(|sides| crate::headless::CompareOptions {
+                left: sides[0],
+                right: sides[1],
+                divider: self.divider,
+            }),
         })
     }
 
@@ -838,6 +924,16 @@ pub fn main() -> i32 {
             return EXIT_ERROR;
         }
     };
+    let scene = match &cli.command {
+        None => Some(&cli.view.scene),
+        Some(Command::View(args)) => Some(&args.scene),
+        Some(Command::Render(args)) => Some(&args.scene),
+        _ => None,
+    };
+    if let Some(Err(e)) = scene.map(SceneArgs::light_set) {
+        eprintln!("error: {e}");
+        return EXIT_ERROR;
+    }
     let result = match cli.command {
         None => crate::app::run(cli.view.options()),
         Some(Command::View(args)) => crate::app::run(args.options()),

@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use crate::gpu::GpuContext;
 use crate::output::{check_output_path, refuse_overwrite};
+use crate::render::compare::{Side, Split};
 use crate::render::load::SceneSetup;
 use crate::render::{FrameStats, HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, upload_scene};
 use crate::scene::Scene;
@@ -70,6 +71,17 @@ pub struct RenderOptions {
     pub force: bool,
     /// Where the frame is seen from (`Camera::default()` unless the command line moves it).
     pub camera: Camera,
+    /// A split frame instead: each side its own lighting model and technique.
+    pub compare: Option<CompareOptions>,
+}
+
+/// `render --compare LEFT RIGHT`: the sides and where the divider stands.
+#[derive(Clone, Copy, Debug)]
+pub struct CompareOptions {
+    pub left: Side,
+    pub right: Side,
+    /// A fraction of the width, 0..=1.
+    pub divider: f32,
 }
 
 pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
@@ -96,15 +108,30 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let mut renderer = Renderer::new(&gpu, setup.renderer_config(HEADLESS_FORMAT))?;
     let vt = setup.vt;
     let mut gpu_scene = upload_scene(&gpu, &renderer, &scene, vt)?;
+    if let Some(note) = gpu_scene.fallback_note(settings.detail) {
+        log::warn!("{note}");
+    }
     let offscreen = Offscreen::try_new(&gpu, &renderer, setup.width, setup.height)?;
     let camera = args.camera;
-    let frames_to_settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
+    let (image, frame, frames_to_settle, technique) = match &args.compare {
+        None => {
+            let settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
+            let (image, frame) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
+            (image, frame, settle, crate::render::techniques::info(settings.detail).name.to_string())
+        }
+        Some(c) => {
+            let (left, right) = (c.left.apply(&settings), c.right.apply(&settings));
+            let split = Split { left: &left, right: &right, divider: c.divider };
+            let (image, [frame, _]) =
+                offscreen.render_split(&gpu, &mut renderer, &mut gpu_scene, &camera, split, SETTLE_FRAMES)?;
+            (image, frame, 0, format!("{} | {}", c.left.name(), c.right.name()))
+        }
+    };
     let vt = vt.map(|_| VtReport {
         frames_to_settle,
         settled: gpu_scene.virtual_textures_settled(),
         materials: gpu_scene.virtual_materials.iter().map(|m| m.stats()).collect(),
     });
-    let (image, frame): (_, FrameStats) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
     gpu.check_errors()?;
     warn_if_clamped(&frame, &settings, spec);
     let elapsed = start.elapsed().as_secs_f64() * 1000.0;
@@ -115,7 +142,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let stats = RenderStats {
         triangles: frame.triangles,
         draw_calls: frame.draw_calls,
-        technique: crate::render::techniques::info(settings.detail).name.to_string(),
+        technique,
         adapter: gpu.adapter_name(),
         width: setup.width,
         height: setup.height,

@@ -40,14 +40,42 @@ impl SurfaceDetail {
     ];
 }
 
-/// A directional light, as the thesis' light vector, colour and ambient intensity.
+/// The most lights a frame sums over (`FrameUniforms::lights`).
+pub const MAX_LIGHTS: usize = 4;
+
+/// Where a light's rays come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightKind {
+    /// From one direction, as the thesis' light vector: every point gets the same irradiance.
+    Directional,
+    /// From a point: the irradiance falls with the square of the distance.
+    Point,
+}
+
+impl LightKind {
+    pub const ALL: [LightKind; 2] = [LightKind::Directional, LightKind::Point];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            LightKind::Directional => "directional",
+            LightKind::Point => "point",
+        }
+    }
+}
+
+/// One light. Every lighting model adds `color × intensity × falloff × its reflectance` of
+/// each light to the ambient term.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
-    /// Unit vector from the surface towards the light.
-    pub direction: Vec3,
+    pub kind: LightKind,
+    /// Directional: the unit vector from the surface towards the light. Point: the light's
+    /// position in world space.
+    pub vector: Vec3,
+    /// Linear RGB.
     pub color: Vec3,
-    /// Ambient term = ambient × albedo (thesis 6.5).
-    pub ambient: f32,
+    /// Directional: the irradiance scale (1: the thesis' light). Point: the irradiance at one
+    /// world unit from the light.
+    pub intensity: f32,
 }
 
 impl Light {
@@ -56,11 +84,105 @@ impl Light {
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         Vec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos()).normalize()
     }
+
+    /// (azimuth, elevation) in degrees of a direction, as [`Self::direction_from_angles`]
+    /// takes them.
+    pub fn angles_of(direction: Vec3) -> (f32, f32) {
+        let d = direction.normalize_or(Vec3::Y);
+        (d.x.atan2(d.z).to_degrees(), d.y.clamp(-1.0, 1.0).asin().to_degrees())
+    }
+
+    /// A white directional light of intensity 1 from these angles.
+    pub fn sun(azimuth_deg: f32, elevation_deg: f32) -> Self {
+        Self {
+            kind: LightKind::Directional,
+            vector: Self::direction_from_angles(azimuth_deg, elevation_deg),
+            color: Vec3::ONE,
+            intensity: 1.0,
+        }
+    }
+
+    /// This light, now from `direction` (a directional light's vector).
+    pub fn towards(self, direction: Vec3) -> Self {
+        Self { vector: direction.normalize_or(Vec3::Y), ..self }
+    }
+
+    /// This light, now at `position` (a point light's vector).
+    pub fn at(self, position: Vec3) -> Self {
+        Self { vector: position, ..self }
+    }
+
+    /// A white point light at `position`, as bright at distance `distance` as the sun.
+    pub fn point(position: Vec3, distance: f32) -> Self {
+        Self { kind: LightKind::Point, vector: position, color: Vec3::ONE, intensity: distance * distance }
+    }
 }
 
 impl Default for Light {
+    /// The thesis' light: white, from azimuth 35°, elevation 40°.
     fn default() -> Self {
-        Self { direction: Self::direction_from_angles(35.0, 40.0), color: Vec3::ONE, ambient: 0.15 }
+        Self::sun(35.0, 40.0)
+    }
+}
+
+/// The lights of a frame: the ambient intensity and up to [`MAX_LIGHTS`] lights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSet {
+    /// Ambient term = ambient × albedo (thesis 6.5).
+    pub ambient: f32,
+    lights: [Light; MAX_LIGHTS],
+    count: usize,
+}
+
+impl LightSet {
+    /// `lights` beyond [`MAX_LIGHTS`] are an error.
+    pub fn new(ambient: f32, lights: &[Light]) -> Result<Self, String> {
+        let mut set = Self { ambient, lights: [Light::default(); MAX_LIGHTS], count: 0 };
+        for light in lights {
+            if !set.push(*light) {
+                return Err(format!("{} lights: at most {MAX_LIGHTS}", lights.len()));
+            }
+        }
+        Ok(set)
+    }
+
+    /// Ambient light alone.
+    pub fn ambient_only(ambient: f32) -> Self {
+        Self { ambient, lights: [Light::default(); MAX_LIGHTS], count: 0 }
+    }
+
+    pub fn lights(&self) -> &[Light] {
+        &self.lights[..self.count]
+    }
+
+    pub fn lights_mut(&mut self) -> &mut [Light] {
+        &mut self.lights[..self.count]
+    }
+
+    /// False when the set is full.
+    pub fn push(&mut self, light: Light) -> bool {
+        if self.count == MAX_LIGHTS {
+            return false;
+        }
+        self.lights[self.count] = light;
+        self.count += 1;
+        true
+    }
+
+    pub fn remove(&mut self, index: usize) {
+        if index < self.count {
+            self.lights.copy_within(index + 1..self.count, index);
+            self.count -= 1;
+        }
+    }
+}
+
+impl Default for LightSet {
+    /// The thesis' scene: one white directional light and ambient 0.15.
+    fn default() -> Self {
+        let mut set = Self::ambient_only(0.15);
+        set.push(Light::default());
+        set
     }
 }
 
@@ -112,7 +234,7 @@ pub struct RenderSettings {
     /// Output the shading normal as colour (n * 0.5 + 0.5).
     pub show_normals: bool,
     pub wireframe: bool,
-    pub light: Light,
+    pub lights: LightSet,
     /// Blinn-Phong's and Phong's exponent.
     pub specular_power: f32,
     /// The other lighting models' parameters.
@@ -240,7 +362,7 @@ impl Default for RenderSettings {
             color_texture: true,
             show_normals: false,
             wireframe: false,
-            light: Light::default(),
+            lights: LightSet::default(),
             specular_power: 32.0,
             reflectance: Reflectance::default(),
             clear_color: [0.02, 0.025, 0.035, 1.0],
@@ -256,5 +378,36 @@ impl Default for RenderSettings {
             flag_back_faces: false,
             lod_bias: 0.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_light_set_holds_up_to_four_lights_in_order() {
+        let lights: Vec<Light> = (0..MAX_LIGHTS).map(|i| Light::sun(i as f32 * 10.0, 30.0)).collect();
+        let mut set = LightSet::new(0.2, &lights).unwrap();
+        assert_eq!(set.lights(), &lights[..]);
+        assert!(!set.push(Light::default()), "a fifth light");
+        assert!(LightSet::new(0.2, &[Light::default(); MAX_LIGHTS + 1]).is_err());
+        set.remove(1);
+        assert_eq!(set.lights(), &[lights[0], lights[2], lights[3]]);
+        set.remove(7);
+        assert_eq!(set.lights().len(), 3);
+        assert!(set.push(Light::default()));
+        assert_eq!(LightSet::ambient_only(0.5).lights(), &[]);
+        assert_eq!(LightSet::default().lights(), &[Light::default()]);
+    }
+
+    #[test]
+    fn angles_and_directions_convert_both_ways() {
+        for (az, el) in [(35.0, 40.0), (-170.0, -60.0), (90.0, 0.0), (0.0, 85.0)] {
+            let (a, e) = Light::angles_of(Light::direction_from_angles(az, el));
+            assert!((a - az).abs() < 1e-3 && (e - el).abs() < 1e-3, "({az}, {el}) came back as ({a}, {e})");
+        }
+        let point = Light::point(Vec3::new(0.0, 2.0, 0.0), 2.0);
+        assert_eq!((point.kind, point.intensity), (LightKind::Point, 4.0));
     }
 }

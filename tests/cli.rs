@@ -607,3 +607,54 @@ fn render_takes_a_background_a_camera_and_culling_of_its_own() {
     assert_bad_input(&["render", "--out", path, "--camera", "0,0,0", "--look-at", "0,0,0"], &["--camera", "--look-at"]);
     assert_bad_input(&["render", "--out", path, "--cull", "front"], &["--cull", "front"]);
 }
+
+#[test]
+fn render_takes_several_lights_and_an_ambient_term() {
+    let render = |name: &str, extra: &[&str]| {
+        let out = temp(name);
+        let base = ["render", "--out", out.to_str().unwrap(), "--force", "--width", "96", "--height", "72"];
+        let o = tessera(&[&base[..], &["--model", "cube", "--material", "bricks"][..], extra].concat());
+        assert_eq!(o.status.code(), Some(0), "{extra:?}: {}", stderr(&o));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    let largest = |a: &image::RgbImage, b: &image::RgbImage| {
+        a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap()
+    };
+    let default = render("lights-default.png", &[]);
+    // The default light spelt out, as angles and as a vector, is the default picture.
+    let spelt = render("lights-sun.png", &["--light", "sun:35,40", "--ambient", "0.15"]);
+    assert!(largest(&default, &spelt) <= 1, "sun:35,40 is not the default light");
+    let vector = render("lights-dir.png", &["--light", "dir:0.4393850,0.6427876,0.6275069@1#ffffff"]);
+    assert!(largest(&default, &vector) <= 1, "dir: with the default's vector is not the default light");
+    // A second light, a dimmer first one, no ambient: each changes the picture.
+    let two = render("lights-two.png", &["--light", "sun:35,40", "--light", "point:1.2,0.8,1.4@3#ffb060"]);
+    let dim = render("lights-dim.png", &["--light", "sun:35,40@0.5"]);
+    let dark = render("lights-dark.png", &["--ambient", "0"]);
+    for (name, img) in [("a point light added", &two), ("intensity 0.5", &dim), ("ambient 0", &dark)] {
+        assert!(largest(&default, img) > 20, "{name} changes nothing");
+    }
+}
+
+#[test]
+fn a_height_technique_on_a_material_without_height_says_so_once() {
+    let dir = temp("no-height-material");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bricks = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/materials/bricks");
+    std::fs::copy(bricks.join("color.png"), dir.join("color.png")).unwrap();
+    let out = temp("no-height.png");
+    let args = ["render", "--out", out.to_str().unwrap(), "--force", "--width", "64", "--height", "48"];
+    let material = ["--model", "cube", "--material", dir.to_str().unwrap()];
+    let warnings = |technique: &str| {
+        let o = tessera(&[&args[..], &material[..], &["--technique", technique][..]].concat());
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        stderr(&o)
+            .lines()
+            .filter(|l| l.contains("WARN") && l.contains("no height map"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    let pom = warnings("pom");
+    assert_eq!(pom.len(), 1, "{pom:?}");
+    assert!(pom[0].contains("pom") && pom[0].contains("drawn as normal mapping"), "{pom:?}");
+    assert!(warnings("normal-map").is_empty());
+}

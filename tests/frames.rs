@@ -230,8 +230,7 @@ fn colour_is_decoded_and_encoded_as_srgb() {
     let scene = Scene::load(&SceneSpec { material: Some(dir.display().to_string()), ..spec(BuiltinModel::Cube, None) })
         .unwrap();
     let mut s = settings(SurfaceDetail::Flat);
-    s.light.color = glam::Vec3::ZERO;
-    s.light.ambient = 1.0;
+    s.lights = tessera::settings::LightSet::ambient_only(1.0);
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let img = h.render(&scene, &Camera::default(), &s, W, H);
     let centre = img.pixel(W / 2, H / 2);

@@ -1,6 +1,6 @@
 //! Every lighting model's WGSL against its CPU port (`render::lighting::cpu`): a compute probe
 //! composes the model's file with frame.wgsl and shading.wgsl, as the surface shaders do, and
-//! lights known points; the CPU lights the same points with the same uniforms. Then the
+//! shades known points (the ambient term and the sum over the lights included); the CPU lights the same points with the same uniforms. Then the
 //! properties the formulas promise, measured on the GPU's output.
 
 mod common;
@@ -11,7 +11,7 @@ use tessera::render::lighting::{self, LightingInfo, MODELS, ShadedPoint};
 use tessera::render::shaders::{Composition, ShaderSource, embedded};
 use tessera::render::uniforms::FrameUniforms;
 use tessera::scene::camera::Camera;
-use tessera::settings::{Reflectance, RenderSettings};
+use tessera::settings::{Light, LightSet, Reflectance, RenderSettings};
 use wgpu::util::DeviceExt;
 
 const PROBE: &str = "#include \"frame.wgsl\"
@@ -38,7 +38,7 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     p.normal = q.normal;
     p.albedo = q.albedo;
     p.specular = q.specular;
-    probe_out[id.x] = vec4<f32>(lighting_model(p), 1.0);
+    probe_out[id.x] = shade(p);
 }
 ";
 
@@ -160,16 +160,22 @@ fn max_difference(a: &[Vec3], b: &[Vec3]) -> f32 {
 fn every_lighting_model_equals_its_cpu_port() {
     let probe = Probe { harness: common::Harness::new() };
     let pts = points(4096);
-    for reflectance in
-        [Reflectance::default(), Reflectance { roughness: 0.1, fresnel_f0: 0.9, diffuse_share: 0.2, metallic: 1.0 }]
-    {
-        let settings = RenderSettings { reflectance, ..Default::default() };
+    let cases = [
+        (Reflectance::default(), RenderSettings::default().lights),
+        (Reflectance { roughness: 0.1, fresnel_f0: 0.9, diffuse_share: 0.2, metallic: 1.0 }, three_lights()),
+    ];
+    for (reflectance, lights) in cases {
+        let settings = RenderSettings { reflectance, lights, ..Default::default() };
         let u = uniforms(&settings);
         for model in MODELS {
             let gpu = probe.light(model, &u, &pts);
-            let cpu: Vec<Vec3> = pts.iter().map(|p| (model.cpu)(&u, p)).collect();
+            let cpu: Vec<Vec3> = pts.iter().map(|p| lighting::cpu::shade(model, &u, p)).collect();
             let d = max_difference(&gpu, &cpu);
-            println!("{}: GPU against the CPU port, largest difference {d:.2e} ({reflectance:?})", model.name);
+            let n = lights.lights().len();
+            println!(
+                "{}: GPU against the CPU port, {n} lights, largest difference {d:.2e} ({reflectance:?})",
+                model.name
+            );
             assert!(d <= TOLERANCE, "{}: {d} ({reflectance:?})", model.name);
             assert!(gpu.iter().all(|c| c.is_finite()), "{}: a NaN or infinity", model.name);
         }
@@ -179,9 +185,40 @@ fn every_lighting_model_equals_its_cpu_port() {
     for a in MODELS {
         let gpu = probe.light(a, &u, &pts);
         for b in MODELS.iter().filter(|b| b.name != a.name) {
-            let cpu: Vec<Vec3> = pts.iter().map(|p| (b.cpu)(&u, p)).collect();
+            let cpu: Vec<Vec3> = pts.iter().map(|p| lighting::cpu::shade(b, &u, p)).collect();
             assert!(max_difference(&gpu, &cpu) > 10.0 * TOLERANCE, "{} passes as {}", a.name, b.name);
         }
+    }
+    probe.harness.assert_no_errors();
+}
+
+/// A directional light, a coloured point light near the points and a dim one from below.
+fn three_lights() -> LightSet {
+    let point = Light { color: Vec3::new(1.0, 0.6, 0.3), ..Light::point(Vec3::new(0.8, 0.4, 0.9), 1.2) };
+    let below = Light { intensity: 0.3, ..Light::sun(-120.0, -30.0) };
+    LightSet::new(0.1, &[Light::sun(35.0, 40.0), point, below]).unwrap()
+}
+
+#[test]
+fn two_lights_are_the_sum_of_each_alone() {
+    let probe = Probe { harness: common::Harness::new() };
+    let pts = points(4096);
+    let a = Light::sun(35.0, 40.0);
+    let b = Light { color: Vec3::new(0.4, 0.7, 1.0), ..Light::point(Vec3::new(-0.9, 0.5, 0.8), 1.5) };
+    let shaded = |model: &LightingInfo, lights: &[Light]| {
+        let settings = RenderSettings { lights: LightSet::new(0.15, lights).unwrap(), ..Default::default() };
+        probe.light(model, &uniforms(&settings), &pts)
+    };
+    for model in MODELS {
+        let (none, one, other, both) =
+            (shaded(model, &[]), shaded(model, &[a]), shaded(model, &[b]), shaded(model, &[a, b]));
+        // (A alone − ambient) + (B alone − ambient) + ambient.
+        let sum: Vec<Vec3> = (0..pts.len()).map(|i| one[i] + other[i] - none[i]).collect();
+        let d = max_difference(&both, &sum);
+        println!("{}: both lights against the sum of each alone, largest difference {d:.2e}", model.name);
+        assert!(d <= 2.0 / 255.0, "{}: {d}", model.name);
+        // The check can fail: one light alone is not both.
+        assert!(max_difference(&both, &one) > 10.0 * 2.0 / 255.0, "{}: light B adds nothing", model.name);
     }
     probe.harness.assert_no_errors();
 }
@@ -189,7 +226,7 @@ fn every_lighting_model_equals_its_cpu_port() {
 /// Normals swept through the mirror direction of the default light and camera, in 1/4° steps.
 fn sweep() -> (Vec<ShadedPoint>, Vec3) {
     let camera = Camera::default().position;
-    let light = RenderSettings::default().light.direction;
+    let light = RenderSettings::default().lights.lights()[0].vector;
     let at = Vec3::ZERO;
     let h = (light + (camera - at).normalize()).normalize();
     let side = h.cross(Vec3::Y).normalize();
@@ -220,7 +257,7 @@ fn the_formulas_keep_their_promises() {
     let u = uniforms(&RenderSettings::default());
     let pts = points(4096);
     for (p, c) in pts.iter().zip(probe.light(model("lambert"), &u, &pts)) {
-        let most = (u.ambient + 1.0) * p.albedo * Vec3::from(u.light_color);
+        let most = (u.ambient + 1.0) * p.albedo * Vec3::from(u.lights[0].color);
         assert!(c.cmple(most + 1e-5).all(), "{c} above {most}");
     }
     // Phong's and Blinn-Phong's highlights peak where the CPU formula puts the peak: on the
@@ -228,7 +265,7 @@ fn the_formulas_keep_their_promises() {
     let (sweep, _) = sweep();
     for name in ["blinn-phong", "phong"] {
         let gpu = probe.light(model(name), &u, &sweep);
-        let cpu: Vec<Vec3> = sweep.iter().map(|p| (model(name).cpu)(&u, p)).collect();
+        let cpu: Vec<Vec3> = sweep.iter().map(|p| lighting::cpu::shade(model(name), &u, p)).collect();
         let argmax = |v: &[Vec3]| (0..v.len()).max_by(|&a, &b| v[a].x.total_cmp(&v[b].x)).unwrap();
         assert!(argmax(&gpu).abs_diff(argmax(&cpu)) <= 1, "{name}: the peak moved");
         assert!(argmax(&gpu).abs_diff(sweep.len() / 2) <= 1, "{name}: the peak is off the mirror normal");
@@ -319,11 +356,16 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
     let specular = f32::from(tessera::scene::material::DEFAULT_SPECULAR) / 255.0;
     let mut harness = common::Harness::new();
     let mut worst = Vec::new();
-    for model in lighting::all() {
+    // The thesis' light, and that light with a warm point light close to the face, whose
+    // falloff and direction change across it.
+    let near = Light { color: Vec3::new(1.0, 0.7, 0.4), ..Light::point(Vec3::new(0.3, 0.2, face_z + 0.8), 0.6) };
+    let light_sets = [LightSet::default(), LightSet::new(0.1, &[Light::default(), near]).unwrap()];
+    for (model, lights) in lighting::all().flat_map(|m| light_sets.iter().map(move |l| (m, *l))) {
         let settings = RenderSettings {
             lighting: model,
             detail: tessera::settings::SurfaceDetail::Flat,
             color_texture: false,
+            lights,
             ..Default::default()
         };
         let image = harness.render(&scene, &camera, &settings, w, h);
@@ -331,7 +373,7 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
         let info = lighting::LightingInfo::of(model);
         // The negative control: the light 5° off where the frame has it.
         let mut off = u;
-        off.light_dir = (glam::Quat::from_rotation_y(5f32.to_radians()) * Vec3::from(u.light_dir)).into();
+        off.lights[0].vector = (glam::Quat::from_rotation_y(5f32.to_radians()) * Vec3::from(u.lights[0].vector)).into();
         let (mut largest, mut largest_off) = (0, 0);
         // Pixels of the face's middle, away from its edges' multisampled pixels.
         for y in (h / 4..3 * h / 4).step_by(5) {
@@ -352,18 +394,18 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
                     ShadedPoint { world_pos: at, normal: Vec3::Z, albedo: Vec3::ONE, specular: Vec3::splat(specular) };
                 let got = image.pixel(x, y);
                 let diff = |u: &FrameUniforms| {
-                    let want = (info.cpu)(u, &point).to_array().map(srgb8);
+                    let want = lighting::cpu::shade(info, u, &point).to_array().map(srgb8);
                     (0..3).map(|k| (i32::from(got[k]) - want[k]).abs()).max().unwrap()
                 };
                 largest = largest.max(diff(&u));
                 largest_off = largest_off.max(diff(&off));
             }
         }
-        worst.push((info.name, largest));
+        worst.push((info.name, lights.lights().len(), largest));
         assert!(largest_off > 2, "{}: the light 5° off passes too ({largest_off})", info.name);
     }
     let _ = std::fs::remove_dir_all(&dir);
-    println!("largest difference in 8-bit sRGB steps: {worst:?}");
-    assert!(worst.iter().all(|&(_, d)| d <= 2), "{worst:?}");
+    println!("largest difference in 8-bit sRGB steps (model, lights, steps): {worst:?}");
+    assert!(worst.iter().all(|&(_, _, d)| d <= 2), "{worst:?}");
     harness.assert_no_errors();
 }

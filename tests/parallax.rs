@@ -184,3 +184,37 @@ fn through_the_virtual_texture_the_march_settles_on_the_same_picture() {
         assert!(e < VT_FLIP, "{detail:?}: FLIP {e}");
     }
 }
+
+#[test]
+fn a_material_without_height_draws_the_height_techniques_as_normal_mapping() {
+    // The bricks' colour and normal maps without their height map: the stand-in is flat, so
+    // bump mapping and the parallax family have nothing to show and draw as normal mapping,
+    // pixel for pixel; with the height map they must not.
+    let dir = common::output_dir().join("parallax-material-no-height");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bricks = tessera::assets::assets_dir().join("materials/bricks");
+    for map in ["color.png", "normal.png"] {
+        std::fs::copy(bricks.join(map), dir.join(map)).unwrap();
+    }
+    let mut h = Harness::new();
+    let camera = Camera::default();
+    let heightless = scene(BuiltinModel::Cube, dir.to_str().unwrap());
+    let with_height = scene(BuiltinModel::Cube, "bricks");
+    let normal_map = |s: &Scene, h: &mut Harness| h.render(s, &camera, &settings(SurfaceDetail::NormalMap, 0.1), W, H);
+    let (plain, plain_height) = (normal_map(&heightless, &mut h), normal_map(&with_height, &mut h));
+    let height_techniques = [SurfaceDetail::Bump, SurfaceDetail::Parallax, MARCHING[0], MARCHING[1], MARCHING[2]];
+    for detail in height_techniques {
+        let name = tessera::render::techniques::info(detail).name;
+        let drawn = h.render(&heightless, &camera, &settings(detail, 0.1), W, H);
+        assert!(drawn.rgba == plain.rgba, "{name} without height is not normal mapping");
+        let relief = h.render(&with_height, &camera, &settings(detail, 0.1), W, H);
+        assert!(relief.rgba != plain_height.rgba, "{name} with height draws as normal mapping");
+    }
+    // The note the log and the panel show names the technique and the material.
+    let gpu_scene = h.renderer.upload_scene(&h.gpu, &heightless);
+    let note = gpu_scene.fallback_note(SurfaceDetail::Pom).expect("a note for pom");
+    assert!(note.contains("pom") && note.contains("no height map") && note.contains("normal mapping"), "{note}");
+    assert_eq!(gpu_scene.fallback_note(SurfaceDetail::NormalMap), None);
+    assert_eq!(h.renderer.upload_scene(&h.gpu, &with_height).fallback_note(SurfaceDetail::Pom), None);
+    h.assert_no_errors();
+}

@@ -5,13 +5,9 @@
 // Lambert. roughness is `frame.roughness`, metallic `frame.metallic`; the specular map scales
 // the specular lobe.
 
-#include "light_vectors.wgsl"
-
-fn lighting_model(p: SurfacePoint) -> vec3<f32> {
-    let ambient = frame.ambient * p.albedo;
-    let lv = light_vectors(p);
+fn lighting_model(p: SurfacePoint, lv: LightVectors) -> vec3<f32> {
     if lv.n_dot_l <= 0.0 || lv.n_dot_v <= 0.0 {
-        return ambient;
+        return vec3<f32>(0.0);
     }
     let n_dot_h = max(dot(p.normal, lv.h), 0.0);
     let v_dot_h = max(dot(lv.v, lv.h), 0.0);
@@ -24,5 +20,5 @@ fn lighting_model(p: SurfacePoint) -> vec3<f32> {
     let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - v_dot_h, 5.0);
     let diffuse = (vec3<f32>(1.0) - f) * (1.0 - frame.metallic) * p.albedo / LIGHT_PI;
     let specular = f * (d * vis) * p.specular;
-    return ambient + frame.light_color * (LIGHT_PI * lv.n_dot_l * (diffuse + specular));
+    return LIGHT_PI * lv.n_dot_l * (diffuse + specular);
 }

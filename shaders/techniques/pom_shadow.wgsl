@@ -1,14 +1,11 @@
 // Parallax occlusion mapping with soft self-shadowing (Tatarchuk 2006): from where the view
 // ray meets the height field, a second march towards the light finds how far the field rises
-// over that ray, and dims the light's share by it (parallax_march.wgsl).
+// over that ray, and dims the light's share by it (parallax_march.wgsl), for each light.
 #include "mesh_vertex.wgsl"
 #include "parallax_march.wgsl"
 #include "parallax_surface.wgsl"
 
 @fragment
 fn fs_pom_shadow(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = parallax_point(in, true);
-    let light = to_tangent_space(s.tbn, normalize(frame.light_dir));
-    let visibility = parallax_light_visibility(s.hit, light, s.mip);
-    return facing_output(shade_with_visibility(s.point, visibility), front);
+    return facing_output(shade_self_shadowed(parallax_point(in, true)), front);
 }

@@ -151,6 +151,8 @@ struct Viewer {
     last_frame: Instant,
     last_shader_poll: Instant,
     last_stats: FrameStats,
+    /// The technique's fallback on this scene, as last logged (`GpuScene::fallback_note`).
+    fallback: Option<String>,
     schedule: Schedule,
     facts: PanelFacts,
     vt: VtChoice,
@@ -203,6 +205,7 @@ impl Viewer {
             last_frame: Instant::now(),
             last_shader_poll: Instant::now(),
             last_stats: FrameStats::default(),
+            fallback: None,
             schedule: Schedule::new(args.frames, args.screenshot.clone()),
             facts: PanelFacts::new(&gpu, &scene),
             paused: false,
@@ -402,6 +405,17 @@ impl Viewer {
         Ok(Flow::Continue)
     }
 
+    /// Logs the technique's fallback once, when it starts (a technique or scene change).
+    fn note_fallback(&mut self) {
+        let note = self.gpu_scene.fallback_note(self.settings.detail);
+        if note != self.fallback {
+            if let Some(n) = &note {
+                log::warn!("{n}");
+            }
+            self.fallback = note;
+        }
+    }
+
     /// Runs the panel for this frame: what it asked for, and what egui will draw.
     fn run_panel(&mut self, now: Instant) -> PanelFrame {
         self.overlay.follow_scale_factor(&self.window);
@@ -424,6 +438,7 @@ impl Viewer {
             material: material.as_deref(),
             bundled_materials: &self.facts.bundled_materials,
             notes: &self.facts.notes,
+            fallback: self.fallback.as_deref(),
             vt: &vt_stats,
             cache_image: self.overlay.cache_image,
             table_image,
@@ -511,6 +526,7 @@ impl Viewer {
         let (camera, settings) = (&self.camera, &self.settings);
         self.last_stats =
             self.renderer.draw_frame(&self.gpu, &mut self.gpu_scene, (targets, &view), (camera, settings), extras)?;
+        self.note_fallback();
         if offscreen.is_none() {
             self.surface.present(&self.gpu, frame);
         }

@@ -8,7 +8,7 @@ use egui::{Color32, Pos2, Stroke};
 
 use crate::assets::models::BuiltinModel;
 use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
-use crate::settings::{Light, RenderSettings, SurfaceDetail, TessMode};
+use crate::settings::{Light, LightKind, MAX_LIGHTS, RenderSettings, SurfaceDetail, TessMode};
 use crate::tess::MAX_LEVEL;
 
 const HISTORY: usize = 240;
@@ -26,22 +26,13 @@ pub struct PanelState {
     pub visible: bool,
     /// Recent frame times in milliseconds, oldest first.
     pub frame_times: VecDeque<f32>,
-    pub light_azimuth: f32,
-    pub light_elevation: f32,
     pub speed: f32,
     pub error: Option<String>,
 }
 
 impl PanelState {
     pub fn new(visible: bool, speed: f32) -> Self {
-        Self {
-            visible,
-            frame_times: VecDeque::with_capacity(HISTORY),
-            light_azimuth: 35.0,
-            light_elevation: 40.0,
-            speed,
-            error: None,
-        }
+        Self { visible, frame_times: VecDeque::with_capacity(HISTORY), speed, error: None }
     }
 
     pub fn push_frame_time(&mut self, ms: f32) {
@@ -73,6 +64,8 @@ pub struct PanelInfo<'a> {
     pub material: Option<&'a str>,
     pub bundled_materials: &'a [String],
     pub notes: &'a [String],
+    /// The technique is drawn as normal mapping on some material, and why.
+    pub fallback: Option<&'a str>,
     /// Per material, when the scene reads them through virtual textures.
     pub vt: &'a [crate::render::vt_gpu::VtStats],
     /// The first virtual material's colour cache as an egui image.
@@ -97,7 +90,7 @@ pub fn panel(
             scene_section(ui, info, &mut actions);
             ui.separator();
             ui.label("Light");
-            light_section(ui, state, settings);
+            light_section(ui, settings);
             ui.separator();
             camera_section(ui, state, camera, &mut actions);
             ui.separator();
@@ -251,24 +244,88 @@ fn scene_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAct
     }
 }
 
-fn light_section(ui: &mut egui::Ui, state: &mut PanelState, settings: &mut RenderSettings) {
-    let az = ui.add(egui::Slider::new(&mut state.light_azimuth, -180.0..=180.0).text("azimuth °"));
-    let el = ui.add(egui::Slider::new(&mut state.light_elevation, -89.0..=89.0).text("elevation °"));
-    if az.changed() || el.changed() {
-        settings.light.direction = Light::direction_from_angles(state.light_azimuth, state.light_elevation);
-        log::info!("light direction: azimuth {:.0}°, elevation {:.0}°", state.light_azimuth, state.light_elevation);
+fn light_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
+    let lights = &mut settings.lights;
+    let mut remove = None;
+    for (i, light) in lights.lights_mut().iter_mut().enumerate() {
+        ui.push_id(i, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(format!("light {}", i + 1));
+                light_kind_choice(ui, i, light);
+                if ui.small_button("remove").clicked() {
+                    remove = Some(i);
+                }
+            });
+            light_editor(ui, i, light);
+        });
+    }
+    if let Some(i) = remove {
+        lights.remove(i);
+        log::info!("light {} removed", i + 1);
+    }
+    if lights.lights().len() < MAX_LIGHTS && ui.button("Add light").clicked() {
+        lights.push(Light::point(glam::Vec3::new(1.0, 1.5, 1.5), 2.0));
+        log::info!("light {} added (point)", lights.lights().len());
+    }
+    if ui.add(egui::Slider::new(&mut lights.ambient, 0.0..=1.0).text("ambient")).changed() {
+        log::info!("ambient: {:.2}", lights.ambient);
+    }
+}
+
+/// Directional or point; switching keeps the light where it appears to come from.
+fn light_kind_choice(ui: &mut egui::Ui, i: usize, light: &mut Light) {
+    let before = light.kind;
+    egui::ComboBox::from_id_salt("kind").selected_text(light.kind.label()).show_ui(ui, |ui| {
+        for kind in LightKind::ALL {
+            ui.selectable_value(&mut light.kind, kind, kind.label());
+        }
+    });
+    if light.kind != before {
+        let distance = 2.0;
+        *light = match light.kind {
+            LightKind::Point => Light { color: light.color, ..Light::point(light.vector * distance, distance) },
+            LightKind::Directional => Light { color: light.color, ..Light::sun(0.0, 0.0) }.towards(light.vector),
+        };
+        log::info!("light {}: {}", i + 1, light.kind.label());
+    }
+}
+
+/// A light's direction or position, colour and intensity.
+fn light_editor(ui: &mut egui::Ui, i: usize, light: &mut Light) {
+    match light.kind {
+        LightKind::Directional => {
+            let (mut az, mut el) = Light::angles_of(light.vector);
+            let a = ui.add(egui::Slider::new(&mut az, -180.0..=180.0).text("azimuth °"));
+            let e = ui.add(egui::Slider::new(&mut el, -89.0..=89.0).text("elevation °"));
+            if a.changed() || e.changed() {
+                light.vector = Light::direction_from_angles(az, el);
+                log::info!("light {}: azimuth {az:.0}°, elevation {el:.0}°", i + 1);
+            }
+        }
+        LightKind::Point => {
+            let mut changed = false;
+            ui.horizontal(|ui| {
+                for (axis, v) in ["x", "y", "z"].iter().zip(light.vector.as_mut()) {
+                    changed |= ui.add(egui::DragValue::new(v).speed(0.02).prefix(format!("{axis} "))).changed();
+                }
+                ui.label("position");
+            });
+            if changed {
+                log::info!("light {}: at {:.2}", i + 1, light.vector);
+            }
+        }
     }
     ui.horizontal(|ui| {
-        let mut rgb = settings.light.color.to_array();
+        let mut rgb = light.color.to_array();
         if ui.color_edit_button_rgb(&mut rgb).changed() {
-            settings.light.color = rgb.into();
-            log::info!("light colour: {:.2} {:.2} {:.2}", rgb[0], rgb[1], rgb[2]);
+            light.color = rgb.into();
+            log::info!("light {}: colour {:.2} {:.2} {:.2}", i + 1, rgb[0], rgb[1], rgb[2]);
         }
-        ui.label("colour");
+        let slider = egui::Slider::new(&mut light.intensity, 0.0..=16.0).logarithmic(true).text("intensity");
+        if ui.add(slider).changed() {
+            log::info!("light {}: intensity {:.2}", i + 1, light.intensity);
+        }
     });
-    if ui.add(egui::Slider::new(&mut settings.light.ambient, 0.0..=1.0).text("ambient")).changed() {
-        log::info!("ambient: {:.2}", settings.light.ambient);
-    }
 }
 
 fn camera_section(ui: &mut egui::Ui, state: &mut PanelState, camera: &mut Camera, actions: &mut Vec<PanelAction>) {
@@ -342,6 +399,9 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     }
     if info.stats.tess_clamped {
         ui.colored_label(Color32::from_rgb(255, 190, 90), "level clamped: the mesh would exceed the triangle budget");
+    }
+    if let Some(note) = info.fallback {
+        ui.colored_label(Color32::from_rgb(255, 190, 90), note);
     }
     if info.stats.displacement_unavailable {
         ui.colored_label(

@@ -36,10 +36,11 @@ pub const MATERIAL_FUNCTIONS: &[WgslFunction] = &[
     WgslFunction { name: "height_exact", params: &["vec2<f32>", "f32"], result: "f32" },
 ];
 
-/// What shading.wgsl calls in the `<lighting>` slot (each file under lighting/): the lit
-/// colour of a surface point, linear RGB.
+/// What shading.wgsl calls in the `<lighting>` slot (each file under lighting/): the light a
+/// surface point sends towards the eye from one light of unit irradiance (linear RGB, before
+/// the light's colour and falloff); shading.wgsl adds the ambient term and sums the lights.
 pub const LIGHTING_FUNCTIONS: &[WgslFunction] =
-    &[WgslFunction { name: "lighting_model", params: &["SurfacePoint"], result: "vec3<f32>" }];
+    &[WgslFunction { name: "lighting_model", params: &["SurfacePoint", "LightVectors"], result: "vec3<f32>" }];
 
 /// A naga type as WGSL spells it (structs by name).
 fn wgsl_type(module: &naga::Module, ty: naga::Handle<naga::Type>) -> String {
@@ -84,6 +85,7 @@ fn signature(f: &WgslFunction) -> String {
 pub fn shared_structs() -> Vec<RustLayout> {
     vec![
         RustLayout::of::<super::uniforms::FrameUniforms>(),
+        RustLayout::of::<super::uniforms::LightUniform>(),
         RustLayout::of::<super::uniforms::MaterialUniforms>(),
         RustLayout::of::<super::vt_gpu::VtUniforms>(),
         RustLayout::of::<super::vt_gpu::VtTableLevel>(),
@@ -91,6 +93,7 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::techniques::displacement::PartUniforms>(),
         RustLayout::of::<super::techniques::displacement::PatternPoint>(),
         RustLayout::of::<super::raw::RawParams>(),
+        RustLayout::of::<super::compare::CompareParams>(),
         RustLayout::of::<super::general_pattern::GeneralParams>(),
         RustLayout::of::<super::general_pattern::PatchLevels>(),
         RustLayout::of::<super::general_pattern::PatchCounts>(),
@@ -112,6 +115,9 @@ pub fn shared_constants() -> Vec<(&'static str, i64)> {
     let floats = |bytes: usize| (bytes / 4) as i64;
     vec![
         ("VT_PAYLOAD", PAGE_PAYLOAD.into()),
+        ("MAX_LIGHTS", crate::settings::MAX_LIGHTS as i64),
+        ("LIGHT_DIRECTIONAL", super::uniforms::LIGHT_DIRECTIONAL.into()),
+        ("LIGHT_POINT", super::uniforms::LIGHT_POINT.into()),
         ("SPACING_EQUAL", super::general_pattern::SPACING_EQUAL.into()),
         ("SPACING_FRACTIONAL_ODD", super::general_pattern::SPACING_FRACTIONAL_ODD.into()),
         ("SPACING_FRACTIONAL_EVEN", super::general_pattern::SPACING_FRACTIONAL_EVEN.into()),

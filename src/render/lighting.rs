@@ -1,7 +1,9 @@
 //! The lighting models. Each is one WGSL file under `shaders/lighting/` that offers
-//! `gpu_interface::LIGHTING_FUNCTIONS` (naga checks it), a CPU port of the same formula (for
-//! the tests that hold the shader to it), and one line in [`MODELS`]; the composer puts the
-//! file chosen by `RenderSettings::lighting` into the `<lighting>` slot.
+//! `gpu_interface::LIGHTING_FUNCTIONS` (naga checks it): one light's share at a point. A CPU
+//! port of the same formula (for the tests that hold the shader to it) and one line in
+//! [`MODELS`] go with it; the composer puts the file chosen by `RenderSettings::lighting` into
+//! the `<lighting>` slot. The ambient term and the sum over the lights (shading.wgsl,
+//! [`cpu::shade`]) are the same for every model.
 
 use glam::Vec3;
 
@@ -19,8 +21,8 @@ pub struct LightingInfo {
     pub file: &'static str,
     /// The file as compiled in.
     pub source: &'static str,
-    /// The same formula on the CPU.
-    pub cpu: fn(&FrameUniforms, &ShadedPoint) -> Vec3,
+    /// The same formula on the CPU: the point's response to one light of unit irradiance.
+    pub cpu: fn(&FrameUniforms, &ShadedPoint, &LightVectors) -> Vec3,
     /// The settings it reads, which the panel shows for it.
     pub params: &'static [LightingParam],
 }
@@ -95,49 +97,88 @@ pub struct ShadedPoint {
     pub specular: Vec3,
 }
 
-/// The lighting models' formulas on the CPU, written as the WGSL files write them.
+/// L, V, H and the cosines, as light_vectors.wgsl's `LightVectors` holds them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightVectors {
+    pub l: Vec3,
+    pub v: Vec3,
+    pub h: Vec3,
+    pub n_dot_l: f32,
+    pub n_dot_v: f32,
+}
+
+/// The lighting models' formulas on the CPU, written as the WGSL files write them, and the sum
+/// over the lights as shading.wgsl writes it.
 pub mod cpu {
     use std::f32::consts::PI;
 
     use glam::Vec3;
 
-    use super::ShadedPoint;
-    use crate::render::uniforms::FrameUniforms;
+    use super::{LightVectors, LightingInfo, ShadedPoint};
+    use crate::render::uniforms::{FrameUniforms, LIGHT_POINT, LightUniform};
 
-    /// (L, V, ambient term) of every model.
-    fn common(f: &FrameUniforms, p: &ShadedPoint) -> (Vec3, Vec3, Vec3) {
-        let l = Vec3::from(f.light_dir).normalize();
+    /// light_vectors.wgsl's `LIGHT_NEAREST`.
+    const LIGHT_NEAREST: f32 = 1e-2;
+
+    /// The unit vector from `at` towards the light.
+    pub fn light_towards(light: &LightUniform, at: Vec3) -> Vec3 {
+        if light.kind == LIGHT_POINT {
+            let d = Vec3::from(light.vector) - at;
+            return d / d.length().max(LIGHT_NEAREST);
+        }
+        light.vector.into()
+    }
+
+    /// The light's irradiance at `at` on a surface facing it.
+    pub fn light_irradiance(light: &LightUniform, at: Vec3) -> Vec3 {
+        let falloff = if light.kind == LIGHT_POINT {
+            let d = Vec3::from(light.vector).distance(at).max(LIGHT_NEAREST);
+            1.0 / (d * d)
+        } else {
+            1.0
+        };
+        Vec3::from(light.color) * (light.intensity * falloff)
+    }
+
+    pub fn light_vectors(f: &FrameUniforms, p: &ShadedPoint, l: Vec3) -> LightVectors {
         let v = (Vec3::from(f.camera_pos) - p.world_pos).normalize();
-        (l, v, f.ambient * p.albedo)
+        LightVectors { l, v, h: (l + v).normalize(), n_dot_l: p.normal.dot(l), n_dot_v: p.normal.dot(v) }
     }
 
-    pub fn lambert(f: &FrameUniforms, p: &ShadedPoint) -> Vec3 {
-        let (l, _, ambient) = common(f, p);
-        ambient + Vec3::from(f.light_color) * (p.normal.dot(l).max(0.0) * p.albedo)
+    /// The share of the frame's light `i` at `p` under `model`.
+    pub fn light_term(model: &LightingInfo, f: &FrameUniforms, p: &ShadedPoint, i: usize) -> Vec3 {
+        let light = &f.lights[i];
+        let lv = light_vectors(f, p, light_towards(light, p.world_pos));
+        light_irradiance(light, p.world_pos) * (model.cpu)(f, p, &lv)
     }
 
-    pub fn blinn_phong(f: &FrameUniforms, p: &ShadedPoint) -> Vec3 {
-        let (l, v, ambient) = common(f, p);
-        let h = (l + v).normalize();
-        let n_dot_l = p.normal.dot(l).max(0.0);
-        let spec = if n_dot_l > 0.0 { p.normal.dot(h).max(0.0).powf(f.specular_power) } else { 0.0 };
-        ambient + Vec3::from(f.light_color) * (n_dot_l * p.albedo + spec * p.specular)
+    /// `p` shaded under every light of the frame: ambient × albedo plus each light's share.
+    pub fn shade(model: &LightingInfo, f: &FrameUniforms, p: &ShadedPoint) -> Vec3 {
+        let count = (f.light_count as usize).min(f.lights.len());
+        (0..count).fold(f.ambient * p.albedo, |c, i| c + light_term(model, f, p, i))
     }
 
-    pub fn phong(f: &FrameUniforms, p: &ShadedPoint) -> Vec3 {
-        let (l, v, ambient) = common(f, p);
-        let r = (-l).reflect(p.normal);
-        let n_dot_l = p.normal.dot(l).max(0.0);
-        let spec = if n_dot_l > 0.0 { r.dot(v).max(0.0).powf(f.specular_power) } else { 0.0 };
-        ambient + Vec3::from(f.light_color) * (n_dot_l * p.albedo + spec * p.specular)
+    pub fn lambert(_: &FrameUniforms, p: &ShadedPoint, lv: &LightVectors) -> Vec3 {
+        lv.n_dot_l.max(0.0) * p.albedo
     }
 
-    pub fn cook_torrance(f: &FrameUniforms, p: &ShadedPoint) -> Vec3 {
-        let (l, v, ambient) = common(f, p);
-        let h = (l + v).normalize();
-        let (n_dot_l, n_dot_v) = (p.normal.dot(l), p.normal.dot(v));
+    pub fn blinn_phong(f: &FrameUniforms, p: &ShadedPoint, lv: &LightVectors) -> Vec3 {
+        let n_dot_l = lv.n_dot_l.max(0.0);
+        let spec = if n_dot_l > 0.0 { p.normal.dot(lv.h).max(0.0).powf(f.specular_power) } else { 0.0 };
+        n_dot_l * p.albedo + spec * p.specular
+    }
+
+    pub fn phong(f: &FrameUniforms, p: &ShadedPoint, lv: &LightVectors) -> Vec3 {
+        let r = (-lv.l).reflect(p.normal);
+        let n_dot_l = lv.n_dot_l.max(0.0);
+        let spec = if n_dot_l > 0.0 { r.dot(lv.v).max(0.0).powf(f.specular_power) } else { 0.0 };
+        n_dot_l * p.albedo + spec * p.specular
+    }
+
+    pub fn cook_torrance(f: &FrameUniforms, p: &ShadedPoint, lv: &LightVectors) -> Vec3 {
+        let LightVectors { v, h, n_dot_l, n_dot_v, .. } = *lv;
         if n_dot_l <= 0.0 || n_dot_v <= 0.0 {
-            return ambient;
+            return Vec3::ZERO;
         }
         let (n_dot_h, v_dot_h) = (p.normal.dot(h).max(1e-4), v.dot(h).max(1e-4));
         let (m2, nh2) = (f.roughness * f.roughness, n_dot_h * n_dot_h);
@@ -146,15 +187,13 @@ pub mod cpu {
         let g = (2.0 * n_dot_h * n_dot_v / v_dot_h).min(2.0 * n_dot_h * n_dot_l / v_dot_h).min(1.0);
         let r_s = fresnel * d * g / (PI * n_dot_l * n_dot_v);
         let k = f.diffuse_share;
-        ambient + Vec3::from(f.light_color) * (n_dot_l * (k * p.albedo + (1.0 - k) * r_s * p.specular))
+        n_dot_l * (k * p.albedo + (1.0 - k) * r_s * p.specular)
     }
 
-    pub fn gltf(f: &FrameUniforms, p: &ShadedPoint) -> Vec3 {
-        let (l, v, ambient) = common(f, p);
-        let h = (l + v).normalize();
-        let (n_dot_l, n_dot_v) = (p.normal.dot(l), p.normal.dot(v));
+    pub fn gltf(f: &FrameUniforms, p: &ShadedPoint, lv: &LightVectors) -> Vec3 {
+        let LightVectors { v, h, n_dot_l, n_dot_v, .. } = *lv;
         if n_dot_l <= 0.0 || n_dot_v <= 0.0 {
-            return ambient;
+            return Vec3::ZERO;
         }
         let (n_dot_h, v_dot_h) = (p.normal.dot(h).max(0.0), v.dot(h).max(0.0));
         let alpha = f.roughness * f.roughness;
@@ -168,6 +207,6 @@ pub mod cpu {
         let fresnel = f0 + (Vec3::ONE - f0) * (1.0 - v_dot_h).powi(5);
         let diffuse = (Vec3::ONE - fresnel) * (1.0 - f.metallic) * p.albedo / PI;
         let specular = fresnel * (d * vis) * p.specular;
-        ambient + Vec3::from(f.light_color) * (PI * n_dot_l * (diffuse + specular))
+        PI * n_dot_l * (diffuse + specular)
     }
 }

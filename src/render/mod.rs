@@ -4,6 +4,7 @@
 //! [`Renderer::render`] records one frame into any texture view of the configured format.
 
 pub mod adaptive;
+pub mod compare;
 pub mod feedback;
 pub mod frame;
 pub mod general_pattern;
@@ -29,7 +30,7 @@ use anyhow::Result;
 
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
-use crate::settings::RenderSettings;
+use crate::settings::{RenderSettings, SurfaceDetail};
 use crate::tess::triangle_count;
 pub use frame::{Frame, FrameExtras, PreparedFrame};
 pub use load::{check_scene_fits, load_scene, upload_scene};
@@ -45,6 +46,7 @@ use vt_gpu::{VirtualMaterial, VtConfig};
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 const PATTERN_SHADER: &str = "tess_pattern.wgsl";
+const COMPARE_SHADER: &str = "compare.wgsl";
 
 #[derive(Clone, Debug)]
 pub struct RendererConfig {
@@ -146,6 +148,8 @@ pub struct GpuScene {
     feedback_since: u64,
     /// The displacement technique's per-scene data, or why this mesh cannot be displaced.
     pub displace: Result<DisplaceScene, String>,
+    /// Per material, in order: its name and whether it has a height map.
+    pub material_heights: Vec<(String, bool)>,
 }
 
 impl GpuScene {
@@ -156,6 +160,12 @@ impl GpuScene {
 
     pub fn is_virtual(&self) -> bool {
         !self.virtual_materials.is_empty()
+    }
+
+    /// What the log and the panel say when `detail` cannot be drawn as asked on some material
+    /// (`techniques::fallback_note`).
+    pub fn fallback_note(&self, detail: SurfaceDetail) -> Option<String> {
+        techniques::fallback_note(detail, self.material_heights.iter().map(|(n, h)| (n.as_str(), *h)))
     }
 
     /// The pipelines this scene draws with under `settings`.
@@ -187,6 +197,11 @@ enum PassKind<'a> {
 }
 
 /// What the pipeline set is built for, from the renderer's parts.
+/// Each material's name and whether it has a height map, for `GpuScene::material_heights`.
+fn material_heights(scene: &Scene) -> Vec<(String, bool)> {
+    scene.materials.iter().map(|m| (m.name.clone(), m.has_height)).collect()
+}
+
 fn pipeline_build<'a>(
     gpu: &'a GpuContext,
     shaders: &'a ShaderSource,
@@ -217,6 +232,7 @@ pub struct Renderer {
     pipelines: PipelineSet,
     displace: DisplacePass,
     adaptive: adaptive::AdaptivePass,
+    compare: compare::ComparePass,
     /// Adaptive mode was refused for a budget this adapter cannot hold (logged once).
     adaptive_refused: std::cell::Cell<bool>,
     /// The newest adaptive counters, for frames whose own have not come back yet.
@@ -241,6 +257,8 @@ impl Renderer {
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
         let adaptive_source = config.shaders.load_validated(adaptive::ADAPTIVE_SHADER)?;
         let adaptive = adaptive::AdaptivePass::new(device, &frame.layout, &adaptive_source);
+        let compare =
+            compare::ComparePass::new(device, &config.shaders.load_validated(COMPARE_SHADER)?, config.color_format);
         let layouts = Layouts::all(
             device,
             &frame.layout,
@@ -270,6 +288,7 @@ impl Renderer {
             pipelines,
             displace,
             adaptive,
+            compare,
             adaptive_refused: std::cell::Cell::new(false),
             last_adaptive: std::cell::Cell::new(None),
             profiler,
@@ -316,17 +335,19 @@ impl Renderer {
         self.shader_stamp = stamp;
         let pattern = self.shaders.load_validated(PATTERN_SHADER);
         let adaptive = self.shaders.load_validated(adaptive::ADAPTIVE_SHADER);
+        let compare = self.shaders.load_validated(COMPARE_SHADER);
         let build =
             pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
-        match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern, adaptive) {
-            (Ok((p, made)), Ok(pattern), Ok(adaptive)) => {
+        match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern, adaptive, compare) {
+            (Ok((p, made)), Ok(pattern), Ok(adaptive), Ok(compare)) => {
                 self.pipelines = p;
+                self.compare = compare::ComparePass::new(&gpu.device, &compare, self.color_format);
                 let pre_pass = if self.displace.reload(&gpu.device, &pattern) { " and the pre-pass" } else { "" };
                 let passes = if self.adaptive.reload(&adaptive) { " and the adaptive passes" } else { "" };
                 log::info!("shaders reloaded: {made} shader modules made anew{pre_pass}{passes}");
                 true
             }
-            (Err(e), _, _) | (_, Err(e), _) | (_, _, Err(e)) => {
+            (Err(e), ..) | (_, Err(e), ..) | (_, _, Err(e), _) | (.., Err(e)) => {
                 log::error!("shader reload failed, keeping the previous shaders: {e:#}");
                 false
             }
@@ -351,7 +372,8 @@ impl Renderer {
     pub fn upload_scene(&self, gpu: &GpuContext, scene: &Scene) -> GpuScene {
         let (mesh, displace) = self.upload_geometry(gpu, scene);
         let materials = self.materials.direct(gpu, scene);
-        GpuScene { mesh, materials, virtual_materials: Vec::new(), displace, feedback_since: 0 }
+        let material_heights = material_heights(scene);
+        GpuScene { mesh, materials, virtual_materials: Vec::new(), displace, feedback_since: 0, material_heights }
     }
 
     /// [`upload_scene`](Self::upload_scene) with every material read through a virtual
@@ -360,7 +382,8 @@ impl Renderer {
         let virtual_materials = self.materials.virtual_(gpu, scene, config)?;
         let (mesh, displace) = self.upload_geometry(gpu, scene);
         let feedback_since = self.feedback.next_copy();
-        Ok(GpuScene { mesh, materials: Vec::new(), virtual_materials, displace, feedback_since })
+        let material_heights = material_heights(scene);
+        Ok(GpuScene { mesh, materials: Vec::new(), virtual_materials, displace, feedback_since, material_heights })
     }
 
     /// The benchmark's raw-triangle yardstick, for this renderer's format and MSAA.
@@ -426,12 +449,23 @@ impl Renderer {
         kind: PassKind,
         stats: &mut FrameStats,
     ) {
-        // A tessellated technique that this mesh cannot have falls back to a mesh technique.
+        // A tessellated technique that this mesh cannot have falls back to a mesh technique, and
+        // a height technique on a material without height to normal mapping.
         let detail = techniques::mesh_stand_in(settings.detail);
-        pass.set_pipeline(match kind {
-            PassKind::Main => self.pipelines.technique(scene.variant(settings), detail, RasterKey::of(settings)),
-            PassKind::Feedback(_, heights) => self.pipelines.feedback(settings.cull_back_faces, heights),
-        });
+        let mut bound = None;
+        let mut bind = |pass: &mut wgpu::RenderPass<'_>, material: usize| {
+            let detail = techniques::for_material(detail, scene.material_heights.get(material).is_none_or(|m| m.1));
+            if bound != Some(detail) {
+                bound = Some(detail);
+                pass.set_pipeline(match kind {
+                    PassKind::Main => {
+                        self.pipelines.technique(scene.variant(settings), detail, RasterKey::of(settings))
+                    }
+                    PassKind::Feedback(_, heights) => self.pipelines.feedback(settings.cull_back_faces, heights),
+                });
+            }
+            pass.set_bind_group(1, scene.material_group(material), &[]);
+        };
         pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
         if let PassKind::Feedback(Some(d), _) = kind {
             pass.set_vertex_buffer(1, d.weld.slice(..));
@@ -440,7 +474,7 @@ impl Renderer {
             (Some((lines, ranges)), true) => {
                 pass.set_index_buffer(lines.slice(..), wgpu::IndexFormat::Uint32);
                 for ((tri_range, material), range) in scene.mesh.parts.iter().zip(ranges) {
-                    pass.set_bind_group(1, scene.material_group(*material), &[]);
+                    bind(pass, *material);
                     pass.draw_indexed(range.clone(), 0, 0..1);
                     stats.triangles += u64::from(tri_range.end - tri_range.start) / 3;
                     stats.draw_calls += 1;
@@ -449,7 +483,7 @@ impl Renderer {
             _ => {
                 pass.set_index_buffer(scene.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                 for (range, material) in &scene.mesh.parts {
-                    pass.set_bind_group(1, scene.material_group(*material), &[]);
+                    bind(pass, *material);
                     pass.draw_indexed(range.clone(), 0, 0..1);
                     stats.triangles += u64::from(range.end - range.start) / 3;
                     stats.draw_calls += 1;

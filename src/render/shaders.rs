@@ -17,6 +17,7 @@ use crate::settings::{LightingModel, SurfaceDetail};
 const EMBEDDED: &[(&str, &str)] = &[
     ("feedback.wgsl", include_str!("../../shaders/feedback.wgsl")),
     ("bump.wgsl", include_str!("../../shaders/bump.wgsl")),
+    ("compare.wgsl", include_str!("../../shaders/compare.wgsl")),
     ("frame.wgsl", include_str!("../../shaders/frame.wgsl")),
     ("light_vectors.wgsl", include_str!("../../shaders/light_vectors.wgsl")),
     ("material_direct.wgsl", include_str!("../../shaders/material_direct.wgsl")),
@@ -46,7 +47,13 @@ pub fn material_shaders() -> impl Iterator<Item = &'static str> {
 
 /// The files that are shaders in their own right (the rest are only included).
 pub fn entry_shaders() -> impl Iterator<Item = &'static str> {
-    material_shaders().chain(["tess_pattern.wgsl", "tess_general.wgsl", "tess_adaptive.wgsl", "raw.wgsl"])
+    material_shaders().chain([
+        "tess_pattern.wgsl",
+        "tess_general.wgsl",
+        "tess_adaptive.wgsl",
+        "raw.wgsl",
+        "compare.wgsl",
+    ])
 }
 
 /// Every WGSL file compiled in, by its path under the shader folder.

@@ -4,7 +4,39 @@
 use glam::{Mat3, Mat4};
 
 use crate::scene::camera::Camera;
-use crate::settings::RenderSettings;
+use crate::settings::{Light, LightKind, MAX_LIGHTS, RenderSettings};
+
+/// `LightUniform::kind` of a directional light.
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+/// `LightUniform::kind` of a point light.
+pub const LIGHT_POINT: u32 = 1;
+
+crate::gpu_struct! {
+    /// One light as the shaders read it (`LightUniform` in frame.wgsl).
+    pub struct LightUniform {
+        /// A directional light's unit vector towards it, or a point light's world position.
+        pub vector: [f32; 3],
+        /// `LIGHT_DIRECTIONAL` or `LIGHT_POINT`.
+        pub kind: u32,
+        pub color: [f32; 3],
+        pub intensity: f32,
+    }
+}
+
+impl LightUniform {
+    /// An unused slot.
+    pub const OFF: Self = Self { vector: [0.0, 1.0, 0.0], kind: LIGHT_DIRECTIONAL, color: [0.0; 3], intensity: 0.0 };
+}
+
+impl From<&Light> for LightUniform {
+    fn from(light: &Light) -> Self {
+        let (vector, kind) = match light.kind {
+            LightKind::Directional => (light.vector.normalize_or(glam::Vec3::Y), LIGHT_DIRECTIONAL),
+            LightKind::Point => (light.vector, LIGHT_POINT),
+        };
+        Self { vector: vector.into(), kind, color: light.color.into(), intensity: light.intensity }
+    }
+}
 
 crate::gpu_struct! {
     /// The per-pass uniforms every surface shader reads (`FrameUniforms` in frame.wgsl).
@@ -13,12 +45,12 @@ crate::gpu_struct! {
         pub model: [[f32; 4]; 4],
         /// Inverse transpose of the model matrix's upper 3×3, as a mat4 for alignment.
         pub normal_matrix: [[f32; 4]; 4],
+        /// `RenderSettings::lights`; the first `light_count` are lit with.
+        pub lights: [LightUniform; MAX_LIGHTS],
         pub camera_pos: [f32; 3],
         pub specular_power: f32,
-        /// Unit vector towards the light.
-        pub light_dir: [f32; 3],
         pub ambient: f32,
-        pub light_color: [f32; 3],
+        pub light_count: u32,
         pub displace_ratio: f32,
         /// Bump scale over the mesh's world length per uv unit.
         pub bump_factor: f32,
@@ -57,6 +89,8 @@ crate::gpu_struct! {
         /// Adaptive tessellation's flatness threshold in the units of a level: the flatness
         /// pixels over the target pixels per segment (0: the flatness rule is off).
         pub tess_flat_level: f32,
+        /// WGSL rounds the struct up to its 16-byte alignment.
+        pub _pad: u32,
     }
 }
 
@@ -71,16 +105,19 @@ impl FrameUniforms {
         bump: f32,
     ) -> Self {
         let normal = Mat4::from_mat3(Mat3::from_mat4(model).inverse().transpose());
-        let light = &settings.light;
+        let mut lights = [LightUniform::OFF; MAX_LIGHTS];
+        for (slot, light) in lights.iter_mut().zip(settings.lights.lights()) {
+            *slot = LightUniform::from(light);
+        }
         Self {
             view_proj: camera.view_projection(aspect).to_cols_array_2d(),
             model: model.to_cols_array_2d(),
             normal_matrix: normal.to_cols_array_2d(),
+            lights,
             camera_pos: camera.position.into(),
             specular_power: settings.specular_power,
-            light_dir: light.direction.normalize_or_zero().into(),
-            ambient: light.ambient,
-            light_color: light.color.into(),
+            ambient: settings.lights.ambient,
+            light_count: settings.lights.lights().len() as u32,
             displace_ratio: settings.displace_ratio,
             bump_factor: bump,
             lod_offset: 0.0,
@@ -102,6 +139,7 @@ impl FrameUniforms {
             tess_adaptive: 0,
             tess_debug: u32::from(settings.show_tess_levels),
             tess_flat_level: 0.0,
+            _pad: 0,
         }
     }
 }

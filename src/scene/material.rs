@@ -165,6 +165,7 @@ impl MaterialSpec {
             normal: TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL),
             specular: TextureData::constant_rgba(MapKind::Specular, [DEFAULT_SPECULAR; 4]),
             height: TextureData::constant_height(0),
+            has_height: true,
             notes: vec!["made page by page: only the virtual texture shows it".into()],
             source: Some(source),
             virtual_only: true,
@@ -184,6 +185,7 @@ impl MaterialSpec {
             normal,
             specular,
             height,
+            has_height: true,
             notes: Vec::new(),
             source: Some(file),
             virtual_only: false,
@@ -217,6 +219,7 @@ impl MaterialSpec {
                 TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
             }
         };
+        let has_height = height.is_some();
         let height = height.unwrap_or_else(|| {
             notes.push("no height map: flat".to_string());
             TextureData::constant_height(0)
@@ -229,7 +232,7 @@ impl MaterialSpec {
         }
         notes.extend(warnings);
         let (name, source, virtual_only) = (self.name.clone(), None, false);
-        Ok(Material { name, color, normal, specular, height, notes, source, virtual_only })
+        Ok(Material { name, color, normal, specular, height, has_height, notes, source, virtual_only })
     }
 }
 
@@ -344,6 +347,9 @@ pub struct Material {
     pub normal: TextureData,
     pub specular: TextureData,
     pub height: TextureData,
+    /// False when `height` is the flat stand-in: the techniques that read height draw this
+    /// material as normal mapping (`render::techniques::for_material`).
+    pub has_height: bool,
     /// Which stand-ins were used, for the log and the panel.
     pub notes: Vec<String>,
     /// Where a virtual texture pages this material from, when it came as pages (a page file);

@@ -88,6 +88,27 @@ pub fn mesh_stand_in(detail: SurfaceDetail) -> SurfaceDetail {
     }
 }
 
+/// The technique a material is drawn with when `detail` is asked for: normal mapping in place
+/// of a mesh technique that reads height, where the material has no height map (the height
+/// stand-in is flat, so there is nothing for it to show). Displacement keeps its tessellated
+/// mesh, displaced by nothing.
+pub fn for_material(detail: SurfaceDetail, has_height: bool) -> SurfaceDetail {
+    let i = info(detail);
+    if i.uses_height && i.geometry == Geometry::Mesh && !has_height { SurfaceDetail::NormalMap } else { detail }
+}
+
+/// What the log and the panel say when `detail` is drawn as normal mapping on some of
+/// `materials` (name, has height), one line naming them; `None` when it is drawn as asked.
+pub fn fallback_note<'a>(
+    detail: SurfaceDetail,
+    materials: impl IntoIterator<Item = (&'a str, bool)>,
+) -> Option<String> {
+    let lacking: Vec<&str> =
+        materials.into_iter().filter(|&(_, has)| for_material(detail, has) != detail).map(|(n, _)| n).collect();
+    (!lacking.is_empty())
+        .then(|| format!("{}: no height map in {}, drawn as normal mapping", info(detail).name, lacking.join(", ")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,190 @@
+//! Compare mode: one frame split by a divider, each side its own lighting model × surface
+//! detail, one camera (the viewer's compare mode, `tessera render --compare`). The left side is
+//! drawn into the frame's view as any frame is, the right side into a texture of the same
+//! size, and a pass lays that texture over the view from the divider on
+//! (shaders/compare.wgsl). Both sides are whole frames of the one renderer, so each side is
+//! exactly what that choice draws alone.
+
+use anyhow::Result;
+
+use super::frame::FrameExtras;
+use super::pipeline::{self, entry};
+use super::{FrameStats, FrameTargets, GpuScene, Renderer};
+use crate::gpu::GpuContext;
+use crate::scene::camera::Camera;
+use crate::settings::{LightingModel, RenderSettings, SurfaceDetail};
+
+/// One side's choice: a lighting model and a surface-detail technique.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Side {
+    pub lighting: LightingModel,
+    pub detail: SurfaceDetail,
+}
+
+impl Side {
+    /// `settings` with this side's choice.
+    pub fn apply(&self, settings: &RenderSettings) -> RenderSettings {
+        RenderSettings { lighting: self.lighting, detail: self.detail, ..*settings }
+    }
+
+    /// `lighting:technique`, as `--compare` takes it.
+    pub fn name(&self) -> String {
+        let lighting = super::lighting::LightingInfo::of(self.lighting).name;
+        format!("{lighting}:{}", super::techniques::info(self.detail).name)
+    }
+}
+
+crate::gpu_struct! {
+    /// Where the divider is (`CompareParams` in compare.wgsl).
+    pub struct CompareParams {
+        /// The first column of the right side, in pixels.
+        pub divider_x: u32,
+        /// Columns the divider covers on either side of `divider_x`.
+        pub divider_half_width: u32,
+    }
+}
+
+/// The divider's half width in pixels at a scale factor of 1.
+pub const DIVIDER_HALF_WIDTH: u32 = 1;
+
+/// The two sides of a split frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Split<'a> {
+    pub left: &'a RenderSettings,
+    pub right: &'a RenderSettings,
+    /// Where the divider stands, as a fraction of the width (0..=1).
+    pub divider: f32,
+}
+
+impl Split<'_> {
+    /// The divider's column in a frame `width` pixels wide.
+    pub fn divider_x(&self, width: u32) -> u32 {
+        (self.divider.clamp(0.0, 1.0) * width as f32).round() as u32
+    }
+}
+
+/// The right side's texture, the overlay pipeline and its uniforms.
+pub struct ComparePass {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    params: wgpu::Buffer,
+    side: Option<SideTarget>,
+}
+
+/// The right side's texture at one size, and the bind group that reads it.
+struct SideTarget {
+    size: (u32, u32),
+    view: wgpu::TextureView,
+    group: wgpu::BindGroup,
+}
+
+impl ComparePass {
+    pub fn new(device: &wgpu::Device, source: &str, format: wgpu::TextureFormat) -> Self {
+        let layout = pipeline::bind_group_layout(
+            device,
+            "compare",
+            &[
+                entry::uniform(0, wgpu::ShaderStages::FRAGMENT),
+                entry::texture_2d(
+                    1,
+                    wgpu::ShaderStages::FRAGMENT,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                ),
+            ],
+        );
+        let module = pipeline::shader_module(device, "compare.wgsl", source);
+        let pipeline_layout = pipeline::pipeline_layout(device, "compare", &[&layout]);
+        let pipeline =
+            pipeline::overlay_pipeline(device, &pipeline_layout, &module, ("vs_compare", "fs_compare"), format);
+        let params = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("compare params"),
+            size: std::mem::size_of::<CompareParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self { pipeline, layout, params, side: None }
+    }
+
+    /// The right side's view at `size`, made again when the size changes.
+    fn side_view(&mut self, device: &wgpu::Device, size: (u32, u32), format: wgpu::TextureFormat) -> wgpu::TextureView {
+        if self.side.as_ref().is_none_or(|s| s.size != size) {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("compare right side"),
+                size: wgpu::Extent3d { width: size.0, height: size.1, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            let resources = vec![self.params.as_entire_binding(), wgpu::BindingResource::TextureView(&view)];
+            let group = pipeline::bind_group(device, "compare", &self.layout, resources);
+            self.side = Some(SideTarget { size, view: view.clone(), group });
+        }
+        self.side.as_ref().expect("made above").view.clone()
+    }
+
+    /// The right side over `view` from column `divider_x` on, and the divider.
+    fn record(&self, encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView, divider_x: u32) {
+        let Some(side) = &self.side else { return };
+        let (width, height) = side.size;
+        let from = divider_x.saturating_sub(DIVIDER_HALF_WIDTH).min(width);
+        if from == width {
+            return;
+        }
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("compare"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_scissor_rect(from, 0, width - from, height);
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &side.group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+impl Renderer {
+    /// A split frame into `view`: [`draw_frame`](Self::draw_frame) of the left side into it,
+    /// of the right side into the compare texture, then the right side laid over the view from
+    /// the divider on. `extras.before` goes with the left side, `extras.after` is recorded
+    /// after the overlay (so the panel draws over both). Returns each side's stats.
+    pub fn draw_split(
+        &mut self,
+        gpu: &GpuContext,
+        scene: &mut GpuScene,
+        (targets, view): (&FrameTargets, &wgpu::TextureView),
+        camera: &Camera,
+        split: Split,
+        extras: FrameExtras,
+    ) -> Result<[FrameStats; 2]> {
+        let FrameExtras { before, after, wait } = extras;
+        let left_extras = FrameExtras { before, after: None, wait };
+        let left = self.draw_frame(gpu, scene, (targets, view), (camera, split.left), left_extras)?;
+        let size = (targets.width, targets.height);
+        let side = self.compare.side_view(&gpu.device, size, self.color_format);
+        let right_extras = FrameExtras { wait, ..Default::default() };
+        let right = self.draw_frame(gpu, scene, (targets, &side), (camera, split.right), right_extras)?;
+        let divider_x = split.divider_x(targets.width);
+        let params = CompareParams { divider_x, divider_half_width: DIVIDER_HALF_WIDTH };
+        let compare = &self.compare;
+        gpu.queue.write_buffer(&compare.params, 0, bytemuck::bytes_of(&params));
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("compare") });
+        compare.record(&mut encoder, view, divider_x);
+        if let Some(after) = after {
+            after(&mut encoder);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        Ok([left, right])
+    }
+}
