@@ -109,6 +109,14 @@ pub struct SceneArgs {
     /// Ambient intensity: the ambient term is this times the albedo, 0..=1.
     #[arg(long, default_value_t = LightSet::default().ambient, value_parser = parse_unit)]
     pub ambient: f32,
+    /// Compare mode: the frame split by a divider, the left side drawn with one choice, the
+    /// right with another, each `LIGHTING:TECHNIQUE` (for example blinn-phong:normal-map
+    /// gltf:pom), one camera; they replace --lighting and --technique.
+    #[arg(long, num_args = 2, value_names = ["LEFT", "RIGHT"], value_parser = parse_side)]
+    pub compare: Option<Vec<crate::render::compare::Side>>,
+    /// With --compare: where the divider stands, as a fraction of the width, 0..=1.
+    #[arg(long, default_value_t = 0.5, value_parser = parse_unit, requires = "compare")]
+    pub divider: f32,
     /// Width in pixels of the window or image.
     #[arg(long, default_value_t = 1280, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: u32,
@@ -433,9 +441,13 @@ impl SceneArgs {
     }
 
     pub fn settings(&self) -> RenderSettings {
+        let left = self.compare.as_ref().map(|sides| sides[0]);
         RenderSettings {
-            detail: self.technique.unwrap_or_else(|| default_detail(&ModelChoice::parse(&self.model))),
-            lighting: self.lighting,
+            detail: left
+                .map(|s| s.detail)
+                .or(self.technique)
+                .unwrap_or_else(|| default_detail(&ModelChoice::parse(&self.model))),
+            lighting: left.map_or(self.lighting, |s| s.lighting),
             lights: self.light_set().unwrap_or_default(),
             color_texture: !self.no_color_texture,
             show_normals: self.show_normals,
@@ -510,6 +522,10 @@ impl SceneArgs {
             width: self.width,
             height: self.height,
             renderer: self.renderer_config(crate::render::HEADLESS_FORMAT),
+            compare: self
+                .compare
+                .as_ref()
+                .map(|sides| crate::render::compare::SplitChoice { right: sides[1], divider: self.divider }),
         }
     }
 }
@@ -568,14 +584,6 @@ pub struct RenderArgs {
     /// Vertical field of view in degrees, 1..=170 (default 50).
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]
     pub fov: Option<f32>,
-    /// A split picture: the left side drawn with one choice, the right with another, each
-    /// `LIGHTING:TECHNIQUE` (for example blinn-phong:normal-map gltf:pom), one camera;
-    /// --lighting and --technique are then unused.
-    #[arg(long, num_args = 2, value_names = ["LEFT", "RIGHT"], value_parser = parse_side)]
-    pub compare: Option<Vec<crate::render::compare::Side>>,
-    /// With --compare: where the divider stands, as a fraction of the width, 0..=1.
-    #[arg(long, default_value_t = 0.5, value_parser = parse_unit, requires = "compare")]
-    pub divider: f32,
 }
 
 /// `LIGHTING:TECHNIQUE`, as --compare takes each side.
@@ -593,11 +601,6 @@ impl RenderArgs {
             stats: self.stats.clone(),
             force: self.force,
             camera: self.camera()?,
-            compare: self.compare.as_ref().map(|sides| crate::headless::CompareOptions {
-                left: sides[0],
-                right: sides[1],
-                divider: self.divider,
-            }),
         })
     }
 

@@ -71,17 +71,6 @@ pub struct RenderOptions {
     pub force: bool,
     /// Where the frame is seen from (`Camera::default()` unless the command line moves it).
     pub camera: Camera,
-    /// A split frame instead: each side its own lighting model and technique.
-    pub compare: Option<CompareOptions>,
-}
-
-/// `render --compare LEFT RIGHT`: the sides and where the divider stands.
-#[derive(Clone, Copy, Debug)]
-pub struct CompareOptions {
-    pub left: Side,
-    pub right: Side,
-    /// A fraction of the width, 0..=1.
-    pub divider: f32,
 }
 
 pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
@@ -113,18 +102,19 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     }
     let offscreen = Offscreen::try_new(&gpu, &renderer, setup.width, setup.height)?;
     let camera = args.camera;
-    let (image, frame, frames_to_settle, technique) = match &args.compare {
+    let (image, frame, frames_to_settle, technique) = match &setup.compare {
         None => {
             let settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
             let (image, frame) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
             (image, frame, settle, crate::render::techniques::info(settings.detail).name.to_string())
         }
         Some(c) => {
-            let (left, right) = (c.left.apply(&settings), c.right.apply(&settings));
-            let split = Split { left: &left, right: &right, divider: c.divider };
+            let right = c.right.apply(&settings);
+            let split = Split { left: &settings, right: &right, divider: c.divider };
             let (image, [frame, _]) =
                 offscreen.render_split(&gpu, &mut renderer, &mut gpu_scene, &camera, split, SETTLE_FRAMES)?;
-            (image, frame, 0, format!("{} | {}", c.left.name(), c.right.name()))
+            let left = Side { lighting: settings.lighting, detail: settings.detail };
+            (image, frame, 0, format!("{} | {}", left.name(), c.right.name()))
         }
     };
     let vt = vt.map(|_| VtReport {

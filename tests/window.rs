@@ -188,6 +188,22 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
     assert_not_blank(&image::open(&uncopied).unwrap().to_rgb8(), "10th frame, drawn offscreen");
     let _ = std::fs::remove_file(&uncopied);
 
+    // Compare mode from the command line: the divider a quarter of the way across, in every row.
+    let split = std::env::temp_dir().join(format!("tessera-window-split-{}.png", std::process::id()));
+    let _ = std::fs::remove_file(&split);
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["view", "--frames", "5", "--width", "480", "--height", "320", "--no-panel", "--model", "cube"])
+        .args(["--material", "bricks", "--compare", "blinn-phong:normal-map", "lambert:flat", "--divider", "0.25"])
+        .arg("--screenshot")
+        .arg(&split)
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_divider_at(&image::open(&split).unwrap().to_rgb8(), 120, "view --compare --divider 0.25");
+    let _ = std::fs::remove_file(&split);
+
     // Refuses to overwrite the screenshot without --force.
     let again = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["view", "--frames", "1", "--screenshot", shot.to_str().unwrap()])
@@ -206,6 +222,20 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
     let text = String::from_utf8_lossy(&bad.stderr);
     assert_eq!(bad.status.code(), Some(2), "{text}");
     assert!(text.contains("error: TESSERA_SURFACE_FAULTS: \"gone@3\""), "{text}");
+}
+
+/// compare.wgsl's divider (linear 0.8, 8-bit sRGB 231) in the two columns about `x`, in every
+/// row, and not in the columns beside them.
+fn assert_divider_at(img: &image::RgbImage, x: u32, what: &str) {
+    const DIVIDER: [u8; 3] = [231; 3];
+    for y in 0..img.height() {
+        for c in [x - 1, x] {
+            assert_eq!(img.get_pixel(c, y).0, DIVIDER, "{what}: row {y}, column {c} is not the divider");
+        }
+    }
+    for c in [x - 3, x + 2] {
+        assert!((0..img.height()).any(|y| img.get_pixel(c, y).0 != DIVIDER), "{what}: column {c} is all divider");
+    }
 }
 
 /// The viewer's log so far.
@@ -307,6 +337,26 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     s.wait_log("rendering resumed", 1);
     let img = s.screenshot("after minimising and restoring");
     s.check_window("after minimising and restoring", img.dimensions());
+
+    // Compare mode: C splits the frame, and a drag with the left button (outside the panel)
+    // takes the divider along. Each step waits for a frame, as a hand does: egui judges a press
+    // by where the pointer was at the last frame.
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "c"]).expect("C");
+    s.wait_log("compare: on", 1);
+    let w = s.window.clone();
+    for step in [
+        &["mousemove", "--window", &w, "420", "200"][..],
+        &["mousedown", "1"],
+        &["mousemove", "--window", &w, "360", "200"],
+        &["mouseup", "1"],
+    ] {
+        xdotool(&display, step).unwrap_or_else(|| panic!("xdotool {step:?}"));
+        std::thread::sleep(Duration::from_millis(400));
+    }
+    s.wait_log("compare divider: 0.75", 1);
+    assert_divider_at(&s.screenshot("compare mode, the divider dragged"), 360, "the divider dragged to 360");
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "c"]).expect("C");
+    s.wait_log("compare: off", 1);
 
     // 100 resizes in one burst of requests; the frame then has the last size.
     let sizes: Vec<(u32, u32)> = (0..100).map(|i| (300 + (i * 37) % 400, 220 + (i * 53) % 300)).collect();

@@ -20,6 +20,7 @@ use winit::window::{Window, WindowId};
 
 use crate::gpu::{GpuContext, PendingReadback};
 use crate::output::refuse_overwrite;
+use crate::render::compare::Split;
 use crate::render::load::SceneSetup;
 use crate::render::techniques;
 use crate::render::{FrameExtras, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
@@ -151,6 +152,10 @@ struct Viewer {
     last_frame: Instant,
     last_shader_poll: Instant,
     last_stats: FrameStats,
+    /// The cursor's last column, in physical pixels.
+    cursor_x: f64,
+    /// The left button grabbed compare mode's divider.
+    dragging_divider: bool,
     /// The technique's fallback on this scene, as last logged (`GpuScene::fallback_note`).
     fallback: Option<String>,
     schedule: Schedule,
@@ -198,13 +203,15 @@ impl Viewer {
             gpu_scene,
             targets,
             overlay,
-            panel: PanelState::new(!args.no_panel, input::DEFAULT_SPEED),
+            panel: PanelState::new(!args.no_panel, input::DEFAULT_SPEED, args.setup.compare),
             settings,
             camera: scene.spec.model.default_camera(),
             input: FlyInput::default(),
             last_frame: Instant::now(),
             last_shader_poll: Instant::now(),
             last_stats: FrameStats::default(),
+            cursor_x: 0.0,
+            dragging_divider: false,
             fallback: None,
             schedule: Schedule::new(args.frames, args.screenshot.clone()),
             facts: PanelFacts::new(&gpu, &scene),
@@ -258,7 +265,19 @@ impl Viewer {
                     self.input.set_looking(on);
                 }
             }
-            WindowEvent::CursorMoved { position, .. } => self.input.cursor(&mut self.camera, position.x, position.y),
+            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
+                let grab = state == ElementState::Pressed && !egui_wants && self.panel.compare.on;
+                if self.dragging_divider && !grab {
+                    log::info!("compare divider: {:.2}", self.panel.compare.choice.divider);
+                }
+                self.dragging_divider = grab;
+                self.drag_divider();
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor_x = position.x;
+                self.drag_divider();
+                self.input.cursor(&mut self.camera, position.x, position.y);
+            }
             WindowEvent::MouseWheel { delta, .. } if !egui_wants => {
                 let steps = match delta {
                     MouseScrollDelta::LineDelta(_, y) => y,
@@ -271,6 +290,14 @@ impl Viewer {
             _ => {}
         }
         Ok(Flow::Continue)
+    }
+
+    /// While the left button is held in compare mode, the divider follows the cursor.
+    fn drag_divider(&mut self) {
+        if self.dragging_divider {
+            let width = f64::from(self.surface.config.width.max(1));
+            self.panel.compare.choice.divider = (self.cursor_x / width).clamp(0.0, 1.0) as f32;
+        }
     }
 
     /// Keys that act once per press.
@@ -305,6 +332,7 @@ impl Viewer {
                 log::info!("panel: {}", if self.panel.visible { "shown" } else { "hidden" });
             }
             KeyCode::F12 => self.schedule.request_screenshot(),
+            KeyCode::KeyC => self.panel.compare.toggle(),
             KeyCode::KeyL => {
                 self.settings.lighting = crate::render::lighting::next(self.settings.lighting);
                 log::info!("lighting: {}", crate::render::lighting::LightingInfo::of(self.settings.lighting).name);
@@ -524,8 +552,15 @@ impl Viewer {
         };
         let extras = FrameExtras { before, after: Some(&mut after), wait: false };
         let (camera, settings) = (&self.camera, &self.settings);
-        self.last_stats =
-            self.renderer.draw_frame(&self.gpu, &mut self.gpu_scene, (targets, &view), (camera, settings), extras)?;
+        let gpu_scene = &mut self.gpu_scene;
+        self.last_stats = if self.panel.compare.on {
+            let choice = self.panel.compare.choice;
+            let right = choice.right.apply(settings);
+            let split = Split { left: settings, right: &right, divider: choice.divider };
+            self.renderer.draw_split(&self.gpu, gpu_scene, (targets, &view), camera, split, extras)?[0]
+        } else {
+            self.renderer.draw_frame(&self.gpu, gpu_scene, (targets, &view), (camera, settings), extras)?
+        };
         self.note_fallback();
         if offscreen.is_none() {
             self.surface.present(&self.gpu, frame);

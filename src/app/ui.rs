@@ -7,6 +7,7 @@ use std::collections::VecDeque;
 use egui::{Color32, Pos2, Stroke};
 
 use crate::assets::models::BuiltinModel;
+use crate::render::compare::{Side, SplitChoice};
 use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
 use crate::settings::{Light, LightKind, MAX_LIGHTS, RenderSettings, SurfaceDetail, TessMode};
 use crate::tess::MAX_LEVEL;
@@ -24,6 +25,8 @@ pub enum PanelAction {
 
 pub struct PanelState {
     pub visible: bool,
+    /// Compare mode: the frame split, the right side drawn with its own choice.
+    pub compare: CompareState,
     /// Recent frame times in milliseconds, oldest first.
     pub frame_times: VecDeque<f32>,
     pub speed: f32,
@@ -31,8 +34,9 @@ pub struct PanelState {
 }
 
 impl PanelState {
-    pub fn new(visible: bool, speed: f32) -> Self {
-        Self { visible, frame_times: VecDeque::with_capacity(HISTORY), speed, error: None }
+    pub fn new(visible: bool, speed: f32, compare: Option<SplitChoice>) -> Self {
+        let frame_times = VecDeque::with_capacity(HISTORY);
+        Self { visible, compare: CompareState::new(compare), frame_times, speed, error: None }
     }
 
     pub fn push_frame_time(&mut self, ms: f32) {
@@ -49,6 +53,25 @@ impl PanelState {
             return 0.0;
         }
         self.frame_times.iter().rev().take(n).sum::<f32>() / n as f32
+    }
+}
+
+/// Compare mode's switch, its right side and where the divider stands.
+pub struct CompareState {
+    pub on: bool,
+    pub choice: SplitChoice,
+}
+
+impl CompareState {
+    /// On with `choice`, or off with parallax occlusion mapping ready on the right.
+    fn new(choice: Option<SplitChoice>) -> Self {
+        let right = Side { lighting: Default::default(), detail: SurfaceDetail::Pom };
+        Self { on: choice.is_some(), choice: choice.unwrap_or(SplitChoice { right, divider: 0.5 }) }
+    }
+
+    pub fn toggle(&mut self) {
+        self.on = !self.on;
+        log::info!("compare: {}", if self.on { "on" } else { "off" });
     }
 }
 
@@ -86,6 +109,8 @@ pub fn panel(
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("tessera");
             technique_section(ui, settings);
+            ui.separator();
+            compare_section(ui, &mut state.compare);
             ui.separator();
             scene_section(ui, info, &mut actions);
             ui.separator();
@@ -126,7 +151,7 @@ fn lighting_params(ui: &mut egui::Ui, settings: &mut RenderSettings) {
 }
 
 fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
-    ui.label("Technique (keys 1 to 5)");
+    ui.label("Technique (keys 1 to 8)");
     for t in SurfaceDetail::ALL {
         let info = crate::render::techniques::info(t);
         if ui.radio_value(&mut settings.detail, t, info.label).changed() {
@@ -170,6 +195,38 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     ui.add_enabled_ui(tessellated, |ui| {
         if ui.checkbox(&mut settings.watertight, "Watertight (shared edges)").changed() {
             log::info!("watertight displacement: {}", if settings.watertight { "on" } else { "off (thesis: cracks)" });
+        }
+    });
+}
+
+/// Compare mode: the right side's lighting model and technique (the left side is the
+/// technique above), and the divider (also dragged with the left mouse button).
+fn compare_section(ui: &mut egui::Ui, compare: &mut CompareState) {
+    if ui.checkbox(&mut compare.on, "Compare (C): split the frame").changed() {
+        log::info!("compare: {}", if compare.on { "on" } else { "off" });
+    }
+    ui.add_enabled_ui(compare.on, |ui| {
+        let right = &mut compare.choice.right;
+        let technique = crate::render::techniques::info(right.detail);
+        egui::ComboBox::from_label("right: technique").selected_text(technique.label).show_ui(ui, |ui| {
+            for t in SurfaceDetail::ALL {
+                let info = crate::render::techniques::info(t);
+                if ui.selectable_value(&mut right.detail, t, info.label).changed() {
+                    log::info!("compare, right side: {}", right.name());
+                }
+            }
+        });
+        let lighting = crate::render::lighting::LightingInfo::of(right.lighting);
+        egui::ComboBox::from_label("right: lighting").selected_text(lighting.label).show_ui(ui, |ui| {
+            for model in crate::render::lighting::all() {
+                let info = crate::render::lighting::LightingInfo::of(model);
+                if ui.selectable_value(&mut right.lighting, model, info.label).changed() {
+                    log::info!("compare, right side: {}", right.name());
+                }
+            }
+        });
+        if ui.add(egui::Slider::new(&mut compare.choice.divider, 0.0..=1.0).text("divider")).changed() {
+            log::info!("compare divider: {:.2}", compare.choice.divider);
         }
     });
 }

@@ -47,6 +47,15 @@ crate::gpu_struct! {
 /// The divider's half width in pixels at a scale factor of 1.
 pub const DIVIDER_HALF_WIDTH: u32 = 1;
 
+/// A split frame's right side and divider, as a front end starts with them (the left side is
+/// the frame's own settings).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SplitChoice {
+    pub right: Side,
+    /// A fraction of the width, 0..=1.
+    pub divider: f32,
+}
+
 /// The two sides of a split frame.
 #[derive(Clone, Copy, Debug)]
 pub struct Split<'a> {

@@ -23,6 +23,8 @@ pub struct SceneSetup {
     /// The renderer's settings; its colour format is the front end's to set
     /// ([`SceneSetup::renderer_config`]).
     pub renderer: RendererConfig,
+    /// Compare mode's right side and divider, where the frame starts split.
+    pub compare: Option<super::compare::SplitChoice>,
 }
 
 impl SceneSetup {
