@@ -17,6 +17,7 @@ fn main() {
         models: Vec::new(),
         adaptive: false,
         techniques: false,
+        plot: None,
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

@@ -60,6 +60,63 @@ pub enum Command {
     /// Print one patch's tessellation as OpenGL makes it (point and triangle counts), and
     /// draw it as SVG, as the GL specification's figures do.
     Pattern(PatternArgs),
+    /// One PNG of every lighting model × surface-detail technique for one model and material:
+    /// a row per lighting model, a column per technique, each cell labelled with its names and
+    /// the GPU time of its frame.
+    Gallery(GalleryArgs),
+}
+
+/// The gallery's field of view.
+const GALLERY_FOV_DEG: f32 = 38.0;
+
+#[derive(Args, Debug, Clone)]
+pub struct GalleryArgs {
+    /// A bundled model (terrain, cube, cylinder, sphere) or an OBJ file.
+    #[arg(long, default_value = "cube", value_parser = parse_model, value_name = "NAME|PATH.obj")]
+    pub model: String,
+    /// A bundled material, a folder of maps or a page file, as `--material` takes them
+    /// elsewhere (generated materials need `--vt on`).
+    #[arg(long, default_value = "bricks", value_name = "NAME|DIR|FILE.tvt")]
+    pub material: String,
+    /// Each cell's width in pixels.
+    #[arg(long, default_value_t = 192, value_parser = clap::value_parser!(u32).range(16..=2048))]
+    pub cell_width: u32,
+    /// Each cell's height in pixels.
+    #[arg(long, default_value_t = 144, value_parser = clap::value_parser!(u32).range(16..=2048))]
+    pub cell_height: u32,
+    /// Read the material through the virtual texture, or straight from textures.
+    #[arg(long, value_enum, default_value_t = OnOff::Off)]
+    pub vt: OnOff,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl GalleryArgs {
+    pub fn options(&self) -> crate::gallery::GalleryOptions {
+        let model = ModelChoice::parse(&self.model);
+        let settings = RenderSettings {
+            tess_mode: crate::settings::TessMode::Adaptive,
+            displace_ratio: model.own_displace_ratio().unwrap_or(crate::settings::DEFAULT_DISPLACE_RATIO),
+            ..Default::default()
+        };
+        let setup = crate::render::load::SceneSetup {
+            spec: SceneSpec { model: model.clone(), material: Some(self.material.clone()), ..Default::default() },
+            settings,
+            vt: (self.vt == OnOff::On).then(crate::render::vt_gpu::VtConfig::default),
+            width: self.cell_width,
+            height: self.cell_height,
+            renderer: crate::render::RendererConfig::new(crate::render::HEADLESS_FORMAT),
+            compare: None,
+        };
+        // Narrower than the viewer's 50°, so that the model fills its small cell.
+        let mut camera = model.default_camera();
+        camera.set_fov_deg(GALLERY_FOV_DEG);
+        crate::gallery::GalleryOptions { setup, camera, out: self.out.clone(), force: self.force }
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -777,7 +834,7 @@ pub struct BenchArgs {
     /// Write the results as JSON here.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
-    /// Overwrite an existing --json file.
+    /// Overwrite an existing --json or --plot file.
     #[arg(long)]
     pub force: bool,
     /// Table 7.1 through the virtual texture (`on`, the default) or plain textures (`off`);
@@ -799,6 +856,10 @@ pub struct BenchArgs {
     /// 64 at twice the size), on the sphere and the cylinder unless --models says otherwise.
     #[arg(long, conflicts_with_all = ["vt", "adaptive"])]
     pub techniques: bool,
+    /// With --techniques: also draw quality against cost as a scatter plot (PNG), one labelled
+    /// point per technique and model.
+    #[arg(long, value_name = "FILE.png", requires = "techniques")]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -836,6 +897,7 @@ impl BenchArgs {
             models: self.models.clone(),
             adaptive: self.adaptive,
             techniques: self.techniques,
+            plot: self.plot.clone(),
         }
     }
 }
@@ -945,6 +1007,7 @@ pub fn main() -> i32 {
         Some(Command::Bake(args)) => crate::bake::run(&args.options()),
         Some(Command::Soak(args)) => args.run(),
         Some(Command::Pattern(args)) => args.run(),
+        Some(Command::Gallery(args)) => crate::gallery::run(&args.options()).map(|_| ()),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());
         }),

@@ -475,11 +475,22 @@ fn the_default_scene_is_the_displaced_terrain() {
 
 #[test]
 fn bench_techniques_reports_every_technique_against_the_truth() {
-    let json = temp("bench-techniques.json");
+    let (json, plot) = (temp("bench-techniques.json"), temp("bench-techniques.png"));
     let _ = std::fs::remove_file(&json);
+    let _ = std::fs::remove_file(&plot);
     let args = ["bench", "--techniques", "--quick", "--models", "cube", "--width", "64", "--height", "48", "--json"];
-    let o = tessera(&[&args[..], &[json.to_str().unwrap()]].concat());
+    let outputs = [json.to_str().unwrap(), "--plot", plot.to_str().unwrap()];
+    let o = tessera(&[&args[..], &outputs[..]].concat());
     assert_ok(&o, "bench --techniques");
+    // The scatter plot: a white chart with a mark in the series' colour for each technique.
+    let chart = image::open(&plot).unwrap().to_rgb8();
+    assert_eq!(chart.dimensions(), (960, 600));
+    let marked = chart.pixels().filter(|p| p.0 != [255, 255, 255] && p.0[0] > 150 && p.0[1] < 80).count();
+    assert!(marked > 9 * 30, "{marked} pixels of the cube's marks");
+    // Neither output is overwritten without --force.
+    let again = tessera(&[&args[..], &outputs[..]].concat());
+    assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
+    assert_bad_input(&["bench", "--plot", plot.to_str().unwrap()], &["--techniques"]);
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
     let names: Vec<&str> = rows.iter().map(|r| r["technique"].as_str().unwrap()).collect();
@@ -657,4 +668,59 @@ fn a_height_technique_on_a_material_without_height_says_so_once() {
     assert_eq!(pom.len(), 1, "{pom:?}");
     assert!(pom[0].contains("pom") && pom[0].contains("drawn as normal mapping"), "{pom:?}");
     assert!(warnings("normal-map").is_empty());
+}
+
+#[test]
+fn gallery_draws_every_lighting_model_and_technique_labelled() {
+    let out = temp("gallery.png");
+    let _ = std::fs::remove_file(&out);
+    let args = ["gallery", "--out", out.to_str().unwrap(), "--cell-width", "112", "--cell-height", "84"];
+    let o = tessera(&args);
+    assert_ok(&o, "gallery");
+    let sheet = image::open(&out).unwrap().to_rgb8();
+    // gallery.rs: a 26-pixel title, then per lighting model (5) a 50-pixel label over a row of
+    // cells, one per technique (8).
+    let (title, label, (w, h)) = (26, 50, (112, 84));
+    assert_eq!(sheet.dimensions(), (8 * w, title + 5 * (label + h)));
+    let background = [28, 31, 36];
+    let differs = |x0: u32, y0: u32, w: u32, h: u32| {
+        (y0..y0 + h)
+            .flat_map(|y| (x0..x0 + w).map(move |x| (x, y)))
+            .filter(|&(x, y)| sheet.get_pixel(x, y).0 != background)
+            .count()
+    };
+    let mut cells = Vec::new();
+    for row in 0..5 {
+        for column in 0..8 {
+            let (x, y) = (column * w, title + row * (label + h));
+            assert!(differs(x, y, w, label) > 40, "cell {row},{column}: no label");
+            assert!(differs(x, y + label, w, h) > (w * h / 4) as usize, "cell {row},{column}: no model");
+            let pixels: Vec<[u8; 3]> = (y + label..y + label + h)
+                .flat_map(|py| (x..x + w).map(move |px| (px, py)))
+                .map(|(px, py)| sheet.get_pixel(px, py).0)
+                .collect();
+            cells.push(pixels);
+        }
+    }
+    // Each technique draws its own picture under a lighting model (below about 100 pixels a
+    // cell, pom-shadow's shadows fall under one 8-bit step and it draws as pom), and each
+    // lighting model its own row (a flat cube's faces may miss Phong's highlight, so single
+    // cells of two models may agree).
+    for row in cells.chunks(8) {
+        for i in 0..8 {
+            for j in i + 1..8 {
+                assert!(row[i] != row[j], "techniques {i} and {j} drew the same picture");
+            }
+        }
+    }
+    let rows: Vec<Vec<[u8; 3]>> = cells.chunks(8).map(|r| r.concat()).collect();
+    for i in 0..rows.len() {
+        for j in i + 1..rows.len() {
+            assert!(rows[i] != rows[j], "lighting models {i} and {j} drew the same row");
+        }
+    }
+    let stderr_text = stderr(&o);
+    assert_eq!(stderr_text.lines().filter(|l| l.contains(" · ") && l.contains("ms")).count(), 40, "{stderr_text}");
+    // Not overwritten without --force.
+    assert_bad_input(&args, &[out.to_str().unwrap()]);
 }

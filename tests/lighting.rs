@@ -409,3 +409,47 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
     assert!(worst.iter().all(|&(_, _, d)| d <= 2), "{worst:?}");
     harness.assert_no_errors();
 }
+
+#[test]
+fn every_combination_renders_without_errors_through_both_material_paths() {
+    use tessera::assets::models::BuiltinModel;
+    use tessera::render::Offscreen;
+    use tessera::scene::{ModelChoice, Scene, SceneSpec};
+    use tessera::settings::{SurfaceDetail, TessMode};
+    let mut h = common::Harness::new();
+    let spec = SceneSpec {
+        model: ModelChoice::Builtin(BuiltinModel::Cube),
+        material: Some("bricks".into()),
+        ..Default::default()
+    };
+    let scene = Scene::load(&spec).unwrap();
+    let camera = Camera::default();
+    let (w, hgt) = (64, 48);
+    let off = Offscreen::new(&h.gpu, &h.renderer, w, hgt);
+    let config = tessera::render::vt_gpu::VtConfig::default();
+    let direct = h.renderer.upload_scene(&h.gpu, &scene);
+    let paged = h.renderer.upload_scene_virtual(&h.gpu, &scene, config).unwrap();
+    let background = common::background(&mut h, &RenderSettings::default());
+    let mut drawn = 0;
+    for mut gpu_scene in [direct, paged] {
+        for model in lighting::all() {
+            for detail in SurfaceDetail::ALL {
+                for tess_mode in [TessMode::Uniform, TessMode::Adaptive] {
+                    if tess_mode == TessMode::Adaptive && detail != SurfaceDetail::Displacement {
+                        continue;
+                    }
+                    let settings = RenderSettings { lighting: model, detail, tess_mode, ..Default::default() };
+                    let (image, _) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings).unwrap();
+                    let name = format!("{} × {:?} ({tess_mode:?})", LightingInfo::of(model).name, detail);
+                    let covered = common::covered(&image, background).iter().filter(|c| **c).count();
+                    assert!(covered > (w * hgt / 10) as usize, "{name}: the model is missing ({covered} pixels)");
+                    let errors = h.gpu.take_errors();
+                    assert!(errors.is_empty(), "{name}: {errors:#?}");
+                    drawn += 1;
+                }
+            }
+        }
+    }
+    println!("{drawn} combinations drawn, plain and through virtual textures, without a wgpu error");
+    assert_eq!(drawn, 2 * lighting::MODELS.len() * (SurfaceDetail::ALL.len() + 1));
+}

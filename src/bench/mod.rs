@@ -59,6 +59,8 @@ pub struct BenchOptions {
     /// Instead of Table 7.1, every surface-detail technique's cost and quality
     /// (`techniques::run`).
     pub techniques: bool,
+    /// With `techniques`: the scatter plot of quality against cost, as a PNG here.
+    pub plot: Option<PathBuf>,
 }
 
 impl BenchOptions {
@@ -185,7 +187,7 @@ impl Bencher<'_> {
 /// Runs the benchmark; returns Table 7.1's report (`None` for `--vt` and `--adaptive`, which
 /// print their own).
 pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
-    if let Some(p) = &args.json {
+    for p in args.json.iter().chain(&args.plot) {
         refuse_overwrite(p, args.force)?;
     }
     let frames = args.frames.unwrap_or(if args.quick { 1 } else { 2 });
@@ -232,6 +234,9 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         let report = techniques::run(args, &mut bench, &reference)?;
         println!("{}", techniques::markdown(&report));
         write_json(args, &report)?;
+        if let Some(p) = &args.plot {
+            techniques::scatter_plot(&report)?.save(p).with_context(|| format!("{}: cannot write", p.display()))?;
+        }
         return Ok(None);
     }
     let virtual_textures = args.vt == BenchVt::On;

@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::quality::flip_over_model;
 use super::{BenchOptions, Bencher, significant};
 use crate::assets::models::BuiltinModel;
+use crate::chart::{Scatter, ScatterPoint, ScatterSeries};
 use crate::render::Offscreen;
 use crate::render::techniques;
 use crate::scene::camera::Camera;
@@ -105,6 +106,27 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
             flip,
         })
         .collect())
+}
+
+/// Quality against cost: one point per technique and model, ms per frame (log) across, FLIP
+/// against the truth up, so the best buys sit low and left.
+pub fn scatter_plot(r: &TechniquesReport) -> Result<image::RgbImage> {
+    let mut series: Vec<ScatterSeries> = Vec::new();
+    for row in &r.rows {
+        let point = ScatterPoint { x: row.ms_per_frame, y: f64::from(row.flip), label: row.technique.clone() };
+        match series.iter_mut().find(|s| s.name == row.model) {
+            Some(s) => s.points.push(point),
+            None => series.push(ScatterSeries { name: row.model.clone(), points: vec![point] }),
+        }
+    }
+    let title = format!("Cost against quality on {}, {}×{}, Blinn-Phong", r.adapter, r.width, r.height);
+    let chart = Scatter {
+        title: &title,
+        x_label: "ms per frame (log scale)",
+        y_label: "FLIP against the truth (lower is nearer)",
+        series: &series,
+    };
+    chart.draw((960, 600))
 }
 
 pub fn markdown(r: &TechniquesReport) -> String {

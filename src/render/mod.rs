@@ -137,6 +137,14 @@ pub struct GpuTimes {
     pub draw_ms: Option<f64>,
 }
 
+impl GpuTimes {
+    /// The frame's GPU time: every pass timed, summed; `None` when none was.
+    pub fn total_ms(&self) -> Option<f64> {
+        let parts = [self.prepass_ms, self.levels_ms, self.patterns_ms, self.draw_ms];
+        parts.iter().flatten().copied().reduce(|a, b| a + b)
+    }
+}
+
 /// One scene's GPU resources.
 pub struct GpuScene {
     pub mesh: GpuMesh,
