@@ -44,7 +44,7 @@ crate::gpu_struct! {
     }
 }
 
-/// The divider's half width in pixels at a scale factor of 1.
+/// The divider's half width in pixels.
 pub const DIVIDER_HALF_WIDTH: u32 = 1;
 
 /// A split frame's right side and divider, as a front end starts with them (the left side is
@@ -143,19 +143,7 @@ impl ComparePass {
         if from == width {
             return;
         }
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("compare"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = pipeline::begin_overlay_pass(encoder, view, "compare");
         pass.set_scissor_rect(from, 0, width - from, height);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &side.group, &[]);

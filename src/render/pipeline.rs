@@ -205,6 +205,28 @@ pub fn overlay_pipeline(
     })
 }
 
+/// A render pass over a finished, single-sampled frame in `view`: it keeps what is there and
+/// draws over it, with no depth (compare mode's right side, the panel).
+pub fn begin_overlay_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    label: &str,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 /// A compute pipeline of one bind group.
 pub fn compute_pipeline(
     device: &wgpu::Device,
