@@ -145,6 +145,11 @@ pub struct SceneArgs {
     /// Height map (8 or 16 bit), replacing the material's. (`--height` is the image height.)
     #[arg(long, value_name = "FILE")]
     pub height_map: Option<PathBuf>,
+    /// The normal map's convention, whatever its file name says: gl (green up, OpenGL,
+    /// Blender) or dx (green down, DirectX, Unreal; converted on load). By default a name such
+    /// as `NormalDX` or `nor_dx` says dx, and anything else gl.
+    #[arg(long, value_enum, value_name = "gl|dx")]
+    pub normal_convention: Option<NormalConventionArg>,
     /// Surface-detail technique (each is a module under src/render/techniques/): flat (also:
     /// blinn-phong), normal-map, displacement, bump, parallax, steep-parallax, pom or
     /// pom-shadow; by default displacement on the terrain and normal-map elsewhere. The
@@ -272,6 +277,21 @@ pub struct SceneArgs {
     /// Cull back faces, or draw them (to see through cracks to the far side).
     #[arg(long, value_enum, default_value_t = CullArg::Back)]
     pub cull: CullArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum NormalConventionArg {
+    Gl,
+    Dx,
+}
+
+impl From<NormalConventionArg> for crate::scene::texture_set::NormalConvention {
+    fn from(c: NormalConventionArg) -> Self {
+        match c {
+            NormalConventionArg::Gl => Self::OpenGl,
+            NormalConventionArg::Dx => Self::DirectX,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -476,6 +496,7 @@ impl SceneArgs {
             normal: self.normal_map.clone(),
             specular: self.specular_map.clone(),
             height: self.height_map.clone(),
+            normal_convention: self.normal_convention.map(Into::into),
         };
         let model = ModelChoice::parse(&self.model);
         // The bundled terrain and sphere show what virtual texturing is for: they wear the

@@ -148,6 +148,30 @@ impl TextureData {
     }
 
     /// A 1×1 texture of one value, for maps a material does not have.
+    /// A DirectX normal map as OpenGL's: every level's green turned over (255 − g), which is
+    /// v negated, exactly, in the 8-bit encoding; so each level stays the average of the one
+    /// below, renormalised.
+    pub fn flip_green(&mut self) {
+        debug_assert_eq!(self.kind, MapKind::Normal);
+        for level in &mut self.mips {
+            for texel in level.chunks_exact_mut(4) {
+                texel[1] = 255 - texel[1];
+            }
+        }
+    }
+
+    /// Every level's colour channels turned over (255 − c): a roughness map as a specular map.
+    pub fn invert_rgb(&mut self) {
+        debug_assert_ne!(self.kind, MapKind::Height);
+        for level in &mut self.mips {
+            for texel in level.chunks_exact_mut(4) {
+                for c in &mut texel[..3] {
+                    *c = 255 - *c;
+                }
+            }
+        }
+    }
+
     pub fn constant_rgba(kind: MapKind, rgba: [u8; 4]) -> Self {
         Self { kind, width: 1, height: 1, mips: vec![rgba.to_vec()] }
     }

@@ -277,3 +277,44 @@ fn bump_and_parallax_reduce_to_their_bases_without_height() {
     }
     h.assert_no_errors();
 }
+
+#[test]
+fn a_directx_normal_map_draws_as_its_opengl_twin() {
+    // The bricks' normal map, and the same map with green turned over and named as ambientCG
+    // names DirectX maps: converted on load, the two draw the same frame; read as OpenGL's
+    // (--normal-convention gl), the DirectX map lights the bricks from the wrong side.
+    let bricks = tessera::assets::assets_dir().join("materials/bricks");
+    let folder = |name: &str, normal: &str, flip: bool| {
+        let dir = common::output_dir().join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(bricks.join("color.png"), dir.join("Bricks_1K_Color.png")).unwrap();
+        let mut map = image::open(bricks.join("normal.png")).unwrap().to_rgb8();
+        if flip {
+            map.pixels_mut().for_each(|p| p.0[1] = 255 - p.0[1]);
+        }
+        map.save(dir.join(normal)).unwrap();
+        dir.display().to_string()
+    };
+    let gl = folder("normals-gl", "Bricks_1K_NormalGL.png", false);
+    let dx = folder("normals-dx", "Bricks_1K_NormalDX.png", true);
+    let load = |dir: &str, overrides: MapOverrides| {
+        Scene::load(&SceneSpec { material: Some(dir.into()), overrides, ..spec(BuiltinModel::Cube, None) }).unwrap()
+    };
+    let mut h = Harness::new();
+    let s = settings(SurfaceDetail::NormalMap);
+    let render = |h: &mut Harness, scene: &Scene| h.render(scene, &Camera::default(), &s, W, H);
+    let reference = render(&mut h, &load(&gl, Default::default()));
+    let converted = render(&mut h, &load(&dx, Default::default()));
+    let largest = |a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackImage| a.rgba.iter().zip(&b.rgba).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    // Level 0 comes back exactly; the mips may round a tie the other way.
+    assert!(largest(&reference, &converted) <= 1, "the converted DirectX map draws {} apart", largest(&reference, &converted));
+    let as_gl = MapOverrides {
+        normal_convention: Some(tessera::scene::texture_set::NormalConvention::OpenGl),
+        ..Default::default()
+    };
+    let unconverted = render(&mut h, &load(&dx, as_gl));
+    let background = background(&mut h, &s);
+    let flip = common::flip_over_model(&reference, &unconverted, background);
+    println!("DirectX map converted: {} steps apart at most; read as OpenGL's: FLIP {flip:.4}", largest(&reference, &converted));
+    assert!(flip > 0.02, "read as OpenGL's, the DirectX map draws FLIP {flip} from the reference");
+}

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
+use super::texture_set::{MapRole, NormalConvention, role_of};
 use crate::assets::materials::{NORMAL_STRENGTH, normal_from_height};
 use crate::texture::{MapKind, TextureData};
 
@@ -23,6 +24,13 @@ pub struct MaterialSpec {
     pub normal: Option<PathBuf>,
     pub specular: Option<PathBuf>,
     pub height: Option<PathBuf>,
+    /// Which way the normal map's green points; a DirectX map is converted on load.
+    pub normal_convention: NormalConvention,
+    /// A roughness map: where there is no specular map, the specular map is made from it.
+    pub roughness: Option<PathBuf>,
+    /// Maps the folder holds that tessera does not draw with (ambient occlusion, metalness,
+    /// a second convention's normal map), for the notes.
+    pub unused: Vec<(MapRole, PathBuf)>,
     /// A `.tvt` page file holding every map (`tessera bake`); the map paths are then unset.
     pub page_file: Option<PathBuf>,
     /// A generated material (`procedural[:SIZE]`, the rock; `terrain[:SIZE]`): pages made on
@@ -37,6 +45,8 @@ pub struct MapOverrides {
     pub normal: Option<PathBuf>,
     pub specular: Option<PathBuf>,
     pub height: Option<PathBuf>,
+    /// `--normal-convention`: the normal map's convention whatever its name says.
+    pub normal_convention: Option<NormalConvention>,
 }
 
 impl MaterialSpec {
@@ -73,59 +83,59 @@ impl MaterialSpec {
         Self::from_dir(&dir)
     }
 
-    /// A folder holding images whose stems are `color` (or `colour`), `normal`, `specular`,
-    /// `height`. Two images for one map (`color.png` and `color.jpg`) are an error, as is a
-    /// folder named like a map: which one was meant cannot be guessed.
+    /// A folder of images, each map found by its file name as the common texture libraries
+    /// name them (`texture_set::role_of`): colour, normal (OpenGL's preferred where both
+    /// conventions are there), specular, height and roughness; ambient occlusion and metalness
+    /// are recognised and noted. Two images for one map (`color.png` and `color.jpg`) are an
+    /// error, as is a folder named like a map: which one was meant cannot be guessed.
     pub fn from_dir(dir: &Path) -> Result<Self> {
         let entries: Vec<PathBuf> = match std::fs::read_dir(dir) {
             Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).collect(),
             Err(e) => bail!("{}: cannot read the material folder: {e}", dir.display()),
         };
-        let find = |stems: &[&str], label: &str| -> Result<Option<PathBuf>> {
-            let mut hits: Vec<&PathBuf> = entries
-                .iter()
-                .filter(|p| {
-                    p.file_stem()
-                        .and_then(|s| s.to_str())
-                        .is_some_and(|s| stems.iter().any(|stem| s.eq_ignore_ascii_case(stem)))
-                        && p.extension()
-                            .and_then(|e| e.to_str())
-                            .is_some_and(|e| IMAGE_EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
-                })
-                .collect();
-            hits.sort();
-            match hits.as_slice() {
-                [] => Ok(None),
-                [one] if one.is_dir() => {
-                    bail!("{}: a folder, not an image; the {label} map must be a PNG or JPEG file", one.display())
-                }
-                [one] => Ok(Some(one.to_path_buf())),
-                several => bail!(
-                    "{}: the material folder has {} {label} maps ({}); keep one",
-                    dir.display(),
-                    several.len(),
-                    several
-                        .iter()
-                        .map(|p| p.file_name().unwrap_or_default().to_string_lossy())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+        let mut found: Vec<(MapRole, PathBuf)> = entries
+            .into_iter()
+            .filter(|p| {
+                p.extension()
+                    .and_then(|e| e.to_str())
+                    .is_some_and(|e| IMAGE_EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
+            })
+            .filter_map(|p| Some((role_of(p.file_stem()?.to_str()?)?, p)))
+            .collect();
+        found.sort_by(|a, b| a.1.cmp(&b.1));
+        let take = |role: MapRole| -> Result<Option<PathBuf>> { one_map(dir, &found, role) };
+        let gl = take(MapRole::Normal(NormalConvention::OpenGl))?;
+        let dx = take(MapRole::Normal(NormalConvention::DirectX))?;
+        let mut unused: Vec<(MapRole, PathBuf)> =
+            found.iter().filter(|(r, _)| matches!(r, MapRole::Occlusion | MapRole::Metalness)).cloned().collect();
+        let (normal, normal_convention) = match (gl, dx) {
+            (Some(gl), Some(dx)) => {
+                unused.push((MapRole::Normal(NormalConvention::DirectX), dx));
+                (Some(gl), NormalConvention::OpenGl)
             }
+            (Some(gl), None) => (Some(gl), NormalConvention::OpenGl),
+            (None, dx) => (dx, NormalConvention::DirectX),
         };
         let spec = Self {
             name: dir
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| dir.display().to_string()),
-            color: find(&["color", "colour"], "colour")?,
-            normal: find(&["normal"], "normal")?,
-            specular: find(&["specular"], "specular")?,
-            height: find(&["height"], "height")?,
+            color: take(MapRole::Color)?,
+            normal,
+            specular: take(MapRole::Specular)?,
+            height: take(MapRole::Height)?,
+            normal_convention,
+            roughness: take(MapRole::Roughness)?,
+            unused,
             page_file: None,
             procedural: None,
         };
         if spec.color.is_none() {
-            bail!("{}: the material folder has no colour map (color.png or color.jpg)", dir.display());
+            bail!(
+                "{}: the material folder has no colour map (an image named color, albedo, basecolor or diffuse, such as color.png)",
+                dir.display()
+            );
         }
         Ok(spec)
     }
@@ -140,6 +150,9 @@ impl MaterialSpec {
             if let Some(v) = value {
                 *slot = Some(v.clone());
             }
+        }
+        if let Some(convention) = o.normal_convention {
+            self.normal_convention = convention;
         }
         self
     }
@@ -201,7 +214,14 @@ impl MaterialSpec {
         let color = load_map(color_path, MapKind::Color, &mut warnings)?;
         let height = self.height.as_ref().map(|p| load_map(p, MapKind::Height, &mut warnings)).transpose()?;
         let normal = match (&self.normal, &height) {
-            (Some(p), _) => load_map(p, MapKind::Normal, &mut warnings)?,
+            (Some(p), _) => {
+                let mut map = load_map(p, MapKind::Normal, &mut warnings)?;
+                if self.normal_convention == NormalConvention::DirectX {
+                    notes.push(format!("{}: a DirectX normal map, its green flipped to OpenGL's", file_name(p)));
+                    map.flip_green();
+                }
+                map
+            }
             (None, Some(h)) => {
                 notes.push("no normal map: derived from the height map".to_string());
                 derive_normal(h)
@@ -211,9 +231,20 @@ impl MaterialSpec {
                 TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL)
             }
         };
-        let specular = match &self.specular {
-            Some(p) => load_map(p, MapKind::Specular, &mut warnings)?,
-            None => {
+        let specular = match (&self.specular, &self.roughness) {
+            (Some(p), rough) => {
+                if let Some(r) = rough {
+                    notes.push(format!("{}: roughness, not drawn with (the specular map is)", file_name(r)));
+                }
+                load_map(p, MapKind::Specular, &mut warnings)?
+            }
+            (None, Some(r)) => {
+                notes.push(format!("no specular map: made from the roughness map {}, 1 − roughness", file_name(r)));
+                let mut map = load_map(r, MapKind::Specular, &mut warnings)?;
+                map.invert_rgb();
+                map
+            }
+            (None, None) => {
                 notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
                 let s = DEFAULT_SPECULAR;
                 TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
@@ -224,6 +255,9 @@ impl MaterialSpec {
             notes.push("no height map: flat".to_string());
             TextureData::constant_height(0)
         });
+        for (role, p) in &self.unused {
+            notes.push(format!("{}: {}, not drawn with", file_name(p), role.label()));
+        }
         for n in &notes {
             log::info!("material {}: {n}", self.name);
         }
@@ -233,6 +267,30 @@ impl MaterialSpec {
         notes.extend(warnings);
         let (name, source, virtual_only) = (self.name.clone(), None, false);
         Ok(Material { name, color, normal, specular, height, has_height, notes, source, virtual_only })
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The one image of `found` that is `role`'s map; several are an error naming them, and a
+/// folder named like a map is one too.
+fn one_map(dir: &Path, found: &[(MapRole, PathBuf)], role: MapRole) -> Result<Option<PathBuf>> {
+    let hits: Vec<&PathBuf> = found.iter().filter(|(r, _)| *r == role).map(|(_, p)| p).collect();
+    match hits.as_slice() {
+        [] => Ok(None),
+        [one] if one.is_dir() => {
+            bail!("{}: a folder, not an image; the {} map must be a PNG or JPEG file", one.display(), role.label())
+        }
+        [one] => Ok(Some(one.to_path_buf())),
+        several => bail!(
+            "{}: the material folder has {} {} maps ({}); keep one",
+            dir.display(),
+            several.len(),
+            role.label(),
+            several.iter().map(|p| p.file_name().unwrap_or_default().to_string_lossy()).collect::<Vec<_>>().join(", ")
+        ),
     }
 }
 
@@ -408,6 +466,80 @@ mod tests {
         assert!(m.notes.iter().any(|n| n.contains("derived")));
     }
 
+    /// Writes `names` into a fresh folder as small images: RGB `rgb` each.
+    fn texture_set(name: &str, names: &[&str], rgb: [u8; 3]) -> PathBuf {
+        let dir = temp_dir(name);
+        for n in names {
+            image::RgbImage::from_pixel(4, 4, image::Rgb(rgb)).save(dir.join(n)).unwrap();
+        }
+        dir
+    }
+
+    #[test]
+    fn an_ambientcg_set_loads_by_its_names() {
+        let dir = texture_set(
+            "ambientcg",
+            &[
+                "Bricks076_1K-JPG_Color.jpg",
+                "Bricks076_1K-JPG_NormalGL.jpg",
+                "Bricks076_1K-JPG_NormalDX.jpg",
+                "Bricks076_1K-JPG_Displacement.jpg",
+                "Bricks076_1K-JPG_Roughness.jpg",
+                "Bricks076_1K-JPG_AmbientOcclusion.jpg",
+                "Bricks076.png",
+            ],
+            [200, 60, 40],
+        );
+        let spec = MaterialSpec::from_dir(&dir).unwrap();
+        let name = |p: &Option<PathBuf>| p.as_ref().unwrap().file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(name(&spec.color), "Bricks076_1K-JPG_Color.jpg");
+        // Both conventions there: OpenGL's is taken, DirectX's noted.
+        assert_eq!(
+            (name(&spec.normal), spec.normal_convention),
+            ("Bricks076_1K-JPG_NormalGL.jpg".into(), NormalConvention::OpenGl)
+        );
+        assert_eq!(name(&spec.height), "Bricks076_1K-JPG_Displacement.jpg");
+        assert_eq!(spec.specular, None);
+        let m = spec.load().unwrap();
+        assert!(m.has_height);
+        // No specular map: made from the roughness, 1 − roughness (the JPEG's grey, about 200).
+        let s = m.specular.mips[0][0];
+        assert!((50..=60).contains(&s), "specular {s} from roughness 200");
+        for needle in [
+            "1 − roughness",
+            "NormalDX.jpg: normal (DirectX), not drawn with",
+            "AmbientOcclusion.jpg: ambient occlusion",
+        ] {
+            assert!(m.notes.iter().any(|n| n.contains(needle)), "{needle}: {:?}", m.notes);
+        }
+    }
+
+    #[test]
+    fn a_directx_normal_map_is_turned_to_opengl() {
+        // Poly Haven's naming, the DirectX map alone: its green is flipped on load.
+        let dir = texture_set("polyhaven", &["wall_diff_1k.png"], [90, 90, 90]);
+        image::RgbImage::from_pixel(4, 4, image::Rgb([128, 40, 220])).save(dir.join("wall_nor_dx_1k.png")).unwrap();
+        let spec = MaterialSpec::from_dir(&dir).unwrap();
+        assert_eq!(spec.normal_convention, NormalConvention::DirectX);
+        let m = spec.clone().load().unwrap();
+        let texel = &m.normal.mips[0][..3];
+        assert!(texel[1] > 200, "green {texel:?} not flipped");
+        // --normal-convention gl keeps it as it is.
+        let keep = MapOverrides { normal_convention: Some(NormalConvention::OpenGl), ..Default::default() };
+        let as_gl = spec.with_overrides(&keep).load().unwrap();
+        assert!(as_gl.normal.mips[0][1] < 60, "{:?}", &as_gl.normal.mips[0][..3]);
+    }
+
+    #[test]
+    fn two_resolutions_of_one_map_are_an_error_naming_both() {
+        let dir = texture_set("resolutions", &["Rock_1K_Color.png", "Rock_2K_Color.png"], [1, 2, 3]);
+        let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());
+        assert!(
+            err.contains("2 colour maps") && err.contains("Rock_1K_Color.png") && err.contains("Rock_2K_Color.png"),
+            "{err}"
+        );
+    }
+
     #[test]
     fn unknown_names_list_the_bundled_materials() {
         let err = format!("{:#}", MaterialSpec::resolve("no-such-material").unwrap_err());
@@ -426,7 +558,7 @@ mod tests {
         image::RgbImage::new(2, 2).save(dir.join("normal.png")).unwrap();
         image::RgbImage::new(2, 2).save(dir.join("NORMAL.jpeg")).unwrap();
         let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());
-        assert!(err.contains("2 normal maps"), "{err}");
+        assert!(err.contains("2 normal (OpenGL) maps"), "{err}");
         let dir = temp_dir("folder");
         std::fs::create_dir_all(dir.join("color.png")).unwrap();
         let err = format!("{:#}", MaterialSpec::from_dir(&dir).unwrap_err());

@@ -4,6 +4,7 @@
 pub mod camera;
 pub mod material;
 pub mod mesh;
+pub mod texture_set;
 
 use std::path::PathBuf;
 
@@ -140,8 +141,7 @@ impl Scene {
                             normal: mtl.normal.clone(),
                             specular: mtl.specular.clone(),
                             height: mtl.height.clone(),
-                            page_file: None,
-                            procedural: None,
+                            ..Default::default()
                         }
                         .with_overrides(&spec.overrides)
                     } else {
