@@ -81,6 +81,9 @@ struct MaterialTexels {
     normal: vec3<f32>,
     // Specular albedo times the specular map.
     specular: vec3<f32>,
+    // The roughness map's factor (the specular map's alpha; 1 where there is none): the
+    // physically based models' roughness is the panel's times this.
+    roughness: f32,
 }
 @group(0) @binding(1) var material_sampler: sampler;
 

@@ -3,6 +3,9 @@
 // towards the eye (V) and half-way (H), with the cosines the formulas take.
 
 const LIGHT_PI: f32 = 3.14159265358979;
+// The smallest roughness (`settings::MIN_ROUGHNESS`): Beckmann's and GGX's peaks grow without
+// bound as it falls.
+const MIN_ROUGHNESS: f32 = 0.02;
 // A point light closer than this is as bright as at this distance (no infinity on contact).
 const LIGHT_NEAREST: f32 = 1e-2;
 

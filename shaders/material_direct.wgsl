@@ -37,7 +37,9 @@ fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
     if with_normal {
         t.normal = textureSample(normal_map, material_sampler, uv).xyz;
     }
-    t.specular = material.specular_color * textureSample(specular_map, material_sampler, uv).rgb;
+    let s = textureSample(specular_map, material_sampler, uv);
+    t.specular = material.specular_color * s.rgb;
+    t.roughness = s.a;
     return t;
 }
 
@@ -50,7 +52,9 @@ fn material_texels_grad(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal
     if with_normal {
         t.normal = textureSampleGrad(normal_map, material_sampler, uv, dx * k, dy * k).xyz;
     }
-    t.specular = material.specular_color * textureSampleGrad(specular_map, material_sampler, uv, dx * k, dy * k).rgb;
+    let s = textureSampleGrad(specular_map, material_sampler, uv, dx * k, dy * k);
+    t.specular = material.specular_color * s.rgb;
+    t.roughness = s.a;
     return t;
 }
 
@@ -62,7 +66,9 @@ fn material_texels_biased(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
     if with_normal {
         t.normal = textureSampleBias(normal_map, material_sampler, uv, frame.lod_bias).xyz;
     }
-    t.specular = material.specular_color * textureSampleBias(specular_map, material_sampler, uv, frame.lod_bias).rgb;
+    let s = textureSampleBias(specular_map, material_sampler, uv, frame.lod_bias);
+    t.specular = material.specular_color * s.rgb;
+    t.roughness = s.a;
     return t;
 }
 

@@ -172,12 +172,15 @@ fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> Mate
         if with_normal {
             t.normal += textureSampleLevel(normal_cache, vt_sampler, p, 0.0).xyz;
         }
-        t.specular += textureSampleLevel(specular_cache, vt_sampler, p, 0.0).rgb;
+        let s = textureSampleLevel(specular_cache, vt_sampler, p, 0.0);
+        t.specular += s.rgb;
+        t.roughness += s.a;
     }
     let k = 1.0 / f32(g.probes);
     t.color *= k;
     t.normal *= k;
     t.specular *= k;
+    t.roughness *= k;
     return t;
 }
 
@@ -200,6 +203,7 @@ fn material_texels_grad(uv_in: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_nor
         t.color = mix(t.color, c.color, l.z);
         t.normal = mix(t.normal, c.normal, l.z);
         t.specular = mix(t.specular, c.specular, l.z);
+        t.roughness = mix(t.roughness, c.roughness, l.z);
     }
     if frame.vt_debug != 0u {
         t.color = vt_debug_color(uv, g);

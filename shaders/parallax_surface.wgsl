@@ -23,6 +23,7 @@ fn parallax_point(in: VertexOut, refine: bool) -> ParallaxPoint {
     p.normal = safe_normalize(tbn * (t.normal * 2.0 - 1.0));
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
+    p.roughness = t.roughness;
     return ParallaxPoint(p, hit, mip, tbn);
 }
 

@@ -12,6 +12,8 @@ struct SurfacePoint {
     normal: vec3<f32>,
     albedo: vec3<f32>,
     specular: vec3<f32>,
+    // The roughness map's factor (`MaterialTexels::roughness`).
+    roughness: f32,
 }
 
 // The albedo a technique shades with: the colour map, or white with the texture switched off.

@@ -172,6 +172,25 @@ impl TextureData {
         }
     }
 
+    /// Every level's alpha from `other`'s red, level by level (the two the same size).
+    pub fn set_alpha_from_red(&mut self, other: &TextureData) {
+        debug_assert_eq!((self.width, self.height, self.mips.len()), (other.width, other.height, other.mips.len()));
+        for (level, from) in self.mips.iter_mut().zip(&other.mips) {
+            for (texel, source) in level.chunks_exact_mut(4).zip(from.chunks_exact(4)) {
+                texel[3] = source[0];
+            }
+        }
+    }
+
+    /// Every level's alpha set to `a`.
+    pub fn fill_alpha(&mut self, a: u8) {
+        for level in &mut self.mips {
+            for texel in level.chunks_exact_mut(4) {
+                texel[3] = a;
+            }
+        }
+    }
+
     pub fn constant_rgba(kind: MapKind, rgba: [u8; 4]) -> Self {
         Self { kind, width: 1, height: 1, mips: vec![rgba.to_vec()] }
     }

@@ -305,9 +305,15 @@ fn a_directx_normal_map_draws_as_its_opengl_twin() {
     let render = |h: &mut Harness, scene: &Scene| h.render(scene, &Camera::default(), &s, W, H);
     let reference = render(&mut h, &load(&gl, Default::default()));
     let converted = render(&mut h, &load(&dx, Default::default()));
-    let largest = |a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackImage| a.rgba.iter().zip(&b.rgba).map(|(x, y)| x.abs_diff(*y)).max().unwrap();
+    let largest = |a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackImage| {
+        a.rgba.iter().zip(&b.rgba).map(|(x, y)| x.abs_diff(*y)).max().unwrap()
+    };
     // Level 0 comes back exactly; the mips may round a tie the other way.
-    assert!(largest(&reference, &converted) <= 1, "the converted DirectX map draws {} apart", largest(&reference, &converted));
+    assert!(
+        largest(&reference, &converted) <= 1,
+        "the converted DirectX map draws {} apart",
+        largest(&reference, &converted)
+    );
     let as_gl = MapOverrides {
         normal_convention: Some(tessera::scene::texture_set::NormalConvention::OpenGl),
         ..Default::default()
@@ -315,6 +321,9 @@ fn a_directx_normal_map_draws_as_its_opengl_twin() {
     let unconverted = render(&mut h, &load(&dx, as_gl));
     let background = background(&mut h, &s);
     let flip = common::flip_over_model(&reference, &unconverted, background);
-    println!("DirectX map converted: {} steps apart at most; read as OpenGL's: FLIP {flip:.4}", largest(&reference, &converted));
+    println!(
+        "DirectX map converted: {} steps apart at most; read as OpenGL's: FLIP {flip:.4}",
+        largest(&reference, &converted)
+    );
     assert!(flip > 0.02, "read as OpenGL's, the DirectX map draws FLIP {flip} from the reference");
 }

@@ -19,6 +19,7 @@ const PROBE: &str = "#include \"frame.wgsl\"
 
 struct ProbePoint {
     world_pos: vec3<f32>,
+    roughness: f32,
     normal: vec3<f32>,
     albedo: vec3<f32>,
     specular: vec3<f32>,
@@ -38,6 +39,7 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     p.normal = q.normal;
     p.albedo = q.albedo;
     p.specular = q.specular;
+    p.roughness = q.roughness;
     probe_out[id.x] = shade(p);
 }
 ";
@@ -48,13 +50,15 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
 /// of float operations.
 const TOLERANCE: f32 = 2e-3;
 
-/// A point as the probe's storage buffer holds it (vec3s padded to 16 bytes).
+/// A point as the probe's storage buffer holds it (vec3s padded to 16 bytes; the roughness in
+/// the first one's padding).
 fn pack(p: &ShadedPoint) -> [f32; 16] {
     let v = |v: Vec3| [v.x, v.y, v.z, 0.0];
     let mut out = [0.0; 16];
     for (i, part) in [v(p.world_pos), v(p.normal), v(p.albedo), v(p.specular)].iter().enumerate() {
         out[4 * i..4 * i + 4].copy_from_slice(part);
     }
+    out[3] = p.roughness;
     out
 }
 
@@ -146,6 +150,8 @@ fn points(n: usize) -> Vec<ShadedPoint> {
                 normal,
                 albedo: Vec3::new(next(), next(), next()),
                 specular: Vec3::splat(next()),
+                // Down to 0: the product with the panel's roughness then falls under the least.
+                roughness: next(),
             }
         })
         .collect()
@@ -235,7 +241,7 @@ fn sweep() -> (Vec<ShadedPoint>, Vec3) {
             let a = (i as f32 * 0.25).to_radians();
             let normal = h * a.cos() + side * a.sin();
             // No albedo: the output is the highlight alone, whose peak the diffuse term would shift.
-            ShadedPoint { world_pos: at, normal, albedo: Vec3::ZERO, specular: Vec3::ONE }
+            ShadedPoint { world_pos: at, normal, albedo: Vec3::ZERO, specular: Vec3::ONE, roughness: 1.0 }
         })
         .collect();
     (pts, h)
@@ -337,45 +343,129 @@ fn srgb8(c: f32) -> i32 {
 fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
     use tessera::assets::models::BuiltinModel;
     use tessera::scene::{ModelChoice, Scene, SceneSpec};
-    // A flat face of known normal, white albedo (no colour texture) and the documented
-    // constant specular map (the material has none), seen head-on: every pixel's position,
-    // normal, view and light direction are known, so the CPU port predicts its colour.
+    // A flat face of known normal, white albedo (no colour texture) and a known specular map,
+    // seen head-on: every pixel's position, normal, view and light direction are known, so the
+    // CPU port predicts its colour. Two materials: the colour alone (the documented constant
+    // specular, no roughness map), and the colour with a constant roughness map of 128 (the
+    // specular made from it, 255 − 128, and the roughness scaling the panel's).
     let dir = std::env::temp_dir().join(format!("tessera-lighting-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    image::RgbaImage::from_pixel(4, 4, image::Rgba([255, 255, 255, 255])).save(dir.join("color.png")).unwrap();
-    let spec = SceneSpec {
-        model: ModelChoice::Builtin(BuiltinModel::Cube),
-        material: Some(dir.display().to_string()),
-        ..Default::default()
-    };
-    let scene = Scene::load(&spec).unwrap();
-    let face_z = scene.mesh.vertices.iter().map(|v| v.position[2]).fold(f32::MIN, f32::max);
-    let camera = Camera::looking_at(Vec3::new(0.0, 0.0, face_z + 2.0), Vec3::new(0.0, 0.0, face_z), 40f32.to_radians());
-    let (w, h) = (common::W, common::H);
-    let inverse = camera.view_projection(w as f32 / h as f32).inverse();
-    let specular = f32::from(tessera::scene::material::DEFAULT_SPECULAR) / 255.0;
+    let rough_dir = dir.join("rough");
+    std::fs::create_dir_all(&rough_dir).unwrap();
+    for d in [&dir, &rough_dir] {
+        image::RgbaImage::from_pixel(4, 4, image::Rgba([255, 255, 255, 255])).save(d.join("color.png")).unwrap();
+    }
+    image::GrayImage::from_pixel(4, 4, image::Luma([128])).save(rough_dir.join("roughness.png")).unwrap();
+    let default_specular = f32::from(tessera::scene::material::DEFAULT_SPECULAR) / 255.0;
+    let materials = [(&dir, default_specular, 1.0), (&rough_dir, 127.0 / 255.0, 128.0 / 255.0)];
     let mut harness = common::Harness::new();
     let mut worst = Vec::new();
-    // The thesis' light, and that light with a warm point light close to the face, whose
-    // falloff and direction change across it.
-    let near = Light { color: Vec3::new(1.0, 0.7, 0.4), ..Light::point(Vec3::new(0.3, 0.2, face_z + 0.8), 0.6) };
-    let light_sets = [LightSet::default(), LightSet::new(0.1, &[Light::default(), near]).unwrap()];
-    for (model, lights) in lighting::all().flat_map(|m| light_sets.iter().map(move |l| (m, *l))) {
-        let settings = RenderSettings {
-            lighting: model,
-            detail: tessera::settings::SurfaceDetail::Flat,
-            color_texture: false,
-            lights,
+    for (material, specular, roughness) in materials {
+        let spec = SceneSpec {
+            model: ModelChoice::Builtin(BuiltinModel::Cube),
+            material: Some(material.display().to_string()),
             ..Default::default()
         };
-        let image = harness.render(&scene, &camera, &settings, w, h);
-        let u = FrameUniforms::new(&camera, &settings, Mat4::IDENTITY, w as f32 / h as f32, true, 0.0);
-        let info = lighting::LightingInfo::of(model);
-        // The negative control: the light 5° off where the frame has it.
-        let mut off = u;
-        off.lights[0].vector = (glam::Quat::from_rotation_y(5f32.to_radians()) * Vec3::from(u.lights[0].vector)).into();
-        let (mut largest, mut largest_off) = (0, 0);
-        // Pixels of the face's middle, away from its edges' multisampled pixels.
+        let scene = Scene::load(&spec).unwrap();
+        let face = FacePoints::new(&scene);
+        // The thesis' light, and that light with a warm point light close to the face, whose
+        // falloff and direction change across it.
+        let near = Light { color: Vec3::new(1.0, 0.7, 0.4), ..Light::point(Vec3::new(0.3, 0.2, face.z + 0.8), 0.6) };
+        // With the roughness map, a sun nearly behind the camera puts the highlight on the face,
+        // where the roughness shapes it.        // Dimmed, so that the white face does not saturate.
+        let first =
+            if roughness < 1.0 { Light { intensity: 0.45, ..Light::sun(25.0, 20.0) } } else { Light::default() };
+        let light_sets = [LightSet::new(0.15, &[first]).unwrap(), LightSet::new(0.1, &[first, near]).unwrap()];
+        // And a strong Fresnel term, so that the highlight the roughness shapes stands out.
+        let reflectance = if roughness < 1.0 {
+            Reflectance { fresnel_f0: 0.9, diffuse_share: 0.2, ..Default::default() }
+        } else {
+            Reflectance::default()
+        };
+        for (model, lights) in lighting::all().flat_map(|m| light_sets.iter().map(move |l| (m, *l))) {
+            let settings = RenderSettings {
+                lighting: model,
+                detail: tessera::settings::SurfaceDetail::Flat,
+                color_texture: false,
+                lights,
+                reflectance,
+                ..Default::default()
+            };
+            let image = harness.render(&scene, &face.camera, &settings, face.w, face.h);
+            let u =
+                FrameUniforms::new(&face.camera, &settings, Mat4::IDENTITY, face.w as f32 / face.h as f32, true, 0.0);
+            let info = lighting::LightingInfo::of(model);
+            // The negative controls: the light 5° off where the frame has it; the roughness map
+            // left out, where the model reads roughness.
+            let mut off = u;
+            off.lights[0].vector =
+                (glam::Quat::from_rotation_y(5f32.to_radians()) * Vec3::from(u.lights[0].vector)).into();
+            let reads_roughness = info.params.contains(&lighting::LightingParam::Roughness) && roughness < 1.0;
+            let (mut largest, mut largest_off, mut largest_unscaled) = (0, 0, 0);
+            for (x, y, at) in face.points() {
+                let point = ShadedPoint {
+                    world_pos: at,
+                    normal: Vec3::Z,
+                    albedo: Vec3::ONE,
+                    specular: Vec3::splat(specular),
+                    roughness,
+                };
+                let got = image.pixel(x, y);
+                let diff = |u: &FrameUniforms, p: &ShadedPoint| {
+                    let want = lighting::cpu::shade(info, u, p).to_array().map(srgb8);
+                    (0..3).map(|k| (i32::from(got[k]) - want[k]).abs()).max().unwrap()
+                };
+                largest = largest.max(diff(&u, &point));
+                largest_off = largest_off.max(diff(&off, &point));
+                largest_unscaled = largest_unscaled.max(diff(&u, &ShadedPoint { roughness: 1.0, ..point }));
+            }
+            worst.push((info.name, lights.lights().len(), roughness < 1.0, largest));
+            assert!(largest_off > 2, "{}: the light 5° off passes too ({largest_off})", info.name);
+            if reads_roughness {
+                // The roughness rides in the specular map's alpha through the virtual texture too.
+                let config = tessera::render::vt_gpu::VtConfig::default();
+                let (paged, _, _) = harness.render_virtual(&scene, &face.camera, &settings, (face.w, face.h), config);
+                let points = face.points();
+                let apart = points.iter().map(|&(x, y, _)| {
+                    let (a, b) = (image.pixel(x, y), paged.pixel(x, y));
+                    (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap()
+                });
+                let apart = apart.max().unwrap();
+                assert!(apart <= 2, "{}: the virtual texture draws {apart} steps from the direct path", info.name);
+                assert!(
+                    largest_unscaled > 2,
+                    "{}: the roughness map left out passes too ({largest_unscaled})",
+                    info.name
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    println!("largest difference in 8-bit sRGB steps (model, lights, roughness map, steps): {worst:?}");
+    assert!(worst.iter().all(|&(.., d)| d <= 2), "{worst:?}");
+    harness.assert_no_errors();
+}
+
+/// The cube's +z face seen head-on, and the world position under sampled pixels of its middle
+/// (away from its edges' multisampled pixels).
+struct FacePoints {
+    z: f32,
+    camera: Camera,
+    w: u32,
+    h: u32,
+}
+
+impl FacePoints {
+    fn new(scene: &tessera::scene::Scene) -> Self {
+        let z = scene.mesh.vertices.iter().map(|v| v.position[2]).fold(f32::MIN, f32::max);
+        let camera = Camera::looking_at(Vec3::new(0.0, 0.0, z + 2.0), Vec3::new(0.0, 0.0, z), 40f32.to_radians());
+        Self { z, camera, w: common::W, h: common::H }
+    }
+
+    /// (x, y, the face's point under that pixel's centre).
+    fn points(&self) -> Vec<(u32, u32, Vec3)> {
+        let (w, h) = (self.w, self.h);
+        let inverse = self.camera.view_projection(w as f32 / h as f32).inverse();
+        let mut out = Vec::new();
         for y in (h / 4..3 * h / 4).step_by(5) {
             for x in (w / 4..3 * w / 4).step_by(5) {
                 let ndc = |z: f32| {
@@ -389,25 +479,11 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
                     p.truncate() / p.w
                 };
                 let (near, far) = (ndc(0.0), ndc(1.0));
-                let at = near + (far - near) * ((face_z - near.z) / (far.z - near.z));
-                let point =
-                    ShadedPoint { world_pos: at, normal: Vec3::Z, albedo: Vec3::ONE, specular: Vec3::splat(specular) };
-                let got = image.pixel(x, y);
-                let diff = |u: &FrameUniforms| {
-                    let want = lighting::cpu::shade(info, u, &point).to_array().map(srgb8);
-                    (0..3).map(|k| (i32::from(got[k]) - want[k]).abs()).max().unwrap()
-                };
-                largest = largest.max(diff(&u));
-                largest_off = largest_off.max(diff(&off));
+                out.push((x, y, near + (far - near) * ((self.z - near.z) / (far.z - near.z))));
             }
         }
-        worst.push((info.name, lights.lights().len(), largest));
-        assert!(largest_off > 2, "{}: the light 5° off passes too ({largest_off})", info.name);
+        out
     }
-    let _ = std::fs::remove_dir_all(&dir);
-    println!("largest difference in 8-bit sRGB steps (model, lights, steps): {worst:?}");
-    assert!(worst.iter().all(|&(_, _, d)| d <= 2), "{worst:?}");
-    harness.assert_no_errors();
 }
 
 #[test]

@@ -2,8 +2,8 @@
 // with α = roughness², the height-correlated Smith visibility, Schlick's Fresnel with f0 =
 // mix(0.04, albedo, metallic), and a Lambertian diffuse of (1 − F)(1 − metallic) albedo / π.
 // Light is irradiance scaled by π, so a white Lambertian surface is as bright as under
-// Lambert. roughness is `frame.roughness`, metallic `frame.metallic`; the specular map scales
-// the specular lobe.
+// Lambert. roughness is `frame.roughness` times the roughness map (`p.roughness`), metallic
+// `frame.metallic`; the specular map scales the specular lobe.
 
 fn lighting_model(p: SurfacePoint, lv: LightVectors) -> vec3<f32> {
     if lv.n_dot_l <= 0.0 || lv.n_dot_v <= 0.0 {
@@ -11,7 +11,8 @@ fn lighting_model(p: SurfacePoint, lv: LightVectors) -> vec3<f32> {
     }
     let n_dot_h = max(dot(p.normal, lv.h), 0.0);
     let v_dot_h = max(dot(lv.v, lv.h), 0.0);
-    let alpha = frame.roughness * frame.roughness;
+    let roughness = max(frame.roughness * p.roughness, MIN_ROUGHNESS);
+    let alpha = roughness * roughness;
     let a2 = alpha * alpha;
     let denom = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
     let d = a2 / (LIGHT_PI * denom * denom);

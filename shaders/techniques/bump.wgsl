@@ -11,5 +11,6 @@ fn fs_bump(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     p.normal = bump_normal(in);
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
+    p.roughness = t.roughness;
     return facing_output(shade(p), front);
 }

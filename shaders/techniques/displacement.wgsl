@@ -220,5 +220,6 @@ fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     let t = material_texels(in.uv, false);
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
+    p.roughness = t.roughness;
     return facing_output(shade(p), front);
 }

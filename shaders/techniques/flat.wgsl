@@ -10,5 +10,6 @@ fn fs_flat(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     p.normal = safe_normalize(in.normal);
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
+    p.roughness = t.roughness;
     return facing_output(shade(p), front);
 }

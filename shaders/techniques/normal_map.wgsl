@@ -10,5 +10,6 @@ fn fs_normal_map(in: VertexOut, @builtin(front_facing) front: bool) -> @location
     p.normal = safe_normalize(tangent_frame(in) * (t.normal * 2.0 - 1.0));
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
+    p.roughness = t.roughness;
     return facing_output(shade(p), front);
 }

@@ -21,5 +21,6 @@ fn fs_parallax(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     p.normal = safe_normalize(tbn * (t.normal * 2.0 - 1.0));
     p.albedo = surface_albedo(t);
     p.specular = t.specular;
+    p.roughness = t.roughness;
     return facing_output(shade(p), front);
 }

@@ -1,6 +1,7 @@
 //! The viewer: a winit window, the egui panel and input. Drawing is the renderer's; this module
 //! only turns events into camera moves and settings, and hands frames to the renderer.
 
+pub mod drop;
 pub mod input;
 mod overlay;
 mod schedule;
@@ -243,6 +244,7 @@ impl Viewer {
                 log::info!("scale factor: {scale_factor}");
             }
             WindowEvent::Focused(false) => self.input.clear(),
+            WindowEvent::DroppedFile(path) => self.load_path(&path),
             WindowEvent::KeyboardInput { event, .. } => {
                 if let PhysicalKey::Code(code) = event.physical_key {
                     let pressed = event.state == ElementState::Pressed;
@@ -360,6 +362,10 @@ impl Viewer {
                 log::info!("camera reset");
                 return;
             }
+            PanelAction::LoadPath(path) => {
+                self.load_path(std::path::Path::new(&path));
+                return;
+            }
             PanelAction::LoadModel(name) => spec.model = ModelChoice::parse(&name),
             PanelAction::LoadMaterial(m) => spec.material = m,
             PanelAction::VirtualTextures(on) => {
@@ -372,7 +378,26 @@ impl Viewer {
 
     /// Replaces the scene, or keeps it and shows the error in the panel: nothing changes
     /// unless the new scene loads and uploads.
-    fn load_scene(&mut self, spec: SceneSpec, vt: Option<crate::render::vt_gpu::VtConfig>) {
+    /// A path dropped on the window or typed into the panel (`drop::scene_with_path`): loaded
+    /// as the panel's choices are, and kept in the panel's list of this run's paths.
+    fn load_path(&mut self, path: &std::path::Path) {
+        match drop::scene_with_path(&self.scene.spec, path) {
+            Ok((spec, replaced)) => {
+                log::info!("{}: loading it as the {}", path.display(), replaced.label());
+                if self.load_scene(spec, self.vt.current) {
+                    self.panel.remember_path(&path.display().to_string());
+                }
+            }
+            Err(e) => {
+                log::error!("{e:#}");
+                self.panel.error = Some(format!("{e:#}"));
+            }
+        }
+    }
+
+    /// Loads `spec`; on failure the scene stays as it was and the panel shows why. Returns
+    /// whether it loaded.
+    fn load_scene(&mut self, spec: SceneSpec, vt: Option<crate::render::vt_gpu::VtConfig>) -> bool {
         log::info!(
             "loading model {} with material {}",
             spec.model.label(),
@@ -383,7 +408,7 @@ impl Viewer {
             Err(e) => {
                 log::error!("{e:#}");
                 self.panel.error = Some(format!("{e:#}"));
-                return;
+                return false;
             }
         };
         if !scene.mesh.has_uvs && techniques::info(self.settings.detail).needs_uvs {
@@ -396,6 +421,7 @@ impl Viewer {
         self.facts.notes = scene.notes();
         self.scene = scene;
         self.panel.error = None;
+        true
     }
 
     fn redraw(&mut self) -> Result<Flow> {

@@ -21,7 +21,12 @@ pub enum PanelAction {
     ResetCamera,
     /// Reload the scene with its materials as virtual textures (true) or plain textures.
     VirtualTextures(bool),
+    /// A model, material folder, page file or image to load (`app::drop::scene_with_path`).
+    LoadPath(String),
 }
+
+/// How many of this run's loaded paths the panel lists.
+const RECENT_PATHS: usize = 8;
 
 pub struct PanelState {
     pub visible: bool,
@@ -31,12 +36,24 @@ pub struct PanelState {
     pub frame_times: VecDeque<f32>,
     pub speed: f32,
     pub error: Option<String>,
+    /// The panel's path field.
+    pub path: String,
+    /// Paths loaded this run, newest first.
+    pub recent: Vec<String>,
 }
 
 impl PanelState {
     pub fn new(visible: bool, speed: f32, compare: Option<SplitChoice>) -> Self {
         let frame_times = VecDeque::with_capacity(HISTORY);
-        Self { visible, compare: CompareState::new(compare), frame_times, speed, error: None }
+        let (path, recent) = (String::new(), Vec::new());
+        Self { visible, compare: CompareState::new(compare), frame_times, speed, error: None, path, recent }
+    }
+
+    /// Puts `path` first in the list of this run's paths.
+    pub fn remember_path(&mut self, path: &str) {
+        self.recent.retain(|p| p != path);
+        self.recent.insert(0, path.to_string());
+        self.recent.truncate(RECENT_PATHS);
     }
 
     pub fn push_frame_time(&mut self, ms: f32) {
@@ -112,7 +129,7 @@ pub fn panel(
             ui.separator();
             compare_section(ui, &mut state.compare);
             ui.separator();
-            scene_section(ui, info, &mut actions);
+            scene_section(ui, state, info, &mut actions);
             ui.separator();
             ui.label("Light");
             light_section(ui, settings);
@@ -276,7 +293,7 @@ fn tessellation_controls(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     }
 }
 
-fn scene_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
+fn scene_section(ui: &mut egui::Ui, state: &mut PanelState, info: &PanelInfo, actions: &mut Vec<PanelAction>) {
     egui::ComboBox::from_label("model").selected_text(info.model).show_ui(ui, |ui| {
         for m in BuiltinModel::ALL {
             if ui.selectable_label(info.model == m.name(), m.name()).clicked() && info.model != m.name() {
@@ -296,8 +313,31 @@ fn scene_section(ui: &mut egui::Ui, info: &PanelInfo, actions: &mut Vec<PanelAct
             }
         }
     });
+    path_field(ui, state, actions);
     for note in info.notes {
         ui.small(note);
+    }
+}
+
+/// A path to load (a model, a material folder, a page file or an image; or drop one on the
+/// window), and the paths loaded this run.
+fn path_field(ui: &mut egui::Ui, state: &mut PanelState, actions: &mut Vec<PanelAction>) {
+    ui.horizontal(|ui| {
+        let field =
+            ui.add(egui::TextEdit::singleline(&mut state.path).hint_text("path, or drop a file").desired_width(150.0));
+        let entered = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if (ui.button("Load").clicked() || entered) && !state.path.trim().is_empty() {
+            actions.push(PanelAction::LoadPath(state.path.trim().to_string()));
+        }
+    });
+    if !state.recent.is_empty() {
+        egui::CollapsingHeader::new("loaded this run").show(ui, |ui| {
+            for path in &state.recent {
+                if ui.small_button(path).clicked() {
+                    actions.push(PanelAction::LoadPath(path.clone()));
+                }
+            }
+        });
     }
 }
 

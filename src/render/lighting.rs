@@ -95,6 +95,8 @@ pub struct ShadedPoint {
     pub normal: Vec3,
     pub albedo: Vec3,
     pub specular: Vec3,
+    /// The roughness map's factor (1 where there is none).
+    pub roughness: f32,
 }
 
 /// L, V, H and the cosines, as light_vectors.wgsl's `LightVectors` holds them.
@@ -116,6 +118,7 @@ pub mod cpu {
 
     use super::{LightVectors, LightingInfo, ShadedPoint};
     use crate::render::uniforms::{FrameUniforms, LIGHT_POINT, LightUniform};
+    use crate::settings::MIN_ROUGHNESS;
 
     /// light_vectors.wgsl's `LIGHT_NEAREST`.
     const LIGHT_NEAREST: f32 = 1e-2;
@@ -181,7 +184,8 @@ pub mod cpu {
             return Vec3::ZERO;
         }
         let (n_dot_h, v_dot_h) = (p.normal.dot(h).max(1e-4), v.dot(h).max(1e-4));
-        let (m2, nh2) = (f.roughness * f.roughness, n_dot_h * n_dot_h);
+        let m = (f.roughness * p.roughness).max(MIN_ROUGHNESS);
+        let (m2, nh2) = (m * m, n_dot_h * n_dot_h);
         let d = ((nh2 - 1.0) / (m2 * nh2)).exp() / (PI * m2 * nh2 * nh2);
         let fresnel = f.fresnel_f0 + (1.0 - f.fresnel_f0) * (1.0 - v_dot_h).powi(5);
         let g = (2.0 * n_dot_h * n_dot_v / v_dot_h).min(2.0 * n_dot_h * n_dot_l / v_dot_h).min(1.0);
@@ -196,7 +200,8 @@ pub mod cpu {
             return Vec3::ZERO;
         }
         let (n_dot_h, v_dot_h) = (p.normal.dot(h).max(0.0), v.dot(h).max(0.0));
-        let alpha = f.roughness * f.roughness;
+        let roughness = (f.roughness * p.roughness).max(MIN_ROUGHNESS);
+        let alpha = roughness * roughness;
         let a2 = alpha * alpha;
         let denom = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
         let d = a2 / (PI * denom * denom);

@@ -231,25 +231,7 @@ impl MaterialSpec {
                 TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL)
             }
         };
-        let specular = match (&self.specular, &self.roughness) {
-            (Some(p), rough) => {
-                if let Some(r) = rough {
-                    notes.push(format!("{}: roughness, not drawn with (the specular map is)", file_name(r)));
-                }
-                load_map(p, MapKind::Specular, &mut warnings)?
-            }
-            (None, Some(r)) => {
-                notes.push(format!("no specular map: made from the roughness map {}, 1 − roughness", file_name(r)));
-                let mut map = load_map(r, MapKind::Specular, &mut warnings)?;
-                map.invert_rgb();
-                map
-            }
-            (None, None) => {
-                notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
-                let s = DEFAULT_SPECULAR;
-                TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
-            }
-        };
+        let specular = self.load_specular(&mut notes, &mut warnings)?;
         let has_height = height.is_some();
         let height = height.unwrap_or_else(|| {
             notes.push("no height map: flat".to_string());
@@ -267,6 +249,48 @@ impl MaterialSpec {
         notes.extend(warnings);
         let (name, source, virtual_only) = (self.name.clone(), None, false);
         Ok(Material { name, color, normal, specular, height, has_height, notes, source, virtual_only })
+    }
+}
+
+impl MaterialSpec {
+    /// The specular map, with the roughness map in its alpha (white where there is none), so
+    /// that both travel as one map through the direct and the virtual path. Without a specular
+    /// map, one is made from the roughness, 1 − roughness, or else the constant.
+    fn load_specular(&self, notes: &mut Vec<String>, warnings: &mut Vec<String>) -> Result<TextureData> {
+        let roughness = match &self.roughness {
+            Some(p) => Some((p, load_map(p, MapKind::Specular, warnings)?)),
+            None => None,
+        };
+        let mut specular = match (&self.specular, &roughness) {
+            (Some(p), _) => load_map(p, MapKind::Specular, warnings)?,
+            (None, Some((p, r))) => {
+                notes.push(format!("no specular map: made from the roughness map {}, 1 − roughness", file_name(p)));
+                let mut map = r.clone();
+                map.invert_rgb();
+                map
+            }
+            (None, None) => {
+                notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
+                let s = DEFAULT_SPECULAR;
+                TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
+            }
+        };
+        match &roughness {
+            Some((p, r)) if (r.width, r.height) == (specular.width, specular.height) => {
+                notes.push(format!("{}: roughness, scaling the panel's", file_name(p)));
+                specular.set_alpha_from_red(r);
+            }
+            Some((p, r)) => notes.push(format!(
+                "{}: a roughness map of {}×{} beside a specular map of {}×{}: not drawn with",
+                file_name(p),
+                r.width,
+                r.height,
+                specular.width,
+                specular.height
+            )),
+            None => specular.fill_alpha(255),
+        }
+        Ok(specular)
     }
 }
 
@@ -502,11 +526,14 @@ mod tests {
         assert_eq!(spec.specular, None);
         let m = spec.load().unwrap();
         assert!(m.has_height);
-        // No specular map: made from the roughness, 1 − roughness (the JPEG's grey, about 200).
-        let s = m.specular.mips[0][0];
-        assert!((50..=60).contains(&s), "specular {s} from roughness 200");
+        // No specular map: made from the roughness, 1 − roughness (the JPEG's grey, about 200),
+        // and the roughness itself in the alpha, for the physically based models.
+        let texel = &m.specular.mips[0][..4];
+        assert!((50..=60).contains(&texel[0]), "specular {texel:?} from roughness 200");
+        assert!((195..=205).contains(&texel[3]), "roughness {texel:?} in the alpha");
         for needle in [
             "1 − roughness",
+            "Roughness.jpg: roughness, scaling the panel's",
             "NormalDX.jpg: normal (DirectX), not drawn with",
             "AmbientOcclusion.jpg: ambient occlusion",
         ] {
