@@ -67,8 +67,8 @@ impl TextureData {
         Self::from_reader(std::io::Cursor::new(bytes), kind, path)
     }
 
-    /// Decodes a PNG or JPEG (the format told by its first bytes, else by `path`'s
-    /// extension). The size in its header is checked before anything is decoded: against
+    /// Decodes a PNG, JPEG, TIFF or OpenEXR image (the format told by its first bytes, else by
+    /// `path`'s extension); a height map keeps 16 bits (a float one is clamped to 0..1). The size in its header is checked before anything is decoded: against
     /// [`MAX_TEXELS`], and against the most texels the reader's length can hold. The decoder's
     /// own buffer is checked against the `image` crate's default allocation limit (512 MiB), as
     /// `ImageReader::decode` checks it.
@@ -147,7 +147,6 @@ impl TextureData {
         Self::with_mips(kind, width, height, base)
     }
 
-    /// A 1×1 texture of one value, for maps a material does not have.
     /// A DirectX normal map as OpenGL's: every level's green turned over (255 − g), which is
     /// v negated, exactly, in the 8-bit encoding; so each level stays the average of the one
     /// below, renormalised.
@@ -191,6 +190,7 @@ impl TextureData {
         }
     }
 
+    /// A 1×1 texture of one value, for maps a material does not have.
     pub fn constant_rgba(kind: MapKind, rgba: [u8; 4]) -> Self {
         Self { kind, width: 1, height: 1, mips: vec![rgba.to_vec()] }
     }
@@ -290,6 +290,42 @@ fn downsample(kind: MapKind, src: &[u8], w: u32, h: u32) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn float_and_16_bit_heights_keep_more_than_8_bits() {
+        // A gentle ramp, 0.40 to 0.42 across 512 texels: 8 bits hold 6 of its values, 16 bits
+        // about 1300, so every texel its own.
+        let ramp = |x: u32| 0.40 + 0.02 * x as f32 / 511.0;
+        let distinct = |t: &TextureData| {
+            let mut v: Vec<u16> = t.mips[0].chunks_exact(2).map(|b| u16::from_le_bytes([b[0], b[1]])).collect();
+            v.sort_unstable();
+            v.dedup();
+            v.len()
+        };
+        let exr = temp("ramp.exr");
+        image::Rgb32FImage::from_fn(512, 2, |x, _| image::Rgb([ramp(x); 3])).save(&exr).unwrap();
+        let tiff = temp("ramp.tif");
+        image::ImageBuffer::<image::Luma<u16>, _>::from_fn(512, 2, |x, _| {
+            image::Luma([(ramp(x) * 65535.0).round() as u16])
+        })
+        .save(&tiff)
+        .unwrap();
+        let png8 = temp("ramp8.png");
+        image::GrayImage::from_fn(512, 2, |x, _| image::Luma([(ramp(x) * 255.0).round() as u8])).save(&png8).unwrap();
+        let (from_exr, from_tiff) =
+            (TextureData::load(&exr, MapKind::Height).unwrap(), TextureData::load(&tiff, MapKind::Height).unwrap());
+        let from_png8 = TextureData::load(&png8, MapKind::Height).unwrap();
+        assert!(
+            distinct(&from_exr) == 512 && distinct(&from_tiff) == 512,
+            "{} {}",
+            distinct(&from_exr),
+            distinct(&from_tiff)
+        );
+        assert!(distinct(&from_png8) <= 7, "the 8-bit control holds {} values", distinct(&from_png8));
+        // The float's values land where 16 bits put them.
+        let first = u16::from_le_bytes([from_exr.mips[0][0], from_exr.mips[0][1]]);
+        assert!(first.abs_diff((0.40f32 * 65535.0).round() as u16) <= 1, "{first}");
+    }
 
     fn temp(name: &str) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("tessera-texture-{}", std::process::id()));

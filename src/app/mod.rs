@@ -376,8 +376,6 @@ impl Viewer {
         self.load_scene(spec, vt);
     }
 
-    /// Replaces the scene, or keeps it and shows the error in the panel: nothing changes
-    /// unless the new scene loads and uploads.
     /// A path dropped on the window or typed into the panel (`drop::scene_with_path`): loaded
     /// as the panel's choices are, and kept in the panel's list of this run's paths.
     fn load_path(&mut self, path: &std::path::Path) {
@@ -395,8 +393,8 @@ impl Viewer {
         }
     }
 
-    /// Loads `spec`; on failure the scene stays as it was and the panel shows why. Returns
-    /// whether it loaded.
+    /// Replaces the scene, or keeps it and shows the error in the panel: nothing changes
+    /// unless the new scene loads and uploads. Returns whether it loaded.
     fn load_scene(&mut self, spec: SceneSpec, vt: Option<crate::render::vt_gpu::VtConfig>) -> bool {
         log::info!(
             "loading model {} with material {}",

@@ -175,15 +175,7 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
             log::info!("technique: {}", info.name);
         }
     }
-    let current = crate::render::lighting::LightingInfo::of(settings.lighting);
-    egui::ComboBox::from_label("lighting (L)").selected_text(current.label).show_ui(ui, |ui| {
-        for model in crate::render::lighting::all() {
-            let info = crate::render::lighting::LightingInfo::of(model);
-            if ui.selectable_value(&mut settings.lighting, model, info.label).changed() {
-                log::info!("lighting: {}", info.name);
-            }
-        }
-    });
+    lighting_choice(ui, "lighting (L)", &mut settings.lighting, "lighting");
     for (value, label) in [
         (&mut settings.color_texture, "Colour texture"),
         (&mut settings.show_normals, "Show normals"),
@@ -216,11 +208,25 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     });
 }
 
+/// A list of the lighting models; a choice is logged as `what: NAME`.
+fn lighting_choice(ui: &mut egui::Ui, label: &str, model: &mut crate::settings::LightingModel, what: &str) {
+    let current = crate::render::lighting::LightingInfo::of(*model);
+    egui::ComboBox::from_label(label).selected_text(current.label).show_ui(ui, |ui| {
+        for m in crate::render::lighting::all() {
+            let info = crate::render::lighting::LightingInfo::of(m);
+            if ui.selectable_value(model, m, info.label).changed() {
+                log::info!("{what}: {}", info.name);
+            }
+        }
+    });
+}
+
 /// Compare mode: the right side's lighting model and technique (the left side is the
 /// technique above), and the divider (also dragged with the left mouse button).
 fn compare_section(ui: &mut egui::Ui, compare: &mut CompareState) {
-    if ui.checkbox(&mut compare.on, "Compare (C): split the frame").changed() {
-        log::info!("compare: {}", if compare.on { "on" } else { "off" });
+    let mut on = compare.on;
+    if ui.checkbox(&mut on, "Compare (C): split the frame").changed() {
+        compare.toggle();
     }
     ui.add_enabled_ui(compare.on, |ui| {
         let right = &mut compare.choice.right;
@@ -233,15 +239,7 @@ fn compare_section(ui: &mut egui::Ui, compare: &mut CompareState) {
                 }
             }
         });
-        let lighting = crate::render::lighting::LightingInfo::of(right.lighting);
-        egui::ComboBox::from_label("right: lighting").selected_text(lighting.label).show_ui(ui, |ui| {
-            for model in crate::render::lighting::all() {
-                let info = crate::render::lighting::LightingInfo::of(model);
-                if ui.selectable_value(&mut right.lighting, model, info.label).changed() {
-                    log::info!("compare, right side: {}", right.name());
-                }
-            }
-        });
+        lighting_choice(ui, "right: lighting", &mut right.lighting, "compare, right side's lighting");
         if ui.add(egui::Slider::new(&mut compare.choice.divider, 0.0..=1.0).text("divider")).changed() {
             log::info!("compare divider: {:.2}", compare.choice.divider);
         }

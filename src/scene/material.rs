@@ -14,7 +14,10 @@ pub const DEFAULT_MATERIAL: &str = "bricks";
 /// Specular intensity of a material that has no specular map.
 pub const DEFAULT_SPECULAR: u8 = 96;
 const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
-const IMAGE_EXTENSIONS: [&str; 3] = ["png", "jpg", "jpeg"];
+const IMAGE_EXTENSIONS: [&str; 5] = ["png", "jpg", "jpeg", "tif", "tiff"];
+/// OpenEXR holds linear floats, which tessera reads as heights only (colour, normal and
+/// specular maps are 8-bit encodings).
+const HEIGHT_EXTENSIONS: [&str; 1] = ["exr"];
 
 /// Where each map of a material lives. Only the colour map is required.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -93,14 +96,13 @@ impl MaterialSpec {
             Ok(entries) => entries.filter_map(|e| e.ok().map(|e| e.path())).collect(),
             Err(e) => bail!("{}: cannot read the material folder: {e}", dir.display()),
         };
+        let is = |p: &Path, extensions: &[&str]| {
+            p.extension().and_then(|e| e.to_str()).is_some_and(|e| extensions.iter().any(|x| e.eq_ignore_ascii_case(x)))
+        };
         let mut found: Vec<(MapRole, PathBuf)> = entries
             .into_iter()
-            .filter(|p| {
-                p.extension()
-                    .and_then(|e| e.to_str())
-                    .is_some_and(|e| IMAGE_EXTENSIONS.iter().any(|x| e.eq_ignore_ascii_case(x)))
-            })
             .filter_map(|p| Some((role_of(p.file_stem()?.to_str()?)?, p)))
+            .filter(|(role, p)| is(p, &IMAGE_EXTENSIONS) || (*role == MapRole::Height && is(p, &HEIGHT_EXTENSIONS)))
             .collect();
         found.sort_by(|a, b| a.1.cmp(&b.1));
         let take = |role: MapRole| -> Result<Option<PathBuf>> { one_map(dir, &found, role) };
