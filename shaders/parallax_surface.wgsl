@@ -18,13 +18,7 @@ fn parallax_point(in: VertexOut, refine: bool) -> ParallaxPoint {
     let hit = parallax_march(in.uv, view, mip, parallax_steps(view), refine);
     // The maps' footprint is the surface's: the landed uv jumps from pixel to pixel.
     let t = material_texels_grad(hit.uv, dpdx(in.uv), dpdy(in.uv), true);
-    var p: SurfacePoint;
-    p.world_pos = in.world_pos;
-    p.normal = safe_normalize(tbn * (t.normal * 2.0 - 1.0));
-    p.albedo = surface_albedo(t);
-    p.specular = t.specular;
-    p.roughness = t.roughness;
-    return ParallaxPoint(p, hit, mip, tbn);
+    return ParallaxPoint(surface_point(in.world_pos, mapped_normal(tbn, t), t), hit, mip, tbn);
 }
 
 // `shade`, with each light's share scaled by how much of it reaches the hit through the

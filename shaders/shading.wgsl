@@ -21,6 +21,12 @@ fn surface_albedo(t: MaterialTexels) -> vec3<f32> {
     return select(vec3<f32>(1.0), t.color, color_texture_on());
 }
 
+// The point a technique hands to `shade`: where it is, its unit shading normal, and the maps
+// read there.
+fn surface_point(world_pos: vec3<f32>, normal: vec3<f32>, t: MaterialTexels) -> SurfacePoint {
+    return SurfacePoint(world_pos, normal, surface_albedo(t), t.specular, t.roughness);
+}
+
 // Whether a debug view (the normal, or the virtual texture's colours) replaces shading.
 fn debug_view_on() -> bool {
     return show_normals_on() || frame.vt_debug != 0u;

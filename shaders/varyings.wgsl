@@ -58,3 +58,8 @@ fn surface_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, tangent
     out.tess_level = 0.0;
     return out;
 }
+
+// The normal map's texel in `t` as a world-space unit normal, by the tangent frame `tbn`.
+fn mapped_normal(tbn: mat3x3<f32>, t: MaterialTexels) -> vec3<f32> {
+    return safe_normalize(tbn * (t.normal * 2.0 - 1.0));
+}

@@ -12,7 +12,7 @@ use crate::output::refuse_overwrite;
 use crate::scene::camera::Camera;
 use crate::scene::material::MapOverrides;
 use crate::scene::{ModelChoice, SceneSpec};
-use crate::settings::{Light, LightKind, LightSet, Reflectance, RenderSettings, SurfaceDetail, VtDebug};
+use crate::settings::{Light, LightSet, Reflectance, RenderSettings, SurfaceDetail, VtDebug};
 
 /// Exit code for every error: bad input, a missing GPU, a failed render.
 pub const EXIT_ERROR: i32 = 2;
@@ -334,7 +334,7 @@ fn parse_light(s: &str) -> Result<Light, String> {
             }
             Light::sun(0.0, 90.0).towards(d)
         }
-        "point" => Light { kind: LightKind::Point, ..Light::sun(0.0, 90.0) }.at(parse_point(values)?.into()),
+        "point" => Light::point(parse_point(values)?.into(), 1.0),
         other => return Err(format!("'{other}' is not a kind of light (sun, dir, point)")),
     };
     Ok(Light { color, intensity, ..light })

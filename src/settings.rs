@@ -107,11 +107,6 @@ impl Light {
         Self { vector: direction.normalize_or(Vec3::Y), ..self }
     }
 
-    /// This light, now at `position` (a point light's vector).
-    pub fn at(self, position: Vec3) -> Self {
-        Self { vector: position, ..self }
-    }
-
     /// A white point light at `position`, as bright at distance `distance` as the sun.
     pub fn point(position: Vec3, distance: f32) -> Self {
         Self { kind: LightKind::Point, vector: position, color: Vec3::ONE, intensity: distance * distance }

@@ -485,7 +485,8 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
     std::thread::sleep(Duration::from_millis(20));
     let file = live.join("techniques/normal_map.wgsl");
     let text = std::fs::read_to_string(&file).unwrap();
-    let edited = text.replace("return facing_output(shade(p), front);", "return vec4<f32>(1.0, 0.0, 0.0, 1.0);");
+    let shaded = text.lines().find(|l| l.trim_start().starts_with("return facing_output(")).unwrap();
+    let edited = text.replace(shaded, "    return vec4<f32>(1.0, 0.0, 0.0, 1.0);");
     assert_ne!(edited, text);
     std::fs::write(&file, edited).unwrap();
     assert!(reload(&mut h.renderer, &h.gpu), "the edit was not taken");

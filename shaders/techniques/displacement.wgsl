@@ -214,12 +214,6 @@ fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     if frame.tess_debug != 0u {
         return facing_output(raw_output(tess_level_colour(in.tess_level)), front);
     }
-    var p: SurfacePoint;
-    p.world_pos = in.world_pos;
-    p.normal = bump_normal(in);
     let t = material_texels(in.uv, false);
-    p.albedo = surface_albedo(t);
-    p.specular = t.specular;
-    p.roughness = t.roughness;
-    return facing_output(shade(p), front);
+    return facing_output(shade(surface_point(in.world_pos, bump_normal(in), t)), front);
 }

@@ -5,11 +5,5 @@
 @fragment
 fn fs_flat(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let t = material_texels(in.uv, false);
-    var p: SurfacePoint;
-    p.world_pos = in.world_pos;
-    p.normal = safe_normalize(in.normal);
-    p.albedo = surface_albedo(t);
-    p.specular = t.specular;
-    p.roughness = t.roughness;
-    return facing_output(shade(p), front);
+    return facing_output(shade(surface_point(in.world_pos, safe_normalize(in.normal), t)), front);
 }

@@ -16,11 +16,5 @@ fn fs_parallax(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     let h = (c.x + c.y + c.z + c.w) * 0.25;
     let uv = in.uv + view_uv * (h * frame.displace_ratio * frame.bump_factor);
     let t = material_texels(uv, true);
-    var p: SurfacePoint;
-    p.world_pos = in.world_pos;
-    p.normal = safe_normalize(tbn * (t.normal * 2.0 - 1.0));
-    p.albedo = surface_albedo(t);
-    p.specular = t.specular;
-    p.roughness = t.roughness;
-    return facing_output(shade(p), front);
+    return facing_output(shade(surface_point(in.world_pos, mapped_normal(tbn, t), t)), front);
 }

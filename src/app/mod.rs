@@ -157,8 +157,10 @@ struct Viewer {
     cursor_x: f64,
     /// The left button grabbed compare mode's divider.
     dragging_divider: bool,
-    /// The technique's fallback on this scene, as last logged (`GpuScene::fallback_note`).
+    /// The technique's fallback on this scene, as last logged (`GpuScene::fallback_note`), and
+    /// the technique it was found for (`None` once the scene changes).
     fallback: Option<String>,
+    fallback_for: Option<SurfaceDetail>,
     schedule: Schedule,
     facts: PanelFacts,
     vt: VtChoice,
@@ -214,6 +216,7 @@ impl Viewer {
             cursor_x: 0.0,
             dragging_divider: false,
             fallback: None,
+            fallback_for: None,
             schedule: Schedule::new(args.frames, args.screenshot.clone()),
             facts: PanelFacts::new(&gpu, &scene),
             paused: false,
@@ -418,6 +421,7 @@ impl Viewer {
         self.overlay.show_scene(&self.gpu.device, &self.gpu_scene);
         self.facts.notes = scene.notes();
         self.scene = scene;
+        self.fallback_for = None;
         self.panel.error = None;
         true
     }
@@ -459,6 +463,10 @@ impl Viewer {
 
     /// Logs the technique's fallback once, when it starts (a technique or scene change).
     fn note_fallback(&mut self) {
+        if self.fallback_for == Some(self.settings.detail) {
+            return;
+        }
+        self.fallback_for = Some(self.settings.detail);
         let note = self.gpu_scene.fallback_note(self.settings.detail);
         if note != self.fallback {
             if let Some(n) = &note {

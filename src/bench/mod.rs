@@ -212,25 +212,24 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         return Ok(None);
     }
     let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
-    if args.adaptive {
+    // --adaptive and --techniques measure quality against the truth at twice the size.
+    let against_truth = |what: &str, bench: &Bencher| {
+        let samples = bench.renderer.samples;
+        let adapter = gpu.adapter_name();
         eprintln!(
-            "tessera bench --adaptive on {}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case",
-            gpu.adapter_name(),
-            bench.renderer.samples
+            "tessera bench {what} on {adapter}: {width}×{height}, {samples} MSAA, {frames} frames × {runs} runs per case"
         );
-        let reference = Offscreen::new(&gpu, &bench.renderer, 2 * width, 2 * height);
+        Offscreen::new(&gpu, &bench.renderer, 2 * width, 2 * height)
+    };
+    if args.adaptive {
+        let reference = against_truth("--adaptive", &bench);
         let report = adaptive::run(args, &mut bench, &reference)?;
         println!("{}", adaptive::markdown(&report));
         write_json(args, &report)?;
         return Ok(None);
     }
     if args.techniques {
-        eprintln!(
-            "tessera bench --techniques on {}: {width}×{height}, {} MSAA, {frames} frames × {runs} runs per case",
-            gpu.adapter_name(),
-            bench.renderer.samples
-        );
-        let reference = Offscreen::new(&gpu, &bench.renderer, 2 * width, 2 * height);
+        let reference = against_truth("--techniques", &bench);
         let report = techniques::run(args, &mut bench, &reference)?;
         println!("{}", techniques::markdown(&report));
         write_json(args, &report)?;
