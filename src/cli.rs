@@ -71,8 +71,8 @@ const GALLERY_FOV_DEG: f32 = 38.0;
 
 #[derive(Args, Debug, Clone)]
 pub struct GalleryArgs {
-    /// A bundled model (terrain, cube, cylinder, sphere) or an OBJ file.
-    #[arg(long, default_value = "cube", value_parser = parse_model, value_name = "NAME|PATH.obj")]
+    /// A bundled model (terrain, cube, cylinder, sphere), an OBJ file or a glTF file.
+    #[arg(long, default_value = "cube", value_parser = parse_model, value_name = "NAME|PATH")]
     pub model: String,
     /// A bundled material, a folder of maps or a page file, as `--material` takes them
     /// elsewhere (generated materials need `--vt on`).
@@ -122,8 +122,10 @@ impl GalleryArgs {
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
     /// Model: terrain (a 64×64 grid, the default scene), cube, cylinder, sphere (the thesis'
-    /// test models), all bundled, or a path to an OBJ file.
-    #[arg(long, default_value = "terrain", value_name = "terrain|cube|cylinder|sphere|PATH.obj", value_parser = parse_model)]
+    /// test models), all bundled, or a path to an OBJ file or a glTF 2.0 file (.gltf with its
+    /// buffers and images beside it, or .glb), drawn in its own materials unless --material
+    /// names one.
+    #[arg(long, default_value = "terrain", value_name = "terrain|cube|cylinder|sphere|PATH", value_parser = parse_model)]
     pub model: String,
     /// Material: a bundled name (bricks, cobblestone), `procedural[:SIZE]` (the paged rock,
     /// 131072² unless SIZE), `terrain[:SIZE]` (the paged terrain, likewise), a folder holding
@@ -452,7 +454,7 @@ fn parse_displace(s: &str) -> Result<f32, String> {
 
 fn parse_model(s: &str) -> Result<String, String> {
     if s.trim().is_empty() {
-        Err("the model is empty: name a bundled model or an OBJ file".into())
+        Err("the model is empty: name a bundled model, an OBJ or a glTF file".into())
     } else {
         Ok(s.into())
     }

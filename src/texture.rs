@@ -13,7 +13,7 @@ use anyhow::{Result, anyhow, bail};
 pub const MAX_TEXELS: u64 = 1 << 28;
 
 /// What a map holds decides its pixel format and how its mips are filtered.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MapKind {
     /// sRGB albedo: mips are averaged in linear light.
     Color,

@@ -44,6 +44,11 @@ pub fn scene_with_path(current: &SceneSpec, path: &Path) -> Result<(SceneSpec, R
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
         "obj" => Ok((SceneSpec { model: ModelChoice::File(path.to_path_buf()), ..current.clone() }, Replaced::Model)),
+        // A glTF brings its own materials: drawn in them, not in the one worn before.
+        "gltf" | "glb" => {
+            let model = ModelChoice::File(path.to_path_buf());
+            Ok((SceneSpec { model, material: None, overrides: MapOverrides::default() }, Replaced::Model))
+        }
         "tvt" => {
             let spec = SceneSpec { material: Some(text), overrides: MapOverrides::default(), ..current.clone() };
             Ok((spec, Replaced::Material))
@@ -59,8 +64,9 @@ pub fn scene_with_path(current: &SceneSpec, path: &Path) -> Result<(SceneSpec, R
             let overrides = MapOverrides { color: Some(path.to_path_buf()), ..current.overrides.clone() };
             Ok((SceneSpec { material, overrides, ..current.clone() }, Replaced::ColorMap))
         }
-        "gltf" | "glb" => bail!("{text}: glTF models cannot be loaded yet; export the model as OBJ"),
-        _ => bail!("{text}: not a model (.obj), a material folder, a page file (.tvt) or an image (.png, .jpg)"),
+        _ => bail!(
+            "{text}: not a model (.obj, .gltf, .glb), a material folder, a page file (.tvt) or an image (.png, .jpg)"
+        ),
     }
 }
 
@@ -88,6 +94,11 @@ mod tests {
             (Replaced::Model, ModelChoice::File(obj), Some("bricks"))
         );
 
+        let glb = dir.join("Thing.glb");
+        std::fs::write(&glb, b"x").unwrap();
+        let (spec, what) = scene_with_path(&current, &glb).unwrap();
+        assert_eq!((what, spec.model, spec.material), (Replaced::Model, ModelChoice::File(glb), None));
+
         let (spec, what) = scene_with_path(&current, &dir).unwrap();
         assert_eq!((what, spec.material), (Replaced::Material, Some(dir.display().to_string())));
 
@@ -112,7 +123,9 @@ mod tests {
     fn other_paths_are_one_error_naming_them() {
         let dir = temp("errors");
         let current = SceneSpec::default();
-        for (name, says) in [("model.glb", "glTF"), ("notes.txt", "not a model"), ("missing.obj", "no such file")] {
+        for (name, says) in
+            [("model.fbx", "not a model"), ("notes.txt", "not a model"), ("missing.obj", "no such file")]
+        {
             let path = dir.join(name);
             if name != "missing.obj" {
                 std::fs::write(&path, b"x").unwrap();

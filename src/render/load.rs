@@ -43,7 +43,7 @@ pub fn check_scene_fits(scene: &Scene, detail: Option<SurfaceDetail>, virtual_te
     }
     if let Some(t) = detail.map(super::techniques::info).filter(|t| !scene.mesh.has_uvs && t.needs_uvs) {
         bail!(
-            "{}: the model has no texture coordinates (vt lines), which {} needs; use --technique blinn-phong",
+            "{}: the model has no texture coordinates (OBJ vt lines, glTF TEXCOORD_0), which {} needs; use --technique blinn-phong",
             scene.mesh.source.display(),
             t.name
         );

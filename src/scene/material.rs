@@ -215,15 +215,49 @@ impl MaterialSpec {
         let (mut warnings, mut notes) = (Vec::new(), Vec::new());
         let color = load_map(color_path, MapKind::Color, &mut warnings)?;
         let height = self.height.as_ref().map(|p| load_map(p, MapKind::Height, &mut warnings)).transpose()?;
-        let normal = match (&self.normal, &height) {
-            (Some(p), _) => {
+        let normal = match &self.normal {
+            Some(p) => {
                 let mut map = load_map(p, MapKind::Normal, &mut warnings)?;
                 if self.normal_convention == NormalConvention::DirectX {
                     notes.push(format!("{}: a DirectX normal map, its green flipped to OpenGL's", file_name(p)));
                     map.flip_green();
                 }
-                map
+                Some(map)
             }
+            None => None,
+        };
+        let specular = self.specular.as_ref().map(|p| load_map(p, MapKind::Specular, &mut warnings)).transpose()?;
+        let roughness = match &self.roughness {
+            Some(p) => Some((file_name(p), load_map(p, MapKind::Specular, &mut warnings)?)),
+            None => None,
+        };
+        for (role, p) in &self.unused {
+            notes.push(format!("{}: {}, not drawn with", file_name(p), role.label()));
+        }
+        let maps = DecodedMaps { color, normal, specular, roughness, height };
+        Ok(maps.into_material(&self.name, notes, warnings))
+    }
+}
+
+/// A material's maps as decoded, before stand-ins fill in what it lacks: from image files
+/// ([`MaterialSpec`]) or from a glTF file's textures (`scene::gltf_model`).
+pub struct DecodedMaps {
+    pub color: TextureData,
+    /// In OpenGL's convention already.
+    pub normal: Option<TextureData>,
+    pub specular: Option<TextureData>,
+    /// What the notes call the roughness map, and the map: roughness in its red channel.
+    pub roughness: Option<(String, TextureData)>,
+    pub height: Option<TextureData>,
+}
+
+impl DecodedMaps {
+    /// The material, each missing map replaced by its stand-in; `notes` and `warnings` (what
+    /// decoding met) are logged and kept with the stand-ins' notes for the panel.
+    pub fn into_material(self, name: &str, mut notes: Vec<String>, warnings: Vec<String>) -> Material {
+        let DecodedMaps { color, normal, specular, roughness, height } = self;
+        let normal = match (normal, &height) {
+            (Some(map), _) => map,
             (None, Some(h)) => {
                 notes.push("no normal map: derived from the height map".to_string());
                 derive_normal(h)
@@ -233,67 +267,58 @@ impl MaterialSpec {
                 TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL)
             }
         };
-        let specular = self.load_specular(&mut notes, &mut warnings)?;
+        let specular = specular_with_roughness(specular, roughness, &mut notes);
         let has_height = height.is_some();
         let height = height.unwrap_or_else(|| {
             notes.push("no height map: flat".to_string());
             TextureData::constant_height(0)
         });
-        for (role, p) in &self.unused {
-            notes.push(format!("{}: {}, not drawn with", file_name(p), role.label()));
-        }
         for n in &notes {
-            log::info!("material {}: {n}", self.name);
+            log::info!("material {name}: {n}");
         }
         for w in &warnings {
-            log::warn!("material {}: {w}", self.name);
+            log::warn!("material {name}: {w}");
         }
         notes.extend(warnings);
-        let (name, source, virtual_only) = (self.name.clone(), None, false);
-        Ok(Material { name, color, normal, specular, height, has_height, notes, source, virtual_only })
+        let (name, source, virtual_only) = (name.to_string(), None, false);
+        Material { name, color, normal, specular, height, has_height, notes, source, virtual_only }
     }
 }
 
-impl MaterialSpec {
-    /// The specular map, with the roughness map in its alpha (white where there is none), so
-    /// that both travel as one map through the direct and the virtual path. Without a specular
-    /// map, one is made from the roughness, 1 − roughness, or else the constant.
-    fn load_specular(&self, notes: &mut Vec<String>, warnings: &mut Vec<String>) -> Result<TextureData> {
-        let roughness = match &self.roughness {
-            Some(p) => Some((p, load_map(p, MapKind::Specular, warnings)?)),
-            None => None,
-        };
-        let mut specular = match (&self.specular, &roughness) {
-            (Some(p), _) => load_map(p, MapKind::Specular, warnings)?,
-            (None, Some((p, r))) => {
-                notes.push(format!("no specular map: made from the roughness map {}, 1 − roughness", file_name(p)));
-                let mut map = r.clone();
-                map.invert_rgb();
-                map
-            }
-            (None, None) => {
-                notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
-                let s = DEFAULT_SPECULAR;
-                TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
-            }
-        };
-        match &roughness {
-            Some((p, r)) if (r.width, r.height) == (specular.width, specular.height) => {
-                notes.push(format!("{}: roughness, scaling the panel's", file_name(p)));
-                specular.set_alpha_from_red(r);
-            }
-            Some((p, r)) => notes.push(format!(
-                "{}: a roughness map of {}×{} beside a specular map of {}×{}: not drawn with",
-                file_name(p),
-                r.width,
-                r.height,
-                specular.width,
-                specular.height
-            )),
-            None => specular.fill_alpha(255),
+/// The specular map, with the roughness map in its alpha (white where there is none), so that
+/// both travel as one map through the direct and the virtual path. Without a specular map, one
+/// is made from the roughness, 1 − roughness, or else the constant.
+fn specular_with_roughness(
+    specular: Option<TextureData>,
+    roughness: Option<(String, TextureData)>,
+    notes: &mut Vec<String>,
+) -> TextureData {
+    let mut specular = match (specular, &roughness) {
+        (Some(map), _) => map,
+        (None, Some((label, r))) => {
+            notes.push(format!("no specular map: made from the roughness map {label}, 1 − roughness"));
+            let mut map = r.clone();
+            map.invert_rgb();
+            map
         }
-        Ok(specular)
+        (None, None) => {
+            notes.push(format!("no specular map: constant {DEFAULT_SPECULAR}/255"));
+            let s = DEFAULT_SPECULAR;
+            TextureData::constant_rgba(MapKind::Specular, [s, s, s, 255])
+        }
+    };
+    match &roughness {
+        Some((label, r)) if (r.width, r.height) == (specular.width, specular.height) => {
+            notes.push(format!("{label}: roughness, scaling the panel's"));
+            specular.set_alpha_from_red(r);
+        }
+        Some((label, r)) => notes.push(format!(
+            "{label}: a roughness map of {}×{} beside a specular map of {}×{}: not drawn with",
+            r.width, r.height, specular.width, specular.height
+        )),
+        None => specular.fill_alpha(255),
     }
+    specular
 }
 
 fn file_name(p: &Path) -> String {
@@ -324,7 +349,7 @@ fn one_map(dir: &Path, found: &[(MapRole, PathBuf)], role: MapRole) -> Result<Op
 /// through: a JPEG cut short (it would fill the rest with grey) is an error; a CMYK JPEG
 /// (converted to RGB without its colour profile) and a 16-bit greyscale colour map (most
 /// likely a height map given as the colour map) load, with a warning in `warnings`.
-fn load_map(path: &Path, kind: MapKind, warnings: &mut Vec<String>) -> Result<TextureData> {
+pub(crate) fn load_map(path: &Path, kind: MapKind, warnings: &mut Vec<String>) -> Result<TextureData> {
     match sniff_image(path) {
         Sniffed::JpegTruncated => bail!(
             "{}: cannot decode {} map: the JPEG is truncated (its image data ends without the end-of-image marker)",

@@ -35,6 +35,8 @@ pub struct MtlMaterial {
     pub normal: Option<PathBuf>,
     pub specular: Option<PathBuf>,
     pub height: Option<PathBuf>,
+    /// `map_Pr`, the PBR extension's roughness map (Blender's OBJ export writes it).
+    pub roughness: Option<PathBuf>,
 }
 
 /// A run of indices drawn with one material.
@@ -42,7 +44,8 @@ pub struct MtlMaterial {
 pub struct MeshPart {
     pub name: String,
     pub indices: Range<u32>,
-    /// Index into [`Mesh::materials`], if the part names a material the MTL file defines.
+    /// Index into [`Mesh::materials`], if the part names a material the MTL file defines; for a
+    /// glTF model, into its materials (`gltf_model::GltfModel`).
     pub material: Option<usize>,
 }
 
@@ -351,7 +354,7 @@ impl Mesh {
 
     /// Normals (computed where missing, made unit), tangents from the file's UVs, then the one
     /// v flip, and the fit into the unit box.
-    fn finish(&mut self, any_missing_normals: bool) {
+    pub(super) fn finish(&mut self, any_missing_normals: bool) {
         if any_missing_normals {
             self.warnings.push("some vertices have no normals; computed smooth, area-weighted normals".into());
             compute_smooth_normals(&mut self.vertices, &self.indices);
@@ -360,7 +363,7 @@ impl Mesh {
             v.normal = sane_unit(Vec3::from(v.normal), Vec3::Y).into();
         }
         if !self.has_uvs {
-            self.warnings.push("the OBJ file has no texture coordinates (vt)".into());
+            self.warnings.push("the model has no texture coordinates".into());
         }
         compute_tangents(&mut self.vertices, &self.indices);
         for v in &mut self.vertices {
@@ -453,6 +456,7 @@ fn mtl_material(m: &tobj::Material, dir: &Path, warnings: &mut Vec<String>) -> M
         normal: found("normal", normal),
         specular: found("specular", mtl_map(m.specular_texture.as_ref(), dir)),
         height: found("height", mtl_map(m.unknown_param.get("disp"), dir)),
+        roughness: found("roughness", mtl_map(m.unknown_param.get("map_Pr"), dir)),
     }
 }
 

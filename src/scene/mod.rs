@@ -2,6 +2,7 @@
 //! wgpu in here, so all of it is unit-tested without a GPU.
 
 pub mod camera;
+pub mod gltf_model;
 pub mod material;
 pub mod mesh;
 pub mod texture_set;
@@ -21,7 +22,7 @@ pub const DEFAULT_TERRAIN_MATERIAL: &str = "terrain";
 /// The model of the default scene.
 pub const DEFAULT_MODEL: BuiltinModel = BuiltinModel::Terrain;
 
-/// Which model to load: a bundled one by name or any OBJ file.
+/// Which model to load: a bundled one by name, or any OBJ or glTF file.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ModelChoice {
     Builtin(BuiltinModel),
@@ -29,7 +30,7 @@ pub enum ModelChoice {
 }
 
 impl ModelChoice {
-    /// `cube`, `cylinder`, `sphere`, or a path to an OBJ file.
+    /// `cube`, `cylinder`, `sphere`, `terrain`, or a path to an OBJ or glTF file.
     pub fn parse(s: &str) -> Self {
         BuiltinModel::from_name(s).map_or_else(|| ModelChoice::File(PathBuf::from(s)), ModelChoice::Builtin)
     }
@@ -118,7 +119,36 @@ impl Scene {
     }
 
     pub fn load(spec: &SceneSpec) -> Result<Self> {
-        Self::with_mesh(spec, Mesh::load(&spec.model.path())?)
+        let path = spec.model.path();
+        if gltf_model::is_gltf(&path) {
+            return Self::with_gltf(spec, &path);
+        }
+        Self::with_mesh(spec, Mesh::load(&path)?)
+    }
+
+    /// A glTF model's scene: each part wears its glTF material (with the spec's single-map
+    /// overrides) and a part without one the default material; or, where the spec names a
+    /// material, every part wears that.
+    fn with_gltf(spec: &SceneSpec, path: &std::path::Path) -> Result<Self> {
+        if spec.material.is_some() {
+            return Self::with_mesh(spec, gltf_model::load(path, None)?.mesh);
+        }
+        let gltf_model::GltfModel { mesh, mut materials } = gltf_model::load(path, Some(&spec.overrides))?;
+        let mut default = None;
+        let mut part_materials = Vec::with_capacity(mesh.parts.len());
+        for part in &mesh.parts {
+            let index = match (part.material, default) {
+                (Some(i), _) => i,
+                (None, Some(d)) => d,
+                (None, None) => {
+                    let spec = MaterialSpec::resolve(DEFAULT_MATERIAL)?.with_overrides(&spec.overrides);
+                    materials.push(spec.load()?);
+                    *default.insert(materials.len() - 1)
+                }
+            };
+            part_materials.push(index);
+        }
+        Ok(Self { spec: spec.clone(), mesh, materials, part_materials })
     }
 
     /// The scene of `spec` around a mesh already loaded (the spec's model is not read again):
@@ -141,6 +171,7 @@ impl Scene {
                             normal: mtl.normal.clone(),
                             specular: mtl.specular.clone(),
                             height: mtl.height.clone(),
+                            roughness: mtl.roughness.clone(),
                             ..Default::default()
                         }
                         .with_overrides(&spec.overrides)
