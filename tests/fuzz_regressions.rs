@@ -57,6 +57,11 @@ fn obj_scene_inputs_replay() {
 }
 
 #[test]
+fn gltf_model_inputs_replay() {
+    replay("gltf_model");
+}
+
+#[test]
 fn texture_inputs_replay() {
     replay("texture");
 }

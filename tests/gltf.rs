@@ -353,13 +353,15 @@ fn node_transforms_place_every_instance_as_the_pre_transformed_obj_does() {
 }
 
 #[test]
-fn a_glb_and_data_uris_render_as_the_files_beside_a_gltf() {
+fn a_glb_and_data_uris_render_as_the_files_beside_a_gltf_and_as_the_obj() {
     let dir = fresh_dir("layouts");
     let mut h = Harness::new();
     let files = render(&mut h, &write_gltf(&dir, "files", &quad(), single_node(), Layout::Files), false);
+    let obj = render(&mut h, &write_obj(&dir, "quad", &quad(), &[Mat4::IDENTITY], false), false);
     for (layout, what) in [(Layout::Glb, "a .glb"), (Layout::DataUris, "data URIs")] {
         let other = render(&mut h, &write_gltf(&dir, "packed", &quad(), single_node(), layout), false);
         assert_same(&format!("{what} against files"), differing(&mut h, &other, &files));
+        assert_same(&format!("{what} against the OBJ"), differing(&mut h, &other, &obj));
     }
     // The negative: the .glb with its base colour halved.
     let glb = write_gltf(&dir, "dim", &quad(), single_node(), Layout::Glb);

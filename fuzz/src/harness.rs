@@ -9,6 +9,7 @@
 //! | target | input | entry points |
 //! |---|---|---|
 //! | `obj_scene` | OBJ text, optionally followed by [`MTL_SEPARATOR`] and MTL text | `Mesh::from_obj_with_mtl`, `Scene::with_mesh` |
+//! | `gltf_model` | `.gltf` or `.glb` bytes, in the folder of the scene maps (its URIs may name them) | `gltf_model::from_bytes`, with and without materials |
 //! | `texture` | image file bytes (PNG, JPEG) | `TextureData::from_bytes`, each map kind |
 //! | `page_file` | `.tvt` bytes, tried as given and with every checksum made right | `PageFile::from_bytes`, `PageSource::page` for every page, `assemble_maps` |
 //! | `shaders` | files of a shader folder, each begun by a line `//@ NAME` | `ShaderSource::from_memory`, `load_variant` for every file and entry point |
@@ -17,6 +18,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use tessera::render::shaders::{Composition, ShaderSource, entry_shaders};
+use tessera::scene::gltf_model;
 use tessera::scene::mesh::Mesh;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::texture::{MapKind, TextureData};
@@ -28,8 +30,13 @@ use tessera::vt::source::{MAPS, PageSource, assemble_maps, page_bytes};
 pub type Target = fn(&[u8]) -> Result<(), String>;
 
 /// Every target, by the name of its folder under `tests/fuzz_regressions/`.
-pub const TARGETS: &[(&str, Target)] =
-    &[("obj_scene", obj_scene), ("texture", texture), ("page_file", page_file), ("shaders", shaders)];
+pub const TARGETS: &[(&str, Target)] = &[
+    ("obj_scene", obj_scene),
+    ("gltf_model", gltf_model),
+    ("texture", texture),
+    ("page_file", page_file),
+    ("shaders", shaders),
+];
 
 /// Between the OBJ text and the MTL text of an `obj_scene` input. Every `mtllib` of the OBJ
 /// reads the MTL text; without the separator, every `mtllib` names a missing file.
@@ -115,6 +122,24 @@ pub fn obj_scene(data: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+/// glTF bytes to a mesh and its materials, as `--model FILE.gltf` loads them, placed in the
+/// scene folder so that a URI may name its maps (or try to leave it).
+pub fn gltf_model(data: &[u8]) -> Result<(), String> {
+    let path = setup().join("fuzz.gltf");
+    let bare = gltf_model::from_bytes(data, &path, None).map_err(one_line)?;
+    assert!(bare.materials.is_empty() && bare.mesh.parts.iter().all(|p| p.material.is_none()));
+    check_mesh(&bare.mesh);
+    let model = gltf_model::from_bytes(data, &path, Some(&Default::default())).map_err(one_line)?;
+    assert_eq!(model.mesh.indices, bare.mesh.indices, "decoding materials changed the mesh");
+    assert!(model.mesh.parts.iter().all(|p| p.material.is_none_or(|m| m < model.materials.len())));
+    for m in &model.materials {
+        for t in [&m.color, &m.normal, &m.specular, &m.height] {
+            check_texture(t);
+        }
+    }
+    Ok(())
+}
+
 /// What `mesh.rs` promises of a loaded mesh: no NaN or infinity anywhere, unit normals and
 /// tangents, indices in range, parts that tile the index list, positions in the unit box.
 fn check_mesh(mesh: &Mesh) {
@@ -124,7 +149,8 @@ fn check_mesh(mesh: &Mesh) {
     for part in &mesh.parts {
         assert_eq!(part.indices.start, end, "parts must tile the indices");
         assert!(part.indices.end >= part.indices.start);
-        assert!(part.material.is_none_or(|m| m < mesh.materials.len()));
+        // An OBJ part's material indexes the MTL materials; a glTF's is checked by its target.
+        assert!(mesh.materials.is_empty() || part.material.is_none_or(|m| m < mesh.materials.len()));
         end = part.indices.end;
     }
     assert_eq!(end as usize, mesh.indices.len());

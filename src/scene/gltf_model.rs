@@ -61,10 +61,14 @@ pub struct GltfModel {
 /// Loads a glTF file. With `materials` (the single-map overrides to apply to each), the
 /// materials the parts use are decoded; without, none are and every part's material is `None`.
 pub fn load(path: &Path, materials: Option<&MapOverrides>) -> Result<GltfModel> {
-    let bytes = read_capped(path, "glTF file")?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
+    from_bytes(&read_capped(path, "glTF file")?, path, materials)
+}
+
+/// [`load`] of a file's bytes already in memory; `path` names the file in messages and anchors
+/// its URIs, whose files are read from disk.
+pub fn from_bytes(bytes: &[u8], path: &Path, materials: Option<&MapOverrides>) -> Result<GltfModel> {
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| anyhow!("{}: not a readable glTF file: {e}", path.display()))?;
-    drop(bytes);
     let mut warnings = Vec::new();
     let file = GltfFile::open(path, gltf, &mut warnings)?;
     warnings.extend(file.unsupported_parts());
@@ -676,21 +680,22 @@ impl GltfFile<'_> {
         if let Some(map) = images.get(&key) {
             return Ok(map.clone());
         }
-        // Names the image in messages; the extension-less tail leaves the format to the bytes.
-        let label = PathBuf::from(format!("{} images[{}]", self.path.display(), image.index()));
+        // Names the image in messages; without an extension, the bytes tell the format.
+        let label = PathBuf::from(format!("images[{}]", image.index()));
         let map = match &self.images[image.index()] {
-            ImageSource::Uri(Resolved::File(p)) => load_map(p, kind, warnings)?,
-            ImageSource::Uri(Resolved::Bytes(bytes)) => TextureData::from_bytes(bytes, kind, &label)?,
+            ImageSource::Uri(Resolved::File(p)) => load_map(p, kind, warnings),
+            ImageSource::Uri(Resolved::Bytes(bytes)) => TextureData::from_bytes(bytes, kind, &label),
             &ImageSource::View(index) => {
                 let view = self.document.views().nth(index).expect("validated index");
-                let bytes = self.buffers[view.buffer().index()]
+                match self.buffers[view.buffer().index()]
                     .get(view.offset()..view.offset().saturating_add(view.length()))
-                    .ok_or_else(|| {
-                        anyhow!("{}: bufferViews[{index}] is out of range of its buffer", label.display())
-                    })?;
-                TextureData::from_bytes(bytes, kind, &label)?
+                {
+                    Some(bytes) => TextureData::from_bytes(bytes, kind, &label),
+                    None => Err(anyhow!("{}: bufferViews[{index}] is out of range of its buffer", label.display())),
+                }
             }
-        };
+        }
+        .map_err(|e| anyhow!("{}: {e:#}", self.path.display()))?;
         images.insert(key, map.clone());
         Ok(map)
     }
