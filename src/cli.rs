@@ -927,10 +927,15 @@ impl BenchArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct BakeArgs {
-    /// An image (it becomes the colour map), a material folder or bundled material name, or
-    /// `procedural:SIZE` for the procedural rock at SIZE² texels.
+    /// An image (it becomes the colour map; PNG and TIFF stream in strips), a material folder
+    /// or bundled material name, `procedural:SIZE` for the procedural rock at SIZE² texels, or
+    /// with --tiles a folder of tiles.
     #[arg(value_name = "IMAGE|DIR|NAME|procedural:SIZE")]
     pub input: String,
+    /// INPUT is a folder of tiles in a grid, named by row and column (r0_c0.png, 0_1.png,
+    /// x1_y0.png), baked as one image.
+    #[arg(long)]
+    pub tiles: bool,
     /// The page file to write.
     #[arg(long, value_name = "NAME.tvt")]
     pub out: PathBuf,
@@ -941,8 +946,9 @@ pub struct BakeArgs {
     /// texel.
     #[arg(long, value_enum, default_value_t = WrapArg::Repeat)]
     pub wrap: WrapArg,
-    /// Refuse inputs whose decoded maps would need more memory than this (GiB).
-    #[arg(long, default_value_t = 4.0, value_parser = parse_memory)]
+    /// The most memory the bake may hold, in GiB: an image streams in strips within it (its
+    /// decoder's buffers too); a material folder is decoded whole within it.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_memory)]
     pub max_memory: f64,
 }
 
@@ -961,6 +967,7 @@ impl BakeArgs {
     fn options(&self) -> crate::bake::BakeOptions {
         crate::bake::BakeOptions {
             input: self.input.clone(),
+            tiles: self.tiles,
             out: self.out.clone(),
             force: self.force,
             wrap: match self.wrap {

@@ -234,53 +234,71 @@ fn linear_to_srgb(l: f32) -> u8 {
 /// smaller) block under it; odd sizes drop their last row or column, as GPUs size mips.
 fn downsample(kind: MapKind, src: &[u8], w: u32, h: u32) -> Vec<u8> {
     let (dw, dh) = ((w / 2).max(1), (h / 2).max(1));
-    let bpt = if kind == MapKind::Height { 2 } else { 4 };
-    let srgb_lut: Vec<f32> =
-        if kind == MapKind::Color { (0..=255u8).map(srgb_to_linear).collect() } else { Vec::new() };
-    let mut out = Vec::with_capacity((dw * dh * bpt) as usize);
+    let bpt = kind_bytes(kind);
+    let row = |y: u32| &src[(y * w) as usize * bpt..((y + 1) * w) as usize * bpt];
+    let mut out = Vec::with_capacity(dw as usize * dh as usize * bpt);
     for y in 0..dh {
-        for x in 0..dw {
-            let xs: &[u32] = if w > 1 { &[2 * x, 2 * x + 1] } else { &[0] };
-            let ys: &[u32] = if h > 1 { &[2 * y, 2 * y + 1] } else { &[0] };
-            let n = (xs.len() * ys.len()) as f32;
-            let texels = ys.iter().flat_map(|&sy| xs.iter().map(move |&sx| ((sy * w + sx) * bpt) as usize));
-            match kind {
-                MapKind::Height => {
-                    let sum: f32 = texels.map(|i| f32::from(u16::from_le_bytes([src[i], src[i + 1]]))).sum();
-                    out.extend_from_slice(&((sum / n).round() as u16).to_le_bytes());
-                }
-                MapKind::Color => {
-                    let mut acc = [0f32; 4];
-                    for i in texels {
-                        for c in 0..3 {
-                            acc[c] += srgb_lut[src[i + c] as usize];
-                        }
-                        acc[3] += f32::from(src[i + 3]);
+        let below = (h > 1).then(|| row(2 * y + 1));
+        out.extend_from_slice(&downsample_row(kind, row(if h > 1 { 2 * y } else { 0 }), below, w));
+    }
+    out
+}
+
+fn kind_bytes(kind: MapKind) -> usize {
+    if kind == MapKind::Height { 2 } else { 4 }
+}
+
+/// One row of the next mip level: from the rows `above` and `below` of a level `w` texels wide,
+/// or from `above` alone where the level is one row high. [`TextureData::with_mips`] makes
+/// every level this way, and a streaming bake makes its levels from the same function, so both
+/// agree to the bit.
+pub fn downsample_row(kind: MapKind, above: &[u8], below: Option<&[u8]>, w: u32) -> Vec<u8> {
+    static SRGB_LUT: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    let srgb_lut = SRGB_LUT.get_or_init(|| (0..=255u8).map(srgb_to_linear).collect());
+    let dw = (w / 2).max(1);
+    let bpt = kind_bytes(kind);
+    let rows: Vec<&[u8]> = std::iter::once(above).chain(below).collect();
+    let mut out = Vec::with_capacity(dw as usize * bpt);
+    for x in 0..dw {
+        let xs: &[u32] = if w > 1 { &[2 * x, 2 * x + 1] } else { &[0] };
+        let n = (xs.len() * rows.len()) as f32;
+        let texels =
+            rows.iter().flat_map(|&r| xs.iter().map(move |&sx| &r[sx as usize * bpt..(sx as usize + 1) * bpt]));
+        match kind {
+            MapKind::Height => {
+                let sum: f32 = texels.map(|t| f32::from(u16::from_le_bytes([t[0], t[1]]))).sum();
+                out.extend_from_slice(&((sum / n).round() as u16).to_le_bytes());
+            }
+            MapKind::Color => {
+                let mut acc = [0f32; 4];
+                for t in texels {
+                    for c in 0..3 {
+                        acc[c] += srgb_lut[t[c] as usize];
                     }
-                    out.extend((0..3).map(|c| linear_to_srgb(acc[c] / n)));
-                    out.push((acc[3] / n).round() as u8);
+                    acc[3] += f32::from(t[3]);
                 }
-                MapKind::Normal => {
-                    let mut v = glam::Vec3::ZERO;
-                    let mut a = 0.0;
-                    for i in texels {
-                        v += glam::Vec3::new(f32::from(src[i]), f32::from(src[i + 1]), f32::from(src[i + 2])) / 127.5
-                            - 1.0;
-                        a += f32::from(src[i + 3]);
+                out.extend((0..3).map(|c| linear_to_srgb(acc[c] / n)));
+                out.push((acc[3] / n).round() as u8);
+            }
+            MapKind::Normal => {
+                let mut v = glam::Vec3::ZERO;
+                let mut a = 0.0;
+                for t in texels {
+                    v += glam::Vec3::new(f32::from(t[0]), f32::from(t[1]), f32::from(t[2])) / 127.5 - 1.0;
+                    a += f32::from(t[3]);
+                }
+                let v = v.try_normalize().unwrap_or(glam::Vec3::Z);
+                out.extend(v.to_array().map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8));
+                out.push((a / n).round() as u8);
+            }
+            MapKind::Specular => {
+                let mut acc = [0f32; 4];
+                for t in texels {
+                    for (c, a) in acc.iter_mut().enumerate() {
+                        *a += f32::from(t[c]);
                     }
-                    let v = v.try_normalize().unwrap_or(glam::Vec3::Z);
-                    out.extend(v.to_array().map(|c| ((c * 0.5 + 0.5) * 255.0).round() as u8));
-                    out.push((a / n).round() as u8);
                 }
-                MapKind::Specular => {
-                    let mut acc = [0f32; 4];
-                    for i in texels {
-                        for (c, a) in acc.iter_mut().enumerate() {
-                            *a += f32::from(src[i + c]);
-                        }
-                    }
-                    out.extend(acc.map(|a| (a / n).round() as u8));
-                }
+                out.extend(acc.map(|a| (a / n).round() as u8));
             }
         }
     }

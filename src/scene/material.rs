@@ -13,7 +13,7 @@ use crate::texture::{MapKind, TextureData};
 pub const DEFAULT_MATERIAL: &str = "bricks";
 /// Specular intensity of a material that has no specular map.
 pub const DEFAULT_SPECULAR: u8 = 96;
-const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
+pub const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
 const IMAGE_EXTENSIONS: [&str; 5] = ["png", "jpg", "jpeg", "tif", "tiff"];
 /// OpenEXR holds linear floats, which tessera reads as heights only (colour, normal and
 /// specular maps are 8-bit encodings).
@@ -173,18 +173,25 @@ impl MaterialSpec {
 
     /// A generated material: pages made on demand, with flat stand-ins for the direct path.
     fn load_procedural(&self, generated: crate::vt::Generated) -> Result<Material> {
-        let source = generated.source()?;
-        Ok(Material {
+        let mut material = self.virtual_only_material(generated.source()?);
+        material.notes = vec!["made page by page: only the virtual texture shows it".into()];
+        Ok(material)
+    }
+
+    /// A material only a virtual texture shows, paged from `source`, flat stand-ins for the
+    /// direct path.
+    fn virtual_only_material(&self, source: std::sync::Arc<dyn crate::vt::source::PageSource>) -> Material {
+        Material {
             name: self.name.clone(),
             color: TextureData::constant_rgba(MapKind::Color, [128, 128, 128, 255]),
             normal: TextureData::constant_rgba(MapKind::Normal, FLAT_NORMAL),
             specular: TextureData::constant_rgba(MapKind::Specular, [DEFAULT_SPECULAR; 4]),
             height: TextureData::constant_height(0),
             has_height: true,
-            notes: vec!["made page by page: only the virtual texture shows it".into()],
+            notes: Vec::new(),
             source: Some(source),
             virtual_only: true,
-        })
+        }
     }
 
     /// A baked page file, whose maps are also assembled whole for the direct path.
@@ -193,6 +200,18 @@ impl MaterialSpec {
             bail!("{}: a page file's maps cannot be replaced one by one; bake a new one", path.display());
         }
         let file = std::sync::Arc::new(crate::vt::page_file::PageFile::open(path)?);
+        let layout = crate::vt::source::PageSource::layout(file.as_ref()).clone();
+        if layout.width.max(layout.height) > crate::vt::source::MAX_ASSEMBLED_SIZE {
+            // Too large for ordinary textures: like a generated material, pages only.
+            let mut material = self.virtual_only_material(file);
+            material.notes = vec![format!(
+                "{}×{}, larger than direct textures hold ({} a side): only the virtual texture shows it",
+                layout.width,
+                layout.height,
+                crate::vt::source::MAX_ASSEMBLED_SIZE
+            )];
+            return Ok(material);
+        }
         let [color, normal, specular, height] = crate::vt::source::assemble_maps(file.as_ref())?;
         Ok(Material {
             name: self.name.clone(),
@@ -345,11 +364,17 @@ fn one_map(dir: &Path, found: &[(MapRole, PathBuf)], role: MapRole) -> Result<Op
     }
 }
 
-/// Decodes one map. A look at the file's header first catches what the decoder would let
-/// through: a JPEG cut short (it would fill the rest with grey) is an error; a CMYK JPEG
-/// (converted to RGB without its colour profile) and a 16-bit greyscale colour map (most
-/// likely a height map given as the colour map) load, with a warning in `warnings`.
+/// Decodes one map, after [`check_image_file`].
 pub(crate) fn load_map(path: &Path, kind: MapKind, warnings: &mut Vec<String>) -> Result<TextureData> {
+    check_image_file(path, kind, warnings)?;
+    TextureData::load(path, kind)
+}
+
+/// A look at an image file's header that catches what the decoder would let through: a JPEG
+/// cut short (it would fill the rest with grey) is an error; a CMYK JPEG (converted to RGB
+/// without its colour profile) and a 16-bit greyscale colour map (most likely a height map
+/// given as the colour map) load, with a warning in `warnings`.
+pub(crate) fn check_image_file(path: &Path, kind: MapKind, warnings: &mut Vec<String>) -> Result<()> {
     match sniff_image(path) {
         Sniffed::JpegTruncated => bail!(
             "{}: cannot decode {} map: the JPEG is truncated (its image data ends without the end-of-image marker)",
@@ -367,7 +392,7 @@ pub(crate) fn load_map(path: &Path, kind: MapKind, warnings: &mut Vec<String>) -
         )),
         _ => {}
     }
-    TextureData::load(path, kind)
+    Ok(())
 }
 
 /// What the first bytes (for a JPEG, the markers) of an image file tell.

@@ -265,33 +265,11 @@ impl PageSource for PageFile {
     }
 }
 
-/// Writes every page of `source` to `path`, through a temporary file renamed at the end, so an
-/// interrupted bake never leaves a file that looks complete. Pages are made by `threads`
+/// Writes every page of `source` to `path` ([`PageWriter`]). Pages are made by `threads`
 /// workers a batch at a time and written in order: memory stays at one batch plus the index.
-// One function on purpose: header, index and pages are written in the file's order, and the
-// temporary file's life (create, fill, sync, rename) reads best in one place.
 pub fn write(source: &dyn PageSource, path: &Path, threads: usize, mut progress: impl FnMut(u64)) -> Result<()> {
     let layout = source.layout().clone();
-    let constants = source.constants();
-    let paged: Vec<usize> = (0..4).filter(|&i| constants[i].is_none()).collect();
-    let tmp = path.with_extension("tvt.partial");
-    let fail = |e: std::io::Error| anyhow!("{}: cannot write: {e}", tmp.display());
-    let file = File::create(&tmp).map_err(fail)?;
-    let mut out = BufWriter::new(file);
-    let entries = layout.page_count() * paged.len() as u64;
-    let index_bytes = entries * ENTRY_BYTES as u64;
-    if index_bytes > MAX_INDEX_BYTES {
-        bail!(
-            "{}: a {}×{} page file's index would exceed {MAX_INDEX_BYTES} bytes",
-            path.display(),
-            layout.width,
-            layout.height
-        );
-    }
-    out.write_all(&header_bytes(&layout, &constants)).map_err(fail)?;
-    out.write_all(&vec![0u8; index_bytes as usize + 4]).map_err(fail)?;
-    let mut offset = HEADER_BYTES as u64 + index_bytes + 4;
-    let mut index = Vec::with_capacity(entries as usize);
+    let mut writer = PageWriter::create(path, &layout, source.constants())?;
     let pages: Vec<PageId> = layout.pages().collect();
     let threads = threads.max(1);
     for batch in pages.chunks(threads * 4) {
@@ -305,32 +283,129 @@ pub fn write(source: &dyn PageSource, path: &Path, threads: usize, mut progress:
                 workers.into_iter().map(|w| w.join().expect("page worker panicked").into_iter()).collect();
             (0..batch.len()).map(|i| per_worker[i % threads].next().expect("one result per page")).collect()
         });
-        for data in made {
-            let data = data?;
-            for &m in &paged {
-                let bytes = data.maps[m]
-                    .as_deref()
-                    .ok_or_else(|| anyhow!("{}: source gave no {} page", source.describe(), MAPS[m].label()))?;
-                out.write_all(bytes).map_err(fail)?;
-                index.push(Entry { offset, crc: crc32fast::hash(bytes), length: bytes.len() as u32 });
-                offset += bytes.len() as u64;
-            }
+        for (&page, data) in batch.iter().zip(made) {
+            writer.add(page, &data?).map_err(|e| anyhow!("{}: {e:#}", source.describe()))?;
             progress(1);
         }
     }
-    let mut body = Vec::with_capacity(index_bytes as usize + 4);
-    for e in &index {
-        body.extend_from_slice(&e.offset.to_le_bytes());
-        body.extend_from_slice(&e.crc.to_le_bytes());
-        body.extend_from_slice(&e.length.to_le_bytes());
+    writer.finish()
+}
+
+/// A page file being written, pages in any order: each page's data is appended as it comes and
+/// its index entry kept in its place, so a streaming bake can finish a coarse level before a
+/// fine one. Everything goes to `NAME.tvt.partial`, renamed when [`finish`](Self::finish) has
+/// written the index; a writer dropped before that (an error on the way) removes the partial
+/// file, so a failed bake leaves nothing that looks like a page file.
+pub struct PageWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: Option<BufWriter<File>>,
+    layout: VtLayout,
+    /// Which maps have pages, in `MAPS` order.
+    paged: Vec<usize>,
+    index: Vec<Option<Entry>>,
+    offset: u64,
+    /// Renamed into place: the partial file is gone.
+    done: bool,
+}
+
+impl PageWriter {
+    pub fn create(path: &Path, layout: &VtLayout, constants: [Option<[u8; 4]>; 4]) -> Result<Self> {
+        let paged: Vec<usize> = (0..4).filter(|&i| constants[i].is_none()).collect();
+        let entries = layout.page_count() * paged.len() as u64;
+        let index_bytes = entries * ENTRY_BYTES as u64;
+        if index_bytes > MAX_INDEX_BYTES {
+            bail!(
+                "{}: a {}×{} page file's index would exceed {MAX_INDEX_BYTES} bytes",
+                path.display(),
+                layout.width,
+                layout.height
+            );
+        }
+        let tmp = path.with_extension("tvt.partial");
+        let file = File::create(&tmp).map_err(|e| anyhow!("{}: cannot write: {e}", tmp.display()))?;
+        let mut writer = Self {
+            path: path.to_path_buf(),
+            tmp,
+            out: Some(BufWriter::with_capacity(1 << 20, file)),
+            layout: layout.clone(),
+            paged,
+            index: vec![None; entries as usize],
+            offset: HEADER_BYTES as u64 + index_bytes + 4,
+            done: false,
+        };
+        let header = header_bytes(layout, &constants);
+        writer.write_at_end(&header)?;
+        writer.write_at_end(&vec![0u8; index_bytes as usize + 4])?;
+        Ok(writer)
     }
-    body.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
-    out.seek(SeekFrom::Start(HEADER_BYTES as u64)).map_err(fail)?;
-    out.write_all(&body).map_err(fail)?;
-    let file = out.into_inner().map_err(|e| fail(e.into_error()))?;
-    file.sync_all().map_err(fail)?;
-    drop(file);
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot move the finished bake here", path.display()))
+
+    fn fail(&self, e: std::io::Error) -> anyhow::Error {
+        anyhow!("{}: cannot write: {e}", self.tmp.display())
+    }
+
+    fn write_at_end(&mut self, bytes: &[u8]) -> Result<()> {
+        let out = self.out.as_mut().expect("open until finished");
+        out.write_all(bytes).map_err(|e| anyhow!("{}: cannot write: {e}", self.tmp.display()))
+    }
+
+    /// Appends one page's data (every paged map) and notes where it went.
+    pub fn add(&mut self, page: PageId, data: &PageData) -> Result<()> {
+        if !self.layout.contains(page) {
+            bail!("no page {page:?} in a {}×{} page file", self.layout.width, self.layout.height);
+        }
+        let first = self.layout.page_index(page) as usize * self.paged.len();
+        for k in 0..self.paged.len() {
+            let m = self.paged[k];
+            let bytes =
+                data.maps[m].as_deref().ok_or_else(|| anyhow!("no {} data for page {page:?}", MAPS[m].label()))?;
+            if bytes.len() != page_bytes(MAPS[m]) {
+                bail!("a {} page of {} bytes, not {}", MAPS[m].label(), bytes.len(), page_bytes(MAPS[m]));
+            }
+            if self.index[first + k].is_some() {
+                bail!("page {page:?} given twice");
+            }
+            self.write_at_end(bytes)?;
+            self.index[first + k] =
+                Some(Entry { offset: self.offset, crc: crc32fast::hash(bytes), length: bytes.len() as u32 });
+            self.offset += bytes.len() as u64;
+        }
+        Ok(())
+    }
+
+    /// Writes the index (every page must have been added), syncs and renames the file into
+    /// place.
+    pub fn finish(mut self) -> Result<()> {
+        let mut body = Vec::with_capacity(self.index.len() * ENTRY_BYTES + 4);
+        for (n, e) in self.index.iter().enumerate() {
+            let Some(e) = e else {
+                bail!("{}: page {} of the index was never written", self.path.display(), n / self.paged.len().max(1));
+            };
+            body.extend_from_slice(&e.offset.to_le_bytes());
+            body.extend_from_slice(&e.crc.to_le_bytes());
+            body.extend_from_slice(&e.length.to_le_bytes());
+        }
+        body.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+        let mut out = self.out.take().expect("open until finished");
+        out.seek(SeekFrom::Start(HEADER_BYTES as u64)).map_err(|e| self.fail(e))?;
+        out.write_all(&body).map_err(|e| self.fail(e))?;
+        let file = out.into_inner().map_err(|e| self.fail(e.into_error()))?;
+        file.sync_all().map_err(|e| self.fail(e))?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("{}: cannot move the finished bake here", self.path.display()))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for PageWriter {
+    fn drop(&mut self) {
+        if !self.done {
+            drop(self.out.take());
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 #[cfg(test)]
