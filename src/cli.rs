@@ -38,6 +38,9 @@ pub enum Command {
     Bench(BenchArgs),
     /// Write the bundled models and materials again from their procedural generators.
     GenAssets(GenAssetsArgs),
+    /// Write a large test image (an RGB PNG, row by row) for `bake`: gradients, a grid every
+    /// 128 and 1024 texels, fine noise.
+    GenImage(GenImageArgs),
     /// Cut an image, a material or the procedural rock into a `.tvt` page file (every mip, in
     /// bordered 128² pages); `--material NAME.tvt` then loads it.
     Bake(BakeArgs),
@@ -992,6 +995,48 @@ pub struct GenAssetsArgs {
     pub force: bool,
 }
 
+#[derive(Args, Debug, Clone)]
+pub struct GenImageArgs {
+    /// Width × height in texels, such as 65536x32768.
+    #[arg(value_name = "WxH", value_parser = parse_image_size)]
+    pub size: (u32, u32),
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Overwrite an existing file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+fn parse_image_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X', '×']).ok_or_else(|| format!("'{s}' is not WxH"))?;
+    let side = |t: &str| match t.trim().parse::<u32>() {
+        Ok(v) if (1..=1 << 20).contains(&v) => Ok(v),
+        _ => Err(format!("'{t}' is not a side of 1 to 1048576 texels")),
+    };
+    Ok((side(w)?, side(h)?))
+}
+
+impl GenImageArgs {
+    fn run(&self) -> anyhow::Result<()> {
+        let (w, h) = self.size;
+        let bar = indicatif::ProgressBar::new(u64::from(h));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows, {elapsed} elapsed, {eta} left")
+                .map_err(|e| anyhow::anyhow!("progress bar: {e}"))?,
+        );
+        let result = crate::assets::big_image::write_png(&self.out, w, h, self.force, |y| {
+            if y % 256 == 0 || y == h {
+                bar.set_position(u64::from(y));
+            }
+        });
+        bar.finish_and_clear();
+        result?;
+        println!("wrote {} ({w}×{h})", self.out.display());
+        Ok(())
+    }
+}
+
 /// clap's message as one line: its first line names the problem, and where that line ends in
 /// a colon ("the following required arguments were not provided:"), the lines up to the next
 /// blank one name the arguments.
@@ -1038,6 +1083,7 @@ pub fn main() -> i32 {
         Some(Command::Soak(args)) => args.run(),
         Some(Command::Pattern(args)) => args.run(),
         Some(Command::Gallery(args)) => crate::gallery::run(&args.options()).map(|_| ()),
+        Some(Command::GenImage(args)) => args.run(),
         Some(Command::GenAssets(args)) => crate::assets::generate_all(&args.out, args.size, args.force).map(|files| {
             println!("wrote {} files under {}", files.len(), args.out.display());
         }),

@@ -401,6 +401,24 @@ fn bad_bake_input_is_one_clear_line() {
 }
 
 #[test]
+fn gen_image_writes_a_test_image_that_bakes_in_strips() {
+    let png = temp("generated.png");
+    let _ = std::fs::remove_file(&png);
+    let o = tessera(&["gen-image", "300x200", "--out", png.to_str().unwrap()]);
+    assert_ok(&o, "gen-image");
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (300, 200));
+    assert_eq!(img.get_pixel(7, 9).0, tessera::assets::big_image::texel(7, 9, 300, 200));
+    let o = tessera(&["bake", png.to_str().unwrap(), "--out", temp("generated.tvt").to_str().unwrap(), "--force"]);
+    assert_ok(&o, "bake of the generated image");
+    assert!(stderr(&o).contains("in strips"), "a PNG bakes in strips: {}", stderr(&o));
+    // Never over what the user has, and no size that is not one.
+    assert_bad_input(&["gen-image", "300x200", "--out", png.to_str().unwrap()], &["generated.png", "--force"]);
+    assert_bad_input(&["gen-image", "0x200", "--out", temp("never.png").to_str().unwrap()], &["'0'"]);
+    assert_bad_input(&["gen-image", "300", "--out", temp("never.png").to_str().unwrap()], &["WxH"]);
+}
+
+#[test]
 fn a_model_of_three_materials_pages_them_all() {
     let dir = temp("three-materials");
     std::fs::create_dir_all(&dir).unwrap();

@@ -1,6 +1,7 @@
 //! The bundled models and materials: where they live, and the procedural generators that
 //! wrote them (`tessera gen-assets` writes them again).
 
+pub mod big_image;
 pub mod materials;
 pub mod models;
 

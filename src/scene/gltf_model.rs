@@ -137,6 +137,7 @@ impl<'p> GltfFile<'p> {
         if !json.extensions_used.is_empty() {
             warnings.push(format!("extensions not drawn with: {}", json.extensions_used.join(", ")));
         }
+        position_indices_in_range(path, &json)?;
         let document = gltf::Document::from_json(json).map_err(|e| invalid(path, e))?;
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -206,6 +207,28 @@ impl<'p> GltfFile<'p> {
         }
         out
     }
+}
+
+/// gltf-json 1.4's validation reads each primitive's POSITION accessor by its index before it
+/// checks the index (a panic the fuzzer found): checked here first.
+fn position_indices_in_range(path: &Path, json: &gltf::json::Root) -> Result<()> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(index) = primitive.attributes.get(&Checked::Valid(Semantic::Positions))
+                && index.value() >= json.accessors.len()
+            {
+                bail!(
+                    "{}: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: index {} out of bounds ({} accessors)",
+                    path.display(),
+                    index.value(),
+                    json.accessors.len()
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// One line for a document the `gltf` crate's validation refused: the first problem's JSON path.
