@@ -14,9 +14,9 @@ pub fn texel(x: u32, y: u32, w: u32, h: u32) -> [u8; 3] {
     let v = f64::from(y) / f64::from(h.max(1));
     let noise =
         (x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77)).rotate_left(13).wrapping_mul(0xC2B2_AE35) >> 27;
-    let line = if x % 1024 == 0 || y % 1024 == 0 {
+    let line = if x.is_multiple_of(1024) || y.is_multiple_of(1024) {
         90
-    } else if x % 128 == 0 || y % 128 == 0 {
+    } else if x.is_multiple_of(128) || y.is_multiple_of(128) {
         40
     } else {
         0
