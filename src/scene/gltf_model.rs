@@ -137,7 +137,7 @@ impl<'p> GltfFile<'p> {
         if !json.extensions_used.is_empty() {
             warnings.push(format!("extensions not drawn with: {}", json.extensions_used.join(", ")));
         }
-        position_indices_in_range(path, &json)?;
+        check_before_validation(path, &json)?;
         let document = gltf::Document::from_json(json).map_err(|e| invalid(path, e))?;
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -209,9 +209,18 @@ impl<'p> GltfFile<'p> {
     }
 }
 
-/// gltf-json 1.4's validation reads each primitive's POSITION accessor by its index before it
-/// checks the index (a panic the fuzzer found): checked here first.
-fn position_indices_in_range(path: &Path, json: &gltf::json::Root) -> Result<()> {
+/// What the `gltf` crate would panic on rather than report (both found by the fuzzer): its
+/// validation reads each primitive's POSITION accessor by index before checking the index, and
+/// an image's source unwraps a `mimeType` (beside a `bufferView`) or a `uri` (without one)
+/// that validation does not require.
+fn check_before_validation(path: &Path, json: &gltf::json::Root) -> Result<()> {
+    for (i, image) in json.images.iter().enumerate() {
+        match (&image.buffer_view, &image.mime_type, &image.uri) {
+            (Some(_), None, _) => bail!("{}: images[{i}]: a bufferView image without a mimeType", path.display()),
+            (None, _, None) => bail!("{}: images[{i}]: neither a uri nor a bufferView", path.display()),
+            _ => {}
+        }
+    }
     use gltf::json::mesh::Semantic;
     use gltf::json::validation::Checked;
     for (m, mesh) in json.meshes.iter().enumerate() {
