@@ -19,7 +19,7 @@ use glam::{Mat3, Mat4, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 
 use super::material::{DecodedMaps, MapOverrides, Material, load_map};
-use super::mesh::{MAX_OBJ_TRIANGLES, MAX_OBJ_VERTICES, Mesh, MeshPart, Vertex};
+use super::mesh::{MAX_OBJ_TRIANGLES, MAX_OBJ_VERTICES, Mesh, MeshPart, Vertex, sane_unit};
 use super::texture_set::NormalConvention;
 use crate::texture::{MapKind, TextureData};
 
@@ -370,10 +370,12 @@ impl GltfFile<'_> {
         mesh.finish(b.any_missing_normals);
         for (v, given) in mesh.vertices.iter_mut().zip(&b.given_tangents) {
             if let Some(t) = given {
+                // Made unit and orthogonal to the final normal; MikkTSpace's where the file's
+                // is degenerate.
                 let n = Vec3::from(v.normal);
-                let t3 = Vec3::new(t[0], t[1], t[2]);
-                let t3 = (t3 - n * n.dot(t3)).normalize_or_zero();
-                if t3 != Vec3::ZERO && t3.is_finite() {
+                let t3 = sane_unit(Vec3::new(t[0], t[1], t[2]), Vec3::ZERO);
+                let t3 = sane_unit(t3 - n * n.dot(t3), Vec3::ZERO);
+                if t3 != Vec3::ZERO {
                     v.tangent = [t3.x, t3.y, t3.z, if t[3] < 0.0 { -1.0 } else { 1.0 }];
                 }
             }

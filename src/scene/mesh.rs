@@ -461,8 +461,14 @@ fn mtl_material(m: &tobj::Material, dir: &Path, warnings: &mut Vec<String>) -> M
 }
 
 /// A unit vector from `v`, or `fallback` where `v` is zero or not finite (degenerate input).
-fn sane_unit(v: Vec3, fallback: Vec3) -> Vec3 {
-    let n = v.normalize_or_zero();
+/// Scaled by its largest component first: squaring a tiny vector's components lands among
+/// f32's subnormals, whose few bits leave the result visibly off unit length.
+pub(super) fn sane_unit(v: Vec3, fallback: Vec3) -> Vec3 {
+    let largest = v.abs().max_element();
+    if !(largest.is_finite() && largest > 0.0) {
+        return fallback;
+    }
+    let n = (v / largest).normalize_or_zero();
     if n == Vec3::ZERO || !n.is_finite() { fallback } else { n }
 }
 
