@@ -419,6 +419,26 @@ fn gen_image_writes_a_test_image_that_bakes_in_strips() {
 }
 
 #[test]
+fn a_bake_that_fails_midway_leaves_the_target_as_it_was_and_no_partial_file() {
+    // A PNG whose rows end early, baked with --force over an existing page file.
+    let png = temp("cut-short.png");
+    let full = temp("cut-short-full.png");
+    image::RgbImage::from_fn(300, 300, |x, y| image::Rgb([(x * 7) as u8, (y * 3) as u8, (x ^ y) as u8]))
+        .save(&full)
+        .unwrap();
+    let bytes = std::fs::read(&full).unwrap();
+    std::fs::write(&png, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let target = temp("kept.tvt");
+    std::fs::write(&target, b"the user's page file").unwrap();
+    let o = tessera(&["bake", png.to_str().unwrap(), "--out", target.to_str().unwrap(), "--force"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("cut-short.png") && e.contains("row"), "{e}");
+    assert_eq!(std::fs::read(&target).unwrap(), b"the user's page file");
+    assert!(!target.with_extension("tvt.partial").exists(), "the partial page file was left behind");
+}
+
+#[test]
 fn a_model_of_three_materials_pages_them_all() {
     let dir = temp("three-materials");
     std::fs::create_dir_all(&dir).unwrap();
