@@ -219,12 +219,14 @@ impl TextureData {
     }
 }
 
-fn srgb_to_linear(c: u8) -> f32 {
+/// An sRGB-encoded byte as linear light, 0..=1.
+pub fn srgb_to_linear(c: u8) -> f32 {
     let c = f32::from(c) / 255.0;
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
 }
 
-fn linear_to_srgb(l: f32) -> u8 {
+/// Linear light (clamped to 0..=1) as the nearest sRGB-encoded byte.
+pub fn linear_to_srgb(l: f32) -> u8 {
     let l = l.clamp(0.0, 1.0);
     let c = if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
     (c * 255.0 + 0.5) as u8

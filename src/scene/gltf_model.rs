@@ -21,7 +21,7 @@ use gltf::accessor::{DataType, Dimensions};
 use super::material::{DecodedMaps, MapOverrides, Material, load_map};
 use super::mesh::{MAX_OBJ_TRIANGLES, MAX_OBJ_VERTICES, Mesh, MeshPart, Vertex, sane_unit};
 use super::texture_set::NormalConvention;
-use crate::texture::{MapKind, TextureData};
+use crate::texture::{MapKind, TextureData, linear_to_srgb, srgb_to_linear};
 
 /// The most bytes a `.gltf`/`.glb` file, or one buffer file beside it, may have.
 pub const MAX_GLTF_BYTES: u64 = 1 << 30;
@@ -589,19 +589,8 @@ fn triangle_list(mode: gltf::mesh::Mode, order: &[u32]) -> std::result::Result<V
     })
 }
 
-/// sRGB-encoded byte to linear, and back: a glTF colour factor multiplies linear colour.
-fn srgb_to_linear(c: u8) -> f32 {
-    let c = f32::from(c) / 255.0;
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
-}
-
-fn linear_to_srgb(l: f32) -> u8 {
-    let l = l.clamp(0.0, 1.0);
-    let c = if l <= 0.0031308 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
-    (c * 255.0).round() as u8
-}
-
-/// Every level of a colour map times a linear factor per channel (alpha stays).
+/// Every level of a colour map times a linear factor per channel (alpha stays): a glTF colour
+/// factor multiplies linear colour.
 fn scale_color(map: &mut TextureData, factor: [f32; 3]) {
     if factor == [1.0; 3] {
         return;
