@@ -144,3 +144,86 @@ fn a_strip_tiff_and_a_folder_of_tiles_bake_as_the_image_in_one_piece() {
     eprintln!("two tiles swapped: {differ} pages differ");
     assert!(differ > 4, "swapping two tiles changed {differ} pages only: the check cannot fail");
 }
+
+/// An uncompressed RGB TIFF in 16 × 16 tiles (the `image` crate writes only strips), the
+/// tiles past the right and bottom edges padded with zeros as the format has them.
+fn tiled_tiff(img: &image::RgbImage) -> Vec<u8> {
+    const TILE: u32 = 16;
+    let (w, h) = img.dimensions();
+    let (across, down) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    let mut out: Vec<u8> = b"II\x2a\x00\0\0\0\0".to_vec();
+    let mut offsets = Vec::new();
+    for ty in 0..down {
+        for tx in 0..across {
+            offsets.push(out.len() as u32);
+            for y in ty * TILE..(ty + 1) * TILE {
+                for x in tx * TILE..(tx + 1) * TILE {
+                    let texel = if x < w && y < h { img.get_pixel(x, y).0 } else { [0; 3] };
+                    out.extend_from_slice(&texel);
+                }
+            }
+        }
+    }
+    let array = |out: &mut Vec<u8>, values: &[u32]| {
+        let at = out.len() as u32;
+        values.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+        at
+    };
+    let bits = out.len() as u32;
+    out.extend_from_slice(&[8, 0, 8, 0, 8, 0]);
+    let tile_offsets = array(&mut out, &offsets);
+    let tile_bytes = array(&mut out, &vec![TILE * TILE * 3; offsets.len()]);
+    let ifd = out.len() as u32;
+    out[4..8].copy_from_slice(&ifd.to_le_bytes());
+    let n = offsets.len() as u32;
+    // (tag, type: 3 SHORT or 4 LONG, count, value or offset), in tag order.
+    let entries: [(u16, u16, u32, u32); 11] = [
+        (256, 4, 1, w),
+        (257, 4, 1, h),
+        (258, 3, 3, bits),
+        (259, 3, 1, 1),
+        (262, 3, 1, 2),
+        (277, 3, 1, 3),
+        (284, 3, 1, 1),
+        (322, 4, 1, TILE),
+        (323, 4, 1, TILE),
+        (324, 4, n, tile_offsets),
+        (325, 4, n, tile_bytes),
+    ];
+    out.extend_from_slice(&(entries.len() as u16).to_le_bytes());
+    for (tag, kind, count, value) in entries {
+        out.extend_from_slice(&tag.to_le_bytes());
+        out.extend_from_slice(&kind.to_le_bytes());
+        out.extend_from_slice(&count.to_le_bytes());
+        out.extend_from_slice(&value.to_le_bytes());
+    }
+    out.extend_from_slice(&0u32.to_le_bytes());
+    out
+}
+
+#[test]
+fn a_tiled_tiff_bakes_a_row_of_tiles_at_a_time_as_in_one_piece() {
+    let dir = dir();
+    let (w, h) = (300, 150);
+    let img = pattern(w, h);
+    let png = dir.join("tiled-source.png");
+    img.save(&png).unwrap();
+    let whole = dir.join("tiled-whole.tvt");
+    in_one_piece(&png, &whole);
+    let tif = dir.join("tiled.tif");
+    std::fs::write(&tif, tiled_tiff(&img)).unwrap();
+    // The hand-made file is a TIFF the `image` crate reads as the same picture.
+    assert_eq!(image::open(&tif).unwrap().to_rgb8(), img, "the hand-made tiled TIFF is not the image");
+    let from_tiles = dir.join("tiled.tvt");
+    stream(&tif, &from_tiles, false);
+    assert_eq!(differing_pages(&from_tiles, &whole), 0, "the TIFF's tiles bake differently");
+    // The negative: the same file with one tile's bytes zeroed.
+    let mut broken = tiled_tiff(&img);
+    let start = 8 + 16 * 16 * 3 * 20;
+    broken[start..start + 16 * 16 * 3].fill(0);
+    std::fs::write(&tif, broken).unwrap();
+    stream(&tif, &from_tiles, false);
+    let differ = differing_pages(&from_tiles, &whole);
+    eprintln!("one tile zeroed: {differ} pages differ");
+    assert!(differ > 0, "a zeroed tile changed no page: the check cannot fail");
+}

@@ -201,11 +201,12 @@ impl TiffRows {
                 tiff::decoder::DecodingResult::U16(v) if self.sixteen => v.into_iter().map(narrow).collect(),
                 _ => bail!("{}: a TIFF chunk of an unexpected sample type", self.path.display()),
             };
-            // A chunk's data is its full size, padded past the image's edge; strips span the width.
-            let chunk_w = if self.across == 1 { w } else { cw };
+            // The decoder gives a chunk's texels inside the image only (an edge tile cropped);
+            // strips span the width.
             let x0 = c * cw;
-            let cols = chunk_w.min(w - x0) as usize;
-            let stride = chunk_w as usize * self.channels;
+            let data_w = self.decoder.chunk_data_dimensions(index).0;
+            let cols = data_w.min(w - x0) as usize;
+            let stride = data_w as usize * self.channels;
             for r in 0..rows as usize {
                 let src = samples.get(r * stride..r * stride + cols * self.channels).ok_or_else(|| {
                     anyhow!(
