@@ -26,6 +26,11 @@ pub enum MapKind {
 }
 
 impl MapKind {
+    /// Bytes of one texel: a 16-bit height, or RGBA8.
+    pub fn bytes_per_texel(self) -> usize {
+        if self == MapKind::Height { 2 } else { 4 }
+    }
+
     pub fn label(self) -> &'static str {
         match self {
             MapKind::Color => "colour",
@@ -49,7 +54,7 @@ pub struct TextureData {
 
 impl TextureData {
     pub fn bytes_per_texel(&self) -> u32 {
-        if self.kind == MapKind::Height { 2 } else { 4 }
+        self.kind.bytes_per_texel() as u32
     }
 
     pub fn mip_size(&self, level: usize) -> (u32, u32) {
@@ -236,7 +241,7 @@ pub fn linear_to_srgb(l: f32) -> u8 {
 /// smaller) block under it; odd sizes drop their last row or column, as GPUs size mips.
 fn downsample(kind: MapKind, src: &[u8], w: u32, h: u32) -> Vec<u8> {
     let (dw, dh) = ((w / 2).max(1), (h / 2).max(1));
-    let bpt = kind_bytes(kind);
+    let bpt = kind.bytes_per_texel();
     let row = |y: u32| &src[(y * w) as usize * bpt..((y + 1) * w) as usize * bpt];
     let mut out = Vec::with_capacity(dw as usize * dh as usize * bpt);
     for y in 0..dh {
@@ -244,10 +249,6 @@ fn downsample(kind: MapKind, src: &[u8], w: u32, h: u32) -> Vec<u8> {
         out.extend_from_slice(&downsample_row(kind, row(if h > 1 { 2 * y } else { 0 }), below, w));
     }
     out
-}
-
-fn kind_bytes(kind: MapKind) -> usize {
-    if kind == MapKind::Height { 2 } else { 4 }
 }
 
 /// One row of the next mip level: from the rows `above` and `below` of a level `w` texels wide,
@@ -258,7 +259,7 @@ pub fn downsample_row(kind: MapKind, above: &[u8], below: Option<&[u8]>, w: u32)
     static SRGB_LUT: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
     let srgb_lut = SRGB_LUT.get_or_init(|| (0..=255u8).map(srgb_to_linear).collect());
     let dw = (w / 2).max(1);
-    let bpt = kind_bytes(kind);
+    let bpt = kind.bytes_per_texel();
     let rows: Vec<&[u8]> = std::iter::once(above).chain(below).collect();
     let mut out = Vec::with_capacity(dw as usize * bpt);
     for x in 0..dw {

@@ -119,7 +119,8 @@ pub fn stream(
     let (w, h) = rows.size();
     let layout = VtLayout::new(w, h, wrap).map_err(|e| anyhow!("{}: {e}", rows.describe()))?;
     let queue_rows: u32 = 32;
-    let need = pyramid::held_bytes(w, h) + rows::row_bytes(w) + u64::from(queue_rows + 2) * u64::from(w) * 4;
+    // The reader's own buffers count too: a TIFF's band, an image read whole.
+    let need = pyramid::held_bytes(w, h) + rows.held_bytes() + u64::from(queue_rows + 2) * u64::from(w) * 4;
     if need > max_memory {
         bail!(
             "{}: baking a {w}×{h} image in strips needs {}, more than --max-memory ({})",

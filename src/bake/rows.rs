@@ -20,6 +20,9 @@ pub trait RowSource: Send {
     fn next_row(&mut self, row: &mut [u8]) -> Result<()>;
     /// What messages call the source.
     fn describe(&self) -> String;
+    /// Bytes the reader holds while it reads (its rows, bands or whole image), for the bake's
+    /// memory budget.
+    fn held_bytes(&self) -> u64;
 }
 
 /// 16 bits to 8, as `image` converts (round(c · 255 / 65535)).
@@ -42,12 +45,6 @@ fn to_rgba8(samples: impl Iterator<Item = u8>, channels: usize, row: &mut [u8]) 
             _ => s,
         });
     }
-}
-
-/// Bytes one PNG or TIFF of `width` texels needs per row while it streams (the decoder's row
-/// and ours).
-pub fn row_bytes(width: u32) -> u64 {
-    u64::from(width) * 8 * 2
 }
 
 /// A non-interlaced PNG, row by row through the `png` crate, its buffers capped at `max_bytes`.
@@ -110,6 +107,11 @@ impl RowSource for PngRows {
 
     fn describe(&self) -> String {
         self.path.display().to_string()
+    }
+
+    /// The decoder's current and previous rows, at up to 16 bits and 4 channels.
+    fn held_bytes(&self) -> u64 {
+        u64::from(self.size.0) * 8 * 2
     }
 }
 
@@ -244,11 +246,11 @@ impl RowSource for TiffRows {
     fn describe(&self) -> String {
         self.path.display().to_string()
     }
-}
 
-/// Bytes a TIFF band (a strip, or a row of tiles) of `path` takes in RGBA8, for the budget.
-pub fn tiff_band_bytes(rows: &TiffRows) -> u64 {
-    u64::from(rows.size.0) * u64::from(rows.chunk.1) * 4 * 2
+    /// A band (a strip, or a row of tiles) in RGBA8, and one chunk's samples being converted.
+    fn held_bytes(&self) -> u64 {
+        u64::from(self.size.0) * u64::from(self.chunk.1) * 4 * 2
+    }
 }
 
 /// An image decoded whole, its rows handed out.
@@ -278,6 +280,10 @@ impl RowSource for MemoryRows {
 
     fn describe(&self) -> String {
         self.name.clone()
+    }
+
+    fn held_bytes(&self) -> u64 {
+        self.image.as_raw().len() as u64
     }
 }
 
@@ -427,6 +433,11 @@ impl RowSource for TileGrid {
         let rows = self.tiles.len();
         format!("{} ({rows}×{} tiles)", self.dir.display(), self.widths.len())
     }
+
+    /// The open row of tiles' readers, and a tile row's copy.
+    fn held_bytes(&self) -> u64 {
+        self.open.iter().map(|t| t.held_bytes()).sum::<u64>() + u64::from(self.widths[0]) * 4
+    }
 }
 
 /// Rows of one image file: streamed where its format allows, else decoded whole if it fits
@@ -449,13 +460,6 @@ pub fn open_rows(path: &Path, max_bytes: u64) -> Result<Box<dyn RowSource>> {
         }
         Some(image::ImageFormat::Tiff) => {
             if let Some(rows) = TiffRows::open(path, max_bytes)? {
-                if tiff_band_bytes(&rows) > max_bytes {
-                    bail!(
-                        "{}: one strip of this TIFF needs {} MiB, more than --max-memory allows",
-                        path.display(),
-                        tiff_band_bytes(&rows) >> 20
-                    );
-                }
                 return Ok(Box::new(rows));
             }
         }

@@ -18,9 +18,8 @@ use anyhow::{Result, anyhow, bail};
 use glam::{Mat3, Mat4, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 
-use super::material::{DecodedMaps, MapOverrides, Material, load_map};
+use super::material::{DecodedMaps, MapOverrides, Material, load_map, load_normal_map};
 use super::mesh::{MAX_OBJ_TRIANGLES, MAX_OBJ_VERTICES, Mesh, MeshPart, Vertex, sane_unit};
-use super::texture_set::NormalConvention;
 use crate::texture::{MapKind, TextureData, linear_to_srgb, srgb_to_linear};
 
 /// The most bytes a `.gltf`/`.glb` file, or one buffer file beside it, may have.
@@ -651,11 +650,8 @@ impl GltfFile<'_> {
         };
         let normal = match (&overrides.normal, m.normal_texture()) {
             (Some(p), _) => {
-                let mut map = load_map(p, MapKind::Normal, &mut warnings)?;
-                if overrides.normal_convention == Some(NormalConvention::DirectX) {
-                    map.flip_green();
-                }
-                Some(map)
+                let convention = overrides.normal_convention.unwrap_or_default();
+                Some(load_normal_map(p, convention, &mut notes, &mut warnings)?)
             }
             (None, Some(n)) => {
                 if n.scale() != 1.0 {

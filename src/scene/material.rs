@@ -234,17 +234,11 @@ impl MaterialSpec {
         let (mut warnings, mut notes) = (Vec::new(), Vec::new());
         let color = load_map(color_path, MapKind::Color, &mut warnings)?;
         let height = self.height.as_ref().map(|p| load_map(p, MapKind::Height, &mut warnings)).transpose()?;
-        let normal = match &self.normal {
-            Some(p) => {
-                let mut map = load_map(p, MapKind::Normal, &mut warnings)?;
-                if self.normal_convention == NormalConvention::DirectX {
-                    notes.push(format!("{}: a DirectX normal map, its green flipped to OpenGL's", file_name(p)));
-                    map.flip_green();
-                }
-                Some(map)
-            }
-            None => None,
-        };
+        let normal = self
+            .normal
+            .as_ref()
+            .map(|p| load_normal_map(p, self.normal_convention, &mut notes, &mut warnings))
+            .transpose()?;
         let specular = self.specular.as_ref().map(|p| load_map(p, MapKind::Specular, &mut warnings)).transpose()?;
         let roughness = match &self.roughness {
             Some(p) => Some((file_name(p), load_map(p, MapKind::Specular, &mut warnings)?)),
@@ -362,6 +356,21 @@ fn one_map(dir: &Path, found: &[(MapRole, PathBuf)], role: MapRole) -> Result<Op
             several.iter().map(|p| p.file_name().unwrap_or_default().to_string_lossy()).collect::<Vec<_>>().join(", ")
         ),
     }
+}
+
+/// A normal map in OpenGL's convention: a DirectX one has its green flipped, and a note says so.
+pub(crate) fn load_normal_map(
+    path: &Path,
+    convention: NormalConvention,
+    notes: &mut Vec<String>,
+    warnings: &mut Vec<String>,
+) -> Result<TextureData> {
+    let mut map = load_map(path, MapKind::Normal, warnings)?;
+    if convention == NormalConvention::DirectX {
+        notes.push(format!("{}: a DirectX normal map, its green flipped to OpenGL's", file_name(path)));
+        map.flip_green();
+    }
+    Ok(map)
 }
 
 /// Decodes one map, after [`check_image_file`].

@@ -102,6 +102,14 @@ impl Default for SceneSpec {
     }
 }
 
+impl SceneSpec {
+    /// What a part wears where the model names no material of its own: the spec's material,
+    /// else the default, with the single-map overrides.
+    fn material_for_unnamed_parts(&self) -> Result<MaterialSpec> {
+        Ok(MaterialSpec::resolve(self.material.as_deref().unwrap_or(DEFAULT_MATERIAL))?.with_overrides(&self.overrides))
+    }
+}
+
 /// A loaded scene: one mesh and a material for each of its parts.
 pub struct Scene {
     pub spec: SceneSpec,
@@ -141,8 +149,7 @@ impl Scene {
                 (Some(i), _) => i,
                 (None, Some(d)) => d,
                 (None, None) => {
-                    let spec = MaterialSpec::resolve(DEFAULT_MATERIAL)?.with_overrides(&spec.overrides);
-                    materials.push(spec.load()?);
+                    materials.push(spec.material_for_unnamed_parts()?.load()?);
                     *default.insert(materials.len() - 1)
                 }
             };
@@ -156,10 +163,7 @@ impl Scene {
     pub fn with_mesh(spec: &SceneSpec, mesh: Mesh) -> Result<Self> {
         let mut specs: Vec<MaterialSpec> = Vec::new();
         let mut part_materials = Vec::with_capacity(mesh.parts.len());
-        let default_spec = || -> Result<MaterialSpec> {
-            Ok(MaterialSpec::resolve(spec.material.as_deref().unwrap_or(DEFAULT_MATERIAL))?
-                .with_overrides(&spec.overrides))
-        };
+        let default_spec = || spec.material_for_unnamed_parts();
         for part in &mesh.parts {
             let wanted = match (&spec.material, part.material) {
                 (None, Some(m)) => {

@@ -11,7 +11,7 @@ use crate::texture::{MapKind, TextureData};
 pub const MAPS: [MapKind; 4] = [MapKind::Color, MapKind::Normal, MapKind::Specular, MapKind::Height];
 
 pub fn bytes_per_texel(kind: MapKind) -> usize {
-    if kind == MapKind::Height { 2 } else { 4 }
+    kind.bytes_per_texel()
 }
 
 /// Bytes of one stored page of one map.
