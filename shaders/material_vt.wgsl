@@ -66,6 +66,15 @@ struct VtUniforms {
 // Bilinear, clamped, no mips: filtering never leaves a slot because pages carry borders.
 @group(1) @binding(6) var vt_sampler: sampler;
 
+// Pipeline constants, so that lavapipe runs only the code a pipeline needs: there every
+// sample site in a shader costs each pixel whether its branch is taken or not, and a loop
+// whose count is not a constant costs more than its iterations.
+// The debug views' code, only in their own pipelines.
+override VT_DEBUG: bool = false;
+// The renderer filters trilinearly only (anisotropy 1): every lookup takes one probe, so the
+// probe loops fold to one iteration.
+override VT_ISOTROPIC: bool = false;
+
 fn vt_level_size(level: u32) -> vec2<u32> {
     return max(vt.size >> vec2<u32>(level), vec2<u32>(1u));
 }
@@ -131,8 +140,8 @@ fn vt_grad_from(dx: vec2<f32>, dy: vec2<f32>) -> VtGrad {
     var g: VtGrad;
     g.axis = select(dy, dx, lx >= ly);
     // At least one, even where the derivatives are degenerate.
-    g.probes = max(u32(probes), 1u);
-    g.lod = log2(major / probes) + vt.lod_bias + frame.lod_offset + frame.lod_bias;
+    g.probes = select(max(u32(probes), 1u), 1u, VT_ISOTROPIC);
+    g.lod = log2(major / f32(g.probes)) + vt.lod_bias + frame.lod_offset + frame.lod_bias;
     return g;
 }
 
@@ -205,7 +214,7 @@ fn material_texels_grad(uv_in: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_nor
         t.specular = mix(t.specular, c.specular, l.z);
         t.roughness = mix(t.roughness, c.roughness, l.z);
     }
-    if frame.vt_debug != 0u {
+    if VT_DEBUG {
         t.color = vt_debug_color(uv, g);
     }
     t.specular *= vt.specular_color;

@@ -75,12 +75,20 @@ fn x_server(slot: u32, window_manager: bool) -> (String, Kill) {
     (display, children)
 }
 
-fn wait_for(limit: Duration, what: &str, mut done: impl FnMut() -> bool) {
+fn wait_for(limit: Duration, what: &str, done: impl FnMut() -> bool) {
+    assert!(becomes_true(limit, done), "{what}: not within {limit:?}");
+}
+
+/// Whether `done` holds within `limit`.
+fn becomes_true(limit: Duration, mut done: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
     while !done() {
-        assert!(start.elapsed() < limit, "{what}: not within {limit:?}");
+        if start.elapsed() >= limit {
+            return false;
+        }
         std::thread::sleep(Duration::from_millis(50));
     }
+    true
 }
 
 /// Runs xdotool; its standard output when it succeeded.
@@ -340,20 +348,24 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
 
     // Compare mode: C splits the frame, and a drag with the left button (outside the panel)
     // takes the divider along. Each step waits for a frame, as a hand does: egui judges a press
-    // by where the pointer was at the last frame.
+    // by where the pointer was at the last frame. A frame slower than the wait (a loaded
+    // machine) loses the press, and a hand would drag again: so does the test, up to 3 times.
     xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "c"]).expect("C");
     s.wait_log("compare: on", 1);
     let w = s.window.clone();
-    for step in [
-        &["mousemove", "--window", &w, "420", "200"][..],
-        &["mousedown", "1"],
-        &["mousemove", "--window", &w, "360", "200"],
-        &["mouseup", "1"],
-    ] {
-        xdotool(&display, step).unwrap_or_else(|| panic!("xdotool {step:?}"));
-        std::thread::sleep(Duration::from_millis(400));
-    }
-    s.wait_log("compare divider: 0.75", 1);
+    let dragged = (0..3).any(|_| {
+        for step in [
+            &["mousemove", "--window", &w, "420", "200"][..],
+            &["mousedown", "1"],
+            &["mousemove", "--window", &w, "360", "200"],
+            &["mouseup", "1"],
+        ] {
+            xdotool(&display, step).unwrap_or_else(|| panic!("xdotool {step:?}"));
+            std::thread::sleep(Duration::from_millis(400));
+        }
+        becomes_true(Duration::from_secs(10), || log(&s.log).contains("compare divider: 0.75"))
+    });
+    assert!(dragged, "three drags from 420 to 360 never logged \"compare divider: 0.75\"");
     assert_divider_at(&s.screenshot("compare mode, the divider dragged"), 360, "the divider dragged to 360");
     xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "c"]).expect("C");
     s.wait_log("compare: off", 1);

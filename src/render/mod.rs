@@ -180,7 +180,11 @@ impl GpuScene {
     fn variant(&self, settings: &RenderSettings) -> Variant {
         let material = if self.is_virtual() { MaterialVariant::Virtual } else { MaterialVariant::Direct };
         let composition = Composition { material, lighting: settings.lighting };
-        Variant { composition, lod_biased: material == MaterialVariant::Direct && settings.lod_bias != 0.0 }
+        let specialised = match material {
+            MaterialVariant::Direct => settings.lod_bias != 0.0,
+            MaterialVariant::Virtual => settings.vt_debug != crate::settings::VtDebug::Off,
+        };
+        Variant { composition, specialised }
     }
 
     fn material_group(&self, m: usize) -> &wgpu::BindGroup {
@@ -204,32 +208,44 @@ enum PassKind<'a> {
     Feedback(Option<&'a DisplaceScene>, pipeline_set::FeedbackHeights),
 }
 
-/// What the pipeline set is built for, from the renderer's parts.
 /// Each material's name and whether it has a height map, for `GpuScene::material_heights`.
 fn material_heights(scene: &Scene) -> Vec<(String, bool)> {
     scene.materials.iter().map(|m| (m.name.clone(), m.has_height)).collect()
 }
 
+/// What the pipeline set is built for, from the renderer's parts.
 fn pipeline_build<'a>(
     gpu: &'a GpuContext,
     shaders: &'a ShaderSource,
     layouts: &'a HashMap<MaterialVariant, Layouts>,
-    (color_format, samples, wireframe_mode): (wgpu::TextureFormat, u32, WireframeMode),
+    targets: PipelineTargets,
 ) -> PipelineBuild<'a> {
     PipelineBuild {
         device: &gpu.device,
         shaders,
         layouts,
-        color_format,
-        samples,
-        line_list_wireframe: wireframe_mode == WireframeMode::LineList,
+        color_format: targets.color_format,
+        samples: targets.samples,
+        line_list_wireframe: targets.wireframe_mode == WireframeMode::LineList,
+        anisotropy: targets.anisotropy,
     }
+}
+
+/// The renderer's choices its pipelines are built for.
+#[derive(Clone, Copy)]
+struct PipelineTargets {
+    color_format: wgpu::TextureFormat,
+    samples: u32,
+    wireframe_mode: WireframeMode,
+    anisotropy: u16,
 }
 
 pub struct Renderer {
     pub color_format: wgpu::TextureFormat,
     pub samples: u32,
     pub wireframe_mode: WireframeMode,
+    /// The most anisotropic taps of every lookup (1: trilinear only).
+    anisotropy: u16,
     shaders: ShaderSource,
     shader_stamp: Option<std::time::SystemTime>,
     materials: MaterialUploader,
@@ -276,13 +292,15 @@ impl Renderer {
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
             .flatten();
-        let pipelines = PipelineSet::build(&pipeline_build(
-            gpu,
-            &config.shaders,
-            &layouts,
-            (config.color_format, samples, wireframe_mode),
-        ))?;
+        let targets = PipelineTargets {
+            color_format: config.color_format,
+            samples,
+            wireframe_mode,
+            anisotropy: config.anisotropy,
+        };
+        let pipelines = PipelineSet::build(&pipeline_build(gpu, &config.shaders, &layouts, targets))?;
         let mut renderer = Self {
+            anisotropy: config.anisotropy,
             color_format: config.color_format,
             samples,
             wireframe_mode,
@@ -313,6 +331,11 @@ impl Renderer {
         Ok(renderer)
     }
 
+    fn pipeline_targets(&self) -> PipelineTargets {
+        let (color_format, samples, wireframe_mode) = (self.color_format, self.samples, self.wireframe_mode);
+        PipelineTargets { color_format, samples, wireframe_mode, anisotropy: self.anisotropy }
+    }
+
     fn shader_stamp_now(&self) -> Option<std::time::SystemTime> {
         PipelineSet::entry_files()
             .chain([PATTERN_SHADER, adaptive::ADAPTIVE_SHADER])
@@ -323,8 +346,7 @@ impl Renderer {
     /// Builds the pipelines of `composition` if no frame has drawn with it yet, and its
     /// adaptive stages if this frame is the first to draw adaptive tessellation with it.
     fn ensure_pipelines(&mut self, gpu: &GpuContext, composition: Composition, adaptive: bool) {
-        let build =
-            pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
+        let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
         self.pipelines.ensure(&build, composition);
         if adaptive {
             self.pipelines.ensure_adaptive(&build, composition);
@@ -344,8 +366,7 @@ impl Renderer {
         let pattern = self.shaders.load_validated(PATTERN_SHADER);
         let adaptive = self.shaders.load_validated(adaptive::ADAPTIVE_SHADER);
         let compare = self.shaders.load_validated(COMPARE_SHADER);
-        let build =
-            pipeline_build(gpu, &self.shaders, &self.layouts, (self.color_format, self.samples, self.wireframe_mode));
+        let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
         match (PipelineSet::rebuild(&build, Some(&self.pipelines)), pattern, adaptive, compare) {
             (Ok((p, made)), Ok(pattern), Ok(adaptive), Ok(compare)) => {
                 self.pipelines = p;

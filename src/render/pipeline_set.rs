@@ -17,28 +17,33 @@ use crate::settings::{RenderSettings, SurfaceDetail};
 /// The feedback pass's vertex stages (its fragment stage is the virtual material module's).
 pub const FEEDBACK_SHADER: &str = "feedback.wgsl";
 
-/// Which pipelines a scene draws with: its shaders' composition and, for direct textures,
-/// whether their lookups take the LOD bias (`LOD_BIASED`, a pipeline constant of
-/// material_direct.wgsl; the virtual texture's always do).
+/// Which pipelines a scene draws with: its shaders' composition and a specialisation by
+/// pipeline constant: for direct textures, whether their lookups take the LOD bias
+/// (`LOD_BIASED` in material_direct.wgsl; the virtual texture's always do); for virtual ones,
+/// whether a debug view shows the pages (`VT_DEBUG` in material_vt.wgsl). Code a constant
+/// leaves out costs lavapipe nothing, where code behind a uniform branch costs every pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Variant {
     pub composition: Composition,
-    pub lod_biased: bool,
+    /// `LOD_BIASED` for direct textures, `VT_DEBUG` for virtual ones.
+    pub specialised: bool,
 }
 
 impl Variant {
-    /// The variants of `composition`: with and without the bias for direct textures.
+    /// The variants of `composition`: with and without its specialisation.
     fn of(composition: Composition) -> impl Iterator<Item = Variant> {
-        let biased: &[bool] = match composition.material {
-            MaterialVariant::Direct => &[false, true],
-            MaterialVariant::Virtual => &[false],
-        };
-        biased.iter().map(move |&lod_biased| Variant { composition, lod_biased })
+        [false, true].into_iter().map(move |specialised| Variant { composition, specialised })
     }
 
     /// The fragment stage's pipeline constants.
-    fn constants(self) -> &'static [(&'static str, f64)] {
-        if self.lod_biased { &[("LOD_BIASED", 1.0)] } else { &[] }
+    fn constants(self, b: &PipelineBuild) -> Vec<(&'static str, f64)> {
+        match (self.specialised, self.composition.material) {
+            (false, MaterialVariant::Direct) => vec![],
+            (true, MaterialVariant::Direct) => vec![("LOD_BIASED", 1.0)],
+            (debug, MaterialVariant::Virtual) => {
+                [("VT_DEBUG", f64::from(u8::from(debug)))].into_iter().chain(b.vt_constants()).collect()
+            }
+        }
     }
 }
 
@@ -99,6 +104,15 @@ pub struct PipelineBuild<'a> {
     pub samples: u32,
     /// Wireframes are line lists (no POLYGON_MODE_LINE, or forced).
     pub line_list_wireframe: bool,
+    /// The renderer's most anisotropic taps (1: trilinear only).
+    pub anisotropy: u16,
+}
+
+impl PipelineBuild<'_> {
+    /// The constants of every pipeline that reads a virtual texture (`VT_ISOTROPIC`).
+    fn vt_constants(&self) -> [(&'static str, f64); 1] {
+        [("VT_ISOTROPIC", f64::from(u8::from(self.anisotropy <= 1)))]
+    }
 }
 
 /// One shader module the pipelines are made from: a technique's (or, for `None`, the feedback
@@ -380,7 +394,7 @@ impl PipelineBuild<'_> {
             vertex,
             buffers,
             fragment: info.fragment,
-            constants: variant.constants(),
+            constants: &variant.constants(self),
             primitive: pipeline::primitive_state(raster.wireframe, raster.cull, line_list),
             target: pipeline::opaque_target(self.color_format),
             samples: self.samples,
@@ -413,7 +427,7 @@ impl PipelineBuild<'_> {
                     vertex,
                     buffers,
                     fragment,
-                    constants: &[],
+                    constants: &self.vt_constants(),
                     primitive: pipeline::primitive_state(false, cull, false),
                     target: pipeline::opaque_target(feedback::FORMAT),
                     samples: 1,
