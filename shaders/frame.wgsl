@@ -68,6 +68,12 @@ struct FrameUniforms {
     tess_debug: u32,
     // Adaptive mode's flatness threshold, in the units `level_for` returns (0: off).
     tess_flat_level: f32,
+    // The main pass's page requests (material_vt.wgsl): one pixel of each square tile of
+    // `feedback_tile` pixels a side writes a request each frame (0: the main pass writes none),
+    // the tile's slot in a row of `feedback_tiles_x`; which pixel turns with `feedback_frame`.
+    feedback_tile: u32,
+    feedback_tiles_x: u32,
+    feedback_frame: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;

@@ -26,6 +26,9 @@ struct MaterialUniforms {
 // branch on a uniform, doubles a frame's time).
 override LOD_BIASED: bool = false;
 
+// Where the fragment is: direct textures need no page requests.
+fn material_fragment(position: vec4<f32>, height_mip: f32) {}
+
 // Fragment-stage lookups, filtered by the sampler from the screen-space derivatives of `uv`.
 // `with_normal` is a constant at every call, so the normal map is read only where shaded.
 fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {

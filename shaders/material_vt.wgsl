@@ -19,10 +19,31 @@ const VT_TABLE_LEVELS: u32 = 24u;
 // `render::vt_gpu::{TABLE_SLOT_BITS, TABLE_LEVEL_SHIFT}`.
 const VT_TABLE_SLOT_BITS: u32 = 12u;
 const VT_TABLE_LEVEL_SHIFT: u32 = 24u;
-// A feedback texel: the page's column and row (VT_FEEDBACK_PAGE_BITS each) and, from
-// VT_FEEDBACK_LEVEL_SHIFT up, its level. `render::feedback::{PAGE_BITS, LEVEL_SHIFT}`.
+// A page request: the page's column and row (VT_FEEDBACK_PAGE_BITS each), from
+// VT_FEEDBACK_LEVEL_SHIFT up its level, and VT_FEEDBACK_VALID, which zeros (no request) lack.
+// `render::feedback::{PAGE_BITS, LEVEL_SHIFT, VALID}`.
 const VT_FEEDBACK_PAGE_BITS: u32 = 13u;
 const VT_FEEDBACK_LEVEL_SHIFT: u32 = 26u;
+const VT_FEEDBACK_VALID: u32 = 0x80000000u;
+
+// One page request of the main pass: the page word and the virtual texture's id, as the
+// separate feedback pass's texels hold them. Rust twin: `render::feedback::PageRequest`.
+struct PageRequest {
+    page: u32,
+    texture: u32,
+}
+
+// The main pass's page requests, one slot per tile (`frame.feedback_tile`), cleared to zeros
+// before the pass. Lines marked "in-pass feedback" are left out for an adapter that cannot
+// write storage from fragments or force early depth tests (src/render/shaders.rs).
+@group(0) @binding(2) var<storage, read_write> page_requests: array<PageRequest>; // in-pass feedback
+
+// This fragment's slot in `page_requests`, where it is the pixel of its tile that asks this
+// frame (-1: it asks nothing); whether it asks for the vertex stage's height page instead of
+// its own lookup's, and that lookup's mip (set by `material_fragment`).
+var<private> vt_request_slot: i32 = -1;
+var<private> vt_request_heights: bool = false;
+var<private> vt_height_mip: f32 = -1.0;
 
 // Where one level's page table lies in `page_table`, and its page grid. Rust twin:
 // `render::vt_gpu::VtTableLevel`.
@@ -193,6 +214,38 @@ fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> Mate
     return t;
 }
 
+// Where the fragment is, and the mip displacement's vertex stage read heights at (negative:
+// none): picks whether this pixel writes its tile's page request this frame. The pixel turns
+// each frame, from a different start in each tile, so every pixel asks within
+// `feedback_tile`² frames. Under displacement, every other tile asks for the vertex stage's
+// height page: that lookup has no pixels of its own, and its mip can be finer than any the
+// pixels want.
+fn material_fragment(position: vec4<f32>, height_mip: f32) {
+    let n = frame.feedback_tile;
+    if n == 0u {
+        return;
+    }
+    let pixel = vec2<u32>(position.xy);
+    let tile = pixel / n;
+    var h = tile.x * 0x8da6b343u ^ tile.y * 0xd8163841u;
+    h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
+    let local = pixel % n;
+    if (h + frame.feedback_frame) % (n * n) == local.y * n + local.x {
+        vt_request_slot = i32(tile.y * frame.feedback_tiles_x + tile.x);
+    }
+    vt_request_heights = frame.feedback_vertex_heights != 0u && height_mip >= 0.0
+        && ((tile.x + tile.y + frame.feedback_frame) & 1u) == 1u;
+    vt_height_mip = height_mip;
+}
+
+// Writes this fragment's page request for a lookup at `uv` of footprint `g`, where it asks.
+fn vt_request(uv: vec2<f32>, g: VtGrad) {
+    if vt_request_slot >= 0 {
+        let r = feedback_request(uv, g, vt_request_heights, vt_height_mip);
+        page_requests[vt_request_slot] = PageRequest(r.x, r.y); // in-pass feedback
+    }
+}
+
 // The fragment-stage maps at `uv`, trilinear and anisotropic, sharing the derivatives, the
 // levels and the page lookups (the maps share one slot layout). `with_normal` is a constant
 // at every call, so the normal cache is read only where shaded.
@@ -205,6 +258,7 @@ fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
 fn material_texels_grad(uv_in: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal: bool) -> MaterialTexels {
     let g = vt_grad_from(dx, dy);
     let uv = vt_wrap(uv_in);
+    vt_request(uv, g);
     let l = vt_levels(g);
     var t = vt_texels_at(uv, u32(l.x), g, with_normal);
     if l.z > 0.0 {
@@ -301,27 +355,29 @@ fn height_exact(uv_in: vec2<f32>, mip: f32) -> f32 {
     return mix(a, vt_height_bilinear(uv, u32(l1)), m - l0);
 }
 
-// The feedback pass: the page this pixel's finest lookup wants, packed as level | row |
-// column, and the virtual texture's id; the clear value 0xffffffff means none.
-// Under displacement, one pixel of each 2×2 block asks instead for the page the vertex stage
-// reads heights from there and one for the next coarser level (its trilinear partner): those
-// lookups have no pixels of their own, and their mip can be finer than any the pixels want.
+// The separate feedback pass (where the main pass writes no requests): the page this pixel's
+// finest lookup wants and the virtual texture's id; the clear value 0 means none. Under
+// displacement, one pixel of each 2×2 block asks instead for the page the vertex stage reads
+// heights from there and one for the next coarser level (its trilinear partner).
 @fragment
 fn fs_feedback(in: FeedbackOut) -> @location(0) vec2<u32> {
-    return feedback_request(in.uv, vt_grad(in.uv), in.clip, in.height_mip);
+    let quad = (u32(in.clip.x) & 1u) | ((u32(in.clip.y) & 1u) << 1u);
+    let heights = frame.feedback_vertex_heights != 0u && quad >= 2u;
+    return feedback_request(in.uv, vt_grad(in.uv), heights, in.height_mip + f32(quad & 1u));
 }
 
-// The feedback texel for a lookup at `uv_in` of footprint `g`.
-fn feedback_request(uv_in: vec2<f32>, g: VtGrad, clip: vec4<f32>, height_mip: f32) -> vec2<u32> {
+// The request for a lookup at `uv_in` of footprint `g`, or with `heights` for the vertex
+// stage's height lookup there at `height_mip`.
+fn feedback_request(uv_in: vec2<f32>, g: VtGrad, heights: bool, height_mip: f32) -> vec2<u32> {
     let uv = vt_wrap(uv_in);
     let last = f32(vt.levels - 1u);
     var level = u32(clamp(floor(g.lod), 0.0, last));
-    let quad = (u32(clip.x) & 1u) | ((u32(clip.y) & 1u) << 1u);
-    if frame.feedback_vertex_heights != 0u && quad >= 2u {
-        level = u32(clamp(floor(height_mip + vt.lod_bias + frame.lod_bias) + f32(quad - 2u), 0.0, last));
+    if heights {
+        level = u32(clamp(floor(height_mip + vt.lod_bias + frame.lod_bias), 0.0, last));
     }
     let page = vt_page(uv, level);
-    return vec2<u32>((level << VT_FEEDBACK_LEVEL_SHIFT) | (page.y << VT_FEEDBACK_PAGE_BITS) | page.x, vt.feedback_id);
+    let word = (level << VT_FEEDBACK_LEVEL_SHIFT) | (page.y << VT_FEEDBACK_PAGE_BITS) | page.x;
+    return vec2<u32>(word | VT_FEEDBACK_VALID, vt.feedback_id);
 }
 
 // The techniques that march the view ray ask for the page where it lands, the heights on the
@@ -331,5 +387,5 @@ fn fs_feedback_ray(in: FeedbackRayOut) -> @location(0) vec2<u32> {
     let view = normalize(in.view);
     let mip = max(parallax_mip(in.uv) - frame.lod_offset, 0.0);
     let hit = parallax_march(in.uv, view, mip, parallax_steps(view), true);
-    return feedback_request(hit.uv, vt_grad(in.uv), in.clip, -1.0);
+    return feedback_request(hit.uv, vt_grad(in.uv), false, -1.0);
 }

@@ -8,6 +8,9 @@ struct VertexOut {
     @location(3) tangent: vec4<f32>,
     // Displacement's tessellation level at the vertex, for the level view (0 elsewhere).
     @location(5) tess_level: f32,
+    // The mip displacement's vertex stage read heights at (negative: it read none), for the
+    // virtual texture's page requests.
+    @location(6) height_mip: f32,
 }
 
 // What the virtual texture's feedback pass hands its fragment stage: the uv, and the mip at
@@ -56,6 +59,7 @@ fn surface_vertex(position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, tangent
     out.uv = uv;
     out.tangent = vec4<f32>(m3 * tangent.xyz, tangent.w);
     out.tess_level = 0.0;
+    out.height_mip = -1.0;
     return out;
 }
 

@@ -9,6 +9,7 @@ use common::{Harness, flip_mean};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::render::FeedbackFault;
+use tessera::render::feedback::FeedbackSource;
 use tessera::render::vt_gpu::VtConfig;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
@@ -188,23 +189,29 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
 /// be finer than any mip the pixels ask for: seen from afar through a cache that pins only
 /// the coarsest levels, the displaced silhouette matches the direct render only if those
 /// vertex-stage lookups request their pages too. With those requests switched off
-/// ([`FeedbackFault::NoVertexHeightRequests`]) the same check must fail.
+/// ([`FeedbackFault::NoVertexHeightRequests`]) the same check must fail. Both ways of asking:
+/// from the main pass, and from the separate pass that adapters without fragment storage
+/// writes take.
 #[test]
 fn displaced_heights_request_their_own_pages() {
-    for fault in [None, Some(FeedbackFault::NoVertexHeightRequests)] {
+    let sources = [FeedbackSource::MainPass, FeedbackSource::SeparatePass];
+    for (source, fault) in
+        sources.into_iter().flat_map(|s| [(s, None), (s, Some(FeedbackFault::NoVertexHeightRequests))])
+    {
         let mut h = Harness::with_config(|c| {
             c.anisotropy = 1;
             c.feedback_fault = fault;
+            c.feedback = source;
         });
-        // 32 slots: levels 2 and 3 of the 1024² bricks pinned, levels 0 and 1 streamed. At
-        // level 16 the vertex stage reads the sphere's heights at mips 1.6 to 2.4, the pixels
-        // at 3.
-        let config = VtConfig { slots: 32, ..Default::default() };
+        // 108 slots: levels 2 and coarser of the 1024² bricks pinned, levels 0 and 1 streamed.
+        // At level 32 the vertex stage reads the sphere's heights at mips 0.6 to 1.4, the
+        // pixels at 3.
+        let config = VtConfig { slots: 108, ..Default::default() };
         let s = scene(BuiltinModel::Sphere);
         let far = Camera::looking_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 50f32.to_radians());
         let settings = RenderSettings {
             detail: SurfaceDetail::Displacement,
-            tess_level: 16,
+            tess_level: 32,
             displace_ratio: 0.3,
             color_texture: false,
             ..Default::default()
@@ -212,17 +219,17 @@ fn displaced_heights_request_their_own_pages() {
         let bg = common::background(&mut h, &settings);
         let direct = h.render(&s, &far, &settings, SIZE.0, SIZE.1);
         let (paged, frames, stats) = h.render_virtual(&s, &far, &settings, SIZE, config);
-        common::save(&paged, &common::output_dir().join(format!("vt-vertex-heights-{fault:?}.png")));
+        common::save(&paged, &common::output_dir().join(format!("vt-vertex-heights-{source:?}-{fault:?}.png")));
         let (a, b) = (common::covered(&direct, bg), common::covered(&paged, bg));
         let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
         let e = flip_mean(&direct, &paged);
         eprintln!(
-            "displaced sphere from afar, fault {fault:?}: FLIP {e:.5}, {differ} silhouette pixels differ, settled in {frames} frames, {:?}",
+            "displaced sphere from afar, {source:?}, fault {fault:?}: FLIP {e:.5}, {differ} silhouette pixels differ, settled in {frames} frames, {:?}",
             stats[0]
         );
         assert!(frames < 64, "did not settle");
         // The silhouette moves by whole pixels where a height is read a mip too coarse; 4
-        // pixels allow for rounding at the silhouette's edge, and the fault moves 12.
+        // pixels allow for rounding at the silhouette's edge, and the fault moves 9.
         let passes = e <= VT_FLIP && differ <= 4;
         match fault {
             None => assert!(passes, "FLIP {e} (limit {VT_FLIP}), {differ} pixels inside one silhouette only"),

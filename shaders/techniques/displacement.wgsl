@@ -140,6 +140,7 @@ fn displaced_vertex(d: DisplaceInput, idx: array<u32, 3>, b: vec3<f32>) -> Verte
     let sign = select(-1.0, 1.0, vertex_tangent(idx[0]).w >= 0.0);
     var out = surface_vertex(displaced, normal, uv, vec4<f32>(tangent.xyz, sign));
     out.tess_level = d.level;
+    out.height_mip = mip;
     return out;
 }
 
@@ -209,8 +210,10 @@ fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instan
 
 // The thesis' fragment stage: the normal is bump-mapped from the height map (bump.wgsl), then
 // lit with the specular map.
+@early_depth_test(force) // in-pass feedback
 @fragment
 fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    material_fragment(in.clip, in.height_mip);
     if frame.tess_debug != 0u {
         return facing_output(raw_output(tess_level_colour(in.tess_level)), front);
     }

@@ -6,8 +6,10 @@
 // normal mapping at the moved uv.
 #include "mesh_vertex.wgsl"
 
+@early_depth_test(force) // in-pass feedback
 @fragment
 fn fs_parallax(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    material_fragment(in.clip, in.height_mip);
     let tbn = tangent_frame(in);
     let v = normalize(frame.camera_pos - in.world_pos);
     // The GPU's v runs against the bitangent (see bump.wgsl).

@@ -5,7 +5,9 @@
 #include "parallax_march.wgsl"
 #include "parallax_surface.wgsl"
 
+@early_depth_test(force) // in-pass feedback
 @fragment
 fn fs_steep_parallax(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    material_fragment(in.clip, in.height_mip);
     return facing_output(shade(parallax_point(in, false).point), front);
 }

@@ -198,7 +198,7 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     let mut config = RendererConfig::new(crate::render::targets::HEADLESS_FORMAT);
     config.msaa = args.msaa;
     config.anisotropy = args.anisotropy;
-    let renderer = Renderer::new(&gpu, config)?;
+    let renderer = Renderer::new(&gpu, config.clone())?;
     let raw = renderer.raw_pass(&gpu)?;
     let offscreen = Offscreen::new(&gpu, &renderer, width, height);
     if args.vt == BenchVt::Compare {
@@ -206,7 +206,10 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
             "tessera bench --vt (virtual against direct) on {}: {width}×{height}, {runs} runs of {frames} frames a case",
             gpu.adapter_name()
         );
-        let report = vt::run(args, &gpu, renderer, offscreen, (frames, runs))?;
+        // The same virtual textures with their page requests from a separate pass, beside.
+        config.feedback = crate::render::feedback::FeedbackSource::SeparatePass;
+        let separate = Renderer::new(&gpu, config)?;
+        let report = vt::run(args, &gpu, (renderer, separate), offscreen, (frames, runs))?;
         println!("{}", vt::markdown(&report));
         write_json(args, &report)?;
         return Ok(None);

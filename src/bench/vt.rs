@@ -1,6 +1,7 @@
 //! `tessera bench --vt`: virtual against direct textures on the same scenes, and a scripted
 //! fly-through over the procedural rock that measures streaming: page-fault latency in frames,
-//! uploads per second and hit rate.
+//! uploads per second and hit rate. The virtual side runs twice: with its page requests from
+//! the main pass (the renderer's default) and from a separate feedback pass.
 
 use std::time::Instant;
 
@@ -26,8 +27,11 @@ pub struct VtCase {
     /// falls on both alike.
     pub direct_ms: f64,
     pub virtual_ms: f64,
+    /// Virtual, the page requests from a separate feedback pass.
+    pub separate_ms: f64,
     pub direct_runs_ms: Vec<f64>,
     pub virtual_runs_ms: Vec<f64>,
+    pub separate_runs_ms: Vec<f64>,
     /// Virtual fps over direct fps.
     pub fps_ratio: f64,
 }
@@ -46,6 +50,9 @@ pub struct FlyThrough {
     pub latency_p99: u32,
     pub mean_hit_rate: f64,
     pub final_lod_bias: f32,
+    /// Frames, drawn as the viewer draws them (never waiting), until the texture settled at
+    /// the flight's last view from its pinned levels and stayed so for `SETTLED_FOR` frames.
+    pub frames_to_settle: u32,
     /// Texels of the virtual texture over texels of one cache.
     pub virtual_to_cache: f64,
     pub gpu_bytes: u64,
@@ -63,6 +70,8 @@ pub struct VtReport {
     pub runs: u32,
     pub cases: Vec<VtCase>,
     pub fly_through: FlyThrough,
+    /// The same, the page requests from a separate feedback pass.
+    pub fly_through_separate: FlyThrough,
 }
 
 /// Milliseconds a frame over `frames` frames, the virtual textures updated (never waiting)
@@ -89,10 +98,11 @@ fn run_frames(
     Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
 }
 
+/// `renderers`: the main pass asking for pages, and a separate pass asking.
 pub fn run(
     args: &BenchOptions,
     gpu: &GpuContext,
-    mut renderer: Renderer,
+    (mut renderer, mut separate): (Renderer, Renderer),
     off: Offscreen,
     (frames, runs): (u32, u32),
 ) -> Result<VtReport> {
@@ -102,9 +112,10 @@ pub fn run(
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
         for (detail, level) in [(SurfaceDetail::NormalMap, 1), (SurfaceDetail::Displacement, 16)] {
             let case = Case { model, scene: &scene, detail, level };
-            cases.push(time_case(gpu, &mut renderer, &off, case, (frames, runs, config))?);
+            cases.push(time_case(gpu, (&mut renderer, &mut separate), &off, case, (frames, runs, config))?);
         }
     }
+    let fly_through_separate = fly_through(args, gpu, &mut separate, &off, config)?;
     let fly_through = fly_through(args, gpu, &mut renderer, &off, config)?;
     Ok(VtReport {
         adapter: gpu.adapter_name(),
@@ -115,6 +126,7 @@ pub fn run(
         runs,
         cases,
         fly_through,
+        fly_through_separate,
     })
 }
 
@@ -126,11 +138,11 @@ struct Case<'a> {
     level: u32,
 }
 
-/// `runs` runs of `frames` frames each way, direct and virtual alternating, the virtual
-/// texture settled first.
+/// `runs` runs of `frames` frames each way, direct, virtual and virtual with the separate
+/// feedback pass alternating, each virtual texture settled first.
 fn time_case(
     gpu: &GpuContext,
-    renderer: &mut Renderer,
+    (renderer, separate): (&mut Renderer, &mut Renderer),
     off: &Offscreen,
     case: Case,
     (frames, runs, config): (u32, u32, VtConfig),
@@ -141,29 +153,38 @@ fn time_case(
     run_frames(gpu, renderer, off, &mut direct, &settings, 1, camera, |_| {})?;
     let mut paged = renderer.upload_scene_virtual(gpu, case.scene, config)?;
     off.settle(gpu, renderer, &mut paged, &Camera::default(), &settings, 64)?;
+    let mut paged_separate = separate.upload_scene_virtual(gpu, case.scene, config)?;
+    off.settle(gpu, separate, &mut paged_separate, &Camera::default(), &settings, 64)?;
     let timed = |renderer: &mut Renderer, scene: &mut GpuScene| {
         run_frames(gpu, renderer, off, scene, &settings, frames, camera, |_| {})
     };
-    let (mut direct_runs_ms, mut virtual_runs_ms) = (Vec::new(), Vec::new());
+    let (mut direct_runs_ms, mut virtual_runs_ms, mut separate_runs_ms) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..runs.max(1) {
         direct_runs_ms.push(timed(renderer, &mut direct)?);
         virtual_runs_ms.push(timed(renderer, &mut paged)?);
+        separate_runs_ms.push(timed(separate, &mut paged_separate)?);
     }
     let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
+    let separate_ms = median(separate_runs_ms.clone());
     let info = techniques::info(case.detail);
     let label = info.label.to_lowercase();
     let name = match info.geometry {
         Geometry::Mesh => label,
         Geometry::Tessellated => format!("{label}, level {}", case.level),
     };
-    eprintln!("  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms", case.model.name());
+    eprintln!(
+        "  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms, with the separate pass {separate_ms:.2} ms",
+        case.model.name()
+    );
     Ok(VtCase {
         model: case.model.name().into(),
         technique: name,
         direct_ms,
         virtual_ms,
+        separate_ms,
         direct_runs_ms,
         virtual_runs_ms,
+        separate_runs_ms,
         fps_ratio: direct_ms / virtual_ms,
     })
 }
@@ -219,29 +240,70 @@ fn fly_through(
         latency_p99: percentile(&latencies, 0.99),
         mean_hit_rate: hit_sum / f64::from(fly_frames),
         final_lod_bias: stats.lod_bias,
+        frames_to_settle: frames_to_settle(gpu, renderer, off, &scene, config, &path(fly_frames))?,
         virtual_to_cache: virtual_texels / cache_texels,
         gpu_bytes: stats.gpu_bytes,
     })
 }
 
+/// Frames a settled texture must stay settled: the main pass's requests come from one pixel
+/// of each tile a frame, so one frame without a miss says little until every pixel has asked.
+const SETTLED_FOR: u32 = crate::render::feedback::TILE * crate::render::feedback::TILE;
+
+/// Frames from a fresh upload of `scene` (its pinned levels only) until its texture settles
+/// at `camera` and stays settled for `SETTLED_FOR` frames (at most 300).
+fn frames_to_settle(
+    gpu: &GpuContext,
+    renderer: &mut Renderer,
+    off: &Offscreen,
+    scene: &Scene,
+    config: VtConfig,
+    camera: &Camera,
+) -> Result<u32> {
+    let mut paged = renderer.upload_scene_virtual(gpu, scene, config)?;
+    let settings = RenderSettings::default();
+    let (mut since, mut frame) = (None, 0);
+    while frame < 300 {
+        frame += 1;
+        run_frames(gpu, renderer, off, &mut paged, &settings, 1, |_| *camera, |_| {})?;
+        since = match (paged.virtual_textures_settled(), since) {
+            (true, None) => Some(frame),
+            (true, s) => s,
+            (false, _) => None,
+        };
+        if let Some(s) = since.filter(|s| frame - s + 1 >= SETTLED_FOR) {
+            return Ok(s);
+        }
+    }
+    Ok(frame)
+}
+
 pub fn markdown(r: &VtReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps |\n|---|---|---:|---:|---:|\n",
+        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians. The virtual texture's page requests come from the main pass; the last two columns ask from a separate feedback pass instead.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps | separate pass: ms/frame | fps / direct fps |\n|---|---|---:|---:|---:|---:|---:|\n",
         r.adapter, r.width, r.height, r.anisotropy, r.runs, r.frames
     );
+    let pct = |x: f64| super::significant(x * 100.0);
     for c in &r.cases {
         out += &format!(
-            "| {} | {} | {} | {} | {} % |\n",
+            "| {} | {} | {} | {} | {} % | {} | {} % |\n",
             c.model,
             c.technique,
             super::significant(c.direct_ms),
             super::significant(c.virtual_ms),
-            super::significant(c.fps_ratio * 100.0)
+            pct(c.fps_ratio),
+            super::significant(c.separate_ms),
+            pct(c.direct_ms / c.separate_ms),
         );
     }
-    let f = &r.fly_through;
-    out += &format!(
-        "\nFly-through over the {} on the sphere, {} frames in {:.1} s: {} faults, {} uploads ({} a second), fault latency p50 {} / p95 {} / p99 {} frames, mean hit rate {:.1} %, final LOD bias {}, virtual texture {}× the cache, {:.0} MiB of GPU texture memory.\n",
+    out += &fly_through_line(&r.fly_through, "");
+    out += &fly_through_line(&r.fly_through_separate, ", the page requests from a separate pass");
+    out
+}
+
+fn fly_through_line(f: &FlyThrough, how: &str) -> String {
+    format!(
+        "\nFly-through over the {} on the sphere{how}, {} frames in {:.1} s: {} faults, {} uploads ({} a second), fault latency p50 {} / p95 {} / p99 {} frames, mean hit rate {:.1} %, final LOD bias {}, settled at the last view from the pinned levels in {} frames, virtual texture {}× the cache, {:.0} MiB of GPU texture memory.\n",
         f.material,
         f.frames,
         f.seconds,
@@ -253,8 +315,8 @@ pub fn markdown(r: &VtReport) -> String {
         f.latency_p99,
         f.mean_hit_rate * 100.0,
         f.final_lod_bias,
+        f.frames_to_settle,
         super::significant(f.virtual_to_cache),
         f.gpu_bytes as f64 / f64::from(1u32 << 20)
-    );
-    out
+    )
 }

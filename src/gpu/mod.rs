@@ -13,7 +13,8 @@ use anyhow::{Result, anyhow};
 /// Optional features tessera uses when the adapter has them; everything works without them.
 const WANTED_FEATURES: wgpu::Features = wgpu::Features::POLYGON_MODE_LINE
     .union(wgpu::Features::TIMESTAMP_QUERY)
-    .union(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM);
+    .union(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM)
+    .union(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
 
 pub struct GpuContext {
     pub instance: wgpu::Instance,

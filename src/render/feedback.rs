@@ -1,8 +1,15 @@
-//! The virtual texture's feedback: the scene drawn again at a fraction of the resolution
-//! (depth-tested, so hidden surfaces ask for nothing) into an Rg32Uint target whose texels name
-//! the page each pixel's finest lookup wants and whose it is: (level | row | column, virtual
-//! texture id), written by `fs_feedback` in shaders/material_vt.wgsl. It is copied into a ring
-//! of buffers mapped asynchronously, so reading it never stalls a frame.
+//! The virtual texture's feedback: which page each sampled pixel's lookup wants and whose it
+//! is, (valid | level | row | column, virtual texture id), copied into a ring of buffers mapped
+//! asynchronously, so reading it never stalls a frame. It comes from one of two places:
+//!
+//! - [`FeedbackSource::MainPass`]: the main pass's fragment stage writes it into a storage
+//!   buffer, one pixel of each [`TILE`]² tile a frame on a turning pattern (every pixel in
+//!   headless settling), from the lookups it really makes: on the displaced surface, where a
+//!   parallax ray lands, and the vertex stage's height mip (`material_fragment` in
+//!   shaders/material_vt.wgsl). Early depth tests are forced, so hidden fragments ask nothing.
+//! - [`FeedbackSource::SeparatePass`]: the scene drawn again at a fraction of the resolution
+//!   (depth-tested too) into an Rg32Uint target, by `fs_feedback`: where the adapter cannot
+//!   write storage from fragments or force early depth tests, and for `bench --vt` to compare.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -10,19 +17,54 @@ use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::vt::layout::PageId;
 
-/// A feedback texel's first word: the page's column and row (`PAGE_BITS` each) and, from
-/// `LEVEL_SHIFT` up, its level (`VT_FEEDBACK_*` in material_vt.wgsl).
+/// A request's first word: the page's column and row (`PAGE_BITS` each), from `LEVEL_SHIFT`
+/// up its level, and `VALID`, which a cleared (zero) request lacks (`VT_FEEDBACK_*` in
+/// material_vt.wgsl).
 pub const PAGE_BITS: u32 = 13;
 pub const LEVEL_SHIFT: u32 = 26;
+pub const VALID: u32 = 1 << 31;
 
 fn decode_page(v: u32) -> PageId {
     let page_mask = (1 << PAGE_BITS) - 1;
-    PageId { level: (v >> LEVEL_SHIFT) as u8, x: v & page_mask, y: (v >> PAGE_BITS) & page_mask }
+    let level = ((v & !VALID) >> LEVEL_SHIFT) as u8;
+    PageId { level, x: v & page_mask, y: (v >> PAGE_BITS) & page_mask }
 }
+
+crate::gpu_struct! {
+    /// One page request of the main pass (`PageRequest` in material_vt.wgsl): the page word
+    /// and the virtual texture's id, as a separate pass's texel holds them.
+    pub struct PageRequest {
+        pub page: u32,
+        pub texture: u32,
+    }
+}
+
+/// Where the virtual textures' page requests come from (see the module's text).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FeedbackSource {
+    #[default]
+    MainPass,
+    SeparatePass,
+}
+
+impl FeedbackSource {
+    /// `MainPass` where the adapter can have it, else `SeparatePass`.
+    pub fn on(self, gpu: &crate::gpu::GpuContext) -> Self {
+        let storage =
+            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::FRAGMENT_WRITABLE_STORAGE);
+        match self {
+            Self::MainPass if storage && gpu.has_feature(wgpu::Features::SHADER_EARLY_DEPTH_TEST) => Self::MainPass,
+            _ => Self::SeparatePass,
+        }
+    }
+}
+
+/// Pixels a side of the main pass's request tiles: one pixel of each asks each frame, so every
+/// pixel has asked within `TILE`² frames.
+pub const TILE: u32 = 4;
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 const TEXEL_BYTES: u32 = 8;
-const NONE: u32 = u32::MAX;
 const RING: usize = 3;
 
 const IDLE: u8 = 0;
@@ -78,7 +120,7 @@ impl FeedbackPass {
         width: u32,
         height: u32,
     ) -> Option<(&wgpu::TextureView, &wgpu::TextureView)> {
-        if !self.ring.iter().any(|s| s.state.load(Ordering::Acquire) == IDLE) && self.ring.len() >= RING {
+        if !self.has_room() {
             return None;
         }
         let (w, h) = (width.div_ceil(self.scale).max(1), height.div_ceil(self.scale).max(1));
@@ -107,23 +149,72 @@ impl FeedbackPass {
         Some((&t.color_view, &t.depth_view))
     }
 
+    /// Whether a ring buffer is free for this frame's feedback (else the frame gives none).
+    pub fn has_room(&self) -> bool {
+        self.ring.len() < RING || self.ring.iter().any(|s| s.state.load(Ordering::Acquire) == IDLE)
+    }
+
+    /// The number the main pass's turning pattern takes this frame.
+    pub fn pattern_frame(&self) -> u32 {
+        self.copies as u32
+    }
+
     /// Copies the target just drawn into an idle ring buffer.
     pub fn copy_out(&mut self, device: &wgpu::Device, encoder: &mut wgpu::CommandEncoder) {
         let Some(t) = &self.target else { return };
+        let (color, width, height) = (t.color.clone(), t.width, t.height);
         let row_bytes =
-            (t.width * TEXEL_BYTES).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let needed = u64::from(row_bytes) * u64::from(t.height);
+            (width * TEXEL_BYTES).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let Some(index) = self.free_slot(device, u64::from(row_bytes) * u64::from(height)) else { return };
+        encoder.copy_texture_to_buffer(
+            color.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.ring[index].buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row_bytes),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+        );
+        self.filled(index, (width, height, row_bytes));
+    }
+
+    /// Copies the main pass's requests (`tiles` slots a row and a column, in `requests`) into
+    /// an idle ring buffer.
+    pub fn copy_requests(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        requests: &wgpu::Buffer,
+        tiles: (u32, u32),
+    ) {
+        let row_bytes = tiles.0 * TEXEL_BYTES;
+        let bytes = u64::from(row_bytes) * u64::from(tiles.1);
+        let Some(index) = self.free_slot(device, bytes) else { return };
+        encoder.copy_buffer_to_buffer(requests, 0, &self.ring[index].buffer, 0, bytes);
+        self.filled(index, (tiles.0, tiles.1, row_bytes));
+    }
+
+    /// Marks ring buffer `index` as holding the next copy, of `width` × `height` requests in
+    /// rows of `row_bytes`.
+    fn filled(&mut self, index: usize, (width, height, row_bytes): (u32, u32, u32)) {
+        let slot = &mut self.ring[index];
+        (slot.width, slot.height, slot.row_bytes) = (width, height, row_bytes);
+        self.copies += 1;
+        slot.copy = self.copies;
+        slot.state.store(COPIED, Ordering::Release);
+    }
+
+    /// An idle ring buffer of at least `needed` bytes, made or remade where none is.
+    fn free_slot(&mut self, device: &wgpu::Device, needed: u64) -> Option<usize> {
         let idle = self.ring.iter().position(|s| s.state.load(Ordering::Acquire) == IDLE && s.buffer.size() >= needed);
         let index = match idle {
             Some(i) => i,
             None if self.ring.len() < RING => {
                 self.ring.push(Slot {
-                    buffer: device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some("vt feedback readback"),
-                        size: needed,
-                        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                        mapped_at_creation: false,
-                    }),
+                    buffer: readback_buffer(device, needed),
                     state: Arc::new(AtomicU8::new(IDLE)),
                     copy: 0,
                     width: 0,
@@ -134,33 +225,12 @@ impl FeedbackPass {
             }
             None => {
                 // A ring buffer too small for a resized target: replace an idle one.
-                let Some(i) = self.ring.iter().position(|s| s.state.load(Ordering::Acquire) == IDLE) else { return };
-                self.ring[i].buffer = device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("vt feedback readback"),
-                    size: needed,
-                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                    mapped_at_creation: false,
-                });
+                let i = self.ring.iter().position(|s| s.state.load(Ordering::Acquire) == IDLE)?;
+                self.ring[i].buffer = readback_buffer(device, needed);
                 i
             }
         };
-        let slot = &mut self.ring[index];
-        encoder.copy_texture_to_buffer(
-            t.color.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &slot.buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row_bytes),
-                    rows_per_image: Some(t.height),
-                },
-            },
-            wgpu::Extent3d { width: t.width, height: t.height, depth_or_array_layers: 1 },
-        );
-        (slot.width, slot.height, slot.row_bytes) = (t.width, t.height, row_bytes);
-        self.copies += 1;
-        slot.copy = self.copies;
-        slot.state.store(COPIED, Ordering::Release);
+        Some(index)
     }
 
     /// After the frame's submission: starts mapping what it copied.
@@ -211,7 +281,7 @@ impl FeedbackPass {
                 let row = &data[y * slot.row_bytes as usize..][..(slot.width * TEXEL_BYTES) as usize];
                 for texel in row.chunks_exact(TEXEL_BYTES as usize) {
                     let v = u32::from_le_bytes([texel[0], texel[1], texel[2], texel[3]]);
-                    if v == NONE {
+                    if v & VALID == 0 {
                         continue;
                     }
                     let id = u32::from_le_bytes([texel[4], texel[5], texel[6], texel[7]]);
@@ -224,4 +294,13 @@ impl FeedbackPass {
         slot.state.store(IDLE, Ordering::Release);
         Some(wanted)
     }
+}
+
+fn readback_buffer(device: &wgpu::Device, size: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("vt feedback readback"),
+        size,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    })
 }

@@ -6,6 +6,7 @@
 use anyhow::Result;
 use glam::Mat4;
 
+use super::feedback::{self, FeedbackSource, PageRequest};
 use super::pipeline::entry;
 use super::pipeline_set::FeedbackHeights;
 use super::techniques::displacement::DisplaceScene;
@@ -86,20 +87,27 @@ impl<'a> PreparedFrame<'a> {
     }
 }
 
-/// Group 0 of every surface shader: the frame uniforms and the material sampler, once for the
-/// main pass and once for the feedback pass (whose LOD offset differs).
+/// Group 0 of every surface shader: the frame uniforms, the material sampler and, where the
+/// main pass writes the virtual textures' page requests, their buffer; once for the main pass
+/// and once for the separate feedback pass (whose LOD offset differs).
 pub(super) struct FrameBindings {
     pub layout: wgpu::BindGroupLayout,
     pub buffer: wgpu::Buffer,
     pub group: wgpu::BindGroup,
     pub feedback_buffer: wgpu::Buffer,
     pub feedback_group: wgpu::BindGroup,
+    sampler: wgpu::Sampler,
+    /// The main pass's page requests (binding 2), with `FeedbackSource::MainPass`.
+    pub requests: Option<wgpu::Buffer>,
 }
 
 impl FrameBindings {
-    pub fn new(device: &wgpu::Device, anisotropy: u16) -> Self {
+    pub fn new(device: &wgpu::Device, anisotropy: u16, source: FeedbackSource) -> Self {
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let entries = [entry::uniform(0, all), entry::filtering_sampler(1, all)];
+        let mut entries = vec![entry::uniform(0, all), entry::filtering_sampler(1, all)];
+        if source == FeedbackSource::MainPass {
+            entries.push(entry::storage(2, wgpu::ShaderStages::FRAGMENT, false));
+        }
         let layout = super::pipeline::bind_group_layout(device, "frame", &entries);
         // Trilinear and anisotropic (8× by default): tiling materials are seen at grazing angles.
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -121,14 +129,45 @@ impl FrameBindings {
                 mapped_at_creation: false,
             })
         };
-        let group = |buffer: &wgpu::Buffer| {
-            let resources = vec![buffer.as_entire_binding(), wgpu::BindingResource::Sampler(&sampler)];
-            super::pipeline::bind_group(device, "frame", &layout, resources)
-        };
         let (buffer, feedback_buffer) = (uniforms("frame uniforms"), uniforms("feedback frame uniforms"));
-        let (group, feedback_group) = (group(&buffer), group(&feedback_buffer));
-        Self { layout, buffer, group, feedback_buffer, feedback_group }
+        let requests = (source == FeedbackSource::MainPass).then(|| request_buffer(device, 1));
+        let group = frame_group(device, &layout, (&buffer, &sampler, requests.as_ref()));
+        let feedback_group = frame_group(device, &layout, (&feedback_buffer, &sampler, requests.as_ref()));
+        Self { layout, buffer, group, feedback_buffer, feedback_group, sampler, requests }
     }
+
+    /// The page-request buffer, with room for `slots` requests (remade, and the groups with
+    /// it, where it has less); `None` without `FeedbackSource::MainPass`.
+    pub fn requests_for(&mut self, device: &wgpu::Device, slots: u64) -> Option<wgpu::Buffer> {
+        let old = self.requests.as_ref()?;
+        if old.size() < slots * std::mem::size_of::<PageRequest>() as u64 {
+            let requests = request_buffer(device, slots);
+            self.group = frame_group(device, &self.layout, (&self.buffer, &self.sampler, Some(&requests)));
+            self.feedback_group =
+                frame_group(device, &self.layout, (&self.feedback_buffer, &self.sampler, Some(&requests)));
+            self.requests = Some(requests);
+        }
+        self.requests.clone()
+    }
+}
+
+fn request_buffer(device: &wgpu::Device, slots: u64) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("vt page requests"),
+        size: slots.max(1) * std::mem::size_of::<PageRequest>() as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+fn frame_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    (uniforms, sampler, requests): (&wgpu::Buffer, &wgpu::Sampler, Option<&wgpu::Buffer>),
+) -> wgpu::BindGroup {
+    let mut resources = vec![uniforms.as_entire_binding(), wgpu::BindingResource::Sampler(sampler)];
+    resources.extend(requests.map(wgpu::Buffer::as_entire_binding));
+    super::pipeline::bind_group(device, "frame", layout, resources)
 }
 
 /// Says in the log when adaptive frames go over the triangle budget, and when they are back
@@ -142,6 +181,20 @@ fn log_budget_change(before: Option<AdaptiveStats>, now: Option<AdaptiveStats>) 
         ),
         (true, Some(s)) if !s.budget_scaled => log::info!("adaptive tessellation: within the triangle budget again"),
         _ => {}
+    }
+}
+
+/// The main pass's page requests this frame: `tiles` slots in `buffer`, each for a square
+/// of `tile` pixels a side.
+struct Requests {
+    buffer: wgpu::Buffer,
+    tiles: (u32, u32),
+    tile: u32,
+}
+
+impl Requests {
+    fn bytes(&self) -> u64 {
+        u64::from(self.tiles.0) * u64::from(self.tiles.1) * std::mem::size_of::<PageRequest>() as u64
     }
 }
 
@@ -224,7 +277,7 @@ impl Renderer {
         let adaptive = prepared.adaptive;
         self.ensure_pipelines(gpu, prepared.frame.scene.variant(settings).composition, adaptive);
         let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let mut stats = self.record(gpu, &mut encoder, &prepared, view);
+        let mut stats = self.record(gpu, &mut encoder, &prepared, view, extras.wait);
         if adaptive
             && let Ok(d) = &mut scene.displace
             && let Some(a) = &mut d.adaptive
@@ -253,12 +306,14 @@ impl Renderer {
 
     /// Records `prepared` into `view`. Uniforms are written through the queue, so each frame
     /// is submitted before the next is recorded ([`draw_frame`](Self::draw_frame) does).
+    /// `every_pixel`: the main pass's page requests come from every pixel (headless settling).
     fn record(
         &mut self,
         gpu: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         prepared: &PreparedFrame,
         (targets, view): (&FrameTargets, &wgpu::TextureView),
+        every_pixel: bool,
     ) -> FrameStats {
         let Frame { scene, camera, settings } = prepared.frame;
         let aspect = targets.width as f32 / targets.height.max(1) as f32;
@@ -276,9 +331,23 @@ impl Renderer {
                 uniforms.tess_flat_level = FLATNESS_PIXELS / settings.adaptive.pixels;
             }
         }
+        let main_pass_feedback = self.frame.requests.is_some();
+        let requests = match scene.is_virtual() && main_pass_feedback && self.feedback.has_room() {
+            true => self.main_pass_requests(gpu, targets, every_pixel),
+            false => None,
+        };
+        if let Some(r) = &requests {
+            uniforms.feedback_tile = r.tile;
+            uniforms.feedback_tiles_x = r.tiles.0;
+            uniforms.feedback_frame = self.feedback.pattern_frame();
+            uniforms.feedback_vertex_heights = u32::from(self.asks_vertex_heights(prepared));
+        }
         gpu.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
         if let Some(d) = prepared.displaced {
             self.record_prepass(gpu, encoder, d, prepared);
+        }
+        if let Some(r) = &requests {
+            encoder.clear_buffer(&r.buffer, 0, Some(r.bytes()));
         }
         let mut stats = FrameStats {
             tess_level: prepared.tess_level,
@@ -288,7 +357,10 @@ impl Renderer {
             ..Default::default()
         };
         self.record_main(encoder, prepared, (targets, view), &mut stats);
-        if scene.is_virtual() {
+        if let Some(r) = &requests {
+            self.feedback.copy_requests(&gpu.device, encoder, &r.buffer, r.tiles);
+        }
+        if scene.is_virtual() && !main_pass_feedback {
             self.record_feedback(gpu, encoder, prepared, uniforms, targets);
         }
         if let Some(p) = &mut self.profiler {
@@ -374,8 +446,22 @@ impl Renderer {
         }
     }
 
-    /// The virtual textures' feedback: which page each pixel wants, at a fraction of the
-    /// frame's size, copied out for `update_virtual_textures` to read when it arrives.
+    /// The main pass's page-request tiles for a frame of `targets`' size: one pixel in
+    /// `feedback::TILE`² asks, or every pixel.
+    fn main_pass_requests(&mut self, gpu: &GpuContext, targets: &FrameTargets, every_pixel: bool) -> Option<Requests> {
+        let tile = if every_pixel { 1 } else { feedback::TILE };
+        let tiles = (targets.width.div_ceil(tile), targets.height.div_ceil(tile));
+        let buffer = self.frame.requests_for(&gpu.device, u64::from(tiles.0) * u64::from(tiles.1))?;
+        Some(Requests { buffer, tiles, tile })
+    }
+
+    /// Whether the feedback asks for displacement's vertex-stage height pages too.
+    fn asks_vertex_heights(&self, prepared: &PreparedFrame) -> bool {
+        prepared.displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests)
+    }
+
+    /// The separate feedback pass: which page each pixel wants, at a fraction of the frame's
+    /// size, copied out for `update_virtual_textures` to read when it arrives.
     fn record_feedback(
         &mut self,
         gpu: &GpuContext,
@@ -385,7 +471,7 @@ impl Renderer {
         targets: &FrameTargets,
     ) {
         uniforms.lod_offset = self.feedback.lod_offset();
-        if prepared.displaced.is_some() && self.feedback_fault != Some(FeedbackFault::NoVertexHeightRequests) {
+        if self.asks_vertex_heights(prepared) {
             uniforms.feedback_tess_log2 = (prepared.tess_level.max(1) as f32).log2();
             uniforms.feedback_vertex_heights = 1;
         }
@@ -400,12 +486,7 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: f64::from(u32::MAX),
-                        g: f64::from(u32::MAX),
-                        b: 0.0,
-                        a: 0.0,
-                    }),
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
                     store: wgpu::StoreOp::Store,
                 },
             })],

@@ -30,6 +30,9 @@ pub const MATERIAL_FUNCTIONS: &[WgslFunction] = &[
     },
     // Heights one level-0 texel to either side: (+u, −u, +v, −v).
     WgslFunction { name: "height_cross", params: &["vec2<f32>"], result: "vec4<f32>" },
+    // Where the fragment is, and the mip its heights were read at: the virtual texture's page
+    // requests from the main pass.
+    WgslFunction { name: "material_fragment", params: &["vec4<f32>", "f32"], result: "()" },
     // Level-0 size of the height map in texels.
     WgslFunction { name: "height_size", params: &[], result: "vec2<f32>" },
     // The vertex stage's height at a fractional mip, the same bits in every invocation.
@@ -89,6 +92,7 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::uniforms::MaterialUniforms>(),
         RustLayout::of::<super::vt_gpu::VtUniforms>(),
         RustLayout::of::<super::vt_gpu::VtTableLevel>(),
+        RustLayout::of::<super::feedback::PageRequest>(),
         RustLayout::of::<super::techniques::displacement::TessParams>(),
         RustLayout::of::<super::techniques::displacement::PartUniforms>(),
         RustLayout::of::<super::techniques::displacement::PatternPoint>(),
@@ -128,6 +132,7 @@ pub fn shared_constants() -> Vec<(&'static str, i64)> {
         ("VT_TABLE_LEVEL_SHIFT", super::vt_gpu::TABLE_LEVEL_SHIFT.into()),
         ("VT_FEEDBACK_PAGE_BITS", super::feedback::PAGE_BITS.into()),
         ("VT_FEEDBACK_LEVEL_SHIFT", super::feedback::LEVEL_SHIFT.into()),
+        ("VT_FEEDBACK_VALID", super::feedback::VALID.into()),
         ("VERTEX_FLOATS", floats(std::mem::size_of::<Vertex>())),
         ("VERTEX_NORMAL", floats(std::mem::offset_of!(Vertex, normal))),
         ("VERTEX_UV", floats(std::mem::offset_of!(Vertex, uv))),

@@ -59,7 +59,10 @@ pub struct RendererConfig {
     pub force_line_list_wireframe: bool,
     /// Time the pre-pass and the draw with timestamp queries where the adapter has them.
     pub gpu_timers: bool,
-    /// The virtual textures' feedback pass renders this many times smaller on each side.
+    /// Where the virtual textures' page requests come from: the main pass, where the adapter
+    /// can write storage from fragments and force early depth tests, else a separate pass.
+    pub feedback: feedback::FeedbackSource,
+    /// The separate feedback pass renders this many times smaller on each side.
     pub feedback_scale: u32,
     /// Anisotropic filtering of material maps, 1 (off) to 16: the direct path's sampler and
     /// the virtual texture's own probes both take it.
@@ -87,6 +90,7 @@ impl RendererConfig {
             shaders: ShaderSource::default(),
             force_line_list_wireframe: false,
             gpu_timers: true,
+            feedback: feedback::FeedbackSource::MainPass,
             feedback_scale: 8,
             anisotropy: 8,
             feedback_fault: None,
@@ -276,7 +280,8 @@ impl Renderer {
         } else {
             WireframeMode::LineList
         };
-        let frame = frame::FrameBindings::new(device, config.anisotropy);
+        let feedback_source = config.feedback.on(gpu);
+        let frame = frame::FrameBindings::new(device, config.anisotropy, feedback_source);
         let materials = MaterialUploader::new(gpu, config.anisotropy, config.feedback_fault);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
         let adaptive_source = config.shaders.load_validated(adaptive::ADAPTIVE_SHADER)?;
@@ -298,13 +303,15 @@ impl Renderer {
             wireframe_mode,
             anisotropy: config.anisotropy,
         };
-        let pipelines = PipelineSet::build(&pipeline_build(gpu, &config.shaders, &layouts, targets))?;
+        let shaders =
+            config.shaders.clone().with_main_pass_requests(feedback_source == feedback::FeedbackSource::MainPass);
+        let pipelines = PipelineSet::build(&pipeline_build(gpu, &shaders, &layouts, targets))?;
         let mut renderer = Self {
             anisotropy: config.anisotropy,
             color_format: config.color_format,
             samples,
             wireframe_mode,
-            shaders: config.shaders,
+            shaders,
             shader_stamp: None,
             materials,
             layouts,
@@ -322,11 +329,15 @@ impl Renderer {
         };
         renderer.shader_stamp = renderer.shader_stamp_now();
         log::info!(
-            "renderer: {:?}, {}× MSAA, wireframe by {:?}, GPU timers {}",
+            "renderer: {:?}, {}× MSAA, wireframe by {:?}, GPU timers {}, page requests from {}",
             renderer.color_format,
             samples,
             wireframe_mode,
-            if renderer.profiler.is_some() { "on" } else { "off (no TIMESTAMP_QUERY)" }
+            if renderer.profiler.is_some() { "on" } else { "off (no TIMESTAMP_QUERY)" },
+            match feedback_source {
+                feedback::FeedbackSource::MainPass => "the main pass",
+                feedback::FeedbackSource::SeparatePass => "a separate pass",
+            }
         );
         Ok(renderer)
     }

@@ -119,17 +119,31 @@ pub struct ShaderSource {
     pub dir: Option<PathBuf>,
     /// Files given in memory, by name: a shader folder without the folder.
     memory: Option<std::sync::Arc<Vec<(String, String)>>>,
+    /// Leave out the lines marked [`MAIN_PASS_REQUESTS`]: the main pass writes no page
+    /// requests (`FeedbackSource::SeparatePass`).
+    without_main_pass_requests: bool,
 }
+
+/// The end of a line that only a main pass writing page requests has (its storage buffer,
+/// its write, the early depth tests it forces): left out where the adapter cannot have them.
+pub const MAIN_PASS_REQUESTS: &str = "// in-pass feedback";
 
 impl ShaderSource {
     pub fn from_dir(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: Some(dir.into()), memory: None }
+        Self { dir: Some(dir.into()), ..Default::default() }
+    }
+
+    /// The same files, composed with (`true`, the default) or without the lines marked
+    /// [`MAIN_PASS_REQUESTS`].
+    pub fn with_main_pass_requests(mut self, on: bool) -> Self {
+        self.without_main_pass_requests = !on;
+        self
     }
 
     /// A shader folder's files given in memory, as (file name, text): what `--shader-dir`
     /// reads, composed and validated by the same code. A name given twice takes its first text.
     pub fn from_memory(files: impl IntoIterator<Item = (String, String)>) -> Self {
-        Self { dir: None, memory: Some(std::sync::Arc::new(files.into_iter().collect())) }
+        Self { dir: None, memory: Some(std::sync::Arc::new(files.into_iter().collect())), ..Default::default() }
     }
 
     fn read(&self, name: &str) -> Result<String> {
@@ -196,6 +210,9 @@ impl ShaderSource {
         files.push((name.to_string(), slot));
         let text = self.read(name)?;
         for (i, line) in text.lines().enumerate() {
+            if self.without_main_pass_requests && line.trim_end().ends_with(MAIN_PASS_REQUESTS) {
+                continue;
+            }
             let Some(rest) = line.trim().strip_prefix("#include") else {
                 out.push_str(line);
                 out.push('\n');
@@ -288,6 +305,27 @@ pub fn validate_wgsl(name: &str, source: &str) -> Result<naga::Module> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Without the main pass's page requests (an adapter that cannot write storage from
+    /// fragments or force early depth tests), every surface shader still validates with
+    /// neither capability; with them, the same validation refuses it.
+    #[test]
+    fn without_main_pass_requests_the_shaders_need_neither_capability() {
+        let caps = naga::valid::Capabilities::all() - naga::valid::Capabilities::EARLY_DEPTH_TEST;
+        let validate = |text: &str| {
+            let module = naga::front::wgsl::parse_str(text).expect("parses");
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps).validate(&module).is_ok()
+        };
+        let virtual_ = Composition { material: MaterialVariant::Virtual, ..Default::default() };
+        for detail in SurfaceDetail::ALL {
+            let file = super::super::techniques::info(detail).file;
+            let with = ShaderSource::default().compose_with(file, virtual_).unwrap();
+            let without = ShaderSource::default().with_main_pass_requests(false).compose_with(file, virtual_).unwrap();
+            assert!(with.contains("page_requests[") && !validate(&with), "{file}: needs early depth tests");
+            assert!(!without.contains(MAIN_PASS_REQUESTS) && !without.contains("page_requests["), "{file}");
+            assert!(validate(&without), "{file} without the main pass's requests");
+        }
+    }
 
     #[test]
     fn every_entry_shader_composes_and_validates() {

@@ -89,8 +89,15 @@ crate::gpu_struct! {
         /// Adaptive tessellation's flatness threshold in the units of a level: the flatness
         /// pixels over the target pixels per segment (0: the flatness rule is off).
         pub tess_flat_level: f32,
+        /// The main pass's page requests (`render::feedback`): one pixel of each tile of
+        /// `feedback_tile` pixels a side asks each frame (0: the main pass asks nothing), into
+        /// the tile's slot in rows of `feedback_tiles_x`; which pixel turns with
+        /// `feedback_frame`.
+        pub feedback_tile: u32,
+        pub feedback_tiles_x: u32,
+        pub feedback_frame: u32,
         /// WGSL rounds the struct up to its 16-byte alignment.
-        pub _pad: u32,
+        pub _pad: [u32; 2],
     }
 }
 
@@ -139,7 +146,10 @@ impl FrameUniforms {
             tess_adaptive: 0,
             tess_debug: u32::from(settings.show_tess_levels),
             tess_flat_level: 0.0,
-            _pad: 0,
+            feedback_tile: 0,
+            feedback_tiles_x: 0,
+            feedback_frame: 0,
+            _pad: [0; 2],
         }
     }
 }
