@@ -73,6 +73,17 @@ fn pixels_differing(a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackI
     a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)).filter(|(x, y)| x != y).count()
 }
 
+/// The pattern at `size`, saved in `dir` as NAME.png and baked in one piece to
+/// NAME-whole.tvt: the reference other sources must bake to.
+fn baked_in_one_piece(dir: &Path, name: &str, (w, h): (u32, u32)) -> (image::RgbImage, PathBuf) {
+    let img = pattern(w, h);
+    let png = dir.join(format!("{name}.png"));
+    img.save(&png).unwrap();
+    let whole = dir.join(format!("{name}-whole.tvt"));
+    in_one_piece(&png, &whole);
+    (img, whole)
+}
+
 #[test]
 fn an_image_over_8192_wide_bakes_in_strips_as_in_one_piece() {
     let dir = dir();
@@ -107,12 +118,8 @@ fn an_image_over_8192_wide_bakes_in_strips_as_in_one_piece() {
 #[test]
 fn a_strip_tiff_and_a_folder_of_tiles_bake_as_the_image_in_one_piece() {
     let dir = dir();
-    let (w, h) = (700, 330);
-    let img = pattern(w, h);
-    let png = dir.join("small.png");
-    img.save(&png).unwrap();
-    let whole = dir.join("small-whole.tvt");
-    in_one_piece(&png, &whole);
+    let (img, whole) = baked_in_one_piece(&dir, "small", (700, 330));
+    let (w, h) = img.dimensions();
 
     let tif = dir.join("small.tif");
     image::DynamicImage::ImageRgb8(img.clone()).into_rgba8().save(&tif).unwrap();
@@ -204,12 +211,7 @@ fn tiled_tiff(img: &image::RgbImage) -> Vec<u8> {
 #[test]
 fn a_tiled_tiff_bakes_a_row_of_tiles_at_a_time_as_in_one_piece() {
     let dir = dir();
-    let (w, h) = (300, 150);
-    let img = pattern(w, h);
-    let png = dir.join("tiled-source.png");
-    img.save(&png).unwrap();
-    let whole = dir.join("tiled-whole.tvt");
-    in_one_piece(&png, &whole);
+    let (img, whole) = baked_in_one_piece(&dir, "tiled", (300, 150));
     let tif = dir.join("tiled.tif");
     std::fs::write(&tif, tiled_tiff(&img)).unwrap();
     // The hand-made file is a TIFF the `image` crate reads as the same picture.

@@ -64,7 +64,8 @@ impl FeedbackSource {
 pub const TILE: u32 = 4;
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
-const TEXEL_BYTES: u32 = 8;
+/// Bytes of one request, in the separate pass's texels and the main pass's buffer alike.
+pub const REQUEST_BYTES: u32 = std::mem::size_of::<PageRequest>() as u32;
 const RING: usize = 3;
 
 const IDLE: u8 = 0;
@@ -164,7 +165,7 @@ impl FeedbackPass {
         let Some(t) = &self.target else { return };
         let (color, width, height) = (t.color.clone(), t.width, t.height);
         let row_bytes =
-            (width * TEXEL_BYTES).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+            (width * REQUEST_BYTES).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let Some(index) = self.free_slot(device, u64::from(row_bytes) * u64::from(height)) else { return };
         encoder.copy_texture_to_buffer(
             color.as_image_copy(),
@@ -190,7 +191,7 @@ impl FeedbackPass {
         requests: &wgpu::Buffer,
         tiles: (u32, u32),
     ) {
-        let row_bytes = tiles.0 * TEXEL_BYTES;
+        let row_bytes = tiles.0 * REQUEST_BYTES;
         let bytes = u64::from(row_bytes) * u64::from(tiles.1);
         let Some(index) = self.free_slot(device, bytes) else { return };
         encoder.copy_buffer_to_buffer(requests, 0, &self.ring[index].buffer, 0, bytes);
@@ -278,8 +279,8 @@ impl FeedbackPass {
                 return None;
             };
             for y in 0..slot.height as usize {
-                let row = &data[y * slot.row_bytes as usize..][..(slot.width * TEXEL_BYTES) as usize];
-                for texel in row.chunks_exact(TEXEL_BYTES as usize) {
+                let row = &data[y * slot.row_bytes as usize..][..(slot.width * REQUEST_BYTES) as usize];
+                for texel in row.chunks_exact(REQUEST_BYTES as usize) {
                     let v = u32::from_le_bytes([texel[0], texel[1], texel[2], texel[3]]);
                     if v & VALID == 0 {
                         continue;

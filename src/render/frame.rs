@@ -6,7 +6,7 @@
 use anyhow::Result;
 use glam::Mat4;
 
-use super::feedback::{self, FeedbackSource, PageRequest};
+use super::feedback::{self, FeedbackSource};
 use super::pipeline::entry;
 use super::pipeline_set::FeedbackHeights;
 use super::techniques::displacement::DisplaceScene;
@@ -140,7 +140,7 @@ impl FrameBindings {
     /// it, where it has less); `None` without `FeedbackSource::MainPass`.
     pub fn requests_for(&mut self, device: &wgpu::Device, slots: u64) -> Option<wgpu::Buffer> {
         let old = self.requests.as_ref()?;
-        if old.size() < slots * std::mem::size_of::<PageRequest>() as u64 {
+        if old.size() < slots * u64::from(feedback::REQUEST_BYTES) {
             let requests = request_buffer(device, slots);
             self.group = frame_group(device, &self.layout, (&self.buffer, &self.sampler, Some(&requests)));
             self.feedback_group =
@@ -154,7 +154,7 @@ impl FrameBindings {
 fn request_buffer(device: &wgpu::Device, slots: u64) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("vt page requests"),
-        size: slots.max(1) * std::mem::size_of::<PageRequest>() as u64,
+        size: slots.max(1) * u64::from(feedback::REQUEST_BYTES),
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     })
@@ -194,7 +194,7 @@ struct Requests {
 
 impl Requests {
     fn bytes(&self) -> u64 {
-        u64::from(self.tiles.0) * u64::from(self.tiles.1) * std::mem::size_of::<PageRequest>() as u64
+        u64::from(self.tiles.0) * u64::from(self.tiles.1) * u64::from(feedback::REQUEST_BYTES)
     }
 }
 

@@ -232,6 +232,7 @@ fn pipeline_build<'a>(
         samples: targets.samples,
         line_list_wireframe: targets.wireframe_mode == WireframeMode::LineList,
         anisotropy: targets.anisotropy,
+        separate_feedback: targets.feedback == feedback::FeedbackSource::SeparatePass,
     }
 }
 
@@ -242,6 +243,7 @@ struct PipelineTargets {
     samples: u32,
     wireframe_mode: WireframeMode,
     anisotropy: u16,
+    feedback: feedback::FeedbackSource,
 }
 
 pub struct Renderer {
@@ -302,6 +304,7 @@ impl Renderer {
             samples,
             wireframe_mode,
             anisotropy: config.anisotropy,
+            feedback: feedback_source,
         };
         let shaders =
             config.shaders.clone().with_main_pass_requests(feedback_source == feedback::FeedbackSource::MainPass);
@@ -344,7 +347,11 @@ impl Renderer {
 
     fn pipeline_targets(&self) -> PipelineTargets {
         let (color_format, samples, wireframe_mode) = (self.color_format, self.samples, self.wireframe_mode);
-        PipelineTargets { color_format, samples, wireframe_mode, anisotropy: self.anisotropy }
+        let feedback = match self.frame.requests {
+            Some(_) => feedback::FeedbackSource::MainPass,
+            None => feedback::FeedbackSource::SeparatePass,
+        };
+        PipelineTargets { color_format, samples, wireframe_mode, anisotropy: self.anisotropy, feedback }
     }
 
     fn shader_stamp_now(&self) -> Option<std::time::SystemTime> {

@@ -106,6 +106,9 @@ pub struct PipelineBuild<'a> {
     pub line_list_wireframe: bool,
     /// The renderer's most anisotropic taps (1: trilinear only).
     pub anisotropy: u16,
+    /// The page requests come from the separate feedback pass, whose pipelines are then
+    /// built (its shader is validated either way).
+    pub separate_feedback: bool,
 }
 
 impl PipelineBuild<'_> {
@@ -211,16 +214,18 @@ impl PipelineSet {
             let sources = composed.remove(&composition).unwrap_or_default();
             made += set.add_composition(b, composition, sources, previous);
         }
-        // The feedback pass lights nothing: one set, built with the default lighting model.
+        // The separate feedback pass lights nothing: one set, built with the default lighting
+        // model, where the renderer uses it.
         let composition = Composition { material: MaterialVariant::Virtual, ..Default::default() };
         let source = b.shaders.load_composed(FEEDBACK_SHADER, composition)?;
         let key = (composition, None);
         set.feedback = match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
             Some(p) => p.feedback.clone(),
-            None => {
+            None if b.separate_feedback => {
                 made += 1;
                 b.feedback_pipelines(&pipeline::shader_module(b.device, FEEDBACK_SHADER, &source))
             }
+            None => HashMap::new(),
         };
         set.sources.insert(key, source);
         Ok((set, made))
