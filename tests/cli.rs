@@ -560,6 +560,42 @@ fn bench_techniques_reports_every_technique_against_the_truth() {
 }
 
 #[test]
+fn bench_vt_quick_reports_both_ways_of_asking_and_cpu_time() {
+    let json = temp("bench-vt.json");
+    let _ = std::fs::remove_file(&json);
+    let args = ["bench", "--vt", "--quick", "--models", "cube", "--width", "64", "--height", "36", "--json"];
+    let o = tessera(&[&args[..], &[json.to_str().unwrap()]].concat());
+    assert_ok(&o, "bench --vt");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| cube |")).collect();
+    assert_eq!(rows.len(), 2, "{stdout}");
+    // model, test, then seven measured columns.
+    assert!(rows.iter().all(|r| r.split('|').count() == 11), "{stdout}");
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("Fly-through over the procedural rock")).count(), 2, "{stdout}");
+
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let cases = report["cases"].as_array().unwrap();
+    let techniques: Vec<&str> = cases.iter().map(|c| c["technique"].as_str().unwrap()).collect();
+    assert_eq!(techniques, ["normal mapping", "displacement, level 16"], "{report}");
+    let positive = |v: &serde_json::Value| v.as_f64().is_some_and(|x| x > 0.0 && x.is_finite());
+    for c in cases {
+        for key in ["direct_ms", "virtual_ms", "separate_ms", "fps_ratio"] {
+            assert!(positive(&c[key]), "{key}: {c}");
+        }
+        // Every thread's CPU time a frame, each way (Linux says it).
+        for key in ["direct_ms", "virtual_ms", "separate_ms"] {
+            assert!(positive(&c["cpu"][key]), "cpu {key}: {c}");
+        }
+    }
+    for fly in [&report["fly_through"], &report["fly_through_separate"]] {
+        assert_eq!(fly["frames"].as_u64(), Some(40), "{fly}");
+        let p = ["latency_p50", "latency_p95", "latency_p99"].map(|k| fly[k].as_u64().unwrap());
+        assert!(p[0] <= p[1] && p[1] <= p[2], "{fly}");
+        assert!(fly["frames_to_settle"].as_u64().is_some_and(|f| (1..300).contains(&f)), "{fly}");
+    }
+}
+
+#[test]
 fn bench_quick_reports_every_case_of_its_models() {
     let json = temp("bench.json");
     let _ = std::fs::remove_file(&json);

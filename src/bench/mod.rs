@@ -4,6 +4,7 @@
 //! measures how close the displaced draw runs to the rasteriser's own limit.
 
 pub mod adaptive;
+pub mod cpu_time;
 pub mod quality;
 pub mod techniques;
 pub mod terrain;

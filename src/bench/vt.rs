@@ -9,6 +9,7 @@ use anyhow::{Result, anyhow};
 use glam::Vec3;
 use serde::Serialize;
 
+use super::cpu_time::process_cpu_ns;
 use super::{BenchOptions, median, percentile};
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
@@ -34,6 +35,18 @@ pub struct VtCase {
     pub separate_runs_ms: Vec<f64>,
     /// Virtual fps over direct fps.
     pub fps_ratio: f64,
+    /// The same runs' CPU time a frame, every thread of the process (`cpu_time`): on a CPU
+    /// adapter the frame's cost without the time the machine's other work took from it.
+    /// Medians; `None` where the platform does not say.
+    pub cpu: Option<CpuTimes>,
+}
+
+/// Medians of CPU milliseconds a frame, each way.
+#[derive(Serialize, Debug)]
+pub struct CpuTimes {
+    pub direct_ms: f64,
+    pub virtual_ms: f64,
+    pub separate_ms: f64,
 }
 
 #[derive(Serialize, Debug)]
@@ -74,6 +87,13 @@ pub struct VtReport {
     pub fly_through_separate: FlyThrough,
 }
 
+/// One timed run: wall and CPU milliseconds a frame.
+#[derive(Clone, Copy)]
+struct RunTime {
+    wall_ms: f64,
+    cpu_ms: Option<f64>,
+}
+
 /// Milliseconds a frame over `frames` frames, the virtual textures updated (never waiting)
 /// after each, timed to GPU completion.
 #[allow(clippy::too_many_arguments)]
@@ -86,7 +106,8 @@ fn run_frames(
     frames: u32,
     camera: impl Fn(u32) -> Camera,
     mut after: impl FnMut(&GpuScene),
-) -> Result<f64> {
+) -> Result<RunTime> {
+    let cpu_start = process_cpu_ns();
     let start = Instant::now();
     for i in 0..frames {
         let cam = camera(i);
@@ -95,7 +116,9 @@ fn run_frames(
     }
     gpu.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
     gpu.check_errors()?;
-    Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
+    let per_frame = |ns: f64| ns / 1e6 / f64::from(frames);
+    let cpu_ms = cpu_start.zip(process_cpu_ns()).map(|(a, b)| per_frame(b.saturating_sub(a) as f64));
+    Ok(RunTime { wall_ms: per_frame(start.elapsed().as_nanos() as f64), cpu_ms })
 }
 
 /// `renderers`: the main pass asking for pages, and a separate pass asking.
@@ -138,6 +161,29 @@ struct Case<'a> {
     level: u32,
 }
 
+impl Case<'_> {
+    /// The technique as the table names it.
+    fn name(&self) -> String {
+        let info = techniques::info(self.detail);
+        let label = info.label.to_lowercase();
+        match info.geometry {
+            Geometry::Mesh => label,
+            Geometry::Tessellated => format!("{label}, level {}", self.level),
+        }
+    }
+}
+
+impl CpuTimes {
+    /// The medians of direct, virtual and separate-pass runs, where every run has a CPU time.
+    fn of(runs: &[Vec<RunTime>; 3]) -> Option<Self> {
+        let medians = runs.each_ref().map(|r| r.iter().map(|t| t.cpu_ms).collect::<Option<Vec<_>>>().map(median));
+        match medians {
+            [Some(direct_ms), Some(virtual_ms), Some(separate_ms)] => Some(Self { direct_ms, virtual_ms, separate_ms }),
+            _ => None,
+        }
+    }
+}
+
 /// `runs` runs of `frames` frames each way, direct, virtual and virtual with the separate
 /// feedback pass alternating, each virtual texture settled first.
 fn time_case(
@@ -158,23 +204,25 @@ fn time_case(
     let timed = |renderer: &mut Renderer, scene: &mut GpuScene| {
         run_frames(gpu, renderer, off, scene, &settings, frames, camera, |_| {})
     };
-    let (mut direct_runs_ms, mut virtual_runs_ms, mut separate_runs_ms) = (Vec::new(), Vec::new(), Vec::new());
+    let mut runs_of = [Vec::new(), Vec::new(), Vec::new()];
     for _ in 0..runs.max(1) {
-        direct_runs_ms.push(timed(renderer, &mut direct)?);
-        virtual_runs_ms.push(timed(renderer, &mut paged)?);
-        separate_runs_ms.push(timed(separate, &mut paged_separate)?);
+        runs_of[0].push(timed(renderer, &mut direct)?);
+        runs_of[1].push(timed(renderer, &mut paged)?);
+        runs_of[2].push(timed(separate, &mut paged_separate)?);
     }
-    let (direct_ms, virtual_ms) = (median(direct_runs_ms.clone()), median(virtual_runs_ms.clone()));
-    let separate_ms = median(separate_runs_ms.clone());
-    let info = techniques::info(case.detail);
-    let label = info.label.to_lowercase();
-    let name = match info.geometry {
-        Geometry::Mesh => label,
-        Geometry::Tessellated => format!("{label}, level {}", case.level),
-    };
+    let [direct_runs_ms, virtual_runs_ms, separate_runs_ms] =
+        runs_of.each_ref().map(|r| r.iter().map(|t| t.wall_ms).collect::<Vec<_>>());
+    let [direct_ms, virtual_ms, separate_ms] =
+        [&direct_runs_ms, &virtual_runs_ms, &separate_runs_ms].map(|r| median(r.clone()));
+    let cpu = CpuTimes::of(&runs_of);
+    let name = case.name();
     eprintln!(
-        "  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms, with the separate pass {separate_ms:.2} ms",
-        case.model.name()
+        "  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms, with the separate pass {separate_ms:.2} ms{}",
+        case.model.name(),
+        cpu.as_ref().map_or(String::new(), |c| format!(
+            "; CPU {:.2}, {:.2}, {:.2} ms",
+            c.direct_ms, c.virtual_ms, c.separate_ms
+        ))
     );
     Ok(VtCase {
         model: case.model.name().into(),
@@ -186,6 +234,7 @@ fn time_case(
         virtual_runs_ms,
         separate_runs_ms,
         fps_ratio: direct_ms / virtual_ms,
+        cpu,
     })
 }
 
@@ -280,13 +329,17 @@ fn frames_to_settle(
 
 pub fn markdown(r: &VtReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians. The virtual texture's page requests come from the main pass; the last two columns ask from a separate feedback pass instead.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps | separate pass: ms/frame | fps / direct fps |\n|---|---|---:|---:|---:|---:|---:|\n",
+        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians. The virtual texture's page requests come from the main pass; the separate-pass columns ask from a separate feedback pass instead. CPU: the process's CPU time a frame, all threads (on a CPU adapter, the frame's cost without the time other work took from it).\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps | separate pass: ms/frame | fps / direct fps | CPU ms/frame: direct / virtual / separate | direct CPU / virtual CPU |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter, r.width, r.height, r.anisotropy, r.runs, r.frames
     );
     let pct = |x: f64| super::significant(x * 100.0);
     for c in &r.cases {
+        let (cpu, cpu_ratio) = c.cpu.as_ref().map_or(("–".into(), "–".into()), |t| {
+            let ms = [t.direct_ms, t.virtual_ms, t.separate_ms].map(super::significant);
+            (ms.join(" / "), format!("{} %", pct(t.direct_ms / t.virtual_ms)))
+        });
         out += &format!(
-            "| {} | {} | {} | {} | {} % | {} | {} % |\n",
+            "| {} | {} | {} | {} | {} % | {} | {} % | {cpu} | {cpu_ratio} |\n",
             c.model,
             c.technique,
             super::significant(c.direct_ms),
