@@ -5,6 +5,7 @@ mod common;
 
 use common::{H, Harness, W, background, check_references, covered, flip_mean, flip_mean_masked};
 use tessera::assets::models::BuiltinModel;
+use tessera::render::RendererConfig;
 use tessera::scene::camera::Camera;
 use tessera::scene::material::MapOverrides;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
@@ -187,6 +188,21 @@ fn line_list_wireframe_matches_polygon_mode_wireframe() {
         eprintln!("{}: line pixels {ca} vs {cb}, mean FLIP {e:.4}", model.name());
         assert!(ca > 200 && (ca as f32 / cb as f32 - 1.0).abs() < 0.15, "{}: {ca} vs {cb}", model.name());
         assert!(e < 0.1, "{}: mean FLIP {e}", model.name());
+    }
+}
+
+#[test]
+fn every_pipeline_of_the_default_lighting_model_builds() {
+    // Frames build their pipelines as they first draw with them, so one that a frame test
+    // never draws (a debug view, a wireframe with culling, an adaptive stage) is built here:
+    // every variant, technique, rasteriser state and vertex stage, with either material module,
+    // both with polygon-mode wireframes and with line lists, and at anisotropy 1 (whose
+    // pipeline constant folds the virtual texture's probe loops).
+    let configs: [fn(&mut RendererConfig); 3] = [|_| {}, |c| c.force_line_list_wireframe = true, |c| c.anisotropy = 1];
+    for edit in configs {
+        let mut h = Harness::with_config(edit);
+        h.renderer.build_every_default_pipeline(&h.gpu);
+        h.assert_no_errors();
     }
 }
 

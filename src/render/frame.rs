@@ -275,7 +275,7 @@ impl Renderer {
         self.ensure_adaptive(gpu, scene, settings);
         let prepared = self.prepare(&Frame { scene, camera, settings });
         let adaptive = prepared.adaptive;
-        self.ensure_pipelines(gpu, prepared.frame.scene.variant(settings).composition, adaptive);
+        self.ensure_pipelines(gpu, prepared.frame.scene.variant(settings), settings, adaptive);
         let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut stats = self.record(gpu, &mut encoder, &prepared, view, extras.wait);
         if adaptive

@@ -361,13 +361,23 @@ impl Renderer {
             .max()
     }
 
-    /// Builds the pipelines of `composition` if no frame has drawn with it yet, and its
-    /// adaptive stages if this frame is the first to draw adaptive tessellation with it.
-    fn ensure_pipelines(&mut self, gpu: &GpuContext, composition: Composition, adaptive: bool) {
+    /// Makes the shader modules of `variant`'s composition if no frame has drawn with it yet,
+    /// and builds the pipelines a frame of `settings` draws with (adaptive tessellation's
+    /// with `adaptive`) where none has.
+    fn ensure_pipelines(&mut self, gpu: &GpuContext, variant: Variant, settings: &RenderSettings, adaptive: bool) {
         let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
-        self.pipelines.ensure(&build, composition);
-        if adaptive {
-            self.pipelines.ensure_adaptive(&build, composition);
+        self.pipelines.ensure(&build, variant.composition);
+        let keys = PipelineSet::frame_keys(variant, settings.detail, RasterKey::of(settings), adaptive);
+        self.pipelines.ensure_pipelines(&build, keys);
+    }
+
+    /// Builds every pipeline of the default lighting model with either material module, which
+    /// frames otherwise build as they first draw with them: for a test that they all build.
+    pub fn build_every_default_pipeline(&mut self, gpu: &GpuContext) {
+        let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
+        for material in MaterialVariant::ALL {
+            let composition = Composition { material, ..Default::default() };
+            self.pipelines.ensure_pipelines(&build, PipelineSet::every_key(composition));
         }
     }
 

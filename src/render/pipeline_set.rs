@@ -154,24 +154,24 @@ pub struct PipelineSet {
     feedback: HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
     sources: HashMap<ModuleKey, String>,
-    /// The compositions built: the default lighting model's from the start, the others when a
-    /// frame first asks for them (each model's pipelines cost llvmpipe about 0.2 s).
+    /// The compositions whose modules are made: the default lighting model's from the start,
+    /// the others when a frame first asks for them.
     built: HashSet<Composition>,
     /// Compositions whose shaders failed to build since the last reload: frames draw them
     /// with the default lighting model instead of trying again every frame.
     failed: HashSet<Composition>,
-    /// The compositions whose adaptive vertex stages are built: each when a frame first draws
-    /// adaptive tessellation with it (llvmpipe keeps every compiled pipeline's code, so a set
-    /// that uniform-only runs never use is not built for them).
-    adaptive: HashSet<Composition>,
-    /// Each technique module made, for building its adaptive stage later.
+    /// Each technique module made. Its pipelines (variants × rasteriser states × vertex
+    /// stages, 16 a technique) are built one by one when a frame first draws with them:
+    /// llvmpipe spends most of a renderer's start-up on pipelines and keeps every compiled
+    /// pipeline's code, and a frame draws with at most four.
     modules: HashMap<ModuleKey, wgpu::ShaderModule>,
 }
 
 impl PipelineSet {
-    /// The pipelines of the default lighting model with either material module, and the
-    /// feedback pass's. Each (composition, technique) shader module is composed, validated and
-    /// made once, whatever the variants and rasteriser states built from it.
+    /// The shader modules of the default lighting model with either material module, and the
+    /// feedback pass's pipelines where the renderer asks through it. Each (composition,
+    /// technique) shader module is composed, validated and made once, whatever the variants
+    /// and rasteriser states later built from it ([`ensure_pipelines`](Self::ensure_pipelines)).
     pub fn build(b: &PipelineBuild) -> Result<Self> {
         Self::rebuild(b, None).map(|(set, _)| set)
     }
@@ -183,7 +183,6 @@ impl PipelineSet {
             sources: HashMap::new(),
             built: HashSet::new(),
             failed: HashSet::new(),
-            adaptive: HashSet::new(),
             modules: HashMap::new(),
         }
     }
@@ -231,8 +230,9 @@ impl PipelineSet {
         Ok((set, made))
     }
 
-    /// Builds `composition` if no frame has asked for it yet. A failure is logged once and the
-    /// composition drawn with the default lighting model until the next reload.
+    /// Makes `composition`'s shader modules if no frame has asked for it yet. A failure is
+    /// logged once and the composition drawn with the default lighting model until the next
+    /// reload.
     pub fn ensure(&mut self, b: &PipelineBuild, composition: Composition) {
         if self.built.contains(&composition) || self.failed.contains(&composition) {
             return;
@@ -240,7 +240,7 @@ impl PipelineSet {
         let start = std::time::Instant::now();
         match Self::compose(b, composition).map(|sources| self.add_composition(b, composition, sources, None)) {
             Ok(_) => log::info!(
-                "pipelines for {} with {:?} textures built in {:.0} ms",
+                "shader modules for {} with {:?} textures made in {:.0} ms",
                 super::lighting::LightingInfo::of(composition.lighting).name,
                 composition.material,
                 start.elapsed().as_secs_f64() * 1000.0
@@ -261,8 +261,8 @@ impl PipelineSet {
     }
 
     /// The modules of `composition` from its composed `sources`, each taken from `previous`
-    /// where its source is unchanged (with the adaptive stages `previous` had); returns how
-    /// many were made anew.
+    /// where its source is unchanged (with the pipelines `previous` had built from it);
+    /// returns how many were made anew.
     fn add_composition(
         &mut self,
         b: &PipelineBuild,
@@ -271,7 +271,6 @@ impl PipelineSet {
         previous: Option<&PipelineSet>,
     ) -> usize {
         let mut made = 0;
-        let adaptive = previous.is_some_and(|p| p.adaptive.contains(&composition));
         for (detail, source) in sources {
             let key = (composition, Some(detail));
             match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
@@ -284,57 +283,72 @@ impl PipelineSet {
                 }
                 None => {
                     made += 1;
-                    let module = pipeline::shader_module(b.device, techniques::info(detail).file, &source);
-                    self.add_stage(b, (composition, detail), &module, VertexStage::Standard);
-                    if adaptive {
-                        self.add_stage(b, (composition, detail), &module, VertexStage::Adaptive);
-                    }
-                    self.modules.insert(key, module);
+                    self.modules.insert(key, pipeline::shader_module(b.device, techniques::info(detail).file, &source));
                 }
             }
             self.sources.insert(key, source);
         }
         self.built.insert(composition);
-        if adaptive {
-            self.adaptive.insert(composition);
-        }
         made
     }
 
-    /// One technique's pipelines of one vertex stage in one composition, for every variant and
-    /// rasteriser state. A technique without an adaptive stage has none to add.
-    fn add_stage(
-        &mut self,
-        b: &PipelineBuild,
-        (composition, detail): (Composition, SurfaceDetail),
-        module: &wgpu::ShaderModule,
-        stage: VertexStage,
-    ) {
-        if stage == VertexStage::Adaptive && techniques::info(detail).adaptive_vertex.is_none() {
-            return;
-        }
-        for variant in Variant::of(composition) {
-            for raster in Self::raster_keys() {
-                let key = (variant, detail, raster, stage);
-                self.techniques.insert(key, b.technique_pipeline(module, key));
+    /// Builds each of `keys`' pipelines that no frame has drawn with yet: the key's own, or
+    /// where its composition failed to build, the default lighting model's, which frames draw
+    /// instead ([`ensure`](Self::ensure) first). A technique without an adaptive vertex stage
+    /// has no adaptive pipeline.
+    pub fn ensure_pipelines(&mut self, b: &PipelineBuild, keys: impl IntoIterator<Item = TechniqueKey>) {
+        for key in keys {
+            let key = self.drawn_key(key);
+            let (variant, detail, _, stage) = key;
+            if self.techniques.contains_key(&key)
+                || (stage == VertexStage::Adaptive && techniques::info(detail).adaptive_vertex.is_none())
+            {
+                continue;
+            }
+            if let Some(module) = self.modules.get(&(variant.composition, Some(detail))) {
+                let pipeline = b.technique_pipeline(module, key);
+                self.techniques.insert(key, pipeline);
             }
         }
     }
 
-    /// Builds the adaptive vertex stages of `composition` (or, where it failed to build, of
-    /// the default lighting model's, which frames draw instead) if none has been built.
-    pub fn ensure_adaptive(&mut self, b: &PipelineBuild, composition: Composition) {
+    /// The pipelines a frame of `detail` in `variant` may draw with: the technique's own (and
+    /// its adaptive stage's with `adaptive`), the mesh technique a tessellated one falls back
+    /// to on a mesh that cannot have it, and normal mapping, which height techniques fall back
+    /// to on materials without height (`techniques::{mesh_stand_in, for_material}`).
+    pub fn frame_keys(
+        variant: Variant,
+        detail: SurfaceDetail,
+        raster: RasterKey,
+        adaptive: bool,
+    ) -> impl Iterator<Item = TechniqueKey> {
+        let standard = [detail, techniques::mesh_stand_in(detail), SurfaceDetail::NormalMap]
+            .map(|d| (variant, d, raster, VertexStage::Standard));
+        let adaptive = adaptive.then_some((variant, detail, raster, VertexStage::Adaptive));
+        standard.into_iter().chain(adaptive)
+    }
+
+    /// Every pipeline of `composition`: each variant, technique, rasteriser state and vertex
+    /// stage (for a test that builds them all).
+    pub fn every_key(composition: Composition) -> impl Iterator<Item = TechniqueKey> {
+        Variant::of(composition).flat_map(|variant| {
+            SurfaceDetail::ALL.into_iter().flat_map(move |detail| {
+                Self::raster_keys().flat_map(move |raster| {
+                    [VertexStage::Standard, VertexStage::Adaptive].map(|stage| (variant, detail, raster, stage))
+                })
+            })
+        })
+    }
+
+    /// The key a frame draws with for `key`: its own, or where its composition failed to
+    /// build, the default lighting model's.
+    fn drawn_key(&self, (variant, detail, raster, stage): TechniqueKey) -> TechniqueKey {
+        if self.built.contains(&variant.composition) {
+            return (variant, detail, raster, stage);
+        }
         let lighting = crate::settings::LightingModel::default();
-        let c = if self.built.contains(&composition) { composition } else { Composition { lighting, ..composition } };
-        if !self.adaptive.insert(c) {
-            return;
-        }
-        for detail in SurfaceDetail::ALL {
-            if let Some(module) = self.modules.get(&(c, Some(detail))).cloned() {
-                self.add_stage(b, (c, detail), &module, VertexStage::Adaptive);
-            }
-        }
-        log::info!("adaptive tessellation's pipelines built");
+        let fallback = Variant { composition: Composition { lighting, ..variant.composition }, ..variant };
+        (fallback, detail, raster, stage)
     }
 
     fn raster_keys() -> impl Iterator<Item = RasterKey> {
@@ -342,7 +356,8 @@ impl PipelineSet {
     }
 
     /// The pipeline, or where its composition failed to build (see [`ensure`](Self::ensure)),
-    /// the default lighting model's.
+    /// the default lighting model's; built by [`ensure_pipelines`](Self::ensure_pipelines)
+    /// before the frame that draws with it is recorded.
     pub fn technique(&self, variant: Variant, detail: SurfaceDetail, raster: RasterKey) -> &wgpu::RenderPipeline {
         self.technique_stage(variant, detail, raster, VertexStage::Standard)
     }
@@ -356,11 +371,7 @@ impl PipelineSet {
         raster: RasterKey,
         stage: VertexStage,
     ) -> &wgpu::RenderPipeline {
-        self.techniques.get(&(variant, detail, raster, stage)).unwrap_or_else(|| {
-            let lighting = crate::settings::LightingModel::default();
-            let fallback = Variant { composition: Composition { lighting, ..variant.composition }, ..variant };
-            &self.techniques[&(fallback, detail, raster, stage)]
-        })
+        &self.techniques[&self.drawn_key((variant, detail, raster, stage))]
     }
 
     pub fn feedback(&self, cull: bool, heights: FeedbackHeights) -> &wgpu::RenderPipeline {

@@ -302,7 +302,10 @@ impl SoakRun {
         let mut renderer_config = RendererConfig::new(HEADLESS_FORMAT);
         renderer_config.msaa = config.msaa;
         renderer_config.shaders = ShaderSource::from_dir(&shaders.dir);
-        let renderer = Renderer::new(&gpu, renderer_config)?;
+        let mut renderer = Renderer::new(&gpu, renderer_config)?;
+        // Frames build pipelines as they first draw with them, a bounded set that would fill
+        // in over the path and read as growth; built up front, what grows is what leaks.
+        renderer.build_every_default_pipeline(&gpu);
         let vt = VtConfig { slots: config.vt_slots, ..Default::default() };
         let (scene, gpu_scene) = load_scene(&gpu, &renderer, first, &settings_of(first), vt)?;
         let scene_vt = SceneVt::new(&gpu_scene);
