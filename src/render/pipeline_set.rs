@@ -162,9 +162,8 @@ pub struct PipelineSet {
     failed: HashSet<Composition>,
     /// Each technique module made. Its pipelines (variants × rasteriser states × vertex
     /// stages: 8 a technique, 16 with an adaptive stage) are built one by one when a frame
-    /// first draws with them:
-    /// llvmpipe spends most of a renderer's start-up on pipelines and keeps every compiled
-    /// pipeline's code, and a frame draws with at most four.
+    /// first draws with them: llvmpipe spends most of a renderer's start-up on pipelines and
+    /// keeps every compiled pipeline's code, and a frame draws with at most four.
     modules: HashMap<ModuleKey, wgpu::ShaderModule>,
 }
 
