@@ -1,5 +1,5 @@
 //! Memory readings of the soak: resident memory, the C heap, OS page faults, GPU bytes, and
-//! the growth judged between frame `RSS_FRAME` and the end.
+//! the growth judged from the first readings to the last.
 
 use super::*;
 
@@ -31,40 +31,79 @@ pub struct MemorySample {
     pub gpu_allocations: Option<usize>,
 }
 
-/// Memory growth from frame [`RSS_FRAME`] to the end, in percent.
+/// Memory growth in percent: from frame [`RSS_FRAME`] to the end, as read, and the growth
+/// judged.
 ///
 /// Resident memory on lavapipe is a poor leak detector: the same path, to the same frame,
 /// reads up to 10 % apart from one run to the next, because lavapipe's and the loaders'
 /// threads each fill glibc arenas of their own, whose partly used pages stay resident, and
-/// LLVM's JIT buffers and code pages come and go beside them. So the growth judged is that of
-/// the heap's bytes in use, which only a leak raises (a leaked scene, texture, buffer or
-/// pipeline is memory lavapipe or wgpu allocated there); where glibc is not there to say, it
-/// is the trimmed resident set's.
+/// LLVM's JIT buffers and code pages come and go beside them. So the quantity judged is the
+/// heap's bytes in use, which only a leak raises (a leaked scene, texture, buffer or pipeline
+/// is memory lavapipe or wgpu allocated there); where glibc is not there to say, it is the
+/// trimmed resident set.
+///
+/// Even the heap, read in the same scene and state, moves by some 10 % between readings. In
+/// one such pair heaptrack put the whole 37 MiB difference in `libvulkan_lvp.so`, allocated on
+/// its queue thread while it ran command buffers: that is where llvmpipe compiles the shader
+/// variants each draw's state needs, and it evicts them by limits of its own. So two readings
+/// can tell a full cache from an emptied one, not a leak. The growth judged is that of the floor: the lowest reading over
+/// the first third of the readings from frame [`RSS_FRAME`], against the lowest over the last
+/// third. A leak lifts every reading after it, the lowest too; a cache that fills and empties
+/// lifts only some.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct MemoryGrowth {
-    pub rss_percent: Option<f64>,
-    pub rss_trimmed_percent: Option<f64>,
-    pub heap_percent: Option<f64>,
-    /// Which one is judged: `heap` or `rss_trimmed`.
+    /// Frame [`RSS_FRAME`]'s reading against the last.
+    pub end_to_end: Growth,
+    /// The lowest reading over the first third of the readings against the lowest over the
+    /// last third.
+    pub floor_to_floor: Growth,
+    /// Which quantity is judged, floor to floor: `heap` or `rss_trimmed`.
     pub judged: String,
+    /// Its two floors, in bytes.
+    pub floors: Option<(u64, u64)>,
     /// Whether the run is long enough to judge it ([`RSS_CHECK_MIN_FRAMES`]).
     pub checked: bool,
     pub limit_percent: f64,
 }
 
+/// Growth in percent of each quantity a [`MemorySample`] reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Growth {
+    pub rss: Option<f64>,
+    pub rss_trimmed: Option<f64>,
+    pub heap: Option<f64>,
+}
+
+type Quantity = fn(&MemorySample) -> Option<u64>;
+const RSS: Quantity = |m| m.rss_bytes;
+const RSS_TRIMMED: Quantity = |m| m.rss_trimmed_bytes;
+const HEAP: Quantity = |m| m.heap_bytes;
+
+fn percent((a, b): (u64, u64)) -> Option<f64> {
+    (a > 0).then(|| (b as f64 - a as f64) / a as f64 * 100.0)
+}
+
+impl Growth {
+    fn of(pair: impl Fn(Quantity) -> Option<(u64, u64)>) -> Self {
+        let p = |q| pair(q).and_then(percent);
+        Self { rss: p(RSS), rss_trimmed: p(RSS_TRIMMED), heap: p(HEAP) }
+    }
+}
+
 impl MemoryGrowth {
-    pub(super) fn new(at: Option<&MemorySample>, end: &MemorySample, frames: u64) -> Self {
-        let growth = |f: fn(&MemorySample) -> Option<u64>| match (at.and_then(f), f(end)) {
-            (Some(a), Some(b)) if a > 0 => Some((b as f64 - a as f64) / a as f64 * 100.0),
-            _ => None,
-        };
-        let heap_percent = growth(|m| m.heap_bytes);
-        let judged = if end.heap_bytes.is_some() { "heap" } else { "rss_trimmed" };
+    /// The growth over `samples`, the readings of a run of `frames` frames in frame order.
+    pub(super) fn new(samples: &[MemorySample], frames: u64) -> Self {
+        let at = samples.iter().find(|s| s.frame == RSS_FRAME && frames > RSS_FRAME);
+        let end = samples.last().filter(|_| at.is_some());
+        let ends = |q: Quantity| Some((q(at?)?, q(end?)?));
+        let floors = |q: Quantity| Self::floors(samples, end?.frame, q);
+        let heap = samples.last().is_some_and(|e| e.heap_bytes.is_some());
+        let (judged, quantity) = if heap { ("heap", HEAP) } else { ("rss_trimmed", RSS_TRIMMED) };
         let mut g = Self {
-            rss_percent: growth(|m| m.rss_bytes),
-            rss_trimmed_percent: growth(|m| m.rss_trimmed_bytes),
-            heap_percent,
+            end_to_end: Growth::of(ends),
+            floor_to_floor: Growth::of(floors),
             judged: judged.to_string(),
+            floors: floors(quantity),
             checked: false,
             limit_percent: GROWTH_LIMIT_PERCENT,
         };
@@ -72,8 +111,19 @@ impl MemoryGrowth {
         g
     }
 
+    /// The lowest of `q` over the readings in the first third of frames [`RSS_FRAME`]..=`end`
+    /// and over those in the last third.
+    fn floors(samples: &[MemorySample], end: u64, q: Quantity) -> Option<(u64, u64)> {
+        let third = end.saturating_sub(RSS_FRAME) / 3;
+        let lowest = |frames: std::ops::RangeInclusive<u64>| {
+            samples.iter().filter(|s| frames.contains(&s.frame)).filter_map(q).min()
+        };
+        Some((lowest(RSS_FRAME..=RSS_FRAME + third)?, lowest(end - third..=end)?))
+    }
+
+    /// The growth judged: the judged quantity's, floor to floor.
     pub fn judged_percent(&self) -> Option<f64> {
-        if self.judged == "heap" { self.heap_percent } else { self.rss_trimmed_percent }
+        self.floors.and_then(percent)
     }
 }
 

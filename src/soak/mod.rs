@@ -43,15 +43,18 @@ use shader_copy::*;
 /// The frame after which the first memory reading is taken.
 pub const RSS_FRAME: u64 = 100;
 /// Runs this long or longer fail when memory grows by more than [`GROWTH_LIMIT_PERCENT`]
-/// from frame [`RSS_FRAME`] to the end; shorter runs report the growth without judging it
-/// (frame 100 is too close to the end to tell growth from noise).
+/// from the first readings to the last ([`MemoryGrowth`]); shorter runs report the growth
+/// without judging it (frame 100 is too close to the end to tell growth from noise).
 pub const RSS_CHECK_MIN_FRAMES: u64 = 200;
 /// The growth judged is the C heap's bytes in use where glibc tells them, and resident
 /// memory elsewhere (see [`MemoryGrowth`]).
 pub const GROWTH_LIMIT_PERCENT: f64 = 5.0;
+/// After frame [`RSS_FRAME`], memory is read every this many frames, so that the growth can
+/// be judged on the lowest readings rather than on two (see [`MemoryGrowth`]).
+pub const READING_EVERY: u64 = 50;
 /// Before each memory reading the path goes back to its starting scene, size and technique,
-/// and changes nothing but the camera for this many frames, so that the two readings compare
-/// like with like.
+/// and changes nothing but the camera for this many frames, so that the readings compare like
+/// with like.
 pub const QUIET_FRAMES: u64 = 8;
 /// Frames rendered between the broken shader edit and the restoring one.
 pub const FRAMES_ON_OLD_SHADERS: u64 = 4;
@@ -232,9 +235,6 @@ pub fn run(config: &SoakConfig) -> Result<SoakReport> {
         }
         run.edit_shaders(step, frame_no)?;
         run.draw(step, frame_no)?;
-        if std::env::var_os("SOAKDBG").is_some() {
-            eprintln!("SOAKDBG {frame_no} {:?} {:?}", heap_in_use().map(|b| b >> 20), step.changes);
-        }
         if memory.contains(&frame_no) {
             run.sample_memory(step, frame_no);
         }
@@ -464,9 +464,10 @@ impl SoakRun {
             frame_times: FrameTimes::of(&t.times),
             validation_errors: t.error_count,
             error_samples: t.errors,
-            memory_growth: MemoryGrowth::new(memory_at_rss_frame.as_ref(), &memory_end, config.frames),
+            memory_growth: MemoryGrowth::new(&t.samples, config.frames),
             memory_at_rss_frame,
             memory_end,
+            memory_readings: t.samples.clone(),
             rss_peak_bytes: proc_status_bytes("VmHWM:"),
             gpu_allocated_peak_bytes: t.allocated_peak,
             vt: t.totals,
@@ -537,7 +538,12 @@ mod tests {
             let count = |f: &dyn Fn(&Step) -> bool| steps.iter().filter(|s| f(s)).count();
             assert!(count(&|s| s.reload) >= 8, "seed {seed}");
             assert!(count(&|s| s.resize) >= 40, "seed {seed}");
-            assert!(count(&|s| s.detail == SurfaceDetail::Displacement) >= 30, "seed {seed}");
+            let displaced_on_the_way = steps
+                .iter()
+                .enumerate()
+                .filter(|(i, s)| s.detail == SurfaceDetail::Displacement && !fixed(300, *i as u64 + 1))
+                .count();
+            assert!(displaced_on_the_way >= 3, "seed {seed}: displacement only in the tour");
             let levels: std::collections::HashSet<u32> = steps.iter().map(|s| s.tess_level).collect();
             assert!(levels.len() >= 5, "seed {seed}: levels {levels:?}");
             let models: std::collections::HashSet<&str> = steps.iter().map(|s| s.model.name()).collect();
@@ -548,16 +554,24 @@ mod tests {
             assert!(
                 matches!(edits[..], [(b, ShaderEdit::Break { .. }), (r, ShaderEdit::Restore { .. })] if r == b + FRAMES_ON_OLD_SHADERS as usize)
             );
-            // The warm-up tour: every model in every material, displaced at its top level, at
-            // the largest size, filled and in wireframe.
+            // The warm-up tour: every model in every material, displaced at its top level,
+            // then every other technique in every material, at the largest size, filled and in
+            // wireframe.
             let t = tour(300).unwrap();
             let tour_steps = &steps[(t.start - 1) as usize..(t.end - 1) as usize];
-            let combos: std::collections::HashSet<(&str, &str, bool)> =
-                tour_steps.iter().map(|s| (s.model.name(), s.material, s.wireframe)).collect();
-            assert_eq!(combos.len(), 18, "seed {seed}");
+            let combos = |displaced: bool| -> std::collections::HashSet<(&str, &str, &str, bool)> {
+                let steps = tour_steps.iter().filter(|s| (s.detail == SurfaceDetail::Displacement) == displaced);
+                steps
+                    .map(|s| (s.model.name(), s.material, crate::render::techniques::info(s.detail).name, s.wireframe))
+                    .collect()
+            };
+            assert_eq!(combos(true).len(), 18, "seed {seed}");
+            assert_eq!(combos(false).len(), 42, "seed {seed}");
             for s in tour_steps {
-                assert_eq!((s.detail, s.size), (SurfaceDetail::Displacement, (c.max_size, c.max_size)));
-                assert_eq!(s.tess_level, c.capped_level(s.model, 64, s.wireframe));
+                assert_eq!(s.size, (c.max_size, c.max_size));
+                if s.detail == SurfaceDetail::Displacement {
+                    assert_eq!(s.tess_level, c.capped_level(s.model, 64, s.wireframe));
+                }
             }
             // Before each memory reading: the starting scene, size and technique, and nothing
             // but the camera changing.
@@ -584,7 +598,35 @@ mod tests {
             assert!(b + FRAMES_ON_OLD_SHADERS <= frames);
         }
         assert_eq!(memory_frames(40), vec![40]);
-        assert_eq!(memory_frames(300), vec![100, 300]);
+        assert_eq!(memory_frames(101), vec![100, 101]);
+        assert_eq!(memory_frames(300), vec![100, 150, 200, 250, 300]);
+        assert_eq!(memory_frames(320), vec![100, 150, 200, 250, 300, 320]);
+    }
+
+    #[test]
+    fn the_growth_judged_is_the_floors_so_a_cache_that_empties_is_not_a_leak() {
+        let heap = |readings: &[(u64, u64)]| -> Vec<MemorySample> {
+            readings
+                .iter()
+                .map(|&(frame, mib)| MemorySample { frame, heap_bytes: Some(mib << 20), ..Default::default() })
+                .collect()
+        };
+        // Seed 3's readings over 600 frames: a cache of some 37 MiB full at some readings.
+        let cache = [355, 358, 358, 395, 360, 394, 394, 396, 370, 384, 384];
+        let frames: Vec<u64> = memory_frames(600);
+        let readings: Vec<(u64, u64)> = frames.iter().copied().zip(cache).collect();
+        let g = MemoryGrowth::new(&heap(&readings), 600);
+        assert_eq!(g.floors, Some((355 << 20, 370 << 20)));
+        assert!(g.checked && g.judged_percent().unwrap() < GROWTH_LIMIT_PERCENT, "{g:?}");
+        // Frame 100 against the end alone reads +8.2 % on the same run.
+        assert!(g.end_to_end.heap.unwrap() > GROWTH_LIMIT_PERCENT);
+        // A leak of 0.1 MiB a frame lifts every reading after it, the lowest too.
+        let leak: Vec<(u64, u64)> = readings.iter().map(|&(f, m)| (f, m + (f - 100) / 10)).collect();
+        let g = MemoryGrowth::new(&heap(&leak), 600);
+        assert!(g.judged_percent().unwrap() > GROWTH_LIMIT_PERCENT, "{g:?}");
+        // A run that ends before frame 100 has nothing to judge.
+        let g = MemoryGrowth::new(&heap(&[(40, 350)]), 40);
+        assert_eq!((g.floors, g.checked), (None, false));
     }
 
     #[test]
@@ -599,8 +641,8 @@ mod tests {
     #[test]
     fn failures_are_named_and_a_clean_report_has_none() {
         let growth = MemoryGrowth {
-            heap_percent: Some(1.0),
-            rss_trimmed_percent: Some(9.0),
+            floors: Some((100, 101)),
+            end_to_end: Growth { rss_trimmed: Some(9.0), ..Default::default() },
             judged: "heap".into(),
             checked: true,
             limit_percent: GROWTH_LIMIT_PERCENT,
@@ -621,7 +663,7 @@ mod tests {
         assert_eq!(ok.failures(), Vec::<String>::new());
         let errors = SoakReport { validation_errors: 2, error_samples: vec!["Validation Error".into()], ..ok.clone() };
         assert!(errors.failures()[0].contains("2 wgpu validation error"));
-        let grown = MemoryGrowth { heap_percent: Some(5.5), ..growth.clone() };
+        let grown = MemoryGrowth { floors: Some((1000, 1055)), ..growth.clone() };
         let leaky = SoakReport { memory_growth: grown.clone(), ..ok.clone() };
         assert!(leaky.failures()[0].contains("grew 5.50 %"), "{:?}", leaky.failures());
         // Too short a run to judge: reported, not failed.

@@ -106,13 +106,10 @@ impl Walk {
     }
 }
 
-/// The frame numbers (1-based) after which memory is read: [`RSS_FRAME`] when the run goes
-/// past it, and the last frame.
+/// The frame numbers (1-based) after which memory is read: [`RSS_FRAME`] and every
+/// [`READING_EVERY`] frames after it while the run goes on, and the last frame.
 pub fn memory_frames(frames: u64) -> Vec<u64> {
-    let mut v = Vec::new();
-    if frames > RSS_FRAME {
-        v.push(RSS_FRAME);
-    }
+    let mut v: Vec<u64> = (RSS_FRAME..frames).step_by(READING_EVERY as usize).collect();
     v.push(frames);
     v
 }
@@ -122,8 +119,10 @@ pub(super) fn quiet_from(m: u64) -> u64 {
     m.saturating_sub(QUIET_FRAMES - 1).max(1)
 }
 
-/// Frames of the warm-up tour (see [`plan`]).
-pub const TOUR_FRAMES: u64 = 2 * (MODELS.len() * MATERIALS.len()) as u64;
+/// Frames of the warm-up tour's first part: every model in every material, displaced.
+const TOUR_DISPLACED_FRAMES: u64 = 2 * (MODELS.len() * MATERIALS.len()) as u64;
+/// Frames of the warm-up tour (see [`plan`]): then every other technique in every material.
+pub const TOUR_FRAMES: u64 = TOUR_DISPLACED_FRAMES + 2 * ((SurfaceDetail::ALL.len() - 1) * MATERIALS.len()) as u64;
 
 /// The warm-up tour's frames: just before the quiet frames of the first memory reading, in
 /// runs that have one.
@@ -142,14 +141,10 @@ pub(super) fn fixed(frames: u64, f: u64) -> bool {
 /// The frame of the broken shader edit (about halfway), or `None` when the run is too short
 /// to fit it and the restoring edit outside the fixed stretches.
 pub fn shader_edit_frame(frames: u64) -> Option<u64> {
-    let mut b = (frames / 2).max(2);
-    while b + FRAMES_ON_OLD_SHADERS <= frames {
-        if (b..=b + FRAMES_ON_OLD_SHADERS).all(|f| !fixed(frames, f)) {
-            return Some(b);
-        }
-        b += 1;
-    }
-    None
+    let half = (frames / 2).max(2);
+    let fits =
+        |b: &u64| b + FRAMES_ON_OLD_SHADERS <= frames && (*b..=b + FRAMES_ON_OLD_SHADERS).all(|f| !fixed(frames, f));
+    (half..frames).find(fits).or_else(|| (2..half).rev().find(fits))
 }
 
 pub(super) fn pick_level(rng: &mut Rng) -> u32 {
@@ -174,12 +169,14 @@ pub(super) fn pick_level(rng: &mut Rng) -> u32 {
 /// both change. Halfway, one shader file gets a broken edit for [`FRAMES_ON_OLD_SHADERS`]
 /// frames (drawn without wireframe, so that a blank frame means something).
 ///
-/// Memory is read after frame [`RSS_FRAME`] and after the last: before each reading the path
-/// goes back to its starting scene, size and technique for [`QUIET_FRAMES`] frames, and
-/// before the first, a warm-up tour draws every model in every material displaced at its top
-/// level at the largest size, filled and in wireframe, so that the costliest frames the rest
-/// of the path can bring have been drawn before the first reading, and the growth after it
-/// counts what accumulates rather than what is reached once.
+/// Memory is read after frame [`RSS_FRAME`], every [`READING_EVERY`] frames after it and
+/// after the last ([`memory_frames`]): before each reading the path goes back to its starting
+/// scene, size and technique for [`QUIET_FRAMES`] frames, and before the first, a warm-up tour
+/// draws every model in every material displaced at its top level, then every other technique
+/// in every material, at the largest size, filled and in wireframe, so that the costliest
+/// frames the rest of the path can bring, and the states lavapipe compiles shader variants
+/// for, have been drawn before the first reading, and the growth after it counts what
+/// accumulates rather than what is reached once.
 pub fn plan(config: &SoakConfig) -> Vec<Step> {
     let mut p = Planner::new(config);
     let mut walk = Walk { azimuth: 0.6, elevation: 0.35, radius: 4.0, fov_deg: 50.0, aim: Vec3::ZERO };
@@ -273,28 +270,40 @@ impl<'a> Planner<'a> {
         }
     }
 
-    /// The warm-up tour: every model in every material displaced at its top level, at the
-    /// largest size, filled and then in wireframe.
+    /// The warm-up tour: every model in every material displaced at its top level, then every
+    /// other technique on the starting model in every material, at the largest size, each
+    /// filled and then in wireframe.
     fn tour(&mut self, f: u64, d: &mut Draft) {
         let Some(k) = tour(self.config.frames).filter(|t| t.contains(&f)).map(|t| f - t.start) else {
             return;
         };
-        let combo = (k / 2) as usize;
         self.wireframe = k % 2 == 1;
-        (self.detail, self.level, self.ratio) = (SurfaceDetail::Displacement, crate::tess::MAX_LEVEL, 0.3);
-        let model = MODELS[combo / MATERIALS.len()];
+        let (model, material) = if k < TOUR_DISPLACED_FRAMES {
+            let combo = (k / 2) as usize;
+            (self.detail, self.level, self.ratio) = (SurfaceDetail::Displacement, crate::tess::MAX_LEVEL, 0.3);
+            (MODELS[combo / MATERIALS.len()], MATERIALS[combo % MATERIALS.len()])
+        } else {
+            let combo = ((k - TOUR_DISPLACED_FRAMES) / 2) as usize;
+            let others: Vec<SurfaceDetail> =
+                SurfaceDetail::ALL.into_iter().filter(|&t| t != SurfaceDetail::Displacement).collect();
+            self.detail = others[combo / MATERIALS.len()];
+            (BASE_MODEL, MATERIALS[combo % MATERIALS.len()])
+        };
+        let name = crate::render::techniques::info(self.detail).name;
         let capped = self.config.capped_level(model, self.level, self.wireframe);
+        let level =
+            if self.detail == SurfaceDetail::Displacement { format!(" at level {capped}") } else { String::new() };
         if self.wireframe {
-            d.changes.push(format!("warm-up: wireframe, level {capped}"));
+            d.changes.push(format!("warm-up: wireframe{level}"));
             return;
         }
-        (self.model, self.material) = (model, MATERIALS[combo % MATERIALS.len()]);
+        d.reload = (self.model, self.material) != (model, material);
+        (self.model, self.material) = (model, material);
         let largest = (self.config.max_size, self.config.max_size);
-        d.reload = true;
         d.resize = self.size != largest;
         self.size = largest;
         let (w, h) = self.size;
-        d.changes.push(format!("warm-up: {} in {}, displaced at level {capped}, {w}×{h}", model.name(), self.material));
+        d.changes.push(format!("warm-up: {} in {}, {name}{level}, {w}×{h}", model.name(), self.material));
     }
 
     /// The frame that opens a quiet stretch goes back to the start; inside one, nothing but

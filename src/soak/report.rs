@@ -111,6 +111,8 @@ pub struct SoakReport {
     /// Memory after frame [`RSS_FRAME`] (absent for shorter runs) and after the last frame.
     pub memory_at_rss_frame: Option<MemorySample>,
     pub memory_end: MemorySample,
+    /// Every reading, the first and the last included (see [`memory_frames`]).
+    pub memory_readings: Vec<MemorySample>,
     pub memory_growth: MemoryGrowth,
     /// The process's peak resident set (`VmHWM`).
     pub rss_peak_bytes: Option<u64>,
@@ -145,7 +147,8 @@ impl SoakReport {
             && p > g.limit_percent
         {
             f.push(format!(
-                "memory ({}) grew {p:.2} % from frame {RSS_FRAME} to the end (limit {} %)",
+                "memory ({}) grew {p:.2} % from the first third of the run to the last, lowest reading \
+                 against lowest reading (limit {} %)",
                 g.judged, g.limit_percent
             ));
         }
@@ -214,21 +217,14 @@ impl SoakReport {
         line(format!(
             "  memory      frame {RSS_FRAME} → end: RSS {}{}, trimmed {}{}, heap in use {}{}; peak RSS {}",
             at(|m| m.rss_bytes),
-            pct(g.rss_percent),
+            pct(g.end_to_end.rss),
             at(|m| m.rss_trimmed_bytes),
-            pct(g.rss_trimmed_percent),
+            pct(g.end_to_end.rss_trimmed),
             at(|m| m.heap_bytes),
-            pct(g.heap_percent),
+            pct(g.end_to_end.heap),
             opt_mib(self.rss_peak_bytes)
         ));
-        line(format!(
-            "  growth      {}",
-            match (g.judged_percent(), g.checked) {
-                (Some(p), true) => format!("{} {p:+.2} %, limit {} %", g.judged, g.limit_percent),
-                (Some(p), false) => format!("{} {p:+.2} %, not judged under {RSS_CHECK_MIN_FRAMES} frames", g.judged),
-                (None, _) => format!("not measured (no reading at frame {RSS_FRAME})"),
-            }
-        ));
+        self.growth_lines().into_iter().for_each(&mut line);
         let gpu = |m: &MemorySample| {
             format!(
                 "textures {:.2} MiB (scene {:.2} + target {:.2}), scene buffers {:.2} MiB, device allocator {}",
@@ -246,6 +242,38 @@ impl SoakReport {
             "  GPU @end     {}; allocator peak {}",
             gpu(&self.memory_end),
             opt_mib(self.gpu_allocated_peak_bytes)
+        ));
+        lines
+    }
+
+    /// The growth floor to floor, of each quantity and of the one judged.
+    fn growth_lines(&self) -> Vec<String> {
+        let opt_mib = |b: u64| format!("{:.1} MiB", b as f64 / f64::from(1u32 << 20));
+        let g = &self.memory_growth;
+        let mut lines = Vec::new();
+        let mut line = |l: String| lines.push(l);
+        let f = &g.floor_to_floor;
+        let pct = |p: Option<f64>| p.map_or("n/a".to_string(), |p| format!("{p:+.2} %"));
+        line(format!(
+            "  floors      lowest reading, first third of the run → last third: RSS {}, trimmed {}, heap in use {}",
+            pct(f.rss),
+            pct(f.rss_trimmed),
+            pct(f.heap)
+        ));
+        let floors = g.floors.map_or(String::new(), |(a, b)| format!(" ({} → {})", opt_mib(a), opt_mib(b)));
+        line(format!(
+            "  growth      {}",
+            match (g.judged_percent(), g.checked) {
+                (Some(p), true) =>
+                    format!("{} {p:+.2} % floor to floor{floors}, limit {} %", g.judged, g.limit_percent),
+                (Some(p), false) => {
+                    format!(
+                        "{} {p:+.2} % floor to floor{floors}, not judged under {RSS_CHECK_MIN_FRAMES} frames",
+                        g.judged
+                    )
+                }
+                (None, _) => format!("not measured (no reading at frame {RSS_FRAME})"),
+            }
         ));
         lines
     }
