@@ -51,13 +51,14 @@ pub enum Command {
     /// scene reads its material through a 16-slot virtual texture, which the view overfills;
     /// halfway, a broken edit lands in a temporary copy of the shaders, and its
     /// reload must be refused while frames go on with the old shaders. The report gives wgpu
-    /// validation errors, resident memory at frame 100 and at the end, GPU texture and buffer
-    /// bytes, frames per second and page faults.
+    /// validation errors, memory (resident, the C heap, and what tessera holds: its Rust heap
+    /// and device memory) at frame 100, every 50 frames after it and at the end, the device's
+    /// live objects, GPU texture and buffer bytes, frames per second and page faults.
     ///
     /// Exits 2 on any wgpu validation error, a blank frame, a broken shader edit that the
-    /// reload took, or, in runs of 200 frames or more, memory growing more than 5 % from frame
-    /// 100 to the end: the heap's bytes in use where glibc reports them, resident memory
-    /// elsewhere (resident memory is always reported; shorter runs report the growth without
+    /// reload took, or, in runs of 200 frames or more, what tessera holds or the device's live
+    /// objects growing more than 5 % from the first third of the readings (from frame 100) to
+    /// the last, lowest reading against lowest reading (shorter runs report the growth without
     /// judging it). Runs under 24 frames skip the shader edit.
     Soak(SoakArgs),
     /// Print one patch's tessellation as OpenGL makes it (point and triangle counts), and
@@ -737,6 +738,15 @@ pub struct SoakArgs {
     /// Overwrite an existing --json file.
     #[arg(long)]
     pub force: bool,
+    /// Leak memory or device objects every frame: the memory check's negative control.
+    #[arg(long, value_enum, hide = true)]
+    pub leak: Option<LeakArg>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LeakArg {
+    Bytes,
+    Objects,
 }
 
 #[derive(Args, Debug)]
@@ -818,6 +828,10 @@ impl SoakArgs {
             msaa: self.msaa,
             max_triangles: self.max_triangles,
             shader_dir: self.shader_dir.clone(),
+            leak: self.leak.map(|l| match l {
+                LeakArg::Bytes => crate::soak::Leak::Bytes,
+                LeakArg::Objects => crate::soak::Leak::Objects,
+            }),
         };
         let report = crate::soak::run(&config)?;
         print!("{}", report.summary());

@@ -1,3 +1,7 @@
+/// Counts the bytes Rust code holds, for the soak's memory readings.
+#[global_allocator]
+static ALLOCATOR: tessera::soak::CountingAllocator = tessera::soak::CountingAllocator;
+
 fn main() {
     return_large_blocks_when_freed();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("tessera=info,warn"))

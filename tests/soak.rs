@@ -87,8 +87,11 @@ fn a_short_soak_passes_does_everything_and_follows_its_seed() {
     }
     if cfg!(all(target_os = "linux", target_env = "gnu")) {
         assert!(u(&a, "/memory_end/heap_bytes") > 1 << 20);
-        assert_eq!(a["memory_growth"]["judged"], "heap");
     }
+    // The program counts its Rust heap, and that with the device memory is what is judged.
+    assert!(u(&a, "/memory_end/rust_heap_bytes") > 1 << 20);
+    assert_eq!(a["memory_growth"]["judged"], "held");
+    assert!(u(&a, "/memory_end/gpu_objects/render_pipelines") > 0);
     assert!(u(&a, "/memory_end/scene_texture_bytes") > 0 && u(&a, "/memory_end/scene_buffer_bytes") > 0);
     assert!(a["path"].as_array().unwrap().len() >= 10);
 
@@ -123,5 +126,23 @@ fn help_states_when_the_soak_fails() {
     let text = String::from_utf8_lossy(&o.stdout).replace('\n', " ");
     for words in ["validation error", "200 frames or more", "5 %", "frame 100", "--json", "--shader-dir"] {
         assert!(text.contains(words), "soak --help lacks {words:?}");
+    }
+}
+
+/// The memory check's negative controls: a run that leaks 64 KiB of heap a frame, and one that
+/// leaks one sampler a frame (a few hundred bytes, so only the count of live objects shows it),
+/// must each fail on what it leaked, and the same run without a leak passes.
+#[test]
+fn a_leak_of_bytes_or_of_device_objects_fails_the_soak() {
+    let small = ["--frames", "200", "--seed", "1", "--max-size", "128", "--max-triangles", "150000"];
+    let o = soak(&small);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    for (leak, words) in [("bytes", "memory (held) grew"), ("objects", "the device's live objects grew")] {
+        let o = soak(&[&small[..], &["--leak", leak]].concat());
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--leak {leak}: {stderr}");
+        let error: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+        assert_eq!(error.len(), 1, "{stderr}");
+        assert!(error[0].contains(words), "--leak {leak}: {}", error[0]);
     }
 }

@@ -2,6 +2,8 @@
 //! the growth judged from the first readings to the last.
 
 use super::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Memory after one frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -17,6 +19,9 @@ pub struct MemorySample {
     /// Bytes the C heap has handed out and not had back (glibc's `mallinfo2`; `None` off
     /// glibc): Rust's, wgpu's and lavapipe's allocations, lavapipe's "GPU memory" included.
     pub heap_bytes: Option<u64>,
+    /// Bytes Rust code holds on the heap ([`CountingAllocator`]; `None` where the program
+    /// does not use it): tessera's, wgpu's and naga's data, not the driver's.
+    pub rust_heap_bytes: Option<u64>,
     /// The scene's textures (`GpuScene::texture_bytes`: the virtual texture's caches and page
     /// table).
     pub scene_texture_bytes: u64,
@@ -29,27 +34,89 @@ pub struct MemorySample {
     /// renderer's own included (Vulkan and DX12; `None` elsewhere).
     pub gpu_allocated_bytes: Option<u64>,
     pub gpu_allocations: Option<usize>,
+    /// The device's live objects, where the backend counts them (`None` elsewhere).
+    pub gpu_objects: Option<GpuObjects>,
+}
+
+/// Live objects of one device, by kind (wgpu-hal's counters). A leaked pipeline, bind group
+/// or view holds few bytes of Rust heap but is one more here. Textures are left out: wgpu-hal
+/// 30's Vulkan backend counts their destruction and not their creation, so the count only
+/// falls; their views stand for them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct GpuObjects {
+    pub buffers: u64,
+    pub texture_views: u64,
+    pub samplers: u64,
+    pub bind_groups: u64,
+    pub bind_group_layouts: u64,
+    pub pipeline_layouts: u64,
+    pub shader_modules: u64,
+    pub render_pipelines: u64,
+    pub compute_pipelines: u64,
+    pub query_sets: u64,
+}
+
+impl GpuObjects {
+    /// The device's counts, or `None` where its backend keeps none.
+    pub fn of(device: &wgpu::Device) -> Option<Self> {
+        let c = device.get_internal_counters().hal;
+        let n = |c: &wgpu::wgt::InternalCounter| c.read().max(0) as u64;
+        let objects = Self {
+            buffers: n(&c.buffers),
+            texture_views: n(&c.texture_views),
+            samplers: n(&c.samplers),
+            bind_groups: n(&c.bind_groups),
+            bind_group_layouts: n(&c.bind_group_layouts),
+            pipeline_layouts: n(&c.pipeline_layouts),
+            shader_modules: n(&c.shader_modules),
+            render_pipelines: n(&c.render_pipelines),
+            compute_pipelines: n(&c.compute_pipelines),
+            query_sets: n(&c.query_sets),
+        };
+        (objects.total() > 0).then_some(objects)
+    }
+
+    pub fn total(&self) -> u64 {
+        let Self {
+            buffers,
+            texture_views,
+            samplers,
+            bind_groups,
+            bind_group_layouts,
+            pipeline_layouts,
+            shader_modules,
+            render_pipelines,
+            compute_pipelines,
+            query_sets,
+        } = *self;
+        buffers
+            + texture_views
+            + samplers
+            + bind_groups
+            + bind_group_layouts
+            + pipeline_layouts
+            + shader_modules
+            + render_pipelines
+            + compute_pipelines
+            + query_sets
+    }
 }
 
 /// Memory growth in percent: from frame [`RSS_FRAME`] to the end, as read, and the growth
 /// judged.
 ///
-/// Resident memory on lavapipe is a poor leak detector: the same path, to the same frame,
-/// reads up to 10 % apart from one run to the next, because lavapipe's and the loaders'
-/// threads each fill glibc arenas of their own, whose partly used pages stay resident, and
-/// LLVM's JIT buffers and code pages come and go beside them. So the quantity judged is the
-/// heap's bytes in use, which only a leak raises (a leaked scene, texture, buffer or pipeline
-/// is memory lavapipe or wgpu allocated there); where glibc is not there to say, it is the
-/// trimmed resident set.
+/// Resident memory and the C heap are poor leak detectors on lavapipe: both hold the driver,
+/// whose glibc arenas, JIT code and caches of compiled shader variants come and go by tens of
+/// MiB between two readings of the same scene in the same state (heaptrack puts those bytes
+/// in `libvulkan_lvp.so`, on its queue thread). So the quantity judged is what tessera holds
+/// ([`MemorySample::held_bytes`]: its Rust heap and its device memory), which a leaked scene,
+/// texture, buffer or pipeline raises and the driver's caches do not. Where the Rust heap is
+/// not counted it is the C heap, and off glibc the trimmed resident set.
 ///
-/// Even the heap, read in the same scene and state, moves by some 10 % between readings. In
-/// one such pair heaptrack put the whole 37 MiB difference in `libvulkan_lvp.so`, allocated on
-/// its queue thread while it ran command buffers: that is where llvmpipe compiles the shader
-/// variants each draw's state needs, and it evicts them by limits of its own. So two readings
-/// can tell a full cache from an emptied one, not a leak. The growth judged is that of the floor: the lowest reading over
-/// the first third of the readings from frame [`RSS_FRAME`], against the lowest over the last
-/// third. A leak lifts every reading after it, the lowest too; a cache that fills and empties
-/// lifts only some.
+/// Even so, the growth judged is that of the floor: the lowest reading over the first third
+/// of the readings from frame [`RSS_FRAME`], against the lowest over the last third. A leak
+/// lifts every reading after it, the lowest too; a cache that fills and empties lifts only
+/// some.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct MemoryGrowth {
     /// Frame [`RSS_FRAME`]'s reading against the last.
@@ -57,10 +124,13 @@ pub struct MemoryGrowth {
     /// The lowest reading over the first third of the readings against the lowest over the
     /// last third.
     pub floor_to_floor: Growth,
-    /// Which quantity is judged, floor to floor: `heap` or `rss_trimmed`.
+    /// Which quantity is judged, floor to floor: `held`, or where the Rust heap is not
+    /// counted, `heap`, or off glibc `rss_trimmed`.
     pub judged: String,
     /// Its two floors, in bytes.
     pub floors: Option<(u64, u64)>,
+    /// The two floors of the device's live objects, judged beside the bytes.
+    pub object_floors: Option<(u64, u64)>,
     /// Whether the run is long enough to judge it ([`RSS_CHECK_MIN_FRAMES`]).
     pub checked: bool,
     pub limit_percent: f64,
@@ -72,12 +142,25 @@ pub struct Growth {
     pub rss: Option<f64>,
     pub rss_trimmed: Option<f64>,
     pub heap: Option<f64>,
+    /// What tessera holds: the Rust heap and the device memory (see [`MemoryGrowth`]).
+    pub held: Option<f64>,
+    /// The device's live objects, all kinds together.
+    pub gpu_objects: Option<f64>,
 }
 
 type Quantity = fn(&MemorySample) -> Option<u64>;
 const RSS: Quantity = |m| m.rss_bytes;
 const RSS_TRIMMED: Quantity = |m| m.rss_trimmed_bytes;
 const HEAP: Quantity = |m| m.heap_bytes;
+const HELD: Quantity = |m| m.held_bytes();
+const GPU_OBJECTS: Quantity = |m| m.gpu_objects.map(|o| o.total());
+
+impl MemorySample {
+    /// What tessera holds: its Rust heap and the device memory of its buffers and textures.
+    pub fn held_bytes(&self) -> Option<u64> {
+        Some(self.rust_heap_bytes? + self.gpu_allocated_bytes.unwrap_or(0))
+    }
+}
 
 fn percent((a, b): (u64, u64)) -> Option<f64> {
     (a > 0).then(|| (b as f64 - a as f64) / a as f64 * 100.0)
@@ -86,7 +169,7 @@ fn percent((a, b): (u64, u64)) -> Option<f64> {
 impl Growth {
     fn of(pair: impl Fn(Quantity) -> Option<(u64, u64)>) -> Self {
         let p = |q| pair(q).and_then(percent);
-        Self { rss: p(RSS), rss_trimmed: p(RSS_TRIMMED), heap: p(HEAP) }
+        Self { rss: p(RSS), rss_trimmed: p(RSS_TRIMMED), heap: p(HEAP), held: p(HELD), gpu_objects: p(GPU_OBJECTS) }
     }
 }
 
@@ -97,13 +180,20 @@ impl MemoryGrowth {
         let end = samples.last().filter(|_| at.is_some());
         let ends = |q: Quantity| Some((q(at?)?, q(end?)?));
         let floors = |q: Quantity| Self::floors(samples, end?.frame, q);
-        let heap = samples.last().is_some_and(|e| e.heap_bytes.is_some());
-        let (judged, quantity) = if heap { ("heap", HEAP) } else { ("rss_trimmed", RSS_TRIMMED) };
+        let last = samples.last();
+        let (judged, quantity) = if last.is_some_and(|e| e.rust_heap_bytes.is_some()) {
+            ("held", HELD)
+        } else if last.is_some_and(|e| e.heap_bytes.is_some()) {
+            ("heap", HEAP)
+        } else {
+            ("rss_trimmed", RSS_TRIMMED)
+        };
         let mut g = Self {
             end_to_end: Growth::of(ends),
             floor_to_floor: Growth::of(floors),
             judged: judged.to_string(),
             floors: floors(quantity),
+            object_floors: floors(GPU_OBJECTS),
             checked: false,
             limit_percent: GROWTH_LIMIT_PERCENT,
         };
@@ -124,6 +214,11 @@ impl MemoryGrowth {
     /// The growth judged: the judged quantity's, floor to floor.
     pub fn judged_percent(&self) -> Option<f64> {
         self.floors.and_then(percent)
+    }
+
+    /// The growth of the device's live objects, floor to floor, judged as the bytes are.
+    pub fn objects_percent(&self) -> Option<f64> {
+        self.object_floors.and_then(percent)
     }
 }
 
@@ -201,4 +296,58 @@ pub(super) fn scene_buffer_bytes(scene: &GpuScene) -> u64 {
 
 pub(super) fn allocator(gpu: &GpuContext) -> Option<(u64, usize)> {
     gpu.device.generate_allocator_report().map(|r| (r.total_allocated_bytes, r.allocations.len()))
+}
+
+/// Bytes handed out through [`CountingAllocator`] and not yet given back.
+static RUST_HEAP_BYTES: AtomicUsize = AtomicUsize::new(0);
+
+/// The system allocator, counting the bytes Rust code holds. The C heap's count
+/// ([`heap_in_use`]) includes the driver's own allocations, and lavapipe's caches of compiled
+/// shader variants move it by tens of MiB between readings; this count holds only what Rust
+/// code allocates, which is every byte of tessera's, wgpu's and naga's data. The program
+/// installs it (`src/main.rs`); libraries and their tests need not.
+pub struct CountingAllocator;
+
+// SAFETY: every call goes to `System` with the caller's arguments unchanged; the counter is
+// only read for reports.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: the caller upholds `alloc`'s contract, which `System.alloc` shares.
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            RUST_HEAP_BYTES.fetch_add(layout.size(), Ordering::Relaxed);
+        }
+        p
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: as for `alloc`.
+        let p = unsafe { System.alloc_zeroed(layout) };
+        if !p.is_null() {
+            RUST_HEAP_BYTES.fetch_add(layout.size(), Ordering::Relaxed);
+        }
+        p
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from this allocator, so from `System`, with `layout`.
+        unsafe { System.dealloc(ptr, layout) };
+        RUST_HEAP_BYTES.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: as for `dealloc`, and `new_size` as `realloc` requires.
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            RUST_HEAP_BYTES.fetch_add(new_size, Ordering::Relaxed);
+            RUST_HEAP_BYTES.fetch_sub(layout.size(), Ordering::Relaxed);
+        }
+        p
+    }
+}
+
+/// Bytes Rust code holds, where the program allocates through [`CountingAllocator`].
+pub(super) fn rust_heap_in_use() -> Option<u64> {
+    // A running program holds some heap, so zero means nothing has counted.
+    Some(RUST_HEAP_BYTES.load(Ordering::Relaxed) as u64).filter(|&b| b > 0)
 }

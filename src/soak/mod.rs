@@ -5,8 +5,9 @@
 //! 16-slot virtual texture, which the view overfills (pages miss, a full cache refuses them or
 //! evicts others, and the LOD bias rises); and halfway through, a broken edit lands in a
 //! working copy of the shaders (`--shader-dir`), whose reload must be refused while frames go
-//! on with the old shaders. The report counts wgpu validation errors, memory at frame
-//! [`RSS_FRAME`] and at the end, GPU bytes, frame times and page faults.
+//! on with the old shaders. The report counts wgpu validation errors, memory from frame
+//! [`RSS_FRAME`] on, every [`READING_EVERY`] frames and at the end, GPU bytes, frame times and
+//! page faults.
 //!
 //! The path is made up front from the seed alone ([`plan`]), so two runs with one seed do the
 //! same things in the same order, and its checksum says so. Nothing here knows of clap: the
@@ -46,8 +47,7 @@ pub const RSS_FRAME: u64 = 100;
 /// from the first readings to the last ([`MemoryGrowth`]); shorter runs report the growth
 /// without judging it (frame 100 is too close to the end to tell growth from noise).
 pub const RSS_CHECK_MIN_FRAMES: u64 = 200;
-/// The growth judged is the C heap's bytes in use where glibc tells them, and resident
-/// memory elsewhere (see [`MemoryGrowth`]).
+/// The growth judged is that of what tessera holds, floor to floor (see [`MemoryGrowth`]).
 pub const GROWTH_LIMIT_PERCENT: f64 = 5.0;
 /// After frame [`RSS_FRAME`], memory is read every this many frames, so that the growth can
 /// be judged on the lowest readings rather than on two (see [`MemoryGrowth`]).
@@ -109,6 +109,17 @@ pub struct SoakConfig {
     /// The shaders to start from (`None`: the built-in ones). They are copied into a temporary
     /// folder, and the broken edit is made there, never here.
     pub shader_dir: Option<PathBuf>,
+    /// A leak made on purpose every frame, so that a test can show the memory check fails.
+    pub leak: Option<Leak>,
+}
+
+/// What [`SoakConfig::leak`] leaks each frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Leak {
+    /// 64 KiB of Rust heap.
+    Bytes,
+    /// One sampler: a few hundred bytes of heap, one more live object on the device.
+    Objects,
 }
 
 impl Default for SoakConfig {
@@ -122,6 +133,7 @@ impl Default for SoakConfig {
             msaa: 4,
             max_triangles: 500_000,
             shader_dir: None,
+            leak: None,
         }
     }
 }
@@ -235,6 +247,7 @@ pub fn run(config: &SoakConfig) -> Result<SoakReport> {
         }
         run.edit_shaders(step, frame_no)?;
         run.draw(step, frame_no)?;
+        run.leak(config.leak);
         if memory.contains(&frame_no) {
             run.sample_memory(step, frame_no);
         }
@@ -418,6 +431,15 @@ impl SoakRun {
         Ok(())
     }
 
+    /// The leak a test asked for, if any.
+    fn leak(&self, leak: Option<Leak>) {
+        match leak {
+            Some(Leak::Bytes) => std::mem::forget(std::hint::black_box(vec![1u8; 64 << 10])),
+            Some(Leak::Objects) => std::mem::forget(self.gpu.device.create_sampler(&Default::default())),
+            None => {}
+        }
+    }
+
     /// A memory reading after the step's frame.
     fn sample_memory(&mut self, step: &Step, frame_no: u64) {
         let alloc = allocator(&self.gpu);
@@ -427,6 +449,8 @@ impl SoakRun {
             rss_bytes: proc_status_bytes("VmRSS:"),
             rss_trimmed_bytes: trimmed_rss(),
             heap_bytes: heap_in_use(),
+            rust_heap_bytes: rust_heap_in_use(),
+            gpu_objects: GpuObjects::of(&self.gpu.device),
             scene_texture_bytes: self.gpu_scene.texture_bytes(),
             target_texture_bytes: crate::render::targets::target_bytes(
                 r.color_format,
@@ -604,7 +628,7 @@ mod tests {
     }
 
     #[test]
-    fn the_growth_judged_is_the_floors_so_a_cache_that_empties_is_not_a_leak() {
+    fn the_growth_judged_is_floor_to_floor_so_a_cache_that_empties_is_not_a_leak() {
         let heap = |readings: &[(u64, u64)]| -> Vec<MemorySample> {
             readings
                 .iter()
@@ -624,6 +648,15 @@ mod tests {
         let leak: Vec<(u64, u64)> = readings.iter().map(|&(f, m)| (f, m + (f - 100) / 10)).collect();
         let g = MemoryGrowth::new(&heap(&leak), 600);
         assert!(g.judged_percent().unwrap() > GROWTH_LIMIT_PERCENT, "{g:?}");
+        // Where the Rust heap is counted, what tessera holds is judged instead: here flat,
+        // while the C heap beside it swings with the driver's caches.
+        let held: Vec<MemorySample> = heap(&readings)
+            .into_iter()
+            .map(|s| MemorySample { rust_heap_bytes: Some(17 << 20), gpu_allocated_bytes: Some(12 << 20), ..s })
+            .collect();
+        let g = MemoryGrowth::new(&held, 600);
+        assert_eq!((g.judged.as_str(), g.floors), ("held", Some((29 << 20, 29 << 20))));
+        assert!(g.floor_to_floor.heap.unwrap() > 4.0);
         // A run that ends before frame 100 has nothing to judge.
         let g = MemoryGrowth::new(&heap(&[(40, 350)]), 40);
         assert_eq!((g.floors, g.checked), (None, false));
@@ -666,6 +699,9 @@ mod tests {
         let grown = MemoryGrowth { floors: Some((1000, 1055)), ..growth.clone() };
         let leaky = SoakReport { memory_growth: grown.clone(), ..ok.clone() };
         assert!(leaky.failures()[0].contains("grew 5.50 %"), "{:?}", leaky.failures());
+        let spawning = MemoryGrowth { object_floors: Some((200, 211)), ..growth.clone() };
+        let spawning = SoakReport { memory_growth: spawning, ..ok.clone() };
+        assert!(spawning.failures()[0].contains("live objects grew 5.50 %"), "{:?}", spawning.failures());
         // Too short a run to judge: reported, not failed.
         let short = SoakReport { memory_growth: MemoryGrowth { checked: false, ..grown }, ..ok.clone() };
         assert!(short.failures().is_empty());

@@ -152,6 +152,15 @@ impl SoakReport {
                 g.judged, g.limit_percent
             ));
         }
+        if let (true, Some(p)) = (g.checked, g.objects_percent())
+            && p > g.limit_percent
+        {
+            f.push(format!(
+                "the device's live objects grew {p:.2} % from the first third of the run to the last, lowest \
+                 count against lowest count (limit {} %)",
+                g.limit_percent
+            ));
+        }
         if !self.blank_frames.is_empty() {
             f.push(format!("frame(s) {:?} came out blank", self.blank_frames));
         }
@@ -215,13 +224,16 @@ impl SoakReport {
             format!("{} → {}", opt_mib(self.memory_at_rss_frame.as_ref().and_then(f)), opt_mib(f(&self.memory_end)))
         };
         line(format!(
-            "  memory      frame {RSS_FRAME} → end: RSS {}{}, trimmed {}{}, heap in use {}{}; peak RSS {}",
+            "  memory      frame {RSS_FRAME} → end: RSS {}{}, trimmed {}{}, heap in use {}{}, held by tessera {}{}; \
+             peak RSS {}",
             at(|m| m.rss_bytes),
             pct(g.end_to_end.rss),
             at(|m| m.rss_trimmed_bytes),
             pct(g.end_to_end.rss_trimmed),
             at(|m| m.heap_bytes),
             pct(g.end_to_end.heap),
+            at(MemorySample::held_bytes),
+            pct(g.end_to_end.held),
             opt_mib(self.rss_peak_bytes)
         ));
         self.growth_lines().into_iter().for_each(&mut line);
@@ -255,10 +267,12 @@ impl SoakReport {
         let f = &g.floor_to_floor;
         let pct = |p: Option<f64>| p.map_or("n/a".to_string(), |p| format!("{p:+.2} %"));
         line(format!(
-            "  floors      lowest reading, first third of the run → last third: RSS {}, trimmed {}, heap in use {}",
+            "  floors      lowest reading, first third of the run → last third: RSS {}, trimmed {}, heap in use {}, \
+             held by tessera {}",
             pct(f.rss),
             pct(f.rss_trimmed),
-            pct(f.heap)
+            pct(f.heap),
+            pct(f.held)
         ));
         let floors = g.floors.map_or(String::new(), |(a, b)| format!(" ({} → {})", opt_mib(a), opt_mib(b)));
         line(format!(
@@ -275,7 +289,29 @@ impl SoakReport {
                 (None, _) => format!("not measured (no reading at frame {RSS_FRAME})"),
             }
         ));
+        if let Some(l) = self.objects_line() {
+            line(l);
+        }
         lines
+    }
+
+    /// The device's live objects at frame [`RSS_FRAME`] and at the end, and their growth floor
+    /// to floor, where the backend counts them.
+    fn objects_line(&self) -> Option<String> {
+        let (a, b) = (self.memory_at_rss_frame?.gpu_objects?, self.memory_end.gpu_objects?);
+        let kinds = [
+            ("buffers", a.buffers, b.buffers),
+            ("views", a.texture_views, b.texture_views),
+            ("samplers", a.samplers, b.samplers),
+            ("bind groups", a.bind_groups, b.bind_groups),
+            ("shader modules", a.shader_modules, b.shader_modules),
+            ("render pipelines", a.render_pipelines, b.render_pipelines),
+            ("compute pipelines", a.compute_pipelines, b.compute_pipelines),
+            ("all", a.total(), b.total()),
+        ];
+        let counts: Vec<String> = kinds.iter().map(|(k, a, b)| format!("{k} {a} → {b}")).collect();
+        let growth = self.memory_growth.objects_percent().map_or("n/a".to_string(), |p| format!("{p:+.2} %"));
+        Some(format!("  objects     frame {RSS_FRAME} → end: {}; floor to floor {growth}", counts.join(", ")))
     }
 
     /// What the path did: the virtual texture, page faults, switches, frames, the shader edit,
