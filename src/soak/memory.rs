@@ -129,8 +129,6 @@ pub struct MemoryGrowth {
     pub judged: String,
     /// Its two floors, in bytes.
     pub floors: Option<(u64, u64)>,
-    /// The two floors of the device's live objects, judged beside the bytes.
-    pub object_floors: Option<(u64, u64)>,
     /// Whether the run is long enough to judge it ([`RSS_CHECK_MIN_FRAMES`]).
     pub checked: bool,
     pub limit_percent: f64,
@@ -193,7 +191,6 @@ impl MemoryGrowth {
             floor_to_floor: Growth::of(floors),
             judged: judged.to_string(),
             floors: floors(quantity),
-            object_floors: floors(GPU_OBJECTS),
             checked: false,
             limit_percent: GROWTH_LIMIT_PERCENT,
         };
@@ -218,7 +215,7 @@ impl MemoryGrowth {
 
     /// The growth of the device's live objects, floor to floor, judged as the bytes are.
     pub fn objects_percent(&self) -> Option<f64> {
-        self.object_floors.and_then(percent)
+        self.floor_to_floor.gpu_objects
     }
 }
 

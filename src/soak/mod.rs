@@ -699,7 +699,8 @@ mod tests {
         let grown = MemoryGrowth { floors: Some((1000, 1055)), ..growth.clone() };
         let leaky = SoakReport { memory_growth: grown.clone(), ..ok.clone() };
         assert!(leaky.failures()[0].contains("grew 5.50 %"), "{:?}", leaky.failures());
-        let spawning = MemoryGrowth { object_floors: Some((200, 211)), ..growth.clone() };
+        let objects = Growth { gpu_objects: Some(5.5), ..Default::default() };
+        let spawning = MemoryGrowth { floor_to_floor: objects, ..growth.clone() };
         let spawning = SoakReport { memory_growth: spawning, ..ok.clone() };
         assert!(spawning.failures()[0].contains("live objects grew 5.50 %"), "{:?}", spawning.failures());
         // Too short a run to judge: reported, not failed.
