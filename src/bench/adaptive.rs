@@ -42,6 +42,11 @@ pub struct AdaptiveRow {
     pub gpu_level_pass_ms: Option<f64>,
     pub gpu_pattern_pass_ms: Option<f64>,
     pub gpu_draw_ms: Option<f64>,
+    /// CPU time a frame of the driver's queue thread and of its rasteriser threads
+    /// (`cpu_time::CpuSplit`; on lavapipe the vertex stage and setup, and rasterisation and
+    /// the fragment stage). `None` where the threads cannot be read.
+    pub cpu_queue_ms: Option<f64>,
+    pub cpu_raster_ms: Option<f64>,
     pub patches_culled: Option<u32>,
 }
 
@@ -69,6 +74,7 @@ struct Measured {
     image: ReadbackImage,
     triangles: u64,
     gpu: GpuTimes,
+    cpu: Option<super::cpu_time::CpuSplit>,
     culled: Option<u32>,
 }
 
@@ -146,6 +152,8 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
                 gpu_level_pass_ms: c.gpu.levels_ms.filter(|_| c.test == "adaptive"),
                 gpu_pattern_pass_ms: c.gpu.patterns_ms.filter(|_| c.test == "adaptive"),
                 gpu_draw_ms: c.gpu.draw_ms,
+                cpu_queue_ms: c.cpu.map(|t| t.queue_ns as f64 / 1e6),
+                cpu_raster_ms: c.cpu.map(|t| t.raster_ns as f64 / 1e6),
                 patches_culled: c.culled,
             }
         })
@@ -161,6 +169,7 @@ fn measure(
     settings: &RenderSettings,
 ) -> Result<Measured> {
     let (ms, _) = bench.case(scene, settings)?;
+    let cpu = bench.cpu_per_frame;
     let (image, stats) = bench.offscreen.render(gpu, &mut bench.renderer, scene, &Camera::default(), settings)?;
     let times = bench.renderer.gpu_times;
     eprintln!("  {test} {level:?} {pixels:?}: {ms:.1} ms a frame, {} triangles", stats.triangles);
@@ -172,6 +181,7 @@ fn measure(
         image,
         triangles: stats.triangles,
         gpu: times,
+        cpu,
         culled: stats.adaptive.map(|a| a.patches_culled),
     })
 }
@@ -179,8 +189,8 @@ fn measure(
 pub fn markdown(r: &AdaptiveReport) -> String {
     let mut out = format!(
         "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. {}\n\n\
-         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass / level pass + pattern pass ms | GPU draw ms | patches culled |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass / level pass + pattern pass ms | GPU draw ms | CPU ms: queue thread / rasteriser threads | patches culled |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
         r.width,
         r.height,
@@ -197,7 +207,7 @@ pub fn markdown(r: &AdaptiveReport) -> String {
             _ => c.test.clone(),
         };
         out += &format!(
-            "| {} | {test} | {} | {} % | {} | {} | {} % | {:.4} | {:+.4} | {} | {} | {} |\n",
+            "| {} | {test} | {} | {} % | {} | {} | {} % | {:.4} | {:+.4} | {} | {} | {} | {} |\n",
             c.model,
             c.triangles_per_frame,
             significant(c.share_of_level_64 * 100.0),
@@ -212,6 +222,10 @@ pub fn markdown(r: &AdaptiveReport) -> String {
                 _ => "–".to_string(),
             },
             opt(c.gpu_draw_ms),
+            match (c.cpu_queue_ms, c.cpu_raster_ms) {
+                (Some(q), Some(r)) => format!("{} / {}", significant(q), significant(r)),
+                _ => "–".to_string(),
+            },
             c.patches_culled.map_or("–".to_string(), |n| n.to_string()),
         );
     }

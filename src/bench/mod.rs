@@ -127,6 +127,8 @@ struct Bencher<'a> {
     offscreen: Offscreen,
     frames: u32,
     runs: u32,
+    /// The last `time` call's CPU time a frame by thread role, where it could be read.
+    cpu_per_frame: Option<cpu_time::CpuSplit>,
 }
 
 impl Bencher<'_> {
@@ -145,7 +147,10 @@ impl Bencher<'_> {
     /// Mean milliseconds per frame over the runs, each run timed from its first submission to
     /// the GPU finishing its last frame. `frame` draws and submits one frame.
     fn time(&mut self, mut frame: impl FnMut(&mut Renderer, &Offscreen) -> Result<()>) -> Result<f64> {
+        let mut cpu = None;
         let mut run = |renderer: &mut Renderer, frames: u32| -> Result<f64> {
+            // The last run's split is the one kept: it is over the same frames as its time.
+            let cpu_start = cpu_time::cpu_split();
             let start = Instant::now();
             for _ in 0..frames {
                 frame(renderer, &self.offscreen)?;
@@ -154,6 +159,15 @@ impl Bencher<'_> {
                 .device
                 .poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
+            let per_frame = |ns: u64| ns / u64::from(frames);
+            cpu = cpu_start.zip(cpu_time::cpu_split()).map(|(a, b)| {
+                let d = b.since(a);
+                cpu_time::CpuSplit {
+                    app_ns: per_frame(d.app_ns),
+                    queue_ns: per_frame(d.queue_ns),
+                    raster_ns: per_frame(d.raster_ns),
+                }
+            });
             Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
         };
         // One frame first: pipeline and upload costs stay out of the timing.
@@ -162,6 +176,7 @@ impl Bencher<'_> {
         for _ in 0..self.runs {
             total += run(&mut self.renderer, self.frames)?;
         }
+        self.cpu_per_frame = cpu;
         self.gpu.check_errors()?;
         Ok(total / f64::from(self.runs))
     }
@@ -215,7 +230,7 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         write_json(args, &report)?;
         return Ok(None);
     }
-    let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs };
+    let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs, cpu_per_frame: None };
     // --adaptive and --techniques measure quality against the truth at twice the size.
     let against_truth = |what: &str, bench: &Bencher| {
         let samples = bench.renderer.samples;
