@@ -7,14 +7,7 @@
 /// Threads that ended before the call no longer count, so take differences over spans in which
 /// no thread ends. `None` off Linux.
 pub fn process_cpu_ns() -> Option<u64> {
-    let mut total = 0u64;
-    for task in std::fs::read_dir("/proc/self/task").ok()? {
-        let Ok(text) = std::fs::read_to_string(task.ok()?.path().join("schedstat")) else {
-            continue;
-        };
-        total += text.split_whitespace().next()?.parse::<u64>().ok()?;
-    }
-    Some(total)
+    cpu_split().map(CpuSplit::total)
 }
 
 /// CPU time split by what ran it. On lavapipe the driver's queue thread executes the command
@@ -41,6 +34,15 @@ impl CpuSplit {
         }
     }
 
+    pub fn total(self) -> u64 {
+        self.app_ns + self.queue_ns + self.raster_ns
+    }
+
+    /// Each role's time over `n` (a frame's share of `n` frames).
+    pub fn divided_by(self, n: u64) -> CpuSplit {
+        CpuSplit { app_ns: self.app_ns / n, queue_ns: self.queue_ns / n, raster_ns: self.raster_ns / n }
+    }
+
     /// Counts `ns` run by a thread named `name`, the main thread where `main`.
     fn add(&mut self, main: bool, name: &str, ns: u64) {
         let slot = if name.starts_with("llvmpipe-") {
@@ -54,8 +56,8 @@ impl CpuSplit {
     }
 }
 
-/// The process's CPU time so far by [`CpuSplit`]'s roles, with `process_cpu_ns`' caveat about
-/// threads that end. `None` off Linux.
+/// The process's CPU time so far by [`CpuSplit`]'s roles, with [`process_cpu_ns`]' caveat
+/// about threads that end. `None` off Linux.
 pub fn cpu_split() -> Option<CpuSplit> {
     let pid = std::process::id().to_string();
     let mut split = CpuSplit::default();
@@ -76,6 +78,15 @@ pub fn cpu_split() -> Option<CpuSplit> {
 mod tests {
     use super::*;
 
+    /// Some tens of milliseconds of work on this thread.
+    fn busy() {
+        let mut x = 0u64;
+        for i in 0..20_000_000u64 {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(i));
+        }
+        std::hint::black_box(x);
+    }
+
     #[test]
     fn threads_are_counted_by_their_role() {
         let mut split = CpuSplit::default();
@@ -86,6 +97,8 @@ mod tests {
         split.add(false, "llvmpipe-0", 1000);
         split.add(false, "llvmpipe-1", 2000);
         assert_eq!(split, CpuSplit { app_ns: 3, queue_ns: 140, raster_ns: 3000 });
+        assert_eq!(split.total(), 3143);
+        assert_eq!(split.divided_by(2), CpuSplit { app_ns: 1, queue_ns: 70, raster_ns: 1500 });
         let later = CpuSplit { app_ns: 5, queue_ns: 150, raster_ns: 3500 };
         assert_eq!(later.since(split), CpuSplit { app_ns: 2, queue_ns: 10, raster_ns: 500 });
     }
@@ -95,11 +108,7 @@ mod tests {
     fn the_split_counts_this_thread_s_work() {
         // The test harness runs tests on threads of its own, which count as the queue's.
         let before = cpu_split().expect("schedstat readable");
-        let mut x = 0u64;
-        for i in 0..20_000_000u64 {
-            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(i));
-        }
-        std::hint::black_box(x);
+        busy();
         let d = cpu_split().unwrap().since(before);
         assert!(d.app_ns + d.queue_ns > 1_000_000, "{d:?}");
     }
@@ -108,11 +117,7 @@ mod tests {
     #[test]
     fn cpu_time_grows_with_work_done() {
         let before = process_cpu_ns().expect("schedstat readable");
-        let mut x = 0u64;
-        for i in 0..20_000_000u64 {
-            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(i));
-        }
-        std::hint::black_box(x);
+        busy();
         let after = process_cpu_ns().unwrap();
         assert!(after > before + 1_000_000, "{before} → {after}");
     }

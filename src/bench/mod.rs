@@ -159,15 +159,7 @@ impl Bencher<'_> {
                 .device
                 .poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| anyhow!("waiting for the GPU: {e}"))?;
-            let per_frame = |ns: u64| ns / u64::from(frames);
-            cpu = cpu_start.zip(cpu_time::cpu_split()).map(|(a, b)| {
-                let d = b.since(a);
-                cpu_time::CpuSplit {
-                    app_ns: per_frame(d.app_ns),
-                    queue_ns: per_frame(d.queue_ns),
-                    raster_ns: per_frame(d.raster_ns),
-                }
-            });
+            cpu = cpu_start.zip(cpu_time::cpu_split()).map(|(a, b)| b.since(a).divided_by(u64::from(frames)));
             Ok(start.elapsed().as_secs_f64() * 1000.0 / f64::from(frames))
         };
         // One frame first: pipeline and upload costs stay out of the timing.
