@@ -45,8 +45,9 @@ var<private> vt_request_slot: i32 = -1;
 var<private> vt_request_heights: bool = false;
 var<private> vt_height_mip: f32 = -1.0;
 
-// Where one level's page table lies in `page_table`, and its page grid. Rust twin:
-// `render::vt_gpu::VtTableLevel`.
+// Where one level's page table lies in `page_table`, and its page grid: the lookups compute
+// the grid (`vt_page`); the field fills the element to the 16 bytes a uniform array's
+// stride takes, with the value a reader expects. Rust twin: `render::vt_gpu::VtTableLevel`.
 struct VtTableLevel {
     origin: vec2<u32>,
     pages: vec2<u32>,
@@ -107,10 +108,13 @@ fn vt_wrap(uv: vec2<f32>) -> vec2<f32> {
     return uv - floor(uv);
 }
 
-// The page under `uv` at `level`, by its page grid.
+// The page under `uv` at `level`, by its page grid (`vt::layout::Layout::level_pages`,
+// computed rather than read from `vt.table`: a per-pixel index into a uniform array is a
+// gather lane by lane on a CPU adapter).
 fn vt_page(uv: vec2<f32>, level: u32) -> vec2<u32> {
-    let p = vec2<u32>(uv * vec2<f32>(vt_level_size(level)) / f32(VT_PAYLOAD));
-    return min(p, vt.table[level].pages - 1u);
+    let size = vt_level_size(level);
+    let p = vec2<u32>(uv * vec2<f32>(size) / f32(VT_PAYLOAD));
+    return min(p, (size + (VT_PAYLOAD - 1u)) / VT_PAYLOAD - 1u);
 }
 
 struct VtHit {
@@ -123,7 +127,11 @@ struct VtHit {
 
 // One lookup: the slot holding `uv` at `level`, or its nearest resident ancestor.
 fn vt_find(uv: vec2<f32>, level: u32) -> VtHit {
-    let page = vt_page(uv, level);
+    return vt_find_page(vt_page(uv, level), level);
+}
+
+// `vt_find` of the page at `level` that `vt_page` gave.
+fn vt_find_page(page: vec2<u32>, level: u32) -> VtHit {
     let e = textureLoad(page_table, vec2<i32>(vt.table[level].origin + page), 0).r;
     var hit: VtHit;
     hit.slot = e & ((1u << VT_TABLE_LEVEL_SHIFT) - 1u);
@@ -192,9 +200,8 @@ fn vt_levels(g: VtGrad) -> vec3<f32> {
     return vec3<f32>(l0, min(l0 + 1.0, last), w);
 }
 
-// One level of `material_texels`: one page lookup, then every map at each probe.
-fn vt_texels_at(uv: vec2<f32>, level: u32, g: VtGrad, with_normal: bool) -> MaterialTexels {
-    let hit = vt_find(uv, level);
+// One level of `material_texels`, from its page lookup: every map at each probe.
+fn vt_texels_at(uv: vec2<f32>, hit: VtHit, g: VtGrad, with_normal: bool) -> MaterialTexels {
     var t: MaterialTexels;
     for (var i = 0u; i < g.probes; i++) {
         let p = vt_probe(uv, hit, g, i);
@@ -225,12 +232,15 @@ fn material_fragment(position: vec4<f32>, height_mip: f32) {
     if n == 0u {
         return;
     }
+    // The tile is a power of two a side, so shifts and masks stand in for divisions, which
+    // a SIMD fragment stage on a CPU (llvmpipe) runs lane by lane.
+    let shift = countTrailingZeros(n);
     let pixel = vec2<u32>(position.xy);
-    let tile = pixel / n;
+    let tile = pixel >> vec2<u32>(shift);
     var h = tile.x * 0x8da6b343u ^ tile.y * 0xd8163841u;
     h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
-    let local = pixel % n;
-    if (h + frame.feedback_frame) % (n * n) == local.y * n + local.x {
+    let local = pixel & vec2<u32>(n - 1u);
+    if ((h + frame.feedback_frame) & (n * n - 1u)) == ((local.y << shift) | local.x) {
         vt_request_slot = i32(tile.y * frame.feedback_tiles_x + tile.x);
     }
     vt_request_heights = frame.feedback_vertex_heights != 0u && height_mip >= 0.0
@@ -238,11 +248,13 @@ fn material_fragment(position: vec4<f32>, height_mip: f32) {
     vt_height_mip = height_mip;
 }
 
-// Writes this fragment's page request for a lookup at `uv` of footprint `g`, where it asks.
-fn vt_request(uv: vec2<f32>, g: VtGrad) {
+// Writes this fragment's page request, where it asks: the finer trilinear level's `page` of
+// a lookup at `uv`, or the vertex stage's height page there.
+fn vt_request(uv: vec2<f32>, level: u32, page: vec2<u32>) {
     if vt_request_slot >= 0 {
-        let r = feedback_request(uv, g, vt_request_heights, vt_height_mip);
-        page_requests[vt_request_slot] = PageRequest(r.x, r.y); // in-pass feedback
+        let heights = vt_height_level(vt_height_mip);
+        let word = select(vt_request_word(level, page), vt_request_word(heights, vt_page(uv, heights)), vt_request_heights);
+        page_requests[vt_request_slot] = PageRequest(word, vt.feedback_id); // in-pass feedback
     }
 }
 
@@ -258,11 +270,13 @@ fn material_texels(uv_in: vec2<f32>, with_normal: bool) -> MaterialTexels {
 fn material_texels_grad(uv_in: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal: bool) -> MaterialTexels {
     let g = vt_grad_from(dx, dy);
     let uv = vt_wrap(uv_in);
-    vt_request(uv, g);
     let l = vt_levels(g);
-    var t = vt_texels_at(uv, u32(l.x), g, with_normal);
+    let level = u32(l.x);
+    let page = vt_page(uv, level);
+    vt_request(uv, level, page);
+    var t = vt_texels_at(uv, vt_find_page(page, level), g, with_normal);
     if l.z > 0.0 {
-        let c = vt_texels_at(uv, u32(l.y), g, with_normal);
+        let c = vt_texels_at(uv, vt_find(uv, u32(l.y)), g, with_normal);
         t.color = mix(t.color, c.color, l.z);
         t.normal = mix(t.normal, c.normal, l.z);
         t.specular = mix(t.specular, c.specular, l.z);
@@ -370,14 +384,21 @@ fn fs_feedback(in: FeedbackOut) -> @location(0) vec2<u32> {
 // stage's height lookup there at `height_mip`.
 fn feedback_request(uv_in: vec2<f32>, g: VtGrad, heights: bool, height_mip: f32) -> vec2<u32> {
     let uv = vt_wrap(uv_in);
-    let last = f32(vt.levels - 1u);
-    var level = u32(clamp(floor(g.lod), 0.0, last));
+    var level = u32(clamp(floor(g.lod), 0.0, f32(vt.levels - 1u)));
     if heights {
-        level = u32(clamp(floor(height_mip + vt.lod_bias + frame.lod_bias), 0.0, last));
+        level = vt_height_level(height_mip);
     }
-    let page = vt_page(uv, level);
-    let word = (level << VT_FEEDBACK_LEVEL_SHIFT) | (page.y << VT_FEEDBACK_PAGE_BITS) | page.x;
-    return vec2<u32>(word | VT_FEEDBACK_VALID, vt.feedback_id);
+    return vec2<u32>(vt_request_word(level, vt_page(uv, level)), vt.feedback_id);
+}
+
+// The finer level the vertex stage's height lookup at `height_mip` reads (`height_exact`).
+fn vt_height_level(height_mip: f32) -> u32 {
+    return u32(clamp(floor(height_mip + vt.lod_bias + frame.lod_bias), 0.0, f32(vt.levels - 1u)));
+}
+
+// A page request as the feedback carries it.
+fn vt_request_word(level: u32, page: vec2<u32>) -> u32 {
+    return (level << VT_FEEDBACK_LEVEL_SHIFT) | (page.y << VT_FEEDBACK_PAGE_BITS) | page.x | VT_FEEDBACK_VALID;
 }
 
 // The techniques that march the view ray ask for the page where it lands, the heights on the

@@ -569,8 +569,8 @@ fn bench_vt_quick_reports_both_ways_of_asking_and_cpu_time() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| cube |")).collect();
     assert_eq!(rows.len(), 2, "{stdout}");
-    // model, test, then seven measured columns.
-    assert!(rows.iter().all(|r| r.split('|').count() == 11), "{stdout}");
+    // model, test, then eight measured columns.
+    assert!(rows.iter().all(|r| r.split('|').count() == 12), "{stdout}");
     assert_eq!(stdout.lines().filter(|l| l.starts_with("Fly-through over the procedural rock")).count(), 2, "{stdout}");
 
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -585,6 +585,10 @@ fn bench_vt_quick_reports_both_ways_of_asking_and_cpu_time() {
         // Every thread's CPU time a frame, each way (Linux says it).
         for key in ["direct_ms", "virtual_ms", "separate_ms"] {
             assert!(positive(&c["cpu"][key]), "cpu {key}: {c}");
+        }
+        // Each pass's GPU time (lavapipe has timestamp queries), the separate feedback pass's too.
+        for key in ["direct_draw_ms", "virtual_draw_ms", "separate_draw_ms", "separate_feedback_ms"] {
+            assert!(positive(&c["gpu"][key]), "gpu {key}: {c}");
         }
     }
     for fly in [&report["fly_through"], &report["fly_through_separate"]] {

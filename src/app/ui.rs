@@ -511,6 +511,9 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     } else {
         ui.label(format!("GPU: pre-pass {}, draw {}", ms(t.prepass_ms), ms(t.draw_ms)));
     }
+    if t.feedback_ms.is_some() {
+        ui.label(format!("GPU: feedback pass {}", ms(t.feedback_ms)));
+    }
     ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
     ui.label(format!("GPU: {}", info.adapter));
     ui.small("F1 panel, F12 screenshot, Esc quit");

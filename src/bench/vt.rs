@@ -15,7 +15,7 @@ use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::render::techniques::{self, Geometry};
 use crate::render::vt_gpu::VtConfig;
-use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer};
+use crate::render::{FrameExtras, GpuScene, GpuTimes, Offscreen, Renderer};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail};
@@ -39,6 +39,19 @@ pub struct VtCase {
     /// adapter the frame's cost without the time the machine's other work took from it.
     /// Medians; `None` where the platform does not say.
     pub cpu: Option<CpuTimes>,
+    /// The GPU timers of each run's last frame, per pass; medians. `None` where the adapter
+    /// has no timestamp queries.
+    pub gpu: Option<GpuPassTimes>,
+}
+
+/// Medians of GPU milliseconds, per pass: the main pass each way, and the separate feedback
+/// pass where the requests come from it.
+#[derive(Serialize, Debug)]
+pub struct GpuPassTimes {
+    pub direct_draw_ms: f64,
+    pub virtual_draw_ms: f64,
+    pub separate_draw_ms: f64,
+    pub separate_feedback_ms: f64,
 }
 
 /// Medians of CPU milliseconds a frame, each way.
@@ -87,11 +100,12 @@ pub struct VtReport {
     pub fly_through_separate: FlyThrough,
 }
 
-/// One timed run: wall and CPU milliseconds a frame.
+/// One timed run: wall and CPU milliseconds a frame, and its last frame's GPU timers.
 #[derive(Clone, Copy)]
 struct RunTime {
     wall_ms: f64,
     cpu_ms: Option<f64>,
+    gpu: GpuTimes,
 }
 
 /// Milliseconds a frame over `frames` frames, the virtual textures updated (never waiting)
@@ -118,7 +132,9 @@ fn run_frames(
     gpu.check_errors()?;
     let per_frame = |ns: f64| ns / 1e6 / f64::from(frames);
     let cpu_ms = cpu_start.zip(process_cpu_ns()).map(|(a, b)| per_frame(b.saturating_sub(a) as f64));
-    Ok(RunTime { wall_ms: per_frame(start.elapsed().as_nanos() as f64), cpu_ms })
+    let wall_ms = per_frame(start.elapsed().as_nanos() as f64);
+    renderer.refresh_gpu_times(&gpu.queue);
+    Ok(RunTime { wall_ms, cpu_ms, gpu: renderer.gpu_times })
 }
 
 /// `renderers`: the main pass asking for pages, and a separate pass asking.
@@ -173,6 +189,21 @@ impl Case<'_> {
     }
 }
 
+impl GpuPassTimes {
+    /// The medians of direct, virtual and separate-pass runs, where every run has its timers.
+    fn of(runs: &[Vec<RunTime>; 3]) -> Option<Self> {
+        let med = |r: &[RunTime], pass: fn(&GpuTimes) -> Option<f64>| {
+            r.iter().map(|t| pass(&t.gpu)).collect::<Option<Vec<_>>>().map(median)
+        };
+        Some(Self {
+            direct_draw_ms: med(&runs[0], |t| t.draw_ms)?,
+            virtual_draw_ms: med(&runs[1], |t| t.draw_ms)?,
+            separate_draw_ms: med(&runs[2], |t| t.draw_ms)?,
+            separate_feedback_ms: med(&runs[2], |t| t.feedback_ms)?,
+        })
+    }
+}
+
 impl CpuTimes {
     /// The medians of direct, virtual and separate-pass runs, where every run has a CPU time.
     fn of(runs: &[Vec<RunTime>; 3]) -> Option<Self> {
@@ -215,6 +246,7 @@ fn time_case(
     let [direct_ms, virtual_ms, separate_ms] =
         [&direct_runs_ms, &virtual_runs_ms, &separate_runs_ms].map(|r| median(r.clone()));
     let cpu = CpuTimes::of(&runs_of);
+    let gpu_times = GpuPassTimes::of(&runs_of);
     let name = case.name();
     eprintln!(
         "  {} {name}: direct {direct_ms:.2} ms, virtual {virtual_ms:.2} ms, with the separate pass {separate_ms:.2} ms{}",
@@ -235,6 +267,7 @@ fn time_case(
         separate_runs_ms,
         fps_ratio: direct_ms / virtual_ms,
         cpu,
+        gpu: gpu_times,
     })
 }
 
@@ -329,7 +362,7 @@ fn frames_to_settle(
 
 pub fn markdown(r: &VtReport) -> String {
     let mut out = format!(
-        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians. The virtual texture's page requests come from the main pass; the separate-pass columns ask from a separate feedback pass instead. CPU: the process's CPU time a frame, all threads (on a CPU adapter, the frame's cost without the time other work took from it).\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps | separate pass: ms/frame | fps / direct fps | CPU ms/frame: direct / virtual / separate | direct CPU / virtual CPU |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        "Adapter: {}, {}×{}, anisotropy {}; {} runs of {} frames a case, direct and virtual runs alternating; medians. The virtual texture's page requests come from the main pass; the separate-pass columns ask from a separate feedback pass instead. CPU: the process's CPU time a frame, all threads (on a CPU adapter, the frame's cost without the time other work took from it). GPU: the timestamp queries of each run's last frame, per pass: the main pass, and for the separate-pass runs the main pass + the feedback pass.\n\n| model | test | direct ms/frame | virtual ms/frame | virtual fps / direct fps | separate pass: ms/frame | fps / direct fps | CPU ms/frame: direct / virtual / separate | direct CPU / virtual CPU | GPU ms: direct / virtual / separate + feedback pass |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter, r.width, r.height, r.anisotropy, r.runs, r.frames
     );
     let pct = |x: f64| super::significant(x * 100.0);
@@ -338,8 +371,13 @@ pub fn markdown(r: &VtReport) -> String {
             let ms = [t.direct_ms, t.virtual_ms, t.separate_ms].map(super::significant);
             (ms.join(" / "), format!("{} %", pct(t.direct_ms / t.virtual_ms)))
         });
+        let gpu = c.gpu.as_ref().map_or("–".into(), |t| {
+            let [d, v, s, f] = [t.direct_draw_ms, t.virtual_draw_ms, t.separate_draw_ms, t.separate_feedback_ms]
+                .map(super::significant);
+            format!("{d} / {v} / {s} + {f}")
+        });
         out += &format!(
-            "| {} | {} | {} | {} | {} % | {} | {} % | {cpu} | {cpu_ratio} |\n",
+            "| {} | {} | {} | {} | {} % | {} | {} % | {cpu} | {cpu_ratio} | {gpu} |\n",
             c.model,
             c.technique,
             super::significant(c.direct_ms),

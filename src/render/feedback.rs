@@ -60,8 +60,10 @@ impl FeedbackSource {
 }
 
 /// Pixels a side of the main pass's request tiles: one pixel of each asks each frame, so every
-/// pixel has asked within `TILE`² frames.
+/// pixel has asked within `TILE`² frames. A power of two, as the shader's tile arithmetic
+/// (`material_fragment`) assumes.
 pub const TILE: u32 = 4;
+const _: () = assert!(TILE.is_power_of_two());
 
 pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 /// Bytes of one request, in the separate pass's texels and the main pass's buffer alike.

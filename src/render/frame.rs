@@ -20,6 +20,7 @@ use crate::settings::{FLATNESS_PIXELS, RenderSettings, TessMode};
 /// The timed compute passes' labels.
 const PRE_PASS: &str = "tessellation pre-pass";
 const LEVEL_PASS: &str = "adaptive level pass";
+const FEEDBACK_PASS: &str = "vt feedback";
 const PATTERN_PASS: &str = "adaptive pattern pass";
 
 /// What one frame draws: the scene, from where, and how.
@@ -479,8 +480,9 @@ impl Renderer {
         let Some((color, depth)) = self.feedback.begin(&gpu.device, targets.width, targets.height) else {
             return;
         };
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(FEEDBACK_PASS, encoder));
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("vt feedback"),
+            label: Some(FEEDBACK_PASS),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: color,
                 depth_slice: None,
@@ -495,7 +497,7 @@ impl Renderer {
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: query.as_ref().and_then(|q| q.render_pass_timestamp_writes()),
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -514,6 +516,9 @@ impl Renderer {
         let kind = PassKind::Feedback(prepared.displaced, heights);
         self.draw_mesh(&mut pass, scene, settings, false, kind, &mut ignored);
         drop(pass);
+        if let (Some(p), Some(q)) = (&self.profiler, query) {
+            p.end_query(encoder, q);
+        }
         self.feedback.copy_out(&gpu.device, encoder);
     }
 
@@ -552,9 +557,15 @@ impl Renderer {
     fn end_frame(&mut self, queue: &wgpu::Queue) {
         self.feedback.after_submit();
         let Some(p) = &mut self.profiler else { return };
-        if p.end_frame().is_err() {
-            return;
+        if p.end_frame().is_ok() {
+            self.refresh_gpu_times(queue);
         }
+    }
+
+    /// Picks up GPU times that have arrived since the last frame ended: after a wait for the
+    /// GPU, the last frame's own (benchmarks read them so).
+    pub fn refresh_gpu_times(&mut self, queue: &wgpu::Queue) {
+        let Some(p) = &mut self.profiler else { return };
         while let Some(results) = p.process_finished_frame(queue.get_timestamp_period()) {
             let ms = |label: &str| {
                 results
@@ -568,6 +579,7 @@ impl Renderer {
                 levels_ms: ms(LEVEL_PASS),
                 patterns_ms: ms(PATTERN_PASS),
                 draw_ms: ms("draw"),
+                feedback_ms: ms(FEEDBACK_PASS),
             };
         }
     }

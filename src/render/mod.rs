@@ -139,12 +139,14 @@ pub struct GpuTimes {
     pub patterns_ms: Option<f64>,
     /// The main render pass.
     pub draw_ms: Option<f64>,
+    /// The separate feedback pass (where the virtual textures' page requests come from it).
+    pub feedback_ms: Option<f64>,
 }
 
 impl GpuTimes {
     /// The frame's GPU time: every pass timed, summed; `None` when none was.
     pub fn total_ms(&self) -> Option<f64> {
-        let parts = [self.prepass_ms, self.levels_ms, self.patterns_ms, self.draw_ms];
+        let parts = [self.prepass_ms, self.levels_ms, self.patterns_ms, self.draw_ms, self.feedback_ms];
         parts.iter().flatten().copied().reduce(|a, b| a + b)
     }
 }
