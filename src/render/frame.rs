@@ -20,8 +20,9 @@ use crate::settings::{FLATNESS_PIXELS, RenderSettings, TessMode};
 /// The timed compute passes' labels.
 const PRE_PASS: &str = "tessellation pre-pass";
 const LEVEL_PASS: &str = "adaptive level pass";
-const FEEDBACK_PASS: &str = "vt feedback";
 const PATTERN_PASS: &str = "adaptive pattern pass";
+/// The separate feedback pass's label, under which it is timed too.
+const FEEDBACK_PASS: &str = "vt feedback";
 
 /// What one frame draws: the scene, from where, and how.
 #[derive(Clone, Copy)]
