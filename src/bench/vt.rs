@@ -189,17 +189,19 @@ impl Case<'_> {
     }
 }
 
+/// The median of `value` over `runs`, where every run has one.
+fn median_of(runs: &[RunTime], value: impl Fn(&RunTime) -> Option<f64>) -> Option<f64> {
+    runs.iter().map(value).collect::<Option<Vec<_>>>().map(median)
+}
+
 impl GpuPassTimes {
     /// The medians of direct, virtual and separate-pass runs, where every run has its timers.
     fn of(runs: &[Vec<RunTime>; 3]) -> Option<Self> {
-        let med = |r: &[RunTime], pass: fn(&GpuTimes) -> Option<f64>| {
-            r.iter().map(|t| pass(&t.gpu)).collect::<Option<Vec<_>>>().map(median)
-        };
         Some(Self {
-            direct_draw_ms: med(&runs[0], |t| t.draw_ms)?,
-            virtual_draw_ms: med(&runs[1], |t| t.draw_ms)?,
-            separate_draw_ms: med(&runs[2], |t| t.draw_ms)?,
-            separate_feedback_ms: med(&runs[2], |t| t.feedback_ms)?,
+            direct_draw_ms: median_of(&runs[0], |t| t.gpu.draw_ms)?,
+            virtual_draw_ms: median_of(&runs[1], |t| t.gpu.draw_ms)?,
+            separate_draw_ms: median_of(&runs[2], |t| t.gpu.draw_ms)?,
+            separate_feedback_ms: median_of(&runs[2], |t| t.gpu.feedback_ms)?,
         })
     }
 }
@@ -207,11 +209,11 @@ impl GpuPassTimes {
 impl CpuTimes {
     /// The medians of direct, virtual and separate-pass runs, where every run has a CPU time.
     fn of(runs: &[Vec<RunTime>; 3]) -> Option<Self> {
-        let medians = runs.each_ref().map(|r| r.iter().map(|t| t.cpu_ms).collect::<Option<Vec<_>>>().map(median));
-        match medians {
-            [Some(direct_ms), Some(virtual_ms), Some(separate_ms)] => Some(Self { direct_ms, virtual_ms, separate_ms }),
-            _ => None,
-        }
+        Some(Self {
+            direct_ms: median_of(&runs[0], |t| t.cpu_ms)?,
+            virtual_ms: median_of(&runs[1], |t| t.cpu_ms)?,
+            separate_ms: median_of(&runs[2], |t| t.cpu_ms)?,
+        })
     }
 }
 
