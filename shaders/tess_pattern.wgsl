@@ -11,6 +11,8 @@ struct TessParams {
     triangles: u32,
     // 3 for triangles, 6 for the line-list wireframe (each triangle's three edges).
     indices_per_triangle: u32,
+    // Patches the index list covers.
+    copies: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: TessParams;
@@ -140,14 +142,16 @@ fn make_triangle(n: u32, t: u32) -> vec3<u32> {
 @compute @workgroup_size(64)
 fn build_pattern(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
+    let copy = id.y;
     let n = params.level;
-    if i < params.points {
+    if i < params.points && copy == 0u {
         points[i] = make_point(n, i);
     }
-    if i < params.triangles {
-        let t = make_triangle(n, i);
-        if params.indices_per_triangle == 6u {
-            let base = 6u * i;
+    if i < params.triangles && copy < params.copies {
+        let t = make_triangle(n, i) + vec3<u32>(copy * params.points);
+        let per = params.indices_per_triangle;
+        let base = (copy * params.triangles + i) * per;
+        if per == 6u {
             indices[base] = t.x;
             indices[base + 1u] = t.y;
             indices[base + 2u] = t.y;
@@ -155,9 +159,9 @@ fn build_pattern(@builtin(global_invocation_id) id: vec3<u32>) {
             indices[base + 4u] = t.z;
             indices[base + 5u] = t.x;
         } else {
-            indices[3u * i] = t.x;
-            indices[3u * i + 1u] = t.y;
-            indices[3u * i + 2u] = t.z;
+            indices[base] = t.x;
+            indices[base + 1u] = t.y;
+            indices[base + 2u] = t.z;
         }
     }
 }

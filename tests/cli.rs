@@ -635,8 +635,15 @@ fn bench_quick_reports_every_case_of_its_models() {
         }
         let (ms, fps) = (c["ms_per_frame"].as_f64().unwrap(), c["fps"].as_f64().unwrap());
         assert!(ms > 0.0 && ms.is_finite() && (fps * ms - 1000.0).abs() < 1e-6, "{c}");
-        // The raw-triangle yardstick is drawn beside the level-64 case only.
-        assert_eq!(c["raw_ms_per_frame"].as_f64().is_some_and(|r| r > 0.0), level == 64, "{c}");
+        // The raw-triangle yardstick is drawn beside every displaced case, and the rates
+        // follow from the times.
+        let displaced = c["tessellation"] != "none";
+        assert_eq!(c["raw_ms_per_frame"].as_f64().is_some_and(|r| r > 0.0), displaced, "{c}");
+        let rate = c["mtri_per_s"].as_f64().unwrap();
+        assert!((rate * ms * 1000.0 - triangles as f64).abs() < 1e-3 * triangles as f64, "{c}");
+        if let Some(raw) = c["raw_ms_per_frame"].as_f64() {
+            assert!((c["share_of_raw_rate"].as_f64().unwrap() - raw / ms).abs() < 1e-9, "{c}");
+        }
     }
     assert_eq!(cases[0]["ratio_to_normal_mapping"].as_f64(), Some(1.0));
 

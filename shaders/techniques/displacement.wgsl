@@ -1,8 +1,9 @@
 // Displacement mapping (thesis 6.5) on the compute-built tessellation pattern. wgpu has no
-// tessellation stages, so the vertex stage plays the evaluation shader. Uniform mode:
-// instance = patch (mesh triangle), vertex = pattern point (src/render/techniques/
-// displacement.rs). Adaptive mode: vertex = an emitted point, which names its patch
-// (tess_adaptive.wgsl, src/render/adaptive.rs).
+// tessellation stages, so something else plays the evaluation shader. Uniform mode: a compute
+// domain pass evaluates and displaces every (patch, pattern point) of a chunk of patches into
+// a vertex buffer (`cs_domain`), and the draw's vertex stage only fetches it (`vs_displaced`;
+// src/render/techniques/displacement.rs). Adaptive mode: vertex = an emitted point, which names
+// its patch, evaluated in the vertex stage (tess_adaptive.wgsl, src/render/adaptive.rs).
 #include "frame.wgsl"
 #include <material>
 #include "shading.wgsl"
@@ -35,6 +36,30 @@ struct PartUniforms {
 @group(3) @binding(1) var<storage, read> emitted_points: array<EmittedPoint>;
 @group(3) @binding(2) var<storage, read> adaptive_patches: array<AdaptivePatch>;
 
+// Rust twin: `render::techniques::displacement::DomainChunk`.
+struct DomainChunk {
+    // The chunk's first patch, counted from the part's first.
+    first_patch: u32,
+    patches: u32,
+    // Points in one patch's pattern.
+    points: u32,
+}
+
+// One evaluated, displaced point in model space, as the domain pass writes it and the draw
+// fetches it (`DOMAIN_LAYOUT`). Rust twin: `render::techniques::displacement::DisplacedPoint`.
+struct DisplacedPoint {
+    position: vec3<f32>,
+    tess_level: f32,
+    normal: vec3<f32>,
+    height_mip: f32,
+    tangent: vec4<f32>,
+    uv: vec2<f32>,
+}
+
+// Uniform mode's domain pass only (binding numbers apart from adaptive mode's group 3).
+@group(3) @binding(8) var<uniform> chunk: DomainChunk;
+@group(3) @binding(9) var<storage, read_write> domain_out: array<DisplacedPoint>;
+
 // What displacement needs at one point: where it is, which way it moves, where the height is
 // read and at which detail (log2 of the uv distance one pattern segment spans).
 struct DisplaceInput {
@@ -46,44 +71,84 @@ struct DisplaceInput {
     level: f32,
 }
 
+// A patch's corners and edges, read once: the domain pass reads them where every invocation of
+// a workgroup reads the same addresses (one patch a workgroup), which a CPU adapter loads once
+// for all its lanes instead of lane by lane.
+struct PatchInputs {
+    position: array<vec3<f32>, 3>,
+    // The welded displacement directions.
+    direction: array<vec3<f32>, 3>,
+    normal: array<vec3<f32>, 3>,
+    tangent: array<vec4<f32>, 3>,
+    uv: array<vec2<f32>, 3>,
+    // The uv and log2 uv length each corner is displaced with (its weld record's).
+    corner_uv: array<vec2<f32>, 3>,
+    corner_log2_uv: array<f32, 3>,
+    edges: array<EdgeRecord, 3>,
+}
+
+fn patch_inputs(tri: u32) -> PatchInputs {
+    let idx = patch_corners(tri);
+    var c: PatchInputs;
+    for (var k = 0u; k < 3u; k++) {
+        let v = idx[k];
+        c.position[k] = vertex_position(v);
+        c.direction[k] = displace_direction(v);
+        c.normal[k] = vertex_normal(v);
+        c.tangent[k] = vertex_tangent(v);
+        c.uv[k] = vertex_uv(v);
+        c.corner_uv[k] = weld[v].corner_uv;
+        c.corner_log2_uv[k] = weld[v].corner_log2_uv;
+    }
+    c.edges = patches[tri].edges;
+    return c;
+}
+
+fn mix3(a: array<vec3<f32>, 3>, b: vec3<f32>) -> vec3<f32> {
+    return b.x * a[0] + b.y * a[1] + b.z * a[2];
+}
+
+fn mix2(a: array<vec2<f32>, 3>, b: vec3<f32>) -> vec2<f32> {
+    return b.x * a[0] + b.y * a[1] + b.z * a[2];
+}
+
 // Boundary points are evaluated from data both neighbouring patches share, in a canonical
 // order, with the same operations: their positions agree to the bit and the mesh stays closed.
-fn displace_input(pt: PatternPoint, idx: array<u32, 3>, tri: u32, b: vec3<f32>) -> DisplaceInput {
+fn displace_input(pt: PatternPoint, c: ptr<function, PatchInputs>, b: vec3<f32>) -> DisplaceInput {
     let n = f32(pt.level);
     let log2_n = log2(n);
     if part.watertight == 0u {
-        return unwelded_input(idx, tri, b, n, log2_n);
+        return unwelded_input(c, b, n, log2_n);
     }
     if pt.kind == POINT_CORNER {
-        let v = idx[pt.index];
-        return corner_input(v, weld[v].corner_log2_uv - log2_n, n);
+        return corner_input(c, pt.index, (*c).corner_log2_uv[pt.index] - log2_n, n);
     }
     if pt.kind == POINT_EDGE {
-        return edge_input(idx, tri, pt.index, pt.step, pt.level, n, log2_n);
+        return edge_input(c, pt.index, pt.step, pt.level, n, log2_n);
     }
-    return interior_input(idx, tri, b, n, log2_n);
+    return interior_input(c, b, n, log2_n);
 }
 
 // The thesis' way, without the shared-edge rule: interpolated normal and the patch's own uv,
 // with the mip of the patch's `level`. It cracks at hard edges and uv seams.
-fn unwelded_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32, log2_height: f32) -> DisplaceInput {
+fn unwelded_input(c: ptr<function, PatchInputs>, b: vec3<f32>, level: f32, log2_height: f32) -> DisplaceInput {
     var d: DisplaceInput;
-    d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
-    d.direction = normalize(b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]));
-    d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-    d.log2_uv_step = patches[tri].edges[0].log2_uv_length - log2_height;
+    d.position = mix3((*c).position, b);
+    d.direction = normalize(mix3((*c).normal, b));
+    d.uv = mix2((*c).uv, b);
+    d.log2_uv_step = (*c).edges[0].log2_uv_length - log2_height;
     d.level = level;
     return d;
 }
 
 // An interior point: the patch's own data, with the mip of its finest edge at `level`.
-fn interior_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32, log2_height: f32) -> DisplaceInput {
+fn interior_input(c: ptr<function, PatchInputs>, b: vec3<f32>, level: f32, log2_height: f32) -> DisplaceInput {
     var d: DisplaceInput;
-    d.position = b.x * vertex_position(idx[0]) + b.y * vertex_position(idx[1]) + b.z * vertex_position(idx[2]);
-    d.direction = normalize(b.x * displace_direction(idx[0]) + b.y * displace_direction(idx[1]) + b.z * displace_direction(idx[2]));
-    d.uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-    let edges = patches[tri].edges;
-    let e = max(max(edges[0].log2_uv_length, edges[1].log2_uv_length), edges[2].log2_uv_length);
+    d.position = mix3((*c).position, b);
+    d.direction = normalize(mix3((*c).direction, b));
+    d.uv = mix2((*c).uv, b);
+    let edges = &(*c).edges;
+    let e = max(max((*edges)[0].log2_uv_length, (*edges)[1].log2_uv_length), (*edges)[2].log2_uv_length);
     d.log2_uv_step = e - log2_height;
     d.level = level;
     return d;
@@ -91,76 +156,76 @@ fn interior_input(idx: array<u32, 3>, tri: u32, b: vec3<f32>, level: f32, log2_h
 
 // A point on patch edge `e` at `t` (0..1 from corner e to corner e+1, as a fraction
 // `step / segments` whose two parts both patches hold), from the canonical edge record.
-fn edge_input(idx: array<u32, 3>, tri: u32, e: u32, step: u32, segments: u32, level: f32, log2_height: f32) -> DisplaceInput {
-    var a = idx[e];
-    var c = idx[(e + 1u) % 3u];
-    let edge = patches[tri].edges[e];
+fn edge_input(c: ptr<function, PatchInputs>, e: u32, step: u32, segments: u32, level: f32, log2_height: f32) -> DisplaceInput {
+    var a = e;
+    var z = (e + 1u) % 3u;
+    let edge = (*c).edges[e];
     var s = step;
     if edge.reversed != 0u {
         let swap = a;
-        a = c;
-        c = swap;
+        a = z;
+        z = swap;
         s = segments - s;
     }
     let t = f32(s) / f32(segments);
     var d: DisplaceInput;
-    let pa = vertex_position(a);
-    d.position = pa + (vertex_position(c) - pa) * t;
-    let da = displace_direction(a);
-    d.direction = normalize(da + (displace_direction(c) - da) * t);
+    let pa = (*c).position[a];
+    d.position = pa + ((*c).position[z] - pa) * t;
+    let da = (*c).direction[a];
+    d.direction = normalize(da + ((*c).direction[z] - da) * t);
     d.uv = edge.start_uv + (edge.end_uv - edge.start_uv) * t;
     d.log2_uv_step = edge.log2_uv_length - log2_height;
     d.level = level;
     return d;
 }
 
-fn corner_input(v: u32, log2_uv_step: f32, level: f32) -> DisplaceInput {
+fn corner_input(c: ptr<function, PatchInputs>, k: u32, log2_uv_step: f32, level: f32) -> DisplaceInput {
     var d: DisplaceInput;
-    d.position = vertex_position(v);
-    d.direction = displace_direction(v);
-    d.uv = weld[v].corner_uv;
+    d.position = (*c).position[k];
+    d.direction = (*c).direction[k];
+    d.uv = (*c).corner_uv[k];
     d.log2_uv_step = log2_uv_step;
     d.level = level;
     return d;
 }
 
-// The displaced vertex: the height at the point's mip moves it along its direction; the
+// The displaced point: the height at the point's mip moves it along its direction; the
 // shading frame is the patch's own, interpolated.
-fn displaced_vertex(d: DisplaceInput, idx: array<u32, 3>, b: vec3<f32>) -> VertexOut {
+fn displaced_point(d: DisplaceInput, c: ptr<function, PatchInputs>, b: vec3<f32>) -> DisplacedPoint {
     // The mip whose texels are as far apart as the pattern's points, so that height detail
     // finer than the mesh can follow is filtered out instead of aliasing into the surface.
     let size = height_size();
     let mip = max(d.log2_uv_step + log2(max(size.x, size.y)), 0.0);
     let h = height_exact(d.uv, mip);
-    let displaced = d.position + d.direction * (h * frame.displace_ratio);
-
-    let normal = b.x * vertex_normal(idx[0]) + b.y * vertex_normal(idx[1]) + b.z * vertex_normal(idx[2]);
-    let tangent = b.x * vertex_tangent(idx[0]) + b.y * vertex_tangent(idx[1]) + b.z * vertex_tangent(idx[2]);
-    let uv = b.x * vertex_uv(idx[0]) + b.y * vertex_uv(idx[1]) + b.z * vertex_uv(idx[2]);
-    let sign = select(-1.0, 1.0, vertex_tangent(idx[0]).w >= 0.0);
-    var out = surface_vertex(displaced, normal, uv, vec4<f32>(tangent.xyz, sign));
-    out.tess_level = d.level;
-    out.height_mip = mip;
-    return out;
+    var p: DisplacedPoint;
+    p.position = d.position + d.direction * (h * frame.displace_ratio);
+    p.normal = mix3((*c).normal, b);
+    let t = &(*c).tangent;
+    let tangent = b.x * (*t)[0] + b.y * (*t)[1] + b.z * (*t)[2];
+    let sign = select(-1.0, 1.0, (*t)[0].w >= 0.0);
+    p.tangent = vec4<f32>(tangent.xyz, sign);
+    p.uv = mix2((*c).uv, b);
+    p.tess_level = d.level;
+    p.height_mip = mip;
+    return p;
 }
 
-fn evaluate(slot: u32, instance: u32) -> VertexOut {
-    let tri = part.base_triangle + instance;
-    let idx = patch_corners(tri);
-    let pt = pattern[slot];
-    let b = pt.bary;
-    let d = displace_input(pt, idx, tri, b);
-    return displaced_vertex(d, idx, b);
+// A displaced point to clip and world space.
+fn displaced_vertex(p: DisplacedPoint) -> VertexOut {
+    var out = surface_vertex(p.position, p.normal, p.uv, p.tangent);
+    out.tess_level = p.tess_level;
+    out.height_mip = p.height_mip;
+    return out;
 }
 
 // An emitted point's input. Its fixed-point (u, v) says where it lies: a weight of one is a
 // corner, a zero weight an edge (outer level i lies where weight i is zero), and the edge's
 // fraction is the weight of its end corner, out of FXP_ONE on both patches.
-fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> DisplaceInput {
+fn adaptive_input(p: EmittedPoint, c: ptr<function, PatchInputs>, b: vec3<f32>) -> DisplaceInput {
     let outer = patch_outer_levels(p.patch_index);
     let inner = adaptive_patches[p.patch_index].inner;
     if part.watertight == 0u {
-        return unwelded_input(idx, p.patch_index, b, inner, log2(height_level(inner)));
+        return unwelded_input(c, b, inner, log2(height_level(inner)));
     }
     let w = FXP_ONE - p.u - p.v;
     var corner = 3u;
@@ -172,21 +237,20 @@ fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> Displace
         corner = 2u;
     }
     if corner < 3u {
-        let v = idx[corner];
-        let world = (frame.model * vec4<f32>(vertex_position(v), 1.0)).xyz;
-        return corner_input(v, corner_log2_step(world, weld[v].corner_log2_uv), inner);
+        let world = (frame.model * vec4<f32>((*c).position[corner], 1.0)).xyz;
+        return corner_input(c, corner, corner_log2_step(world, (*c).corner_log2_uv[corner]), inner);
     }
     // Patch edge e runs from corner e to corner e + 1, where weight e + 2 is zero.
     if w == 0u {
-        return edge_input(idx, p.patch_index, 0u, p.v, FXP_ONE, outer[2], log2(height_level(outer[2])));
+        return edge_input(c, 0u, p.v, FXP_ONE, outer[2], log2(height_level(outer[2])));
     }
     if p.u == 0u {
-        return edge_input(idx, p.patch_index, 1u, w, FXP_ONE, outer[0], log2(height_level(outer[0])));
+        return edge_input(c, 1u, w, FXP_ONE, outer[0], log2(height_level(outer[0])));
     }
     if p.v == 0u {
-        return edge_input(idx, p.patch_index, 2u, p.u, FXP_ONE, outer[1], log2(height_level(outer[1])));
+        return edge_input(c, 2u, p.u, FXP_ONE, outer[1], log2(height_level(outer[1])));
     }
-    return interior_input(idx, p.patch_index, b, inner, log2(height_level(inner)));
+    return interior_input(c, b, inner, log2(height_level(inner)));
 }
 
 // Adaptive mode: the vertex is an emitted point, through the index list the compute passes
@@ -194,18 +258,56 @@ fn adaptive_input(p: EmittedPoint, idx: array<u32, 3>, b: vec3<f32>) -> Displace
 @vertex
 fn vs_displace_adaptive(@builtin(vertex_index) i: u32) -> VertexOut {
     let p = emitted_points[i];
-    let idx = patch_corners(p.patch_index);
+    var c = patch_inputs(p.patch_index);
     let u = f32(p.u) / f32(FXP_ONE);
     let v = f32(p.v) / f32(FXP_ONE);
     let b = vec3<f32>(u, v, 1.0 - u - v);
-    return displaced_vertex(adaptive_input(p, idx, b), idx, b);
+    return displaced_vertex(displaced_point(adaptive_input(p, &c, b), &c, b));
 }
 
-// Instance = patch; vertex = pattern point, through the index buffer the pre-pass wrote
-// (pattern triangles, or line-list edges for the wireframe fallback).
+// Points one domain invocation evaluates, each patch's data read once for them all
+// (`DOMAIN_SLICE` in src/render/techniques/displacement.rs).
+const DOMAIN_SLICE: u32 = 64u;
+
+// Uniform mode's domain pass: invocation (x, y) evaluates points y * DOMAIN_SLICE.. of the
+// chunk's patch x. It runs on every core of a CPU adapter, where a draw's vertex stage runs on
+// one thread, and reads a patch's corners and edges once for a slice of its points; the
+// invocations beside it take the same slice of other patches, so the pattern is read at one
+// address by all.
+@compute @workgroup_size(64)
+fn cs_domain(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= chunk.patches {
+        return;
+    }
+    var c = patch_inputs(part.base_triangle + chunk.first_patch + id.x);
+    let first = id.y * DOMAIN_SLICE;
+    let end = min(first + DOMAIN_SLICE, chunk.points);
+    for (var slot = first; slot < end; slot++) {
+        let pt = pattern[slot];
+        domain_out[id.x * chunk.points + slot] = displaced_point(displace_input(pt, &c, pt.bary), &c, pt.bary);
+    }
+}
+
+// What the draw fetches of a displaced point (`DOMAIN_LAYOUT`).
+struct DisplacedIn {
+    @location(0) position_level: vec4<f32>,
+    @location(1) normal_mip: vec4<f32>,
+    @location(2) tangent: vec4<f32>,
+    @location(3) uv: vec2<f32>,
+}
+
+// Uniform mode's draw: the domain pass's points, through the pattern's indices repeated for a
+// group of patches.
 @vertex
-fn vs_displace(@builtin(vertex_index) slot: u32, @builtin(instance_index) instance: u32) -> VertexOut {
-    return evaluate(slot, instance);
+fn vs_displaced(v: DisplacedIn) -> VertexOut {
+    var p: DisplacedPoint;
+    p.position = v.position_level.xyz;
+    p.tess_level = v.position_level.w;
+    p.normal = v.normal_mip.xyz;
+    p.height_mip = v.normal_mip.w;
+    p.tangent = v.tangent;
+    p.uv = v.uv;
+    return displaced_vertex(p);
 }
 
 // The thesis' fragment stage: the normal is bump-mapped from the height map (bump.wgsl), then

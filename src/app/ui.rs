@@ -509,7 +509,7 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     if info.stats.tess_adaptive {
         ui.label(format!("GPU: levels {}, patterns {}, draw {}", ms(t.levels_ms), ms(t.patterns_ms), ms(t.draw_ms)));
     } else {
-        ui.label(format!("GPU: pre-pass {}, draw {}", ms(t.prepass_ms), ms(t.draw_ms)));
+        ui.label(format!("GPU: pre-pass {}, domain {}, draw {}", ms(t.prepass_ms), ms(t.domain_ms), ms(t.draw_ms)));
     }
     if t.feedback_ms.is_some() {
         ui.label(format!("GPU: feedback pass {}", ms(t.feedback_ms)));

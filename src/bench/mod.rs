@@ -104,8 +104,11 @@ pub struct CaseResult {
     /// The thesis measured no adaptive row: `null` there.
     pub thesis_fps_gtx660ti: Option<f64>,
     pub thesis_fps_gtx970: Option<f64>,
-    /// The raw draw of the same number of flat-shaded triangles (displacement at 64 only).
+    /// The raw draw of the same number of flat-shaded triangles (displaced cases only), the
+    /// case's triangles a second, and its share of the raw draw's rate.
     pub raw_ms_per_frame: Option<f64>,
+    pub mtri_per_s: f64,
+    pub share_of_raw_rate: Option<f64>,
 }
 
 #[derive(Serialize, Debug)]
@@ -350,7 +353,7 @@ impl Bencher<'_> {
             if i == 0 {
                 normal_fps = fps;
             }
-            let raw_ms = (level == 64).then(|| self.raw_triangles(raw, triangles)).transpose()?;
+            let raw_ms = (i > 0).then(|| self.raw_triangles(raw, triangles)).transpose()?;
             eprintln!(
                 "  {} {technique} {tessellation} {level}: {ms:.2} ms a frame, {triangles} triangles",
                 model.name()
@@ -367,6 +370,8 @@ impl Bencher<'_> {
                 thesis_fps_gtx660ti: thesis_fps.map(|t| t.0),
                 thesis_fps_gtx970: thesis_fps.map(|t| t.1),
                 raw_ms_per_frame: raw_ms,
+                mtri_per_s: triangles as f64 / ms / 1000.0,
+                share_of_raw_rate: raw_ms.map(|r| r / ms),
             });
         }
         Ok(cases)
@@ -403,8 +408,8 @@ fn significant(v: f64) -> String {
 pub fn markdown(r: &BenchReport) -> String {
     let mut out = format!(
         "Adapter: {}, {}×{}, {}× MSAA, {} textures, {} frames × {} runs per case.\n\n\
-         | model | test | triangles/frame | ms/frame | fps | vs normal mapping | thesis fps GTX 660 Ti (vs NM) | thesis fps GTX 970 (vs NM) |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|\n",
+         | model | test | triangles/frame | ms/frame | fps | vs normal mapping | M triangles/s | of the raw draw's rate | thesis fps GTX 660 Ti (vs NM) | thesis fps GTX 970 (vs NM) |\n\
+         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
         r.width,
         r.height,
@@ -425,12 +430,14 @@ pub fn markdown(r: &BenchReport) -> String {
             _ => format!("displacement, level {}", c.level),
         };
         out += &format!(
-            "| {} | {test} | {} | {} | {} | {} % | {} | {} |\n",
+            "| {} | {test} | {} | {} | {} | {} % | {} | {} | {} | {} |\n",
             c.model,
             c.triangles_per_frame,
             significant(c.ms_per_frame),
             significant(c.fps),
             significant(c.ratio_to_normal_mapping * 100.0),
+            significant(c.mtri_per_s),
+            c.share_of_raw_rate.map_or("–".to_string(), |r| format!("{} %", significant(r * 100.0))),
             thesis(c.thesis_fps_gtx660ti, thesis_nm.and_then(|n| n.thesis_fps_gtx660ti)),
             thesis(c.thesis_fps_gtx970, thesis_nm.and_then(|n| n.thesis_fps_gtx970)),
         );
@@ -447,7 +454,7 @@ pub fn markdown(r: &BenchReport) -> String {
             );
         }
     }
-    for c in r.cases.iter().filter(|c| c.raw_ms_per_frame.is_some()) {
+    for c in r.cases.iter().filter(|c| c.tessellation == "uniform" && c.level == 64) {
         let thesis_nm = r.cases.iter().find(|n| n.model == c.model && n.tessellation == "none");
         if let Some(n) = thesis_nm {
             let share = |f: Option<f64>, n: Option<f64>| f.zip(n).map_or(f64::NAN, |(f, n)| f / n * 100.0);

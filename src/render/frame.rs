@@ -9,7 +9,8 @@ use glam::Mat4;
 use super::feedback::{self, FeedbackSource};
 use super::pipeline::entry;
 use super::pipeline_set::FeedbackHeights;
-use super::techniques::displacement::DisplaceScene;
+use super::targets::PassPart;
+use super::techniques::displacement::{Chunk, DisplaceScene};
 use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
 use crate::gpu::GpuContext;
@@ -19,6 +20,8 @@ use crate::settings::{FLATNESS_PIXELS, RenderSettings, TessMode};
 
 /// The timed compute passes' labels.
 const PRE_PASS: &str = "tessellation pre-pass";
+/// Uniform mode's domain passes, each before the draw of its chunk.
+const DOMAIN_PASS: &str = "tessellation domain pass";
 const LEVEL_PASS: &str = "adaptive level pass";
 const PATTERN_PASS: &str = "adaptive pattern pass";
 /// The separate feedback pass's label, under which it is timed too.
@@ -345,8 +348,12 @@ impl Renderer {
             uniforms.feedback_vertex_heights = u32::from(self.asks_vertex_heights(prepared));
         }
         gpu.queue.write_buffer(&self.frame.buffer, 0, bytemuck::bytes_of(&uniforms));
+        let mut chunks = Vec::new();
         if let Some(d) = prepared.displaced {
             self.record_prepass(gpu, encoder, d, prepared);
+            if !prepared.adaptive {
+                chunks = self.displace.prepare_chunks(gpu, d, prepared.tess_level);
+            }
         }
         if let Some(r) = &requests {
             encoder.clear_buffer(&r.buffer, 0, Some(r.bytes()));
@@ -358,7 +365,10 @@ impl Renderer {
             tess_adaptive: prepared.adaptive,
             ..Default::default()
         };
-        self.record_main(encoder, prepared, (targets, view), &mut stats);
+        match prepared.displaced.filter(|_| !chunks.is_empty()) {
+            Some(d) => self.record_uniform(encoder, prepared, (d, &chunks), (targets, view), &mut stats),
+            None => self.record_main(encoder, prepared, (targets, view), &mut stats),
+        }
         if let Some(r) = &requests {
             self.feedback.copy_requests(&gpu.device, encoder, &r.buffer, r.tiles);
         }
@@ -446,6 +456,50 @@ impl Renderer {
         if let (Some(p), Some(q)) = (&self.profiler, query) {
             p.end_query(encoder, q);
         }
+    }
+
+    /// Uniform displacement's main pass in turns: for each chunk of patches, the domain pass
+    /// that evaluates its points and a render pass that draws them over what the chunks before
+    /// it drew; the domain passes are timed together, and so are the draws.
+    fn record_uniform(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        prepared: &PreparedFrame,
+        (d, chunks): (&DisplaceScene, &[Chunk]),
+        (targets, view): (&FrameTargets, &wgpu::TextureView),
+        stats: &mut FrameStats,
+    ) {
+        let Frame { scene, settings, .. } = prepared.frame;
+        let [r, g, b, a] = settings.clear_color;
+        let variant = scene.variant(settings);
+        let technique =
+            self.pipelines.technique(variant, settings.detail, super::pipeline_set::RasterKey::of(settings));
+        for (i, &chunk) in chunks.iter().enumerate() {
+            let material = scene.material_group(d.parts[chunk.part].2);
+            self.timed_compute(encoder, DOMAIN_PASS, |pass| {
+                pass.set_pipeline(self.pipelines.domain(variant, settings.detail));
+                pass.set_bind_group(0, &self.frame.group, &[]);
+                pass.set_bind_group(1, material, &[]);
+                self.displace.record_domain(pass, d, (i, chunk));
+            });
+            let query = self.profiler.as_ref().map(|p| p.begin_pass_query("draw", encoder));
+            {
+                let timestamps = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
+                let part = PassPart::of(i, chunks.len());
+                let mut pass =
+                    targets.begin_pass_part(encoder, (view, "surface"), part, wgpu::Color { r, g, b, a }, timestamps);
+                pass.set_bind_group(0, &self.frame.group, &[]);
+                pass.set_pipeline(technique);
+                pass.set_bind_group(1, material, &[]);
+                let (level, line_list) = (prepared.tess_level, prepared.line_list);
+                stats.draw_calls += self.displace.record_chunk_draws(&mut pass, level, line_list, chunk);
+            }
+            if let (Some(p), Some(q)) = (&self.profiler, query) {
+                p.end_query(encoder, q);
+            }
+        }
+        let per_patch = u64::from(crate::tess::triangle_count(prepared.tess_level));
+        stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
     }
 
     /// The main pass's page-request tiles for a frame of `targets`' size: one pixel in
@@ -568,15 +622,18 @@ impl Renderer {
     pub fn refresh_gpu_times(&mut self, queue: &wgpu::Queue) {
         let Some(p) = &mut self.profiler else { return };
         while let Some(results) = p.process_finished_frame(queue.get_timestamp_period()) {
+            // Passes that run in turns (uniform mode's chunks) share a label: their sum.
             let ms = |label: &str| {
                 results
                     .iter()
-                    .find(|r| r.label == label)
-                    .and_then(|r| r.time.as_ref())
+                    .filter(|r| r.label == label)
+                    .filter_map(|r| r.time.as_ref())
                     .map(|t| (t.end - t.start) * 1000.0)
+                    .reduce(|a, b| a + b)
             };
             self.gpu_times = GpuTimes {
                 prepass_ms: ms(PRE_PASS),
+                domain_ms: ms(DOMAIN_PASS),
                 levels_ms: ms(LEVEL_PASS),
                 patterns_ms: ms(PATTERN_PASS),
                 draw_ms: ms("draw"),

@@ -31,7 +31,6 @@ use anyhow::Result;
 use crate::gpu::GpuContext;
 use crate::scene::Scene;
 use crate::settings::{RenderSettings, SurfaceDetail};
-use crate::tess::triangle_count;
 pub use frame::{Frame, FrameExtras, PreparedFrame};
 pub use load::{check_scene_fits, load_scene, upload_scene};
 use material_gpu::GpuMaterial;
@@ -133,11 +132,13 @@ pub struct FrameStats {
 pub struct GpuTimes {
     /// Uniform mode's tessellation pre-pass (compute).
     pub prepass_ms: Option<f64>,
+    /// Uniform mode's domain passes (compute), summed over the frame's chunks.
+    pub domain_ms: Option<f64>,
     /// Adaptive mode's level pass (edge levels, culling, the budget) and pattern pass (the
     /// patches tessellated into the emitted lists).
     pub levels_ms: Option<f64>,
     pub patterns_ms: Option<f64>,
-    /// The main render pass.
+    /// The main render pass (summed over uniform mode's chunks).
     pub draw_ms: Option<f64>,
     /// The separate feedback pass (where the virtual textures' page requests come from it).
     pub feedback_ms: Option<f64>,
@@ -146,7 +147,7 @@ pub struct GpuTimes {
 impl GpuTimes {
     /// The frame's GPU time: every pass timed, summed; `None` when none was.
     pub fn total_ms(&self) -> Option<f64> {
-        let parts = [self.prepass_ms, self.levels_ms, self.patterns_ms, self.draw_ms, self.feedback_ms];
+        let parts = [self.prepass_ms, self.domain_ms, self.levels_ms, self.patterns_ms, self.draw_ms, self.feedback_ms];
         parts.iter().flatten().copied().reduce(|a, b| a + b)
     }
 }
@@ -296,7 +297,7 @@ impl Renderer {
             device,
             &frame.layout,
             (&materials.direct_layout, &materials.virtual_layout),
-            (&displace.draw_layout, &adaptive.draw_layout),
+            [&displace.draw_layout, &adaptive.draw_layout, &displace.domain_layout],
         );
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
@@ -483,18 +484,9 @@ impl Renderer {
                 });
                 stats.draw_calls = d.parts.len() as u32;
             }
-            Some(d) => {
-                pass.set_pipeline(self.pipelines.technique(
-                    scene.variant(settings),
-                    settings.detail,
-                    RasterKey::of(settings),
-                ));
-                stats.draw_calls = self.displace.record_draws(pass, d, prepared.tess_level, line_list, |pass, m| {
-                    pass.set_bind_group(1, scene.material_group(m), &[]);
-                });
-                let per_patch = u64::from(triangle_count(prepared.tess_level));
-                stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
-            }
+            // Uniform mode draws in chunks, each after its domain pass (`record_uniform`); a
+            // mesh without patches has none.
+            Some(_) => {}
             None => self.draw_mesh(pass, scene, settings, line_list, PassKind::Main, stats),
         }
     }

@@ -235,9 +235,20 @@ pub fn compute_pipeline(
     module: &wgpu::ShaderModule,
     entry_point: &str,
 ) -> wgpu::ComputePipeline {
+    compute_pipeline_in(device, label, &pipeline_layout(device, label, &[group]), module, entry_point)
+}
+
+/// A compute pipeline with a layout of several groups.
+pub fn compute_pipeline_in(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    entry_point: &str,
+) -> wgpu::ComputePipeline {
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
-        layout: Some(&pipeline_layout(device, label, &[group])),
+        layout: Some(layout),
         module,
         entry_point: Some(entry_point),
         compilation_options: Default::default(),

@@ -63,9 +63,10 @@ impl RasterKey {
 /// The pipeline layouts of one material variant.
 pub struct Layouts {
     mesh: wgpu::PipelineLayout,
-    tessellated: wgpu::PipelineLayout,
     /// The tessellated draw's groups and adaptive mode's own (group 3).
     adaptive: wgpu::PipelineLayout,
+    /// Uniform mode's domain pass: the tessellated draw's groups and the chunk's (group 3).
+    domain: wgpu::PipelineLayout,
 }
 
 impl Layouts {
@@ -75,7 +76,7 @@ impl Layouts {
         device: &wgpu::Device,
         frame: &wgpu::BindGroupLayout,
         (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
-        (tessellated_draw, adaptive_draw): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
+        [tessellated_draw, adaptive_draw, domain]: [&wgpu::BindGroupLayout; 3],
     ) -> HashMap<MaterialVariant, Layouts> {
         MaterialVariant::ALL
             .into_iter()
@@ -85,11 +86,11 @@ impl Layouts {
                     MaterialVariant::Virtual => virtual_,
                 };
                 let mesh = pipeline::pipeline_layout(device, "mesh", &[frame, material]);
-                let tessellated =
-                    pipeline::pipeline_layout(device, "tessellated", &[frame, material, tessellated_draw]);
                 let adaptive =
                     pipeline::pipeline_layout(device, "adaptive", &[frame, material, tessellated_draw, adaptive_draw]);
-                (v, Layouts { mesh, tessellated, adaptive })
+                let domain =
+                    pipeline::pipeline_layout(device, "domain pass", &[frame, material, tessellated_draw, domain]);
+                (v, Layouts { mesh, adaptive, domain })
             })
             .collect()
     }
@@ -150,6 +151,8 @@ pub enum VertexStage {
 
 pub struct PipelineSet {
     techniques: HashMap<TechniqueKey, wgpu::RenderPipeline>,
+    /// Each tessellated technique's domain pass (uniform mode), by variant.
+    domains: HashMap<(Variant, SurfaceDetail), wgpu::ComputePipeline>,
     /// The feedback pass, by culling and which vertex-stage height pages it also asks for.
     feedback: HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
@@ -179,6 +182,7 @@ impl PipelineSet {
     fn empty() -> Self {
         Self {
             techniques: HashMap::new(),
+            domains: HashMap::new(),
             feedback: HashMap::new(),
             sources: HashMap::new(),
             built: HashSet::new(),
@@ -277,6 +281,8 @@ impl PipelineSet {
                 Some(p) => {
                     let same = |(v, d, _, _): &TechniqueKey| v.composition == composition && *d == detail;
                     self.techniques.extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
+                    let same = |(v, d): &(Variant, SurfaceDetail)| v.composition == composition && *d == detail;
+                    self.domains.extend(p.domains.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
                     if let Some(m) = p.modules.get(&key) {
                         self.modules.insert(key, m.clone());
                     }
@@ -308,6 +314,10 @@ impl PipelineSet {
             if let Some(module) = self.modules.get(&(variant.composition, Some(detail))) {
                 let pipeline = b.technique_pipeline(module, key);
                 self.techniques.insert(key, pipeline);
+                let info = techniques::info(detail);
+                if info.geometry == Geometry::Tessellated && !self.domains.contains_key(&(variant, detail)) {
+                    self.domains.insert((variant, detail), b.domain_pipeline(module, variant));
+                }
             }
         }
     }
@@ -374,6 +384,14 @@ impl PipelineSet {
         &self.techniques[&self.drawn_key((variant, detail, raster, stage))]
     }
 
+    /// A tessellated technique's domain pass in `variant` (or, where its composition failed to
+    /// build, the default lighting model's), built with its draw's pipelines.
+    pub fn domain(&self, variant: Variant, detail: SurfaceDetail) -> &wgpu::ComputePipeline {
+        let (variant, detail, _, _) =
+            self.drawn_key((variant, detail, RasterKey { wireframe: false, cull: false }, VertexStage::Standard));
+        &self.domains[&(variant, detail)]
+    }
+
     pub fn feedback(&self, cull: bool, heights: FeedbackHeights) -> &wgpu::RenderPipeline {
         &self.feedback[&(cull, heights)]
     }
@@ -394,9 +412,9 @@ impl PipelineBuild<'_> {
         let layouts = &self.layouts[&variant.composition.material];
         let (layout, buffers): (_, &[Option<wgpu::VertexBufferLayout>]) = match (info.geometry, stage) {
             (Geometry::Mesh, _) => (&layouts.mesh, &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-            // The vertex stage reads the pattern (or the emitted points) and the mesh from
-            // storage buffers.
-            (Geometry::Tessellated, VertexStage::Standard) => (&layouts.tessellated, &[]),
+            // Uniform mode's vertex stage fetches the domain pass's points; adaptive mode's
+            // reads the emitted points and the mesh from storage buffers.
+            (Geometry::Tessellated, VertexStage::Standard) => (&layouts.mesh, &[Some(displacement::DOMAIN_LAYOUT)]),
             (Geometry::Tessellated, VertexStage::Adaptive) => (&layouts.adaptive, &[]),
         };
         let vertex = match stage {
@@ -416,6 +434,13 @@ impl PipelineBuild<'_> {
             samples: self.samples,
         }
         .build(self.device)
+    }
+
+    fn domain_pipeline(&self, module: &wgpu::ShaderModule, variant: Variant) -> wgpu::ComputePipeline {
+        let layout = &self.layouts[&variant.composition.material].domain;
+        // Default constants, as a vertex stage gets them: the specialisations are the
+        // fragment stage's.
+        pipeline::compute_pipeline_in(self.device, "domain pass", layout, module, displacement::DOMAIN_ENTRY)
     }
 
     fn feedback_pipelines(

@@ -120,9 +120,26 @@ impl FrameTargets {
         clear: wgpu::Color,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) -> wgpu::RenderPass<'e> {
+        self.begin_pass_part(encoder, (view, label), PassPart::WHOLE, clear, timestamp_writes)
+    }
+
+    /// One of several passes that draw a frame in turns: the first clears, each after it
+    /// loads what the one before stored, and the last resolves the samples into `view`.
+    pub fn begin_pass_part<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        (view, label): (&wgpu::TextureView, &str),
+        part: PassPart,
+        clear: wgpu::Color,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> wgpu::RenderPass<'e> {
         let (attachment, resolve_target) = match &self.msaa {
-            Some(msaa) => (msaa, Some(view)),
+            Some(msaa) => (msaa, part.last.then_some(view)),
             None => (view, None),
+        };
+        let keep = |last_discards: bool| match last_discards && part.last {
+            true => wgpu::StoreOp::Discard,
+            false => wgpu::StoreOp::Store,
         };
         encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some(label),
@@ -131,19 +148,39 @@ impl FrameTargets {
                 depth_slice: None,
                 resolve_target,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(clear),
-                    store: if resolve_target.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
+                    load: if part.first { wgpu::LoadOp::Clear(clear) } else { wgpu::LoadOp::Load },
+                    store: keep(self.msaa.is_some()),
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.depth,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                depth_ops: Some(wgpu::Operations {
+                    load: if part.first { wgpu::LoadOp::Clear(1.0) } else { wgpu::LoadOp::Load },
+                    store: keep(true),
+                }),
                 stencil_ops: None,
             }),
             timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
         })
+    }
+}
+
+/// Where a render pass stands among those that draw one frame in turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassPart {
+    pub first: bool,
+    pub last: bool,
+}
+
+impl PassPart {
+    /// The only pass of its frame.
+    pub const WHOLE: PassPart = PassPart { first: true, last: true };
+
+    /// Pass `i` of `n`.
+    pub fn of(i: usize, n: usize) -> Self {
+        Self { first: i == 0, last: i + 1 == n }
     }
 }
 

@@ -62,7 +62,8 @@ crate::gpu_struct! {
 }
 
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let v = wgpu::ShaderStages::VERTEX_FRAGMENT;
+    // Compute too: displacement's domain pass reads heights through it.
+    let v = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
     let cache = |binding| entry::texture_2d(binding, v, entry::FLOAT);
     let table = entry::texture_2d(5, v, wgpu::TextureSampleType::Uint);
     let entries = [entry::uniform(0, v), cache(1), cache(2), cache(3), cache(4), table, entry::filtering_sampler(6, v)];

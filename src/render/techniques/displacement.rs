@@ -1,13 +1,13 @@
 //! The displacement detail in uniform mode: a compute pre-pass that builds the tessellation
-//! pattern (points and indices), and an instanced draw that evaluates (patch, pattern point) in
-//! the vertex stage (adaptive mode's passes and draws are `render::adaptive`'s; the per-scene
-//! mesh data here serves both). Vertices are never stored: the thesis' sphere at level 64 makes 31 million triangles,
-//! whose vertices would not fit a buffer binding, while one patch's pattern is 3169 points and
-//! 6144 triangles at most.
-//!
-//! The draw is indexed by the pattern's index list, so a GPU's post-transform cache shades each
-//! pattern point once per patch (the README's Displacement section has the measurement against
-//! looking the index up in the vertex stage).
+//! pattern (points, and indices repeated for a group of patches), then for each chunk of
+//! patches a compute domain pass that evaluates and displaces every (patch, pattern point) into
+//! a bounded vertex buffer, and the draws that fetch it (adaptive mode's passes and draws are
+//! `render::adaptive`'s; the per-scene mesh data here serves both). The domain pass reads a
+//! patch's corners, weld and edge records once for a slice of its points, in compute, which
+//! spreads over every core of a CPU adapter where the vertex stage of a draw runs on one
+//! thread; the draw's vertex stage then only fetches. A frame's points do not all fit (the thesis' sphere at level 64 has
+//! 16 million), so the chunks take turns with one buffer: a compute pass, then a render pass
+//! that loads what the one before it drew.
 
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
@@ -23,6 +23,21 @@ use crate::tess::{MAX_LEVEL, PatchData, triangle_count, vertex_count};
 
 const WORKGROUP: u32 = 64;
 
+/// Points one draw covers at most (the pattern's indices are repeated for as many patches).
+pub const GROUP_POINTS: u32 = 1 << 16;
+
+/// Points one domain invocation evaluates (`DOMAIN_SLICE` in displacement.wgsl).
+pub const DOMAIN_SLICE: u32 = 64;
+
+/// Patches one chunk holds at most: its dispatch has a workgroup row for each.
+const MAX_CHUNK_PATCHES: u32 = 65535;
+
+/// The domain pass's vertex buffer at most: a storage binding every adapter wgpu runs on has.
+const DOMAIN_BYTES: u64 = 128 << 20;
+
+/// The domain pass's entry point in the technique's shader.
+pub const DOMAIN_ENTRY: &str = "cs_domain";
+
 const SHADER: (&str, &str) = super::technique_shader!("displacement.wgsl");
 
 pub const INFO: super::DetailInfo = super::DetailInfo {
@@ -31,7 +46,7 @@ pub const INFO: super::DetailInfo = super::DetailInfo {
     label: "Displacement",
     file: SHADER.0,
     source: SHADER.1,
-    vertex: "vs_displace",
+    vertex: "vs_displaced",
     adaptive_vertex: Some("vs_displace_adaptive"),
     fragment: "fs_displace",
     geometry: super::Geometry::Tessellated,
@@ -49,6 +64,8 @@ crate::gpu_struct! {
         pub triangles: u32,
         /// 3 for triangles, 6 for the line-list wireframe (each triangle's three edges).
         pub indices_per_triangle: u32,
+        /// Patches the index list covers, each copy offset by `points`.
+        pub copies: u32,
     }
 }
 
@@ -74,6 +91,108 @@ crate::gpu_struct! {
     }
 }
 
+crate::gpu_struct! {
+    /// One chunk of the domain pass: which of a part's patches it evaluates.
+    pub struct DomainChunk {
+        /// Counted from the part's first patch.
+        pub first_patch: u32,
+        pub patches: u32,
+        /// Points in one patch's pattern.
+        pub points: u32,
+    }
+}
+
+crate::gpu_struct! {
+    /// One evaluated, displaced point in model space, as the domain pass writes it and the
+    /// draw fetches it ([`DOMAIN_LAYOUT`]).
+    pub struct DisplacedPoint {
+        pub position: [f32; 3],
+        pub tess_level: f32,
+        pub normal: [f32; 3],
+        pub height_mip: f32,
+        pub tangent: [f32; 4],
+        pub uv: [f32; 2],
+        pub _pad: [f32; 2],
+    }
+}
+
+/// The domain pass's points as the draw's vertex buffer (`DisplacedIn` in displacement.wgsl).
+pub const DOMAIN_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: std::mem::size_of::<DisplacedPoint>() as u64,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![
+        0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x2
+    ],
+};
+
+/// One chunk of a uniform frame: `patches` patches of part `part` from its `first_patch`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    pub part: usize,
+    pub first_patch: u32,
+    pub patches: u32,
+    /// Points in one patch's pattern.
+    pub points: u32,
+}
+
+/// Patches one draw covers at `level`: as many as keep its points within [`GROUP_POINTS`].
+pub fn group_patches(level: u32) -> u32 {
+    (GROUP_POINTS / vertex_count(level)).max(1)
+}
+
+/// A uniform frame's chunks at `level`: each part's patches, cut into pieces whose points fit
+/// `room` points, each a whole number of draw groups.
+pub fn plan_chunks(parts: &[(u32, u32, usize)], level: u32, room: u64) -> Vec<Chunk> {
+    let points = vertex_count(level);
+    let group = u64::from(group_patches(level));
+    // A chunk's patches are one dimension of its dispatch: at most wgpu's default 65535.
+    let room = (room / u64::from(points)).min(u64::from(MAX_CHUNK_PATCHES));
+    let per_chunk = (room / group * group).max(group) as u32;
+    let mut chunks = Vec::new();
+    for (part, &(_, patches, _)) in parts.iter().enumerate() {
+        let mut first_patch = 0;
+        while first_patch < patches {
+            let n = per_chunk.min(patches - first_patch);
+            chunks.push(Chunk { part, first_patch, patches: n, points });
+            first_patch += n;
+        }
+    }
+    chunks
+}
+
+/// The domain pass's buffers: the points of one chunk, and each chunk's uniforms. Both grow
+/// to what a frame needs, up to [`DOMAIN_BYTES`] of points.
+struct DomainBuffers {
+    points: wgpu::Buffer,
+    chunks: wgpu::Buffer,
+    group: wgpu::BindGroup,
+}
+
+impl DomainBuffers {
+    fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, point_bytes: u64, chunk_bytes: u64) -> Self {
+        use wgpu::BufferUsages as U;
+        let buffer = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let points = buffer("displaced points", point_bytes, U::STORAGE | U::VERTEX);
+        let chunks = buffer("domain chunks", chunk_bytes, U::UNIFORM | U::COPY_DST);
+        let chunk = wgpu::BufferBinding {
+            buffer: &chunks,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<DomainChunk>() as u64),
+        };
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("domain pass"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 8, resource: wgpu::BindingResource::Buffer(chunk) },
+                wgpu::BindGroupEntry { binding: 9, resource: points.as_entire_binding() },
+            ],
+        });
+        Self { points, chunks, group }
+    }
+}
+
 /// The long-lived half: pipelines, layouts and the pattern buffer (sized for level 64).
 pub struct DisplacePass {
     compute: wgpu::ComputePipeline,
@@ -81,13 +200,18 @@ pub struct DisplacePass {
     compute_source: String,
     compute_layout: wgpu::BindGroupLayout,
     pub draw_layout: wgpu::BindGroupLayout,
+    /// Group 3 of the domain pass: its chunk's uniforms and the points it writes.
+    pub domain_layout: wgpu::BindGroupLayout,
+    domain: std::cell::RefCell<Option<DomainBuffers>>,
     params: wgpu::Buffer,
-    /// One patch's points (`PatternPoint`), shared by every instance.
+    /// One patch's points (`PatternPoint`), shared by every patch.
     pattern: wgpu::Buffer,
     /// The pattern's triangles (or, for the line-list wireframe, their edges) as point indices.
     indices: wgpu::Buffer,
-    /// Dynamic-offset stride of the per-part uniforms.
+    /// Dynamic-offset stride of the per-part and per-chunk uniforms.
     part_stride: u64,
+    /// The most points one chunk holds on this adapter.
+    domain_room: u64,
 }
 
 /// One scene's half: its patch data, per-part draws and bind groups.
@@ -148,10 +272,13 @@ impl DisplacePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let compute_entries = [entry::uniform(0, c), entry::storage(1, c, false), entry::storage(2, c, false)];
         let compute_layout = pipeline::bind_group_layout(device, "tess pre-pass", &compute_entries);
-        let v = wgpu::ShaderStages::VERTEX;
+        // The domain pass reads these; adaptive mode's vertex stage too.
+        let v = wgpu::ShaderStages::VERTEX | c;
         let read = |binding| entry::storage(binding, v, true);
         let draw_entries = [entry::uniform_dynamic(0, v), read(1), read(2), read(3), read(4), read(5)];
         let draw_layout = pipeline::bind_group_layout(device, "displaced draw", &draw_entries);
+        let domain_entries = [entry::uniform_dynamic(8, c), entry::storage(9, c, false)];
+        let domain_layout = pipeline::bind_group_layout(device, "domain pass", &domain_entries);
         let compute = Self::build_compute(device, &compute_layout, compute_source);
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tess params"),
@@ -167,14 +294,30 @@ impl DisplacePass {
         });
         let indices = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tess pattern indices"),
-            size: u64::from(triangle_count(MAX_LEVEL)) * 6 * 4,
+            size: (1..=MAX_LEVEL).map(|n| u64::from(group_patches(n) * triangle_count(n))).max().unwrap_or(0) * 6 * 4,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::INDEX,
             mapped_at_creation: false,
         });
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
-        let part_stride = (std::mem::size_of::<PartUniforms>() as u64).div_ceil(align) * align;
+        let uniform = std::mem::size_of::<PartUniforms>().max(std::mem::size_of::<DomainChunk>()) as u64;
+        let part_stride = uniform.div_ceil(align) * align;
         let compute_source = compute_source.to_string();
-        Self { compute, compute_source, compute_layout, draw_layout, params, pattern, indices, part_stride }
+        let limits = device.limits();
+        let max_bytes = DOMAIN_BYTES.min(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let domain_room = max_bytes / std::mem::size_of::<DisplacedPoint>() as u64;
+        Self {
+            compute,
+            compute_source,
+            compute_layout,
+            draw_layout,
+            domain_layout,
+            domain: std::cell::RefCell::new(None),
+            params,
+            pattern,
+            indices,
+            part_stride,
+            domain_room,
+        }
     }
 
     fn build_compute(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, source: &str) -> wgpu::ComputePipeline {
@@ -278,13 +421,49 @@ impl DisplacePass {
             points: vertex_count(level),
             triangles: triangle_count(level),
             indices_per_triangle: if line_list { 6 } else { 3 },
+            copies: group_patches(level),
         };
         gpu.queue.write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
         self.write_part_uniforms(gpu, scene, watertight);
         pass.set_pipeline(&self.compute);
         pass.set_bind_group(0, &scene.compute_group, &[]);
         let threads = params.triangles.max(params.points);
-        pass.dispatch_workgroups(threads.div_ceil(WORKGROUP), 1, 1);
+        pass.dispatch_workgroups(threads.div_ceil(WORKGROUP), params.copies, 1);
+    }
+
+    /// A uniform frame's chunks at `level`, with their uniforms written through the queue and
+    /// the domain buffers grown to hold the largest.
+    pub fn prepare_chunks(&self, gpu: &GpuContext, scene: &DisplaceScene, level: u32) -> Vec<Chunk> {
+        let chunks = plan_chunks(&scene.parts, level, self.domain_room);
+        let point_bytes = chunks.iter().map(|c| u64::from(c.patches) * u64::from(c.points)).max().unwrap_or(1)
+            * std::mem::size_of::<DisplacedPoint>() as u64;
+        let chunk_bytes = chunks.len().max(1) as u64 * self.part_stride;
+        let mut domain = self.domain.borrow_mut();
+        let fits = domain.as_ref().is_some_and(|d| d.points.size() >= point_bytes && d.chunks.size() >= chunk_bytes);
+        if !fits {
+            let (p, c) = domain.as_ref().map_or((0, 0), |d| (d.points.size(), d.chunks.size()));
+            *domain =
+                Some(DomainBuffers::new(&gpu.device, &self.domain_layout, point_bytes.max(p), chunk_bytes.max(c)));
+        }
+        let buffers = domain.as_ref().expect("made above");
+        for (i, c) in chunks.iter().enumerate() {
+            let u = DomainChunk { first_patch: c.first_patch, patches: c.patches, points: c.points };
+            gpu.queue.write_buffer(&buffers.chunks, i as u64 * self.part_stride, bytemuck::bytes_of(&u));
+        }
+        chunks
+    }
+
+    /// Records chunk `i` of the domain pass (`chunks[i]`, from [`prepare_chunks`]); the
+    /// caller has set the pipeline and groups 0 and 1.
+    ///
+    /// [`prepare_chunks`]: Self::prepare_chunks
+    pub fn record_domain(&self, pass: &mut wgpu::ComputePass<'_>, scene: &DisplaceScene, (i, chunk): (usize, Chunk)) {
+        let domain = self.domain.borrow();
+        let buffers = domain.as_ref().expect("prepare_chunks makes the domain buffers");
+        pass.set_bind_group(2, &scene.draw_group, &[self.part_offset(chunk.part)]);
+        pass.set_bind_group(3, &buffers.group, &[(i as u64 * self.part_stride) as u32]);
+        // x: the chunk's patches; y: slices of their points.
+        pass.dispatch_workgroups(chunk.patches.div_ceil(WORKGROUP), chunk.points.div_ceil(DOMAIN_SLICE), 1);
     }
 
     /// Each part's uniforms, which both modes' draws read.
@@ -300,24 +479,29 @@ impl DisplacePass {
         (i as u64 * self.part_stride) as u32
     }
 
-    /// Records the displaced draws of every part (materials are bound by `bind_material`) and
-    /// returns how many draws that took.
-    pub fn record_draws(
+    /// Records chunk `chunk`'s draws from the domain pass's points, a group of patches a draw
+    /// (materials are bound by the caller), and returns how many draws that took.
+    pub fn record_chunk_draws(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
-        scene: &DisplaceScene,
         level: u32,
         line_list: bool,
-        mut bind_material: impl FnMut(&mut wgpu::RenderPass<'_>, usize),
+        chunk: Chunk,
     ) -> u32 {
-        let vertices = triangle_count(level) * if line_list { 6 } else { 3 };
-        for (i, (_, patches, material)) in scene.parts.iter().enumerate() {
-            bind_material(pass, *material);
-            pass.set_bind_group(2, &scene.draw_group, &[(i as u64 * self.part_stride) as u32]);
-            pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..vertices, 0, 0..*patches);
+        let domain = self.domain.borrow();
+        let buffers = domain.as_ref().expect("prepare_chunks makes the domain buffers");
+        pass.set_vertex_buffer(0, buffers.points.slice(..));
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        let per_patch = triangle_count(level) * if line_list { 6 } else { 3 };
+        let group = group_patches(level);
+        let (mut first, mut draws) = (0, 0);
+        while first < chunk.patches {
+            let n = group.min(chunk.patches - first);
+            pass.draw_indexed(0..n * per_patch, (first * chunk.points) as i32, 0..1);
+            first += n;
+            draws += 1;
         }
-        scene.parts.len() as u32
+        draws
     }
 }
 
@@ -338,4 +522,45 @@ fn check_bindings_fit(gpu: &GpuContext, scene: &Scene) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_draw_group_stays_within_its_points_and_a_chunk_within_its_room() {
+        for level in 1..=MAX_LEVEL {
+            let g = group_patches(level);
+            assert!(g * vertex_count(level) <= GROUP_POINTS, "level {level}");
+            assert!((g + 1) * vertex_count(level) > GROUP_POINTS, "level {level}: a group could hold more");
+        }
+        let room = 1 << 21;
+        let parts = [(0, 5120, 0), (5120, 7, 1), (5127, 200_000, 2)];
+        for level in [1, 2, 17, 64] {
+            let chunks = plan_chunks(&parts, level, room);
+            let group = group_patches(level);
+            for (part, &(_, patches, _)) in parts.iter().enumerate() {
+                let mine: Vec<_> = chunks.iter().filter(|c| c.part == part).collect();
+                // The part's patches in order, none twice, none left out.
+                let mut next = 0;
+                for c in &mine {
+                    assert_eq!(c.first_patch, next);
+                    assert_eq!(c.points, vertex_count(level));
+                    assert!(u64::from(c.patches) * u64::from(c.points) <= room);
+                    assert!(c.patches <= MAX_CHUNK_PATCHES);
+                    next += c.patches;
+                }
+                assert_eq!(next, patches, "level {level}, part {part}");
+                // Every chunk but a part's last is a whole number of draw groups.
+                for c in &mine[..mine.len() - 1] {
+                    assert_eq!(c.patches % group, 0);
+                }
+            }
+        }
+        // The sphere at level 64 in 2²¹ points: 8 chunks of 660 patches (33 groups of 20).
+        let sphere = plan_chunks(&parts[..1], 64, room);
+        assert_eq!(sphere.len(), 8);
+        assert_eq!(sphere[0].patches, 660);
+    }
 }
