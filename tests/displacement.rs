@@ -64,10 +64,18 @@ fn the_gpu_pre_pass_builds_the_cpu_reference_pattern_at_every_level() {
             assert_eq!((w[0], w[1], w[2]), kind, "level {level} point {i}");
             assert_eq!(w[3], level);
         }
-        let idx = read_buffer(&h.gpu, indices, reference.triangles.len() as u64 * 12);
+        // The index list repeats for a draw group of patches, copy k offset by k patterns.
+        let copies = tessera::render::techniques::displacement::group_patches(level);
+        let per_copy = reference.triangles.len() * 3;
+        let idx = read_buffer(&h.gpu, indices, u64::from(copies) * per_copy as u64 * 4);
         let idx: &[u32] = bytemuck::cast_slice(&idx);
         let expected: Vec<u32> = reference.triangles.iter().flatten().copied().collect();
-        assert_eq!(idx, expected.as_slice(), "level {level}: triangles differ");
+        assert_eq!(&idx[..per_copy], expected.as_slice(), "level {level}: triangles differ");
+        let points = reference.points.len() as u32;
+        for (k, copy) in idx.chunks(per_copy).enumerate() {
+            let moved: Vec<u32> = expected.iter().map(|i| i + k as u32 * points).collect();
+            assert_eq!(copy, moved.as_slice(), "level {level}: copy {k} of {copies}");
+        }
     }
     h.assert_no_errors();
 }
