@@ -659,11 +659,12 @@ pub struct RenderArgs {
     pub force: bool,
     /// Camera position (default 1.9,1.6,3.6: the model from the front, right and above; for
     /// the terrain 0,0.42,1.3, above its near edge).
-    #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_negative_numbers = true)]
+    // A value may start with a minus sign that no number stands alone after (`-1.5,-0.8,1.2`).
+    #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub camera: Option<[f32; 3]>,
     /// The point the camera looks at (default the origin, the model's centre; for the terrain
     /// 0,0,-0.35, across it).
-    #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_point, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub look_at: Option<[f32; 3]>,
     /// Vertical field of view in degrees, 1..=170 (default 50).
     #[arg(long, value_parser = parse_fov, value_name = "DEG")]

@@ -809,3 +809,48 @@ fn gallery_draws_every_lighting_model_and_technique_labelled() {
     // Not overwritten without --force.
     assert_bad_input(&args, &[out.to_str().unwrap()]);
 }
+
+#[test]
+fn vector_options_take_a_negative_first_value() {
+    // Before, clap took `-1.5,...` for an unknown flag: "unexpected argument '-1' found".
+    let (below, default) = (temp("camera-below.png"), temp("camera-default.png"));
+    let base = ["render", "--model", "cube", "--material", "bricks", "--width", "64", "--height", "48", "--force"];
+    let (below_path, default_path) = (below.to_str().unwrap(), default.to_str().unwrap());
+    let o =
+        tessera(&[&base[..], &["--camera", "-1.5,-0.8,1.2", "--look-at", "-0.1,0,0", "--out", below_path]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tessera(&[&base[..], &["--out", default_path]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The camera was taken: the view from below differs from the default one.
+    let (a, b) = (image::open(&below).unwrap().to_rgb8(), image::open(&default).unwrap().to_rgb8());
+    let differing = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert!(differing > 64 * 48 / 10, "only {differing} pixels differ");
+    // A malformed one is still one error line naming the option.
+    assert_bad_input(&[&base[..], &["--camera", "-1.5,x,1", "--out", below_path]].concat(), &["--camera"]);
+}
+
+#[test]
+fn the_viewer_without_a_display_says_so_in_one_plain_line() {
+    for display in [None, Some(":97")] {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_tessera"));
+        c.args(["view", "--model", "cube", "--frames", "1"]).env("RUST_LOG", "warn").env_remove("WAYLAND_DISPLAY");
+        match display {
+            Some(d) => c.env("DISPLAY", d),
+            None => c.env_remove("DISPLAY"),
+        };
+        let o = c.output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{display:?}: {}", stderr(&o));
+        let lines = own_error_lines(&o);
+        assert_eq!(lines.len(), 1, "{display:?}: {lines:?}");
+        let needles: &[&str] = match display {
+            None => &["no display", "DISPLAY", "WAYLAND_DISPLAY", "tessera render"],
+            Some(_) => &["cannot open a window"],
+        };
+        for n in needles {
+            assert!(lines[0].contains(n), "{display:?}: {:?} lacks {n:?}", lines[0]);
+        }
+        // No source file of ours or of a dependency.
+        assert!(!lines[0].contains(".rs") && !lines[0].contains("registry"), "{:?}", lines[0]);
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+}

@@ -60,8 +60,8 @@ pub fn run(args: ViewerOptions) -> Result<()> {
     let scene = Scene::load(&args.setup.spec)?;
     let faults = surface::faults_from_env()?;
     crate::render::check_scene_fits(&scene, Some(settings.detail), args.setup.vt.is_some())?;
-    let event_loop =
-        EventLoop::new().map_err(|e| anyhow!("cannot open a window: {e} (is DISPLAY or WAYLAND_DISPLAY set?)"))?;
+    require_display()?;
+    let event_loop = EventLoop::new().map_err(|e| anyhow!("cannot open a window: {}", without_source_location(&e)))?;
     let mut app = App { args, pending: Some((scene, settings, faults)), viewer: None, error: None };
     event_loop.run_app(&mut app).map_err(|e| anyhow!("the event loop failed: {e}"))?;
     match app.error {
@@ -632,4 +632,34 @@ struct VtChoice {
     /// `None` while materials are plain textures.
     current: Option<crate::render::vt_gpu::VtConfig>,
     default: crate::render::vt_gpu::VtConfig,
+}
+
+/// Fails in plain words where no display server is named, before winit tries one.
+fn require_display() -> Result<()> {
+    let set = |name| std::env::var_os(name).is_some_and(|v| !v.is_empty());
+    if cfg!(all(unix, not(target_os = "macos"))) && !set("DISPLAY") && !set("WAYLAND_DISPLAY") {
+        anyhow::bail!(
+            "no display: neither DISPLAY nor WAYLAND_DISPLAY is set; `tessera render` draws a frame without one"
+        );
+    }
+    Ok(())
+}
+
+/// winit's OS errors begin with the source file and line that raised them (`os error at
+/// PATH:LINE: ...`): the user gets what follows.
+fn without_source_location(e: &dyn std::fmt::Display) -> String {
+    let text = e.to_string();
+    let Some(at) = text.find(".rs:") else { return text };
+    let rest = text[at + 4..].trim_start_matches(|c: char| c.is_ascii_digit());
+    rest.trim_start_matches(':').trim().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_winit_error_loses_its_source_location() {
+        let e = "os error at /home/u/.cargo/registry/src/i/winit-0.30.13/src/platform_impl/linux/mod.rs:765: failed to open display";
+        assert_eq!(super::without_source_location(&e), "failed to open display");
+        assert_eq!(super::without_source_location(&"no location here"), "no location here");
+    }
 }
