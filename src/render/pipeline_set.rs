@@ -151,8 +151,9 @@ pub enum VertexStage {
 
 pub struct PipelineSet {
     techniques: HashMap<TechniqueKey, wgpu::RenderPipeline>,
-    /// Each tessellated technique's domain pass (uniform mode), by variant.
-    domains: HashMap<(Variant, SurfaceDetail), wgpu::ComputePipeline>,
+    /// Each tessellated technique's domain pass (uniform mode), by composition: it takes no
+    /// specialisation, which is the fragment stage's.
+    domains: HashMap<(Composition, SurfaceDetail), wgpu::ComputePipeline>,
     /// The feedback pass, by culling and which vertex-stage height pages it also asks for.
     feedback: HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
@@ -281,8 +282,8 @@ impl PipelineSet {
                 Some(p) => {
                     let same = |(v, d, _, _): &TechniqueKey| v.composition == composition && *d == detail;
                     self.techniques.extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
-                    let same = |(v, d): &(Variant, SurfaceDetail)| v.composition == composition && *d == detail;
-                    self.domains.extend(p.domains.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
+                    let domain = (composition, detail);
+                    self.domains.extend(p.domains.get(&domain).map(|d| (domain, d.clone())));
                     if let Some(m) = p.modules.get(&key) {
                         self.modules.insert(key, m.clone());
                     }
@@ -315,8 +316,10 @@ impl PipelineSet {
                 let pipeline = b.technique_pipeline(module, key);
                 self.techniques.insert(key, pipeline);
                 let info = techniques::info(detail);
-                if info.geometry == Geometry::Tessellated && !self.domains.contains_key(&(variant, detail)) {
-                    self.domains.insert((variant, detail), b.domain_pipeline(module, variant));
+                if info.geometry == Geometry::Tessellated && !self.domains.contains_key(&(variant.composition, detail))
+                {
+                    let domain = b.domain_pipeline(module, variant.composition.material);
+                    self.domains.insert((variant.composition, detail), domain);
                 }
             }
         }
@@ -389,7 +392,7 @@ impl PipelineSet {
     pub fn domain(&self, variant: Variant, detail: SurfaceDetail) -> &wgpu::ComputePipeline {
         let (variant, detail, _, _) =
             self.drawn_key((variant, detail, RasterKey { wireframe: false, cull: false }, VertexStage::Standard));
-        &self.domains[&(variant, detail)]
+        &self.domains[&(variant.composition, detail)]
     }
 
     pub fn feedback(&self, cull: bool, heights: FeedbackHeights) -> &wgpu::RenderPipeline {
@@ -436,8 +439,8 @@ impl PipelineBuild<'_> {
         .build(self.device)
     }
 
-    fn domain_pipeline(&self, module: &wgpu::ShaderModule, variant: Variant) -> wgpu::ComputePipeline {
-        let layout = &self.layouts[&variant.composition.material].domain;
+    fn domain_pipeline(&self, module: &wgpu::ShaderModule, material: MaterialVariant) -> wgpu::ComputePipeline {
+        let layout = &self.layouts[&material].domain;
         // Default constants, as a vertex stage gets them: the specialisations are the
         // fragment stage's.
         pipeline::compute_pipeline_in(self.device, "domain pass", layout, module, displacement::DOMAIN_ENTRY)
