@@ -16,7 +16,7 @@
 
 // Rust twin: `render::techniques::displacement::PartUniforms`.
 struct PartUniforms {
-    // The part's first triangle: instance i draws triangle base_triangle + i.
+    // The part's first triangle: the domain pass's patch i is triangle base_triangle + i.
     base_triangle: u32,
     // 0: displace as the thesis does (interpolated normal, own UV), which cracks at hard edges
     // and UV seams; kept to show the cracks the watertight path closes.
