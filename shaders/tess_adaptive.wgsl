@@ -7,7 +7,8 @@
 //   scale_edges    every edge's final level (the scale applied, clamped);
 //   emit_patches   per mesh part: every visible patch tessellated into the emitted lists, at
 //                  the offsets an atomic counter hands out;
-//   close_part     one invocation per part: the part's indexed indirect draw.
+//   close_part     one invocation per part: the part's indexed indirect draw, and the
+//                  indirect dispatch of its domain pass over the points it emitted.
 // Culled patches emit nothing. A patch that does not fit the lists is dropped, with every
 // patch after it in the lists, so no draw reads what was not written this frame.
 #include "frame.wgsl"
@@ -41,15 +42,6 @@ struct AdaptiveParams {
     cull_patches: u32,
 }
 
-// Rust twin: `render::adaptive::DrawArgs` (wgpu's DrawIndexedIndirectArgs).
-struct DrawArgs {
-    index_count: u32,
-    instance_count: u32,
-    first_index: u32,
-    base_vertex: i32,
-    first_instance: u32,
-}
-
 // The frame's counters, reset by the renderer before the passes. Rust twin:
 // `render::adaptive::AdaptiveCounters` (which reads them back for the stats).
 struct AdaptiveCounters {
@@ -67,18 +59,20 @@ struct AdaptiveCounters {
     dropped: atomic<u32>,
     // Emitted patches whose inner level the flatness rule lowered.
     flat: atomic<u32>,
-    // Where the next part's triangles start (close_part writes it).
+    // Where the next part's triangles and points start (close_part writes them).
     part_start: u32,
+    point_start: u32,
     // The budget's scale of every level (1: within budget).
     scale: f32,
     // Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64 and above.
     histogram: array<atomic<u32>, 8>,
 }
 
-// The counters, then each mesh part's draw (copied to the indirect buffer after the passes).
+// The counters, then each mesh part's draw and domain pass (copied to the indirect buffer
+// after the passes).
 struct AdaptiveState {
     counters: AdaptiveCounters,
-    args: array<DrawArgs>,
+    args: array<PartArgs>,
 }
 
 @group(1) @binding(0) var<uniform> params: AdaptiveParams;
@@ -362,6 +356,9 @@ fn emit_patches(@builtin(global_invocation_id) id: vec3<u32>) {
     tessellate(&b, levels, params.spacing);
 }
 
+// The most workgroups in one dimension of a dispatch.
+const MAX_GROUPS: u32 = 65535u;
+
 @compute @workgroup_size(1)
 fn close_part() {
     let handed_out = atomicLoad(&state.counters.triangles);
@@ -369,6 +366,15 @@ fn close_part() {
     let start = state.counters.part_start;
     let count = select(0u, end - start, end > start);
     let ipt = params.indices_per_triangle;
-    state.args[params.part] = DrawArgs(count * ipt, 1u, start * ipt, 0, 0u);
+    // The part's points: what its patches were handed, within the room. A dropped patch's
+    // points are evaluated too, from whatever its slots held, and no drawn index names them.
+    let points_end = min(atomicLoad(&state.counters.points), params.point_room);
+    let first_point = state.counters.point_start;
+    let points = select(0u, points_end - first_point, points_end > first_point);
+    let groups = (points + DOMAIN_WORKGROUP - 1u) / DOMAIN_WORKGROUP;
+    let x = min(groups, MAX_GROUPS);
+    let y = (groups + MAX_GROUPS - 1u) / MAX_GROUPS;
+    state.args[params.part] = PartArgs(count * ipt, 1u, start * ipt, 0, 0u, x, y, 1u, first_point, points);
     state.counters.part_start = max(handed_out, start);
+    state.counters.point_start = max(points_end, first_point);
 }

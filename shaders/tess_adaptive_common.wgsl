@@ -40,6 +40,27 @@ struct EmittedPoint {
     v: u32,
 }
 
+// Invocations in a workgroup of adaptive mode's domain pass (displacement.wgsl's
+// `cs_domain_adaptive`), which `close_part` sizes its dispatch by.
+const DOMAIN_WORKGROUP: u32 = 64u;
+
+// What `close_part` hands each mesh part: its indexed indirect draw (wgpu's
+// DrawIndexedIndirectArgs, the first five fields), the domain pass's indirect dispatch over
+// the part's emitted points (DispatchIndirectArgs), and those points. Rust twin:
+// `render::adaptive::PartArgs`.
+struct PartArgs {
+    index_count: u32,
+    instance_count: u32,
+    first_index: u32,
+    base_vertex: i32,
+    first_instance: u32,
+    groups_x: u32,
+    groups_y: u32,
+    groups_z: u32,
+    first_point: u32,
+    points: u32,
+}
+
 // A patch's outer levels in GL's order: outer level i belongs to the edge opposite corner i,
 // which is patch edge i + 1 (edge e runs from corner e to corner e + 1).
 fn patch_outer_levels(tri: u32) -> array<f32, 3> {

@@ -1,7 +1,8 @@
 //! Adaptive tessellation on the default adapter: displaced meshes stay closed over a camera
 //! sweep where neighbouring patches get different levels and levels change between frames;
 //! the picture is that of a fine uniform level for far fewer triangles; culling changes no
-//! pixel; the triangle budget holds.
+//! pixel; the domain pass draws the same through windows of its points; the triangle budget
+//! holds.
 
 mod common;
 
@@ -202,6 +203,29 @@ fn culling_drops_patches_and_changes_no_pixel() {
     // The comparison sees a change far smaller than a missing patch: levels a little finer.
     let (finer, _) = render(&mut h, &s, &camera, &adaptive(1.8, 0.1), (W, H));
     assert!(differ(&a, &finer) > 20, "pixel equality cannot tell slightly other levels apart");
+}
+
+#[test]
+fn the_domain_pass_draws_the_same_through_windows_of_its_points() {
+    // 2¹⁴ points a window, where one storage binding holds 2²¹: a patch has at least half as
+    // many points as triangles, so the frame below spans four windows or more.
+    const WINDOW: u64 = 1 << 14;
+    let mut h = Harness::new();
+    let mut windowed = Harness::with_config(|c| c.adaptive_window_points = Some(WINDOW));
+    let s = scene(BuiltinModel::Sphere);
+    let camera = Camera::looking_at(Vec3::new(1.2, 0.9, 2.2), Vec3::ZERO, 50f32.to_radians());
+    let settings = adaptive(1.0, 0.1);
+    let (whole, stats) = render(&mut h, &s, &camera, &settings, (W, H));
+    let (parts, _) = render(&mut windowed, &s, &camera, &settings, (W, H));
+    let triangles = adaptive_stats(&stats).triangles;
+    assert!(triangles > 8 * WINDOW, "{triangles} triangles: too few points to span windows");
+    let differ = |x: &ReadbackImage, y: &ReadbackImage| {
+        x.rgba.chunks_exact(4).zip(y.rgba.chunks_exact(4)).filter(|(p, q)| p != q).count()
+    };
+    assert_eq!(differ(&whole, &parts), 0, "the windowed domain pass drew other pixels");
+    // The comparison sees a change far smaller than a window's points lost or misplaced.
+    let (finer, _) = render(&mut h, &s, &camera, &adaptive(0.9, 0.1), (W, H));
+    assert!(differ(&whole, &finer) > 20, "pixel equality cannot tell slightly other levels apart");
 }
 
 #[test]

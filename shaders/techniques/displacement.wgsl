@@ -1,9 +1,10 @@
 // Displacement mapping (thesis 6.5) on the compute-built tessellation pattern. wgpu has no
-// tessellation stages, so something else plays the evaluation shader. Uniform mode: a compute
-// domain pass evaluates and displaces every (patch, pattern point) of a chunk of patches into
-// a vertex buffer (`cs_domain`), and the draw's vertex stage only fetches it (`vs_displaced`;
-// src/render/techniques/displacement.rs). Adaptive mode: vertex = an emitted point, which names
-// its patch, evaluated in the vertex stage (tess_adaptive.wgsl, src/render/adaptive.rs).
+// tessellation stages, so a compute domain pass plays the evaluation shader: it evaluates and
+// displaces points into a vertex buffer, and the draw's vertex stage only fetches them
+// (`vs_displaced`). Uniform mode: every (patch, pattern point) of a chunk of patches
+// (`cs_domain`; src/render/techniques/displacement.rs). Adaptive mode: every point the pattern
+// pass emitted, which names its patch (`cs_domain_adaptive`; tess_adaptive.wgsl,
+// src/render/adaptive.rs).
 #include "frame.wgsl"
 #include <material>
 #include "shading.wgsl"
@@ -31,7 +32,8 @@ struct PartUniforms {
 @group(2) @binding(4) var<storage, read> weld: array<WeldRecord>;
 // Per triangle.
 @group(2) @binding(5) var<storage, read> patches: array<PatchRecord>;
-// Adaptive mode only: the edges' levels, the emitted points and the patches' inner levels.
+// Adaptive mode's domain pass only: the edges' levels, the emitted points and the patches'
+// inner levels.
 @group(3) @binding(0) var<storage, read> adaptive_edges: array<AdaptiveEdge>;
 @group(3) @binding(1) var<storage, read> emitted_points: array<EmittedPoint>;
 @group(3) @binding(2) var<storage, read> adaptive_patches: array<AdaptivePatch>;
@@ -56,9 +58,21 @@ struct DisplacedPoint {
     uv: vec2<f32>,
 }
 
-// Uniform mode's domain pass only (binding numbers apart from adaptive mode's group 3).
+// Rust twin: `render::adaptive::DomainWindow`.
+struct DomainWindow {
+    // The mesh part whose points this dispatch evaluates (its entry of `adaptive_args`).
+    part: u32,
+    // The emitted points `domain_out` holds: first_point .. first_point + points (one storage
+    // binding holds 2 million points, and the emitted list can hold more).
+    first_point: u32,
+    points: u32,
+}
+
+// The domain passes' points; uniform mode's chunk, or adaptive mode's parts and window.
 @group(3) @binding(8) var<uniform> chunk: DomainChunk;
 @group(3) @binding(9) var<storage, read_write> domain_out: array<DisplacedPoint>;
+@group(3) @binding(10) var<storage, read> adaptive_args: array<PartArgs>;
+@group(3) @binding(11) var<uniform> domain_window: DomainWindow;
 
 // What displacement needs at one point: where it is, which way it moves, where the height is
 // read and at which detail (log2 of the uv distance one pattern segment spans).
@@ -253,18 +267,6 @@ fn adaptive_input(p: EmittedPoint, c: ptr<function, PatchInputs>, b: vec3<f32>) 
     return interior_input(c, b, inner, log2(height_level(inner)));
 }
 
-// Adaptive mode: the vertex is an emitted point, through the index list the compute passes
-// wrote; it names its patch.
-@vertex
-fn vs_displace_adaptive(@builtin(vertex_index) i: u32) -> VertexOut {
-    let p = emitted_points[i];
-    var c = patch_inputs(p.patch_index);
-    let u = f32(p.u) / f32(FXP_ONE);
-    let v = f32(p.v) / f32(FXP_ONE);
-    let b = vec3<f32>(u, v, 1.0 - u - v);
-    return displaced_vertex(displaced_point(adaptive_input(p, &c, b), &c, b));
-}
-
 // Points one domain invocation evaluates, each patch's data read once for them all
 // (`DOMAIN_SLICE` in src/render/techniques/displacement.rs).
 const DOMAIN_SLICE: u32 = 64u;
@@ -288,6 +290,24 @@ fn cs_domain(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
+// Adaptive mode's domain pass: one emitted point an invocation, of the part's points that lie
+// in the window. The pattern pass's close_part sized the (indirect) dispatch.
+@compute @workgroup_size(DOMAIN_WORKGROUP)
+fn cs_domain_adaptive(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let range = adaptive_args[domain_window.part];
+    let k = id.y * groups.x * DOMAIN_WORKGROUP + id.x;
+    let i = range.first_point + k;
+    if k >= range.points || i < domain_window.first_point || i - domain_window.first_point >= domain_window.points {
+        return;
+    }
+    let p = emitted_points[i];
+    var c = patch_inputs(p.patch_index);
+    let u = f32(p.u) / f32(FXP_ONE);
+    let v = f32(p.v) / f32(FXP_ONE);
+    let b = vec3<f32>(u, v, 1.0 - u - v);
+    domain_out[i - domain_window.first_point] = displaced_point(adaptive_input(p, &c, b), &c, b);
+}
+
 // What the draw fetches of a displaced point (`DOMAIN_LAYOUT`).
 struct DisplacedIn {
     @location(0) position_level: vec4<f32>,
@@ -296,8 +316,8 @@ struct DisplacedIn {
     @location(3) uv: vec2<f32>,
 }
 
-// Uniform mode's draw: the domain pass's points, through the pattern's indices repeated for a
-// group of patches.
+// Both modes' draw: the domain pass's points, through the pattern's indices repeated for a
+// group of patches (uniform), or the indices the pattern pass emitted (adaptive).
 @vertex
 fn vs_displaced(v: DisplacedIn) -> VertexOut {
     var p: DisplacedPoint;

@@ -507,7 +507,8 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
     let ms = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} ms"));
     let t = &info.gpu_times;
     if info.stats.tess_adaptive {
-        ui.label(format!("GPU: levels {}, patterns {}, draw {}", ms(t.levels_ms), ms(t.patterns_ms), ms(t.draw_ms)));
+        let passes = format!("levels {}, patterns {}, domain {}", ms(t.levels_ms), ms(t.patterns_ms), ms(t.domain_ms));
+        ui.label(format!("GPU: {passes}, draw {}", ms(t.draw_ms)));
     } else {
         ui.label(format!("GPU: pre-pass {}, domain {}, draw {}", ms(t.prepass_ms), ms(t.domain_ms), ms(t.draw_ms)));
     }

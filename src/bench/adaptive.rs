@@ -36,8 +36,8 @@ pub struct AdaptiveRow {
     pub flip: f32,
     /// `flip` less uniform 64's at 1× (its own aliasing floor).
     pub flip_over_level_64: f32,
-    /// GPU time (timestamp queries, where the adapter has them) of uniform mode's pre-pass
-    /// and domain passes, adaptive mode's level pass and pattern pass, and the draw.
+    /// GPU time (timestamp queries, where the adapter has them) of uniform mode's pre-pass,
+    /// adaptive mode's level pass and pattern pass, either mode's domain passes, and the draw.
     pub gpu_prepass_ms: Option<f64>,
     pub gpu_domain_ms: Option<f64>,
     pub gpu_level_pass_ms: Option<f64>,
@@ -150,7 +150,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
                 flip,
                 flip_over_level_64: flip - floor,
                 gpu_prepass_ms: c.gpu.prepass_ms.filter(|_| c.test == "uniform"),
-                gpu_domain_ms: c.gpu.domain_ms.filter(|_| c.test == "uniform"),
+                gpu_domain_ms: c.gpu.domain_ms.filter(|_| c.test != "normal mapping"),
                 gpu_level_pass_ms: c.gpu.levels_ms.filter(|_| c.test == "adaptive"),
                 gpu_pattern_pass_ms: c.gpu.patterns_ms.filter(|_| c.test == "adaptive"),
                 gpu_draw_ms: c.gpu.draw_ms,
@@ -191,7 +191,7 @@ fn measure(
 pub fn markdown(r: &AdaptiveReport) -> String {
     let mut out = format!(
         "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. {}\n\n\
-         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass + domain / level pass + pattern pass ms | GPU draw ms | CPU ms: queue thread / rasteriser threads | patches culled |\n\
+         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass + domain / level pass + pattern pass + domain ms | GPU draw ms | CPU ms: queue thread / rasteriser threads | patches culled |\n\
          |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
         r.width,
@@ -220,7 +220,7 @@ pub fn markdown(r: &AdaptiveReport) -> String {
             c.flip_over_level_64,
             match (c.gpu_prepass_ms, c.gpu_level_pass_ms, c.gpu_pattern_pass_ms) {
                 (Some(p), _, _) => format!("{} + {}", significant(p), opt(c.gpu_domain_ms)),
-                (_, Some(l), Some(p)) => format!("{} + {}", significant(l), significant(p)),
+                (_, Some(l), Some(p)) => format!("{} + {} + {}", significant(l), significant(p), opt(c.gpu_domain_ms)),
                 _ => "–".to_string(),
             },
             opt(c.gpu_draw_ms),

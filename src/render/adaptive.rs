@@ -2,9 +2,10 @@
 //! give every distinct mesh edge a level from its length on screen, cull the patches that
 //! cannot be seen, fit the levels to the triangle budget, and tessellate each visible patch
 //! with OpenGL's general tessellator into one bounded list of emitted points and triangles;
-//! an indexed indirect draw per mesh part then displaces them (`vs_displace_adaptive`). The
-//! CPU never waits for any of it: the frame's counters come back a frame or more later, for
-//! the stats.
+//! per mesh part, an indirect compute domain pass then evaluates and displaces its points into
+//! a vertex buffer (`cs_domain_adaptive`), and an indexed indirect draw fetches them. The CPU
+//! never waits for any of it: the frame's counters come back a frame or more later, for the
+//! stats.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -14,6 +15,7 @@ use wgpu::util::DeviceExt;
 
 use super::general_pattern::{MAX_PATCH_POINTS, spacing_code};
 use super::pipeline::{self, entry};
+use super::techniques::displacement::DisplacedPoint;
 use crate::gpu::GpuContext;
 use crate::settings::AdaptiveTess;
 use crate::tess::flatness::HeightRanges;
@@ -94,13 +96,34 @@ crate::gpu_struct! {
 }
 
 crate::gpu_struct! {
-    /// wgpu's indexed indirect arguments, as `close_part` writes them (`DrawArgs`).
-    pub struct DrawArgs {
+    /// One mesh part's indirect arguments, as `close_part` writes them (`PartArgs`): its indexed
+    /// draw (wgpu's `DrawIndexedIndirectArgs`), its domain pass's dispatch
+    /// (`DispatchIndirectArgs`), and the emitted points that pass evaluates.
+    pub struct PartArgs {
         pub index_count: u32,
         pub instance_count: u32,
         pub first_index: u32,
         pub base_vertex: i32,
         pub first_instance: u32,
+        pub groups_x: u32,
+        pub groups_y: u32,
+        pub groups_z: u32,
+        pub first_point: u32,
+        pub points: u32,
+    }
+}
+
+/// Where a part's draw and its domain pass's dispatch lie in the indirect buffer.
+const ARGS_STRIDE: u64 = std::mem::size_of::<PartArgs>() as u64;
+const DISPATCH_OFFSET: u64 = std::mem::offset_of!(PartArgs, groups_x) as u64;
+
+crate::gpu_struct! {
+    /// One dispatch of the domain pass: a part's points that lie in one window of the displaced
+    /// points (`DomainWindow` in displacement.wgsl).
+    pub struct DomainWindow {
+        pub part: u32,
+        pub first_point: u32,
+        pub points: u32,
     }
 }
 
@@ -116,6 +139,7 @@ crate::gpu_struct! {
         pub dropped: u32,
         pub flat: u32,
         pub part_start: u32,
+        pub point_start: u32,
         pub scale: f32,
         pub histogram: [u32; 8],
     }
@@ -205,13 +229,23 @@ pub struct AdaptivePass {
     source: String,
     pipeline_layout: wgpu::PipelineLayout,
     compute_layout: wgpu::BindGroupLayout,
-    /// Group 3 of the adaptive draw: the edges' levels, the emitted points and the patches.
-    pub draw_layout: wgpu::BindGroupLayout,
+    /// Group 3 of the domain pass: the edges' levels, the emitted points, the patches, the
+    /// parts' arguments, and a window of the displaced points with its uniforms.
+    pub domain_layout: wgpu::BindGroupLayout,
+    /// Dynamic-offset stride of the compute passes' parameters and of the domain windows.
     params_stride: u64,
+    /// The most displaced points one storage binding holds.
+    window_room: u64,
 }
 
 impl AdaptivePass {
-    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout, source: &str) -> Self {
+    /// `window_points`: [`RendererConfig::adaptive_window_points`](super::RendererConfig).
+    pub fn new(
+        device: &wgpu::Device,
+        frame_layout: &wgpu::BindGroupLayout,
+        source: &str,
+        window_points: Option<u64>,
+    ) -> Self {
         let c = wgpu::ShaderStages::COMPUTE;
         let read = |b| entry::storage(b, c, true);
         let write = |b| entry::storage(b, c, false);
@@ -228,21 +262,27 @@ impl AdaptivePass {
             write(9),
         ];
         let compute_layout = pipeline::bind_group_layout(device, "adaptive tessellation", &entries);
-        let v = wgpu::ShaderStages::VERTEX;
-        let draw_entries = [entry::storage(0, v, true), entry::storage(1, v, true), entry::storage(2, v, true)];
-        let draw_layout = pipeline::bind_group_layout(device, "adaptive draw", &draw_entries);
+        let domain_entries = [read(0), read(1), read(2), write(9), read(10), entry::uniform_dynamic(11, c)];
+        let domain_layout = pipeline::bind_group_layout(device, "adaptive domain pass", &domain_entries);
         let pipeline_layout =
             pipeline::pipeline_layout(device, "adaptive tessellation", &[frame_layout, &compute_layout]);
-        let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
-        let params_stride = (std::mem::size_of::<AdaptiveParams>() as u64).div_ceil(align) * align;
+        let limits = device.limits();
+        let align = u64::from(limits.min_uniform_buffer_offset_alignment);
+        let uniform = std::mem::size_of::<AdaptiveParams>().max(std::mem::size_of::<DomainWindow>()) as u64;
+        let params_stride = uniform.div_ceil(align) * align;
+        let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let binding_points = binding / std::mem::size_of::<DisplacedPoint>() as u64;
+        // Four points are 256 bytes, so every window starts at an aligned offset.
+        let window_room = window_points.map_or(binding_points, |w| w.min(binding_points) / 4 * 4).max(4);
         Self {
             pipelines: std::cell::OnceCell::new(),
             device: device.clone(),
             source: source.to_string(),
             pipeline_layout,
             compute_layout,
-            draw_layout,
+            domain_layout,
             params_stride,
+            window_room,
         }
     }
 
@@ -285,7 +325,8 @@ pub struct Capacity {
 
 impl Capacity {
     /// Room for `budget` triangles: a patch of T triangles has at most T + 2 points. Fails
-    /// where the lists would not fit one storage binding of this adapter.
+    /// where the lists would not fit one storage binding of this adapter, or their displaced
+    /// points one buffer.
     pub fn new(gpu: &GpuContext, budget: u32, patches: u32, line_list: bool) -> Result<Self> {
         let indices_per_triangle = if line_list { 6 } else { 3 };
         let point_room = budget.saturating_add(2 * patches.min(budget)).max(MAX_PATCH_POINTS);
@@ -297,6 +338,13 @@ impl Capacity {
             bail!(
                 "a triangle budget of {budget} needs {} bytes of emitted data, more than this adapter's storage binding limit ({max} bytes); lower --tess-budget",
                 index_bytes.max(point_bytes)
+            );
+        }
+        let displaced_bytes = u64::from(point_room) * std::mem::size_of::<DisplacedPoint>() as u64;
+        if displaced_bytes > limits.max_buffer_size {
+            bail!(
+                "a triangle budget of {budget} needs {displaced_bytes} bytes of displaced points, more than this adapter's buffer size limit ({} bytes); lower --tess-budget",
+                limits.max_buffer_size
             );
         }
         Ok(Self { budget, triangle_room: budget, point_room, indices_per_triangle })
@@ -312,7 +360,8 @@ pub struct AdaptiveScene {
     parts: Vec<(u32, u32)>,
     buffers: Buffers,
     compute_group: wgpu::BindGroup,
-    pub draw_group: wgpu::BindGroup,
+    /// The domain pass's group 3, one per window of the displaced points.
+    domain_groups: Vec<wgpu::BindGroup>,
     readback: CounterReadback,
 }
 
@@ -332,6 +381,10 @@ struct Buffers {
     args: wgpu::Buffer,
     points: wgpu::Buffer,
     indices: wgpu::Buffer,
+    /// The domain pass's output, which the draws fetch: one `DisplacedPoint` per emitted point.
+    displaced: wgpu::Buffer,
+    /// Each (part, window)'s `DomainWindow`, `params_stride` apart.
+    windows: wgpu::Buffer,
 }
 
 impl Buffers {
@@ -352,22 +405,32 @@ impl Buffers {
         };
         use wgpu::BufferUsages as U;
         let counters = std::mem::size_of::<AdaptiveCounters>() as u64;
-        let args_bytes = parts as u64 * std::mem::size_of::<DrawArgs>() as u64;
+        let args_bytes = parts as u64 * ARGS_STRIDE;
         let point_bytes = u64::from(c.point_room) * std::mem::size_of::<EmittedPoint>() as u64;
         let index_bytes = u64::from(c.triangle_room) * u64::from(c.indices_per_triangle) * 4;
+        let displaced_bytes = u64::from(c.point_room) * std::mem::size_of::<DisplacedPoint>() as u64;
+        let window_bytes = (parts * windows(c, pass.window_room).len()).max(1) as u64 * pass.params_stride;
         Self {
             edges,
             patches,
             params: buffer("adaptive params", pass.params_stride * parts.max(1) as u64, U::UNIFORM | U::COPY_DST),
             state: buffer("adaptive state", counters + args_bytes, U::STORAGE | U::COPY_SRC | U::COPY_DST),
-            args: buffer("adaptive draws", args_bytes, U::INDIRECT | U::COPY_DST),
+            args: buffer("adaptive draws", args_bytes, U::INDIRECT | U::STORAGE | U::COPY_DST),
             points: buffer("emitted points", point_bytes, U::STORAGE),
             indices: buffer("emitted indices", index_bytes, U::STORAGE | U::INDEX),
+            displaced: buffer("adaptive displaced points", displaced_bytes, U::STORAGE | U::VERTEX),
+            windows: buffer("adaptive domain windows", window_bytes, U::UNIFORM | U::COPY_DST),
         }
     }
 
-    /// The compute passes' group 1 and the draw's group 3.
-    fn bind_groups(&self, device: &wgpu::Device, pass: &AdaptivePass, mesh: MeshBuffers) -> [wgpu::BindGroup; 2] {
+    /// The compute passes' group 1, and the domain pass's group 3 for each window.
+    fn bind_groups(
+        &self,
+        device: &wgpu::Device,
+        pass: &AdaptivePass,
+        mesh: MeshBuffers,
+        windows: &[(u64, u64)],
+    ) -> (wgpu::BindGroup, Vec<wgpu::BindGroup>) {
         let params = wgpu::BufferBinding {
             buffer: &self.params,
             offset: 0,
@@ -386,10 +449,42 @@ impl Buffers {
             self.patches.as_entire_binding(),
         ];
         let compute = pipeline::bind_group(device, "adaptive tessellation", &pass.compute_layout, resources);
-        let draw_resources =
-            vec![self.edges.as_entire_binding(), self.points.as_entire_binding(), self.patches.as_entire_binding()];
-        [compute, pipeline::bind_group(device, "adaptive draw", &pass.draw_layout, draw_resources)]
+        let point_bytes = std::mem::size_of::<DisplacedPoint>() as u64;
+        let window = |&(first, points): &(u64, u64)| {
+            let slice = wgpu::BufferBinding {
+                buffer: &self.displaced,
+                offset: first * point_bytes,
+                size: wgpu::BufferSize::new(points * point_bytes),
+            };
+            let uniform = wgpu::BufferBinding {
+                buffer: &self.windows,
+                offset: 0,
+                size: wgpu::BufferSize::new(std::mem::size_of::<DomainWindow>() as u64),
+            };
+            let entries = [
+                (0, self.edges.as_entire_binding()),
+                (1, self.points.as_entire_binding()),
+                (2, self.patches.as_entire_binding()),
+                (9, wgpu::BindingResource::Buffer(slice)),
+                (10, self.args.as_entire_binding()),
+                (11, wgpu::BindingResource::Buffer(uniform)),
+            ]
+            .map(|(binding, resource)| wgpu::BindGroupEntry { binding, resource });
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("adaptive domain pass"),
+                layout: &pass.domain_layout,
+                entries: &entries,
+            })
+        };
+        (compute, windows.iter().map(window).collect())
     }
+}
+
+/// The windows of the displaced points that one storage binding each can hold, as (first
+/// point, points): one, unless the emitted lists have room for more points than `room`.
+fn windows(c: Capacity, room: u64) -> Vec<(u64, u64)> {
+    let total = u64::from(c.point_room);
+    (0..total.div_ceil(room).max(1)).map(|w| (w * room, room.min(total - w * room))).collect()
 }
 
 impl AdaptiveScene {
@@ -420,7 +515,15 @@ impl AdaptiveScene {
             .collect();
         let records = Records { edges: &edges, patches: &patches };
         let buffers = Buffers::new(&gpu.device, pass, records, parts.len(), capacity);
-        let [compute_group, draw_group] = buffers.bind_groups(&gpu.device, pass, mesh);
+        let windows = windows(capacity, pass.window_room);
+        for part in 0..parts.len() {
+            for (w, &(first, points)) in windows.iter().enumerate() {
+                let u = DomainWindow { part: part as u32, first_point: first as u32, points: points as u32 };
+                let at = (part * windows.len() + w) as u64 * pass.params_stride;
+                gpu.queue.write_buffer(&buffers.windows, at, bytemuck::bytes_of(&u));
+            }
+        }
+        let (compute_group, domain_groups) = buffers.bind_groups(&gpu.device, pass, mesh, &windows);
         Self {
             capacity,
             edges: edges.len() as u32,
@@ -428,7 +531,7 @@ impl AdaptiveScene {
             parts,
             buffers,
             compute_group,
-            draw_group,
+            domain_groups,
             readback: CounterReadback::default(),
         }
     }
@@ -526,18 +629,38 @@ impl AdaptiveScene {
         self.readback.take().map(|c| AdaptiveStats::of(&c, self.capacity.triangle_room))
     }
 
-    /// Records each part's indirect draw (materials are bound by `bind_material`, with the
-    /// part's index).
+    /// Records each part's domain pass, an indirect dispatch a window of the displaced points
+    /// (the caller has set the pipeline and group 0; `bind_part` binds the part's material and
+    /// draw groups, with the part's index).
+    pub fn record_domain(
+        &self,
+        adaptive: &AdaptivePass,
+        pass: &mut wgpu::ComputePass<'_>,
+        mut bind_part: impl FnMut(&mut wgpu::ComputePass<'_>, usize),
+    ) {
+        let windows = self.domain_groups.len();
+        for i in 0..self.parts.len() {
+            bind_part(pass, i);
+            for (w, group) in self.domain_groups.iter().enumerate() {
+                let offset = ((i * windows + w) as u64 * adaptive.params_stride) as u32;
+                pass.set_bind_group(3, group, &[offset]);
+                pass.dispatch_workgroups_indirect(&self.buffers.args, i as u64 * ARGS_STRIDE + DISPATCH_OFFSET);
+            }
+        }
+    }
+
+    /// Records each part's indirect draw of the displaced points (materials are bound by
+    /// `bind_material`, with the part's index).
     pub fn record_draws(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         mut bind_material: impl FnMut(&mut wgpu::RenderPass<'_>, usize),
     ) {
-        pass.set_bind_group(3, &self.draw_group, &[]);
+        pass.set_vertex_buffer(0, self.buffers.displaced.slice(..));
         pass.set_index_buffer(self.buffers.indices.slice(..), wgpu::IndexFormat::Uint32);
         for i in 0..self.parts.len() {
             bind_material(pass, i);
-            pass.draw_indexed_indirect(&self.buffers.args, (i * std::mem::size_of::<DrawArgs>()) as u64);
+            pass.draw_indexed_indirect(&self.buffers.args, i as u64 * ARGS_STRIDE);
         }
     }
 }
@@ -608,5 +731,26 @@ impl CounterReadback {
             state.store(IDLE, Ordering::Release);
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_windows_cover_the_room_in_order_each_within_a_binding() {
+        let capacity = |point_room| Capacity { budget: 0, triangle_room: 0, point_room, indices_per_triangle: 3 };
+        for (room, window, count) in [(2_107_392, 2_097_152, 2), (2_097_152, 2_097_152, 1), (100, 16, 7), (3, 4, 1)] {
+            let w = windows(capacity(room), window);
+            assert_eq!(w.len(), count, "{room} in {window}");
+            let mut next = 0;
+            for &(first, points) in &w {
+                assert_eq!(first, next);
+                assert!(points > 0 && points <= window);
+                next += points;
+            }
+            assert_eq!(next, u64::from(room));
+        }
     }
 }

@@ -8,7 +8,7 @@ use glam::Mat4;
 
 use super::feedback::{self, FeedbackSource};
 use super::pipeline::entry;
-use super::pipeline_set::FeedbackHeights;
+use super::pipeline_set::{DomainMode, FeedbackHeights};
 use super::targets::PassPart;
 use super::techniques::displacement::{Chunk, DisplaceScene};
 use super::uniforms::FrameUniforms;
@@ -382,7 +382,8 @@ impl Renderer {
     }
 
     /// The tessellation pre-pass: the pattern's points and indices at the frame's level; in
-    /// adaptive mode the level pass and the pattern pass, then the draws' arguments.
+    /// adaptive mode the level pass and the pattern pass, the draws' arguments, then the
+    /// domain pass over the emitted points.
     fn record_prepass(
         &self,
         gpu: &GpuContext,
@@ -409,6 +410,19 @@ impl Renderer {
                     a.record_patterns(&self.adaptive, pass);
                 });
                 a.copy_args(encoder);
+                let Frame { scene, settings, .. } = prepared.frame;
+                self.timed_compute(encoder, DOMAIN_PASS, |pass| {
+                    pass.set_pipeline(self.pipelines.domain(
+                        scene.variant(settings),
+                        settings.detail,
+                        DomainMode::Adaptive,
+                    ));
+                    pass.set_bind_group(0, &self.frame.group, &[]);
+                    a.record_domain(&self.adaptive, pass, |pass, i| {
+                        pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]);
+                        pass.set_bind_group(2, &d.draw_group, &[self.displace.part_offset(i)]);
+                    });
+                });
             }
             None => self.timed_compute(encoder, PRE_PASS, |pass| {
                 let level = prepared.tess_level;
@@ -477,7 +491,7 @@ impl Renderer {
         for (i, &chunk) in chunks.iter().enumerate() {
             let material = scene.material_group(d.parts[chunk.part].2);
             self.timed_compute(encoder, DOMAIN_PASS, |pass| {
-                pass.set_pipeline(self.pipelines.domain(variant, settings.detail));
+                pass.set_pipeline(self.pipelines.domain(variant, settings.detail, DomainMode::Uniform));
                 pass.set_bind_group(0, &self.frame.group, &[]);
                 pass.set_bind_group(1, material, &[]);
                 self.displace.record_domain(pass, d, (i, chunk));

@@ -109,7 +109,8 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::adaptive::AdaptiveParams>(),
         RustLayout::of::<super::adaptive::AdaptiveEdge>(),
         RustLayout::of::<super::adaptive::EmittedPoint>(),
-        RustLayout::of::<super::adaptive::DrawArgs>(),
+        RustLayout::of::<super::adaptive::PartArgs>(),
+        RustLayout::of::<super::adaptive::DomainWindow>(),
         RustLayout::of::<super::adaptive::AdaptiveCounters>(),
     ]
 }

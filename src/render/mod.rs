@@ -37,7 +37,7 @@ use material_gpu::GpuMaterial;
 pub use materials::MIN_MATERIAL_SLOTS;
 use materials::MaterialUploader;
 use mesh_gpu::GpuMesh;
-use pipeline_set::{Layouts, PipelineBuild, PipelineSet, RasterKey, Variant};
+use pipeline_set::{DomainMode, Layouts, PipelineBuild, PipelineSet, RasterKey, Variant};
 pub use shaders::{Composition, MaterialVariant, ShaderSource};
 pub use targets::{FrameTargets, HEADLESS_FORMAT, Offscreen};
 use techniques::displacement::{DisplacePass, DisplaceScene};
@@ -69,6 +69,10 @@ pub struct RendererConfig {
     /// A known failure of the virtual textures' feedback, switched on by tests to show that
     /// the checks guarding against it fail; `None` in normal use.
     pub feedback_fault: Option<FeedbackFault>,
+    /// The most displaced points one window of adaptive mode's domain pass binds (a multiple
+    /// of 4); `None`: as many as one storage binding holds. Tests make it small, so that a
+    /// frame's points span several windows.
+    pub adaptive_window_points: Option<u64>,
 }
 
 /// Ways the virtual textures' feedback has been wrong before, kept as switches so that the
@@ -93,6 +97,7 @@ impl RendererConfig {
             feedback_scale: 8,
             anisotropy: 8,
             feedback_fault: None,
+            adaptive_window_points: None,
         }
     }
 }
@@ -290,14 +295,15 @@ impl Renderer {
         let materials = MaterialUploader::new(gpu, config.anisotropy, config.feedback_fault);
         let displace = DisplacePass::new(device, &config.shaders.load_validated(PATTERN_SHADER)?);
         let adaptive_source = config.shaders.load_validated(adaptive::ADAPTIVE_SHADER)?;
-        let adaptive = adaptive::AdaptivePass::new(device, &frame.layout, &adaptive_source);
+        let adaptive =
+            adaptive::AdaptivePass::new(device, &frame.layout, &adaptive_source, config.adaptive_window_points);
         let compare =
             compare::ComparePass::new(device, &config.shaders.load_validated(COMPARE_SHADER)?, config.color_format);
         let layouts = Layouts::all(
             device,
             &frame.layout,
             (&materials.direct_layout, &materials.virtual_layout),
-            [&displace.draw_layout, &adaptive.draw_layout, &displace.domain_layout],
+            [&displace.draw_layout, &displace.domain_layout, &adaptive.domain_layout],
         );
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
@@ -366,12 +372,13 @@ impl Renderer {
 
     /// Makes the shader modules of `variant`'s composition if no frame has drawn with it yet,
     /// and builds the pipelines a frame of `settings` draws with (adaptive tessellation's
-    /// with `adaptive`) where none has.
+    /// domain pass with `adaptive`) where none has.
     fn ensure_pipelines(&mut self, gpu: &GpuContext, variant: Variant, settings: &RenderSettings, adaptive: bool) {
         let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
         self.pipelines.ensure(&build, variant.composition);
-        let keys = PipelineSet::frame_keys(variant, settings.detail, RasterKey::of(settings), adaptive);
-        self.pipelines.ensure_pipelines(&build, keys);
+        let keys = PipelineSet::frame_keys(variant, settings.detail, RasterKey::of(settings));
+        let mode = if adaptive { DomainMode::Adaptive } else { DomainMode::Uniform };
+        self.pipelines.ensure_pipelines(&build, keys, &[mode]);
     }
 
     /// Builds every pipeline of the default lighting model with either material module, which
@@ -380,7 +387,8 @@ impl Renderer {
         let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
         for material in MaterialVariant::ALL {
             let composition = Composition { material, ..Default::default() };
-            self.pipelines.ensure_pipelines(&build, PipelineSet::every_key(composition));
+            let modes = [DomainMode::Uniform, DomainMode::Adaptive];
+            self.pipelines.ensure_pipelines(&build, PipelineSet::every_key(composition), &modes);
         }
     }
 
@@ -470,18 +478,12 @@ impl Renderer {
                 if prepared.adaptive
                     && let Some(a) = &d.adaptive =>
             {
-                let stage = pipeline_set::VertexStage::Adaptive;
-                let raster = RasterKey::of(settings);
-                pass.set_pipeline(self.pipelines.technique_stage(
+                pass.set_pipeline(self.pipelines.technique(
                     scene.variant(settings),
                     settings.detail,
-                    raster,
-                    stage,
+                    RasterKey::of(settings),
                 ));
-                a.record_draws(pass, |pass, i| {
-                    pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]);
-                    pass.set_bind_group(2, &d.draw_group, &[self.displace.part_offset(i)]);
-                });
+                a.record_draws(pass, |pass, i| pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]));
                 stats.draw_calls = d.parts.len() as u32;
             }
             // Uniform mode draws in chunks, each after its domain pass (`record_uniform`); a

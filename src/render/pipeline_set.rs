@@ -63,10 +63,10 @@ impl RasterKey {
 /// The pipeline layouts of one material variant.
 pub struct Layouts {
     mesh: wgpu::PipelineLayout,
-    /// The tessellated draw's groups and adaptive mode's own (group 3).
-    adaptive: wgpu::PipelineLayout,
     /// Uniform mode's domain pass: the tessellated draw's groups and the chunk's (group 3).
     domain: wgpu::PipelineLayout,
+    /// Adaptive mode's domain pass: the tessellated draw's groups and adaptive mode's own.
+    adaptive_domain: wgpu::PipelineLayout,
 }
 
 impl Layouts {
@@ -76,7 +76,7 @@ impl Layouts {
         device: &wgpu::Device,
         frame: &wgpu::BindGroupLayout,
         (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
-        [tessellated_draw, adaptive_draw, domain]: [&wgpu::BindGroupLayout; 3],
+        [tessellated_draw, domain, adaptive_domain]: [&wgpu::BindGroupLayout; 3],
     ) -> HashMap<MaterialVariant, Layouts> {
         MaterialVariant::ALL
             .into_iter()
@@ -86,11 +86,11 @@ impl Layouts {
                     MaterialVariant::Virtual => virtual_,
                 };
                 let mesh = pipeline::pipeline_layout(device, "mesh", &[frame, material]);
-                let adaptive =
-                    pipeline::pipeline_layout(device, "adaptive", &[frame, material, tessellated_draw, adaptive_draw]);
                 let domain =
                     pipeline::pipeline_layout(device, "domain pass", &[frame, material, tessellated_draw, domain]);
-                (v, Layouts { mesh, adaptive, domain })
+                let groups = [frame, material, tessellated_draw, adaptive_domain];
+                let adaptive_domain = pipeline::pipeline_layout(device, "adaptive domain pass", &groups);
+                (v, Layouts { mesh, domain, adaptive_domain })
             })
             .collect()
     }
@@ -137,23 +137,35 @@ pub enum FeedbackHeights {
     Ray,
 }
 
-/// One technique's pipeline: its variant, rasteriser state and vertex stage.
-type TechniqueKey = (Variant, SurfaceDetail, RasterKey, VertexStage);
+/// One technique's pipeline: its variant and rasteriser state.
+type TechniqueKey = (Variant, SurfaceDetail, RasterKey);
 
-/// Which of a technique's vertex stages a pipeline runs.
+/// Which points a tessellated technique's domain pass evaluates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum VertexStage {
-    /// `DetailInfo::vertex`: the mesh, or uniform tessellation's pattern.
-    Standard,
-    /// `DetailInfo::adaptive_vertex`: adaptive tessellation's emitted points.
+pub enum DomainMode {
+    /// Uniform mode's: every pattern point of a chunk of patches (`cs_domain`).
+    Uniform,
+    /// Adaptive mode's: the points the pattern pass emitted (`cs_domain_adaptive`).
     Adaptive,
 }
 
+impl DomainMode {
+    fn entry(self) -> &'static str {
+        match self {
+            Self::Uniform => displacement::DOMAIN_ENTRY,
+            Self::Adaptive => displacement::ADAPTIVE_DOMAIN_ENTRY,
+        }
+    }
+}
+
+/// One domain pass: its composition, technique and mode (it takes no specialisation, which
+/// is the fragment stage's).
+type DomainKey = (Composition, SurfaceDetail, DomainMode);
+
 pub struct PipelineSet {
     techniques: HashMap<TechniqueKey, wgpu::RenderPipeline>,
-    /// Each tessellated technique's domain pass (uniform mode), by composition: it takes no
-    /// specialisation, which is the fragment stage's.
-    domains: HashMap<(Composition, SurfaceDetail), wgpu::ComputePipeline>,
+    /// Each tessellated technique's domain passes.
+    domains: HashMap<DomainKey, wgpu::ComputePipeline>,
     /// The feedback pass, by culling and which vertex-stage height pages it also asks for.
     feedback: HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
@@ -164,8 +176,8 @@ pub struct PipelineSet {
     /// Compositions whose shaders failed to build since the last reload: frames draw them
     /// with the default lighting model instead of trying again every frame.
     failed: HashSet<Composition>,
-    /// Each technique module made. Its pipelines (variants × rasteriser states × vertex
-    /// stages: 8 a technique, 16 with an adaptive stage) are built one by one when a frame
+    /// Each technique module made. Its pipelines (variants × rasteriser states: 8 a
+    /// technique, and a tessellated one's two domain passes) are built one by one when a frame
     /// first draws with them: llvmpipe spends most of a renderer's start-up on pipelines and
     /// keeps every compiled pipeline's code, and a frame draws with at most four.
     modules: HashMap<ModuleKey, wgpu::ShaderModule>,
@@ -280,10 +292,11 @@ impl PipelineSet {
             let key = (composition, Some(detail));
             match previous.filter(|p| p.sources.get(&key) == Some(&source)) {
                 Some(p) => {
-                    let same = |(v, d, _, _): &TechniqueKey| v.composition == composition && *d == detail;
+                    let same = |(v, d, _): &TechniqueKey| v.composition == composition && *d == detail;
                     self.techniques.extend(p.techniques.iter().filter(|(k, _)| same(k)).map(|(k, v)| (*k, v.clone())));
-                    let domain = (composition, detail);
-                    self.domains.extend(p.domains.get(&domain).map(|d| (domain, d.clone())));
+                    let same_domain = |(c, d, _): &DomainKey| *c == composition && *d == detail;
+                    let domains = p.domains.iter().filter(|(k, _)| same_domain(k));
+                    self.domains.extend(domains.map(|(k, v)| (*k, v.clone())));
                     if let Some(m) = p.modules.get(&key) {
                         self.modules.insert(key, m.clone());
                     }
@@ -299,69 +312,69 @@ impl PipelineSet {
         made
     }
 
-    /// Builds each of `keys`' pipelines that no frame has drawn with yet: the key's own, or
-    /// where its composition failed to build, the default lighting model's, which frames draw
-    /// instead ([`ensure`](Self::ensure) first). A technique without an adaptive vertex stage
-    /// has no adaptive pipeline.
-    pub fn ensure_pipelines(&mut self, b: &PipelineBuild, keys: impl IntoIterator<Item = TechniqueKey>) {
+    /// Builds each of `keys`' pipelines that no frame has drawn with yet, and for a
+    /// tessellated technique its domain pass in each of `modes`: the key's own, or where its
+    /// composition failed to build, the default lighting model's, which frames draw instead
+    /// ([`ensure`](Self::ensure) first).
+    pub fn ensure_pipelines(
+        &mut self,
+        b: &PipelineBuild,
+        keys: impl IntoIterator<Item = TechniqueKey>,
+        modes: &[DomainMode],
+    ) {
         for key in keys {
             let key = self.drawn_key(key);
-            let (variant, detail, _, stage) = key;
-            if self.techniques.contains_key(&key)
-                || (stage == VertexStage::Adaptive && techniques::info(detail).adaptive_vertex.is_none())
-            {
+            let (variant, detail, _) = key;
+            let Some(module) = self.modules.get(&(variant.composition, Some(detail))) else {
+                continue;
+            };
+            if !self.techniques.contains_key(&key) {
+                self.techniques.insert(key, b.technique_pipeline(module, key));
+            }
+            if techniques::info(detail).geometry != Geometry::Tessellated {
                 continue;
             }
-            if let Some(module) = self.modules.get(&(variant.composition, Some(detail))) {
-                let pipeline = b.technique_pipeline(module, key);
-                self.techniques.insert(key, pipeline);
-                let info = techniques::info(detail);
-                if info.geometry == Geometry::Tessellated && !self.domains.contains_key(&(variant.composition, detail))
-                {
-                    let domain = b.domain_pipeline(module, variant.composition.material);
-                    self.domains.insert((variant.composition, detail), domain);
+            for &mode in modes {
+                let domain = (variant.composition, detail, mode);
+                if !self.domains.contains_key(&domain) {
+                    let pipeline = b.domain_pipeline(module, variant.composition.material, mode);
+                    self.domains.insert(domain, pipeline);
                 }
             }
         }
     }
 
-    /// The pipelines a frame of `detail` in `variant` may draw with: the technique's own (and
-    /// its adaptive stage's with `adaptive`), the mesh technique a tessellated one falls back
-    /// to on a mesh that cannot have it, and normal mapping, which height techniques fall back
-    /// to on materials without height (`techniques::{mesh_stand_in, for_material}`).
+    /// The pipelines a frame of `detail` in `variant` may draw with: the technique's own, the
+    /// mesh technique a tessellated one falls back to on a mesh that cannot have it, and normal
+    /// mapping, which height techniques fall back to on materials without height
+    /// (`techniques::{mesh_stand_in, for_material}`).
     pub fn frame_keys(
         variant: Variant,
         detail: SurfaceDetail,
         raster: RasterKey,
-        adaptive: bool,
     ) -> impl Iterator<Item = TechniqueKey> {
-        let standard = [detail, techniques::mesh_stand_in(detail), SurfaceDetail::NormalMap]
-            .map(|d| (variant, d, raster, VertexStage::Standard));
-        let adaptive = adaptive.then_some((variant, detail, raster, VertexStage::Adaptive));
-        standard.into_iter().chain(adaptive)
+        [detail, techniques::mesh_stand_in(detail), SurfaceDetail::NormalMap].map(|d| (variant, d, raster)).into_iter()
     }
 
-    /// Every pipeline of `composition`: each variant, technique, rasteriser state and vertex
-    /// stage (for a test that builds them all).
+    /// Every pipeline of `composition`: each variant, technique and rasteriser state (for a
+    /// test that builds them all, with both domain modes).
     pub fn every_key(composition: Composition) -> impl Iterator<Item = TechniqueKey> {
         Variant::of(composition).flat_map(|variant| {
-            SurfaceDetail::ALL.into_iter().flat_map(move |detail| {
-                Self::raster_keys().flat_map(move |raster| {
-                    [VertexStage::Standard, VertexStage::Adaptive].map(|stage| (variant, detail, raster, stage))
-                })
-            })
+            SurfaceDetail::ALL
+                .into_iter()
+                .flat_map(move |detail| Self::raster_keys().map(move |raster| (variant, detail, raster)))
         })
     }
 
     /// The key a frame draws with for `key`: its own, or where its composition failed to
     /// build, the default lighting model's.
-    fn drawn_key(&self, (variant, detail, raster, stage): TechniqueKey) -> TechniqueKey {
+    fn drawn_key(&self, (variant, detail, raster): TechniqueKey) -> TechniqueKey {
         if self.built.contains(&variant.composition) {
-            return (variant, detail, raster, stage);
+            return (variant, detail, raster);
         }
         let lighting = crate::settings::LightingModel::default();
         let fallback = Variant { composition: Composition { lighting, ..variant.composition }, ..variant };
-        (fallback, detail, raster, stage)
+        (fallback, detail, raster)
     }
 
     fn raster_keys() -> impl Iterator<Item = RasterKey> {
@@ -372,27 +385,14 @@ impl PipelineSet {
     /// the default lighting model's; built by [`ensure_pipelines`](Self::ensure_pipelines)
     /// before the frame that draws with it is recorded.
     pub fn technique(&self, variant: Variant, detail: SurfaceDetail, raster: RasterKey) -> &wgpu::RenderPipeline {
-        self.technique_stage(variant, detail, raster, VertexStage::Standard)
-    }
-
-    /// [`technique`](Self::technique) with the vertex stage named (a technique without an
-    /// adaptive stage has only the standard one).
-    pub fn technique_stage(
-        &self,
-        variant: Variant,
-        detail: SurfaceDetail,
-        raster: RasterKey,
-        stage: VertexStage,
-    ) -> &wgpu::RenderPipeline {
-        &self.techniques[&self.drawn_key((variant, detail, raster, stage))]
+        &self.techniques[&self.drawn_key((variant, detail, raster))]
     }
 
     /// A tessellated technique's domain pass in `variant` (or, where its composition failed to
     /// build, the default lighting model's), built with its draw's pipelines.
-    pub fn domain(&self, variant: Variant, detail: SurfaceDetail) -> &wgpu::ComputePipeline {
-        let (variant, detail, _, _) =
-            self.drawn_key((variant, detail, RasterKey { wireframe: false, cull: false }, VertexStage::Standard));
-        &self.domains[&(variant.composition, detail)]
+    pub fn domain(&self, variant: Variant, detail: SurfaceDetail, mode: DomainMode) -> &wgpu::ComputePipeline {
+        let (variant, detail, _) = self.drawn_key((variant, detail, RasterKey { wireframe: false, cull: false }));
+        &self.domains[&(variant.composition, detail, mode)]
     }
 
     pub fn feedback(&self, cull: bool, heights: FeedbackHeights) -> &wgpu::RenderPipeline {
@@ -409,27 +409,22 @@ impl PipelineBuild<'_> {
     fn technique_pipeline(
         &self,
         module: &wgpu::ShaderModule,
-        (variant, detail, raster, stage): TechniqueKey,
+        (variant, detail, raster): TechniqueKey,
     ) -> wgpu::RenderPipeline {
         let info = techniques::info(detail);
         let layouts = &self.layouts[&variant.composition.material];
-        let (layout, buffers): (_, &[Option<wgpu::VertexBufferLayout>]) = match (info.geometry, stage) {
-            (Geometry::Mesh, _) => (&layouts.mesh, &[Some(mesh_gpu::VERTEX_LAYOUT)]),
-            // Uniform mode's vertex stage fetches the domain pass's points; adaptive mode's
-            // reads the emitted points and the mesh from storage buffers.
-            (Geometry::Tessellated, VertexStage::Standard) => (&layouts.mesh, &[Some(displacement::DOMAIN_LAYOUT)]),
-            (Geometry::Tessellated, VertexStage::Adaptive) => (&layouts.adaptive, &[]),
+        // A tessellated technique's vertex stage fetches its domain pass's points.
+        let (layout, buffers) = match info.geometry {
+            Geometry::Mesh => (&layouts.mesh, [Some(mesh_gpu::VERTEX_LAYOUT)]),
+            Geometry::Tessellated => (&layouts.mesh, [Some(displacement::DOMAIN_LAYOUT)]),
         };
-        let vertex = match stage {
-            VertexStage::Standard => info.vertex,
-            VertexStage::Adaptive => info.adaptive_vertex.unwrap_or(info.vertex),
-        };
+        let vertex = info.vertex;
         let line_list = raster.wireframe && self.line_list_wireframe;
         RenderPipelineSpec {
             layout,
             module,
             vertex,
-            buffers,
+            buffers: &buffers,
             fragment: info.fragment,
             constants: &variant.constants(self),
             primitive: pipeline::primitive_state(raster.wireframe, raster.cull, line_list),
@@ -439,11 +434,20 @@ impl PipelineBuild<'_> {
         .build(self.device)
     }
 
-    fn domain_pipeline(&self, module: &wgpu::ShaderModule, material: MaterialVariant) -> wgpu::ComputePipeline {
-        let layout = &self.layouts[&material].domain;
+    fn domain_pipeline(
+        &self,
+        module: &wgpu::ShaderModule,
+        material: MaterialVariant,
+        mode: DomainMode,
+    ) -> wgpu::ComputePipeline {
+        let layouts = &self.layouts[&material];
+        let layout = match mode {
+            DomainMode::Uniform => &layouts.domain,
+            DomainMode::Adaptive => &layouts.adaptive_domain,
+        };
         // Default constants, as a vertex stage gets them: the specialisations are the
         // fragment stage's.
-        pipeline::compute_pipeline_in(self.device, "domain pass", layout, module, displacement::DOMAIN_ENTRY)
+        pipeline::compute_pipeline_in(self.device, "domain pass", layout, module, mode.entry())
     }
 
     fn feedback_pipelines(

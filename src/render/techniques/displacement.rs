@@ -2,7 +2,7 @@
 //! pattern (points, and indices repeated for a group of patches), then for each chunk of
 //! patches a compute domain pass that evaluates and displaces every (patch, pattern point) into
 //! a bounded vertex buffer, and the draws that fetch it (adaptive mode's passes and draws are
-//! `render::adaptive`'s; the per-scene mesh data here serves both). The domain pass reads a
+//! `render::adaptive`'s, with the same draw; the per-scene mesh data here serves both). The domain pass reads a
 //! patch's corners, weld and edge records once for a slice of its points, in compute, which
 //! spreads over every core of a CPU adapter where the vertex stage of a draw runs on one
 //! thread; the draw's vertex stage then only fetches. A frame's points do not all fit (the thesis' sphere at level 64 has
@@ -35,8 +35,10 @@ const MAX_CHUNK_PATCHES: u32 = 65535;
 /// The domain pass's vertex buffer at most: a storage binding every adapter wgpu runs on has.
 const DOMAIN_BYTES: u64 = 128 << 20;
 
-/// The domain pass's entry point in the technique's shader.
+/// The domain passes' entry points in the technique's shader: uniform mode's and adaptive
+/// mode's.
 pub const DOMAIN_ENTRY: &str = "cs_domain";
+pub const ADAPTIVE_DOMAIN_ENTRY: &str = "cs_domain_adaptive";
 
 const SHADER: (&str, &str) = super::technique_shader!("displacement.wgsl");
 
@@ -47,7 +49,6 @@ pub const INFO: super::DetailInfo = super::DetailInfo {
     file: SHADER.0,
     source: SHADER.1,
     vertex: "vs_displaced",
-    adaptive_vertex: Some("vs_displace_adaptive"),
     fragment: "fs_displace",
     geometry: super::Geometry::Tessellated,
     needs_uvs: true,

@@ -12,7 +12,6 @@ pub const INFO: DetailInfo = DetailInfo {
     file: SHADER.0,
     source: SHADER.1,
     vertex: "vs_main",
-    adaptive_vertex: None,
     fragment: "fs_flat",
     geometry: Geometry::Mesh,
     uses_height: false,

@@ -37,9 +37,6 @@ pub struct DetailInfo {
     /// The file as compiled in.
     pub source: &'static str,
     pub vertex: &'static str,
-    /// The vertex stage of adaptive tessellation (`Geometry::Tessellated` only): it reads the
-    /// emitted points instead of the uniform pattern.
-    pub adaptive_vertex: Option<&'static str>,
     pub fragment: &'static str,
     pub geometry: Geometry,
     /// Whether it reads textures across the surface, which needs UVs.

@@ -11,7 +11,6 @@ pub const INFO: DetailInfo = DetailInfo {
     file: SHADER.0,
     source: SHADER.1,
     vertex: "vs_main",
-    adaptive_vertex: None,
     fragment: "fs_parallax",
     geometry: Geometry::Mesh,
     uses_height: true,
