@@ -18,6 +18,7 @@ fn main() {
         adaptive: false,
         techniques: false,
         plot: None,
+        report: None,
     };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");

@@ -231,7 +231,8 @@ pub struct SceneArgs {
     #[arg(long, default_value_t = crate::tess::MAX_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64), value_name = "LEVEL")]
     pub tess_max: u32,
     /// Adaptive mode's triangle budget: above it every level is lowered (and the panel and the
-    /// log say so). It sizes the emitted lists, 12 bytes a triangle.
+    /// log say so). It sizes the emitted lists and the displaced points: about 76 bytes a
+    /// triangle.
     #[arg(long, default_value_t = crate::settings::DEFAULT_TESS_BUDGET, value_parser = clap::value_parser!(u32).range(1..=(1 << 24)), value_name = "N")]
     pub tess_budget: u32,
     /// Show displacement's tessellation levels instead of shading: each patch's interior in
@@ -901,6 +902,12 @@ pub struct BenchArgs {
     /// point per technique and model.
     #[arg(long, value_name = "FILE.png", requires = "techniques")]
     pub plot: Option<PathBuf>,
+    /// Instead of one table: every mode in turn (Table 7.1 with its adaptive row, --adaptive,
+    /// --vt, --techniques), each as it runs alone, written into this folder as Markdown and
+    /// JSON with the adapter's name, features and limits (report.md, report.json, and a pair
+    /// per mode). An existing folder needs --force.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["adaptive", "techniques", "json", "plot"])]
+    pub report: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -938,6 +945,7 @@ impl BenchArgs {
             models: self.models.clone(),
             adaptive: self.adaptive,
             techniques: self.techniques,
+            report: self.report.clone(),
             plot: self.plot.clone(),
         }
     }

@@ -229,6 +229,38 @@ fn the_domain_pass_draws_the_same_through_windows_of_its_points() {
 }
 
 #[test]
+fn a_budget_the_adapter_cannot_hold_fails_headless_and_draws_uniform_levels_in_a_window() {
+    let mut h = Harness::new();
+    let limits = h.gpu.device.limits();
+    let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    // 2²⁴ triangles' emitted indices: 201 MB, over lavapipe's 128 MiB binding.
+    let budget: u32 = 1 << 24;
+    if u64::from(budget) * 12 <= binding {
+        eprintln!("this adapter binds {binding} bytes: every budget fits, nothing to refuse");
+        return;
+    }
+    let s = scene(BuiltinModel::Cube);
+    let camera = Camera::default();
+    let settings = RenderSettings { adaptive: AdaptiveTess { budget, ..Default::default() }, ..adaptive(1.0, 0.1) };
+    let mut gpu_scene = h.renderer.upload_scene(&h.gpu, &s);
+    let off = Offscreen::new(&h.gpu, &h.renderer, W, H);
+    let Err(e) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings) else {
+        panic!("a frame of an adaptive budget this adapter cannot hold");
+    };
+    let e = format!("{e:#}");
+    assert!(e.contains("adaptive tessellation is unavailable") && e.contains("--tess-budget"), "{e}");
+    // The window's frame driver draws uniform levels instead, and its stats say why.
+    let view = (&off.targets, &off.view);
+    let stats = h.renderer.draw_frame(&h.gpu, &mut gpu_scene, view, (&camera, &settings), Default::default()).unwrap();
+    h.assert_no_errors();
+    assert!(stats.adaptive_unavailable && !stats.tess_adaptive && stats.tess_level > 0, "{stats:?}");
+    // A budget it can hold: adaptive, and nothing to say.
+    let fits = adaptive(1.0, 0.1);
+    let stats = h.renderer.draw_frame(&h.gpu, &mut gpu_scene, view, (&camera, &fits), Default::default()).unwrap();
+    assert!(!stats.adaptive_unavailable && stats.tess_adaptive, "{stats:?}");
+}
+
+#[test]
 fn the_budget_lowers_every_level_and_keeps_the_mesh_closed() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let s = scene(BuiltinModel::Sphere);

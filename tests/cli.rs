@@ -600,6 +600,67 @@ fn bench_vt_quick_reports_both_ways_of_asking_and_cpu_time() {
 }
 
 #[test]
+fn bench_report_writes_every_mode_beside_the_adapter_and_keeps_an_existing_folder() {
+    let dir = temp("bench-report");
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = dir.to_str().unwrap();
+    let args = ["bench", "--quick", "--models", "cube", "--width", "64", "--height", "36", "--report", path];
+    let o = tessera(&args);
+    assert_ok(&o, "bench --report");
+    let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let report: serde_json::Value = serde_json::from_str(&read("report.json")).unwrap();
+    let adapter = &report["adapter"];
+    assert!(adapter["name"].as_str().is_some_and(|n| !n.is_empty()), "{adapter}");
+    let limit = |name: &str| {
+        let limits = adapter["limits"].as_array().unwrap();
+        limits.iter().find(|l| l[0] == name).and_then(|l| l[1].as_u64())
+    };
+    assert!(limit("max_storage_buffer_binding_size").is_some_and(|v| v >= 128 << 20), "{adapter}");
+    assert!(limit("max_bind_groups").is_some_and(|v| v >= 4), "{adapter}");
+    // Each mode as it runs alone: Table 7.1's four tests and the adaptive row, the adaptive
+    // table and its fly-through, virtual against direct, every technique.
+    let cube_rows = |part: &serde_json::Value, key: &str| {
+        part[key].as_array().map_or(0, |rows| rows.iter().filter(|r| r["model"] == "cube").count())
+    };
+    assert_eq!(cube_rows(&report["table-7.1"], "cases"), 5, "{}", report["table-7.1"]);
+    assert!(cube_rows(&report["adaptive"], "rows") >= 4, "{}", report["adaptive"]);
+    assert!(report["adaptive"]["fly_through"].is_object());
+    assert_eq!(cube_rows(&report["vt"], "cases"), 2, "{}", report["vt"]);
+    assert!(cube_rows(&report["techniques"], "rows") >= 8, "{}", report["techniques"]);
+    let whole = read("report.md");
+    for stem in ["table-7.1", "adaptive", "vt", "techniques"] {
+        let own: serde_json::Value = serde_json::from_str(&read(&format!("{stem}.json"))).unwrap();
+        assert_eq!(own, report[stem], "{stem}.json");
+        let md = read(&format!("{stem}.md"));
+        assert!(md.contains("| cube |") && whole.contains(md.trim()), "{stem}.md");
+    }
+    assert!(whole.contains("| max_bind_groups |"), "{whole}");
+    // The folder now exists: kept, untouched, without --force.
+    let before = read("report.json");
+    assert_bad_input(&args, &[path, "--force"]);
+    assert_eq!(read("report.json"), before);
+}
+
+#[test]
+fn a_render_asking_for_adaptive_tessellation_it_cannot_have_says_so_in_one_line() {
+    let gpu = tessera::gpu::GpuContext::headless().expect("an adapter");
+    let limits = gpu.device.limits();
+    // 2²⁴ triangles' emitted indices: 201 MB, over lavapipe's 128 MiB binding.
+    if (1u64 << 24) * 12 <= limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+        eprintln!("this adapter binds every budget: nothing to refuse");
+        return;
+    }
+    drop(gpu);
+    let out = temp("adaptive-unavailable.png");
+    let _ = std::fs::remove_file(&out);
+    let args =
+        ["render", "--model", "cube", "--technique", "displacement", "--tess", "auto", "--tess-budget", "16777216"];
+    let out_arg = ["--out", out.to_str().unwrap()];
+    assert_bad_input(&[&args[..], &out_arg].concat(), &["adaptive tessellation is unavailable", "--tess-budget"]);
+    assert!(!out.exists(), "a uniform frame was written as the adaptive one");
+}
+
+#[test]
 fn bench_quick_reports_every_case_of_its_models() {
     let json = temp("bench.json");
     let _ = std::fs::remove_file(&json);

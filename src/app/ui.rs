@@ -504,6 +504,12 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
             "displacement unavailable for this mesh: drawing normal mapping",
         );
     }
+    if info.stats.adaptive_unavailable {
+        ui.colored_label(
+            Color32::from_rgb(255, 190, 90),
+            "adaptive tessellation unavailable at this budget (see the log): drawing uniform levels",
+        );
+    }
     let ms = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} ms"));
     let t = &info.gpu_times;
     if info.stats.tess_adaptive {

@@ -6,6 +6,7 @@
 pub mod adaptive;
 pub mod cpu_time;
 pub mod quality;
+pub mod report;
 pub mod techniques;
 pub mod terrain;
 pub mod vt;
@@ -62,6 +63,8 @@ pub struct BenchOptions {
     pub techniques: bool,
     /// With `techniques`: the scatter plot of quality against cost, as a PNG here.
     pub plot: Option<PathBuf>,
+    /// Instead of one mode: every mode in turn, written into this folder (`report::run`).
+    pub report: Option<PathBuf>,
 }
 
 impl BenchOptions {
@@ -195,12 +198,38 @@ impl Bencher<'_> {
     }
 }
 
-/// Runs the benchmark; returns Table 7.1's report (`None` for `--vt` and `--adaptive`, which
-/// print their own).
-pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
+/// What one bench mode made: its tables as Markdown, and its report as JSON.
+pub struct ModeOutput {
+    pub markdown: String,
+    pub json: serde_json::Value,
+}
+
+impl ModeOutput {
+    fn of(markdown: String, report: &impl Serialize) -> Result<Self> {
+        Ok(Self { markdown, json: serde_json::to_value(report)? })
+    }
+}
+
+/// Runs the benchmark: the mode `args` name, printed and written where `--json` says, or with
+/// `--report`, every mode into its folder.
+pub fn run(args: &BenchOptions) -> Result<()> {
+    if let Some(dir) = &args.report {
+        return report::run(args, dir);
+    }
     for p in args.json.iter().chain(&args.plot) {
         refuse_overwrite(p, args.force)?;
     }
+    let out = run_mode(args)?;
+    println!("{}", out.markdown);
+    if let Some(p) = &args.json {
+        std::fs::write(p, serde_json::to_string_pretty(&out.json)? + "\n")
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+    }
+    Ok(())
+}
+
+/// Runs the one mode `args` name (Table 7.1, `--vt`, `--adaptive` or `--techniques`).
+fn run_mode(args: &BenchOptions) -> Result<ModeOutput> {
     let frames = args.frames.unwrap_or(if args.quick { 1 } else { 2 });
     let runs = args.runs.unwrap_or(if args.quick { 1 } else { 2 });
     let width = args.width.unwrap_or(if args.quick { 320 } else { 640 });
@@ -221,9 +250,7 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
         config.feedback = crate::render::feedback::FeedbackSource::SeparatePass;
         let separate = Renderer::new(&gpu, config)?;
         let report = vt::run(args, &gpu, (renderer, separate), offscreen, (frames, runs))?;
-        println!("{}", vt::markdown(&report));
-        write_json(args, &report)?;
-        return Ok(None);
+        return ModeOutput::of(vt::markdown(&report), &report);
     }
     let mut bench = Bencher { gpu: &gpu, renderer, offscreen, frames, runs, cpu_per_frame: None };
     // --adaptive and --techniques measure quality against the truth at twice the size.
@@ -238,19 +265,15 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     if args.adaptive {
         let reference = against_truth("--adaptive", &bench);
         let report = adaptive::run(args, &mut bench, &reference)?;
-        println!("{}", adaptive::markdown(&report));
-        write_json(args, &report)?;
-        return Ok(None);
+        return ModeOutput::of(adaptive::markdown(&report), &report);
     }
     if args.techniques {
         let reference = against_truth("--techniques", &bench);
         let report = techniques::run(args, &mut bench, &reference)?;
-        println!("{}", techniques::markdown(&report));
-        write_json(args, &report)?;
         if let Some(p) = &args.plot {
             techniques::scatter_plot(&report)?.save(p).with_context(|| format!("{}: cannot write", p.display()))?;
         }
-        return Ok(None);
+        return ModeOutput::of(techniques::markdown(&report), &report);
     }
     let virtual_textures = args.vt == BenchVt::On;
     eprintln!(
@@ -266,9 +289,7 @@ pub fn run(args: &BenchOptions) -> Result<Option<BenchReport>> {
     let adapter = gpu.adapter_name();
     let report =
         BenchReport { adapter, width, height, msaa: bench.renderer.samples, virtual_textures, frames, runs, cases };
-    println!("{}", markdown(&report));
-    write_json(args, &report)?;
-    Ok(Some(report))
+    ModeOutput::of(markdown(&report), &report)
 }
 
 /// The median of `v` (the mean of the middle two for an even count).
@@ -303,14 +324,6 @@ fn truth_caption(width: u32, height: u32) -> String {
         2 * width,
         2 * height
     )
-}
-
-fn write_json(args: &BenchOptions, report: &impl Serialize) -> Result<()> {
-    if let Some(p) = &args.json {
-        std::fs::write(p, serde_json::to_string_pretty(report)? + "\n")
-            .with_context(|| format!("{}: cannot write", p.display()))?;
-    }
-    Ok(())
 }
 
 impl Bencher<'_> {

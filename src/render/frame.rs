@@ -74,6 +74,9 @@ pub struct PreparedFrame<'a> {
     pub tess_clamped: bool,
     /// Displacement was asked for but this mesh cannot have it: normal mapping instead.
     pub displacement_unavailable: bool,
+    /// Adaptive tessellation was asked for but this adapter cannot hold its budget: uniform
+    /// levels instead.
+    pub adaptive_unavailable: bool,
     /// The wireframe is drawn as a line list (no POLYGON_MODE_LINE).
     line_list: bool,
     /// Levels from the screen (`TessMode::Adaptive`), where the scene's adaptive half exists.
@@ -234,9 +237,29 @@ impl Renderer {
             tess_level,
             tess_clamped,
             displacement_unavailable: asked && displaced.is_none(),
+            adaptive_unavailable: adaptive_asked(settings) && displaced.is_some_and(|d| d.adaptive.is_none()),
             line_list: settings.wireframe && self.wireframe_mode == WireframeMode::LineList,
             adaptive,
         }
+    }
+
+    /// Fails where adaptive tessellation is asked of a displaced scene whose budget this
+    /// adapter cannot hold. The window draws uniform levels instead and says so in the panel
+    /// and the log; a headless frame (a test, `tessera render`) must not pass them off as
+    /// adaptive.
+    pub fn require_adaptive(&self, gpu: &GpuContext, scene: &GpuScene, settings: &RenderSettings) -> Result<()> {
+        match &scene.displace {
+            Ok(d) if adaptive_asked(settings) => self
+                .adaptive_capacity(gpu, d, settings)
+                .map(|_| ())
+                .map_err(|e| anyhow::anyhow!("adaptive tessellation is unavailable: {e:#}")),
+            _ => Ok(()),
+        }
+    }
+
+    fn adaptive_capacity(&self, gpu: &GpuContext, d: &DisplaceScene, settings: &RenderSettings) -> Result<Capacity> {
+        let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
+        Capacity::new(gpu, settings.adaptive.budget, d.patches as u32, line_list)
     }
 
     /// Makes the scene's adaptive half for `settings` where an adaptive frame of a displaced
@@ -247,8 +270,7 @@ impl Renderer {
         if !adaptive_asked(settings) {
             return;
         }
-        let line_list = settings.wireframe && self.wireframe_mode == WireframeMode::LineList;
-        match Capacity::new(gpu, settings.adaptive.budget, d.patches as u32, line_list) {
+        match self.adaptive_capacity(gpu, d, settings) {
             Ok(capacity) => d.ensure_adaptive(gpu, &self.adaptive, &scene.mesh, capacity),
             Err(e) => {
                 if d.adaptive.take().is_some() || !self.adaptive_refused.get() {
@@ -362,6 +384,7 @@ impl Renderer {
             tess_level: prepared.tess_level,
             tess_clamped: prepared.tess_clamped,
             displacement_unavailable: prepared.displacement_unavailable,
+            adaptive_unavailable: prepared.adaptive_unavailable,
             tess_adaptive: prepared.adaptive,
             ..Default::default()
         };

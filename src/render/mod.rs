@@ -125,6 +125,9 @@ pub struct FrameStats {
     /// Displacement was asked for but this mesh cannot have it (see `GpuScene::displace`), so
     /// the frame fell back to normal mapping.
     pub displacement_unavailable: bool,
+    /// Adaptive tessellation was asked for but this adapter cannot hold its triangle budget,
+    /// so the frame drew uniform levels.
+    pub adaptive_unavailable: bool,
     /// The frame tessellated adaptively (`TessMode::Adaptive` on a displaced mesh).
     pub tess_adaptive: bool,
     /// Adaptive tessellation's counters: this frame's where the frame waited for the GPU

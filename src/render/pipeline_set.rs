@@ -328,18 +328,14 @@ impl PipelineSet {
             let Some(module) = self.modules.get(&(variant.composition, Some(detail))) else {
                 continue;
             };
-            if !self.techniques.contains_key(&key) {
-                self.techniques.insert(key, b.technique_pipeline(module, key));
-            }
+            self.techniques.entry(key).or_insert_with(|| b.technique_pipeline(module, key));
             if techniques::info(detail).geometry != Geometry::Tessellated {
                 continue;
             }
             for &mode in modes {
                 let domain = (variant.composition, detail, mode);
-                if !self.domains.contains_key(&domain) {
-                    let pipeline = b.domain_pipeline(module, variant.composition.material, mode);
-                    self.domains.insert(domain, pipeline);
-                }
+                let material = variant.composition.material;
+                self.domains.entry(domain).or_insert_with(|| b.domain_pipeline(module, material, mode));
             }
         }
     }

@@ -232,6 +232,7 @@ impl Offscreen {
         max_frames: u32,
     ) -> Result<u32> {
         Frame { scene, camera, settings }.require_displacement()?;
+        renderer.require_adaptive(gpu, scene, settings)?;
         if !scene.is_virtual() {
             return Ok(0);
         }
@@ -257,6 +258,7 @@ impl Offscreen {
         settings: &crate::settings::RenderSettings,
     ) -> Result<(ReadbackImage, FrameStats)> {
         Frame { scene, camera, settings }.require_displacement()?;
+        renderer.require_adaptive(gpu, scene, settings)?;
         let stats =
             renderer.draw_frame(gpu, scene, (&self.targets, &self.view), (camera, settings), FrameExtras::default())?;
         let image = read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?;
