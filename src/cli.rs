@@ -231,7 +231,7 @@ pub struct SceneArgs {
     #[arg(long, default_value_t = crate::tess::MAX_LEVEL, value_parser = clap::value_parser!(u32).range(1..=64), value_name = "LEVEL")]
     pub tess_max: u32,
     /// Adaptive mode's triangle budget: above it every level is lowered (and the panel and the
-    /// log say so). It sizes the emitted lists and the displaced points: about 76 bytes a
+    /// log say so). It sizes the emitted lists and the displaced points: about 88 bytes a
     /// triangle.
     #[arg(long, default_value_t = crate::settings::DEFAULT_TESS_BUDGET, value_parser = clap::value_parser!(u32).range(1..=(1 << 24)), value_name = "N")]
     pub tess_budget: u32,

@@ -301,7 +301,8 @@ pub const FLATNESS_PIXELS: f32 = 0.25;
 
 /// The target pixels per segment by default.
 pub const DEFAULT_TESS_PIXELS: f32 = 1.0;
-/// The triangle budget by default: 2²¹, 24 MiB of emitted indices.
+/// The triangle budget by default: 2²¹, 24 MiB of emitted indices, as much of emitted points,
+/// and 128 MiB of their displaced points.
 pub const DEFAULT_TESS_BUDGET: u32 = 1 << 21;
 
 impl Default for AdaptiveTess {

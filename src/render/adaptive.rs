@@ -13,9 +13,9 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use anyhow::{Result, bail};
 use wgpu::util::DeviceExt;
 
+use super::displaced_points::DisplacedPoint;
 use super::general_pattern::{MAX_PATCH_POINTS, spacing_code};
 use super::pipeline::{self, entry};
-use super::techniques::displacement::DisplacedPoint;
 use crate::gpu::GpuContext;
 use crate::settings::AdaptiveTess;
 use crate::tess::flatness::HeightRanges;

@@ -9,8 +9,9 @@ use anyhow::Result;
 
 use super::frame::FrameExtras;
 use super::pipeline::{self, entry};
+use super::targets::Offscreen;
 use super::{FrameStats, FrameTargets, GpuScene, Renderer};
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
 use crate::scene::camera::Camera;
 use crate::settings::{LightingModel, RenderSettings, SurfaceDetail};
 
@@ -183,5 +184,26 @@ impl Renderer {
         }
         gpu.queue.submit([encoder.finish()]);
         Ok([left, right])
+    }
+}
+
+impl Offscreen {
+    /// [`settle`](Self::settle) for both sides of a split frame, then one split frame, waited
+    /// for and read back, with each side's stats.
+    pub fn render_split(
+        &self,
+        gpu: &GpuContext,
+        renderer: &mut Renderer,
+        scene: &mut GpuScene,
+        camera: &Camera,
+        split: Split,
+        max_frames: u32,
+    ) -> Result<(ReadbackImage, [FrameStats; 2])> {
+        for side in [split.left, split.right] {
+            self.settle(gpu, renderer, scene, camera, side, max_frames)?;
+        }
+        let extras = FrameExtras::default();
+        let stats = renderer.draw_split(gpu, scene, (&self.targets, &self.view), camera, split, extras)?;
+        Ok((read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?, stats))
     }
 }

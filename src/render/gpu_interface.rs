@@ -97,7 +97,7 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<super::techniques::displacement::PartUniforms>(),
         RustLayout::of::<super::techniques::displacement::PatternPoint>(),
         RustLayout::of::<super::techniques::displacement::DomainChunk>(),
-        RustLayout::of::<super::techniques::displacement::DisplacedPoint>(),
+        RustLayout::of::<super::displaced_points::DisplacedPoint>(),
         RustLayout::of::<super::raw::RawParams>(),
         RustLayout::of::<super::compare::CompareParams>(),
         RustLayout::of::<super::general_pattern::GeneralParams>(),

@@ -5,6 +5,7 @@
 
 pub mod adaptive;
 pub mod compare;
+pub mod displaced_points;
 pub mod feedback;
 pub mod frame;
 pub mod general_pattern;

@@ -9,13 +9,10 @@ use std::collections::{HashMap, HashSet};
 use anyhow::Result;
 
 use super::pipeline::{self, RenderPipelineSpec};
-use super::shaders::{Composition, MaterialVariant, ShaderSource};
+use super::shaders::{Composition, FEEDBACK_SHADER, MaterialVariant, ShaderSource};
 use super::techniques::{self, Geometry, displacement};
 use super::{feedback, mesh_gpu};
 use crate::settings::{RenderSettings, SurfaceDetail};
-
-/// The feedback pass's vertex stages (its fragment stage is the virtual material module's).
-pub const FEEDBACK_SHADER: &str = "feedback.wgsl";
 
 /// Which pipelines a scene draws with: its shaders' composition and a specialisation by
 /// pipeline constant: for direct textures, whether their lookups take the LOD bias
@@ -397,7 +394,7 @@ impl PipelineSet {
 
     /// The shader files the pipelines are built from, for the reload check.
     pub fn entry_files() -> impl Iterator<Item = &'static str> {
-        SurfaceDetail::ALL.into_iter().map(|d| techniques::info(d).file).chain([FEEDBACK_SHADER])
+        super::shaders::material_shaders()
     }
 }
 
@@ -412,7 +409,7 @@ impl PipelineBuild<'_> {
         // A tessellated technique's vertex stage fetches its domain pass's points.
         let (layout, buffers) = match info.geometry {
             Geometry::Mesh => (&layouts.mesh, [Some(mesh_gpu::VERTEX_LAYOUT)]),
-            Geometry::Tessellated => (&layouts.mesh, [Some(displacement::DOMAIN_LAYOUT)]),
+            Geometry::Tessellated => (&layouts.mesh, [Some(super::displaced_points::DOMAIN_LAYOUT)]),
         };
         let vertex = info.vertex;
         let line_list = raster.wireframe && self.line_list_wireframe;

@@ -39,10 +39,13 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("varyings.wgsl", include_str!("../../shaders/varyings.wgsl")),
 ];
 
+/// The feedback pass's vertex stages (its fragment stage is the virtual material module's).
+pub const FEEDBACK_SHADER: &str = "feedback.wgsl";
+
 /// The entry shaders that include a material module, and so exist in both variants: every
 /// technique's and the feedback pass's.
 pub fn material_shaders() -> impl Iterator<Item = &'static str> {
-    super::pipeline_set::PipelineSet::entry_files()
+    SurfaceDetail::ALL.into_iter().map(|d| super::techniques::info(d).file).chain([FEEDBACK_SHADER])
 }
 
 /// The files that are shaders in their own right (the rest are only included).

@@ -272,27 +272,6 @@ impl Offscreen {
     }
 }
 
-impl Offscreen {
-    /// [`settle`](Self::settle) for both sides of a split frame, then one split frame, waited
-    /// for and read back, with each side's stats.
-    pub fn render_split(
-        &self,
-        gpu: &GpuContext,
-        renderer: &mut Renderer,
-        scene: &mut super::GpuScene,
-        camera: &crate::scene::camera::Camera,
-        split: super::compare::Split,
-        max_frames: u32,
-    ) -> Result<(ReadbackImage, [FrameStats; 2])> {
-        for side in [split.left, split.right] {
-            self.settle(gpu, renderer, scene, camera, side, max_frames)?;
-        }
-        let extras = FrameExtras::default();
-        let stats = renderer.draw_split(gpu, scene, (&self.targets, &self.view), camera, split, extras)?;
-        Ok((read_texture_rgba8(&gpu.device, &gpu.queue, &self.texture)?, stats))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,6 +14,7 @@ use wgpu::util::DeviceExt;
 
 use crate::gpu::GpuContext;
 use crate::render::adaptive::{AdaptivePass, AdaptiveScene, Capacity, MeshBuffers};
+use crate::render::displaced_points::DisplacedPoint;
 use crate::render::mesh_gpu::GpuMesh;
 use crate::render::pipeline::{self, entry};
 use crate::scene::Scene;
@@ -102,29 +103,6 @@ crate::gpu_struct! {
         pub points: u32,
     }
 }
-
-crate::gpu_struct! {
-    /// One evaluated, displaced point in model space, as the domain pass writes it and the
-    /// draw fetches it ([`DOMAIN_LAYOUT`]).
-    pub struct DisplacedPoint {
-        pub position: [f32; 3],
-        pub tess_level: f32,
-        pub normal: [f32; 3],
-        pub height_mip: f32,
-        pub tangent: [f32; 4],
-        pub uv: [f32; 2],
-        pub _pad: [f32; 2],
-    }
-}
-
-/// The domain pass's points as the draw's vertex buffer (`DisplacedIn` in displacement.wgsl).
-pub const DOMAIN_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: std::mem::size_of::<DisplacedPoint>() as u64,
-    step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &wgpu::vertex_attr_array![
-        0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x2
-    ],
-};
 
 /// One chunk of a uniform frame: `patches` patches of part `part` from its `first_patch`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

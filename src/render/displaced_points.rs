@@ -1,0 +1,27 @@
+//! What both modes' domain passes write and the displaced draw fetches: one evaluated,
+//! displaced point (`DisplacedPoint` in shaders/techniques/displacement.wgsl) and its vertex
+//! layout. Uniform mode's chunks (`techniques::displacement`) and adaptive mode's emitted points
+//! (`adaptive`) both size their buffers by it.
+
+crate::gpu_struct! {
+    /// One evaluated, displaced point in model space, as the domain pass writes it and the
+    /// draw fetches it ([`DOMAIN_LAYOUT`]).
+    pub struct DisplacedPoint {
+        pub position: [f32; 3],
+        pub tess_level: f32,
+        pub normal: [f32; 3],
+        pub height_mip: f32,
+        pub tangent: [f32; 4],
+        pub uv: [f32; 2],
+        pub _pad: [f32; 2],
+    }
+}
+
+/// The domain pass's points as the draw's vertex buffer (`DisplacedIn` in displacement.wgsl).
+pub const DOMAIN_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: std::mem::size_of::<DisplacedPoint>() as u64,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![
+        0 => Float32x4, 1 => Float32x4, 2 => Float32x4, 3 => Float32x2
+    ],
+};
