@@ -273,7 +273,7 @@ impl AdaptivePass {
         let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         let binding_points = binding / std::mem::size_of::<DisplacedPoint>() as u64;
         // Four points are 256 bytes, so every window starts at an aligned offset.
-        let window_room = window_points.map_or(binding_points, |w| w.min(binding_points) / 4 * 4).max(4);
+        let window_room = (window_points.unwrap_or(binding_points).min(binding_points) / 4 * 4).max(4);
         Self {
             pipelines: std::cell::OnceCell::new(),
             device: device.clone(),

@@ -14,7 +14,7 @@ use super::techniques::displacement::{Chunk, DisplaceScene};
 use super::uniforms::FrameUniforms;
 use super::{FeedbackFault, FrameStats, FrameTargets, GpuScene, GpuTimes, PassKind, Renderer, WireframeMode};
 use crate::gpu::GpuContext;
-use crate::render::adaptive::{AdaptiveStats, Capacity};
+use crate::render::adaptive::{AdaptiveScene, AdaptiveStats, Capacity};
 use crate::scene::camera::Camera;
 use crate::settings::{FLATNESS_PIXELS, RenderSettings, TessMode};
 
@@ -433,25 +433,32 @@ impl Renderer {
                     a.record_patterns(&self.adaptive, pass);
                 });
                 a.copy_args(encoder);
-                let Frame { scene, settings, .. } = prepared.frame;
-                self.timed_compute(encoder, DOMAIN_PASS, |pass| {
-                    pass.set_pipeline(self.pipelines.domain(
-                        scene.variant(settings),
-                        settings.detail,
-                        DomainMode::Adaptive,
-                    ));
-                    pass.set_bind_group(0, &self.frame.group, &[]);
-                    a.record_domain(&self.adaptive, pass, |pass, i| {
-                        pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]);
-                        pass.set_bind_group(2, &d.draw_group, &[self.displace.part_offset(i)]);
-                    });
-                });
+                self.record_adaptive_domain(encoder, (d, a), prepared.frame);
             }
             None => self.timed_compute(encoder, PRE_PASS, |pass| {
                 let level = prepared.tess_level;
                 self.displace.record_prepass(gpu, pass, d, level, prepared.line_list, settings.watertight);
             }),
         }
+    }
+
+    /// Adaptive mode's domain pass, timed with uniform mode's: each part's emitted points
+    /// evaluated with its material's heights.
+    fn record_adaptive_domain(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        (d, a): (&DisplaceScene, &AdaptiveScene),
+        frame: Frame,
+    ) {
+        let Frame { scene, settings, .. } = frame;
+        self.timed_compute(encoder, DOMAIN_PASS, |pass| {
+            pass.set_pipeline(self.pipelines.domain(scene.variant(settings), settings.detail, DomainMode::Adaptive));
+            pass.set_bind_group(0, &self.frame.group, &[]);
+            a.record_domain(&self.adaptive, pass, |pass, i| {
+                pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]);
+                pass.set_bind_group(2, &d.draw_group, &[self.displace.part_offset(i)]);
+            });
+        });
     }
 
     /// One compute pass, timed under `label` where the adapter has timestamp queries.
