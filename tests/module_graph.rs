@@ -47,6 +47,10 @@ fn code_of(text: &str) -> String {
             }
             out.push_str("\"\"");
             rest = &after[end..];
+        } else if let Some(len) = char_literal_len(rest) {
+            // A char literal ('"' among them) is no string's start; a lifetime is kept.
+            out.push_str("' '");
+            rest = &rest[len..];
         } else {
             let c = rest.chars().next().unwrap();
             out.push(c);
@@ -124,6 +128,18 @@ fn macro_imports(codes: &[String]) -> BTreeMap<String, BTreeSet<String>> {
         }
     }
     macros
+}
+
+/// The length in bytes of the char literal `rest` starts with (`'x'`, `'\''`, `'\u{1F600}'`),
+/// or `None` where its `'` begins a lifetime or a label.
+fn char_literal_len(rest: &str) -> Option<usize> {
+    let body = rest.strip_prefix('\'')?;
+    let inner = if let Some(escaped) = body.strip_prefix('\\') {
+        1 + escaped.find('\'')?
+    } else {
+        body.chars().next()?.len_utf8()
+    };
+    (body[inner..].starts_with('\'')).then_some(inner + 2)
 }
 
 /// Top-level module → the top-level modules it names.
@@ -310,6 +326,10 @@ fn comments_and_strings_are_not_imports() {
     for hidden in ["crate::b", "crate::c", "crate::d", "crate::e"] {
         assert!(!code.contains(hidden), "{hidden} in {code}");
     }
+    // A char literal of a quote starts no string, and a lifetime is no char literal.
+    let code = code_of("s.trim_matches('\"'); crate::g; fn f<'a>(x: &'a str) -> char { '\\'' } crate::h \"crate::i\"");
+    assert!(code.contains("crate::g") && code.contains("crate::h") && code.contains("<'a>"), "{code}");
+    assert!(!code.contains("crate::i"), "{code}");
 }
 
 /// The graph ARCHITECTURE.md draws: the lines `module → dep, dep` of its fenced block that

@@ -6,6 +6,7 @@
 
 use anyhow::{Result, bail};
 
+#[cfg(test)]
 use crate::gpu::layout::RustLayout;
 
 /// A function an interchangeable WGSL module offers: its name, parameter types and result
@@ -84,7 +85,9 @@ fn signature(f: &WgslFunction) -> String {
     format!("fn {}({}) -> {}", f.name, f.params.join(", "), f.result)
 }
 
-/// Every struct with a WGSL twin of the same name.
+/// Every struct with a WGSL twin of the same name. Only the tests below read the list, and it
+/// names structs from across the renderer: outside the tests it would import them all.
+#[cfg(test)]
 pub fn shared_structs() -> Vec<RustLayout> {
     vec![
         RustLayout::of::<super::uniforms::FrameUniforms>(),
@@ -115,7 +118,9 @@ pub fn shared_structs() -> Vec<RustLayout> {
     ]
 }
 
-/// Every integer constant with a WGSL twin: (its WGSL name, its Rust value).
+/// Every integer constant with a WGSL twin: (its WGSL name, its Rust value). For the tests, as
+/// `shared_structs` is.
+#[cfg(test)]
 pub fn shared_constants() -> Vec<(&'static str, i64)> {
     use crate::scene::mesh::Vertex;
     use crate::vt::layout::{PAGE_BORDER, PAGE_PAYLOAD, PAGE_STORED};
