@@ -14,17 +14,23 @@ use crate::gpu::GpuContext;
 /// Makes one mode's options from the report's own.
 type ModeEdit = fn(&mut BenchOptions);
 
-/// The report's parts, in the order they run: the file stem, the title, and its options.
+/// The report's parts, in the order they run: the file stem, the title, and its options. Only
+/// the `vt` part compares textures; `--vt off` still takes Table 7.1 from plain textures.
 const MODES: [(&str, &str, ModeEdit); 4] = [
-    ("table-7.1", "Table 7.1, with the adaptive row", |o| {
-        if o.vt == BenchVt::Compare {
-            o.vt = BenchVt::On;
-        }
+    ("table-7.1", "Table 7.1, with the adaptive row", |o| o.vt = table_textures(o.vt)),
+    ("adaptive", "Adaptive against uniform tessellation (`bench --adaptive`)", |o| {
+        (o.adaptive, o.vt) = (true, table_textures(o.vt));
     }),
-    ("adaptive", "Adaptive against uniform tessellation (`bench --adaptive`)", |o| o.adaptive = true),
     ("vt", "Virtual against direct textures (`bench --vt`)", |o| o.vt = BenchVt::Compare),
-    ("techniques", "Every technique, cost against quality (`bench --techniques`)", |o| o.techniques = true),
+    ("techniques", "Every technique, cost against quality (`bench --techniques`)", |o| {
+        (o.techniques, o.vt) = (true, table_textures(o.vt));
+    }),
 ];
+
+/// The textures a part other than `vt` runs with: as asked, but never the comparison.
+fn table_textures(vt: BenchVt) -> BenchVt {
+    if vt == BenchVt::Compare { BenchVt::On } else { vt }
+}
 
 /// The adapter the report ran on: what it is and what it allows.
 #[derive(Serialize, Debug)]
@@ -144,6 +150,42 @@ fn options_line(args: &BenchOptions) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_part_runs_its_own_mode_whatever_vt_asks() {
+        for asked in [BenchVt::On, BenchVt::Off, BenchVt::Compare] {
+            let base = BenchOptions {
+                frames: None,
+                runs: None,
+                quick: true,
+                width: None,
+                height: None,
+                msaa: 4,
+                anisotropy: 8,
+                json: None,
+                force: false,
+                vt: asked,
+                models: Vec::new(),
+                adaptive: false,
+                techniques: false,
+                plot: None,
+                report: None,
+            };
+            for (stem, _, edit) in MODES {
+                let mut o = base.clone();
+                edit(&mut o);
+                let compares = o.vt == BenchVt::Compare;
+                assert_eq!(
+                    (compares, o.adaptive, o.techniques),
+                    (stem == "vt", stem == "adaptive", stem == "techniques"),
+                    "{stem} with {asked:?}"
+                );
+                if stem == "table-7.1" && asked != BenchVt::Compare {
+                    assert_eq!(o.vt, asked, "Table 7.1 keeps --vt {asked:?}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn every_limit_is_read_by_name() {
