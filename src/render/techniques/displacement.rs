@@ -251,7 +251,8 @@ impl DisplacePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let compute_entries = [entry::uniform(0, c), entry::storage(1, c, false), entry::storage(2, c, false)];
         let compute_layout = pipeline::bind_group_layout(device, "tess pre-pass", &compute_entries);
-        // The domain pass reads these; adaptive mode's vertex stage too.
+        // Both modes' domain passes read these (the vertex stage of the draws that fetch the
+        // points may see them too, though it reads none).
         let v = wgpu::ShaderStages::VERTEX | c;
         let read = |binding| entry::storage(binding, v, true);
         let draw_entries = [entry::uniform_dynamic(0, v), read(1), read(2), read(3), read(4), read(5)];
