@@ -3,23 +3,7 @@
 
 fn main() {
     // `cargo bench` passes `--bench`; the table takes no other arguments here.
-    let args = tessera::bench::BenchOptions {
-        frames: None,
-        runs: None,
-        quick: true,
-        width: None,
-        height: None,
-        msaa: 4,
-        anisotropy: 8,
-        json: None,
-        force: false,
-        vt: tessera::bench::BenchVt::On,
-        models: Vec::new(),
-        adaptive: false,
-        techniques: false,
-        plot: None,
-        report: None,
-    };
+    let args = tessera::bench::BenchOptions { quick: true, ..Default::default() };
     if let Err(e) = tessera::bench::run(&args) {
         eprintln!("error: {e:#}");
         std::process::exit(2);

@@ -67,6 +67,30 @@ pub struct BenchOptions {
     pub report: Option<PathBuf>,
 }
 
+impl Default for BenchOptions {
+    /// What `tessera bench` runs without options: Table 7.1, 4× MSAA, anisotropy 8, through the
+    /// virtual texture.
+    fn default() -> Self {
+        Self {
+            frames: None,
+            runs: None,
+            quick: false,
+            width: None,
+            height: None,
+            msaa: 4,
+            anisotropy: 8,
+            json: None,
+            force: false,
+            vt: BenchVt::On,
+            models: Vec::new(),
+            adaptive: false,
+            techniques: false,
+            plot: None,
+            report: None,
+        }
+    }
+}
+
 impl BenchOptions {
     /// Whether `--models` keeps this model's rows.
     pub fn includes(&self, model: BuiltinModel) -> bool {

@@ -154,23 +154,7 @@ mod tests {
     #[test]
     fn each_part_runs_its_own_mode_whatever_vt_asks() {
         for asked in [BenchVt::On, BenchVt::Off, BenchVt::Compare] {
-            let base = BenchOptions {
-                frames: None,
-                runs: None,
-                quick: true,
-                width: None,
-                height: None,
-                msaa: 4,
-                anisotropy: 8,
-                json: None,
-                force: false,
-                vt: asked,
-                models: Vec::new(),
-                adaptive: false,
-                techniques: false,
-                plot: None,
-                report: None,
-            };
+            let base = BenchOptions { quick: true, vt: asked, ..Default::default() };
             for (stem, _, edit) in MODES {
                 let mut o = base.clone();
                 edit(&mut o);
