@@ -6,9 +6,19 @@
 // height, and the bump factor is the bump scale over the mesh's world length per uv unit, so
 // the default tilts by the displaced surface's own slope.
 fn bump_normal(in: VertexOut) -> vec3<f32> {
+    return bump_from_heights(in, height_cross(in.uv));
+}
+
+// `bump_normal` with the height taps filtered by given uv derivatives (the visibility
+// buffer's, whose pixels have no quad to take them from).
+fn bump_normal_grad(in: VertexOut, dx: vec2<f32>, dy: vec2<f32>) -> vec3<f32> {
+    return bump_from_heights(in, height_cross_grad(in.uv, dx, dy));
+}
+
+// The normal at `in` tilted by the heights `h` of `height_cross` around it.
+fn bump_from_heights(in: VertexOut, h: vec4<f32>) -> vec3<f32> {
     let tbn = tangent_frame(in);
     let size = height_size();
-    let h = height_cross(in.uv);
     // Height slopes per uv unit. The GPU's v runs down the image while the bitangent points up
     // it (towards the OBJ's +v), hence the sign of the v slope.
     let dh_du = (h.x - h.y) * 0.5 * size.x;

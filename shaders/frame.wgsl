@@ -74,6 +74,12 @@ struct FrameUniforms {
     feedback_tile: u32,
     feedback_tiles_x: u32,
     feedback_frame: u32,
+    // The inverse of view_proj: the visibility buffer's shading pass finds its points' world
+    // positions from their depths.
+    inverse_view_proj: mat4x4<f32>,
+    // The clear colour (linear RGBA), which the visibility buffer's shading pass gives its
+    // empty samples.
+    background: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -92,6 +98,9 @@ struct MaterialTexels {
     roughness: f32,
 }
 @group(0) @binding(1) var material_sampler: sampler;
+// Trilinear without anisotropy, for lookups that filter anisotropically by probes of their
+// own (`probed` in material_direct.wgsl).
+@group(0) @binding(2) var probe_sampler: sampler;
 
 
 fn color_texture_on() -> bool {

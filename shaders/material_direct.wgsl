@@ -26,6 +26,13 @@ struct MaterialUniforms {
 // branch on a uniform, doubles a frame's time).
 override LOD_BIASED: bool = false;
 
+// Whether the lookups with given derivatives filter anisotropically by probes of their own
+// (`probed`) instead of by the sampler: the visibility buffer's shading pass, whose
+// derivatives differ from pixel to pixel, which lavapipe's anisotropic sampler then filters
+// lane by lane at fifty times the cost. `GRAD_MAX_PROBES` is the sampler's anisotropy.
+override GRAD_PROBES: bool = false;
+override GRAD_MAX_PROBES: u32 = 8u;
+
 // Where the fragment is: direct textures need no page requests.
 fn material_fragment(position: vec4<f32>, height_mip: f32) {}
 
@@ -50,6 +57,9 @@ fn material_texels(uv: vec2<f32>, with_normal: bool) -> MaterialTexels {
 // as a parallax march's does, takes its surface's), biased as `material_texels` is.
 fn material_texels_grad(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal: bool) -> MaterialTexels {
     let k = select(1.0, exp2(frame.lod_bias), LOD_BIASED);
+    if GRAD_PROBES {
+        return material_texels_probed(uv, dx * k, dy * k, with_normal);
+    }
     var t: MaterialTexels;
     t.color = textureSampleGrad(color_map, material_sampler, uv, dx * k, dy * k).rgb;
     if with_normal {
@@ -59,6 +69,39 @@ fn material_texels_grad(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal
     t.specular = material.specular_color * s.rgb;
     t.roughness = s.a;
     return t;
+}
+
+// `material_texels_grad` through `probed`.
+fn material_texels_probed(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>, with_normal: bool) -> MaterialTexels {
+    var t: MaterialTexels;
+    t.color = probed(color_map, uv, dx, dy).rgb;
+    if with_normal {
+        t.normal = probed(normal_map, uv, dx, dy).xyz;
+    }
+    let s = probed(specular_map, uv, dx, dy);
+    t.specular = material.specular_color * s.rgb;
+    t.roughness = s.a;
+    return t;
+}
+
+// A trilinear, anisotropic lookup of `map` with the footprint of derivatives `dx`, `dy`: up
+// to `GRAD_MAX_PROBES` explicit-level taps along the footprint's major axis, averaged, as
+// the virtual texture filters (`vt_texels_at`).
+fn probed(map: texture_2d<f32>, uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {
+    let size = vec2<f32>(textureDimensions(map));
+    let lx = length(dx * size);
+    let ly = length(dy * size);
+    let major = max(max(lx, ly), 1e-6);
+    let minor = max(min(lx, ly), 1e-6);
+    let probes = u32(clamp(ceil(major / minor), 1.0, f32(GRAD_MAX_PROBES)));
+    let axis = select(dy, dx, lx >= ly);
+    let lod = log2(major / f32(probes));
+    var sum = vec4<f32>(0.0);
+    for (var i = 0u; i < probes; i++) {
+        let at = uv + axis * ((f32(i) + 0.5) / f32(probes) - 0.5);
+        sum += textureSampleLevel(map, probe_sampler, at, lod);
+    }
+    return sum / f32(probes);
 }
 
 // `material_texels` biased by `frame.lod_bias`, as the virtual texture's lookups are. Only
@@ -92,6 +135,28 @@ fn height_cross(uv: vec2<f32>) -> vec4<f32> {
         textureSample(height_map, material_sampler, uv - vec2<f32>(d.x, 0.0)).r,
         textureSample(height_map, material_sampler, uv + vec2<f32>(0.0, d.y)).r,
         textureSample(height_map, material_sampler, uv - vec2<f32>(0.0, d.y)).r,
+    );
+}
+
+// `height_cross` filtered by given uv derivatives, biased as `material_texels_grad` is.
+fn height_cross_grad(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {
+    let d = 1.0 / height_size();
+    let k = select(1.0, exp2(frame.lod_bias), LOD_BIASED);
+    let gx = dx * k;
+    let gy = dy * k;
+    if GRAD_PROBES {
+        return vec4<f32>(
+            probed(height_map, uv + vec2<f32>(d.x, 0.0), gx, gy).r,
+            probed(height_map, uv - vec2<f32>(d.x, 0.0), gx, gy).r,
+            probed(height_map, uv + vec2<f32>(0.0, d.y), gx, gy).r,
+            probed(height_map, uv - vec2<f32>(0.0, d.y), gx, gy).r,
+        );
+    }
+    return vec4<f32>(
+        textureSampleGrad(height_map, material_sampler, uv + vec2<f32>(d.x, 0.0), gx, gy).r,
+        textureSampleGrad(height_map, material_sampler, uv - vec2<f32>(d.x, 0.0), gx, gy).r,
+        textureSampleGrad(height_map, material_sampler, uv + vec2<f32>(0.0, d.y), gx, gy).r,
+        textureSampleGrad(height_map, material_sampler, uv - vec2<f32>(0.0, d.y), gx, gy).r,
     );
 }
 

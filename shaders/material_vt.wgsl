@@ -36,7 +36,7 @@ struct PageRequest {
 // The main pass's page requests, one slot per tile (`frame.feedback_tile`), cleared to zeros
 // before the pass. Lines marked "in-pass feedback" are left out for an adapter that cannot
 // write storage from fragments or force early depth tests (src/render/shaders.rs).
-@group(0) @binding(2) var<storage, read_write> page_requests: array<PageRequest>; // in-pass feedback
+@group(0) @binding(3) var<storage, read_write> page_requests: array<PageRequest>; // in-pass feedback
 
 // This fragment's slot in `page_requests`, where it is the pixel of its tile that asks this
 // frame (-1: it asks nothing); whether it asks for the vertex stage's height page instead of
@@ -306,7 +306,12 @@ fn vt_heights_at(uv: vec2<f32>, level: u32, g: VtGrad) -> vec4<f32> {
 
 // Heights one level-0 texel to either side of `uv`: (+u, −u, +v, −v), for bump mapping.
 fn height_cross(uv_in: vec2<f32>) -> vec4<f32> {
-    let g = vt_grad(uv_in);
+    return height_cross_grad(uv_in, dpdx(uv_in), dpdy(uv_in));
+}
+
+// `height_cross` with the footprint of given derivatives.
+fn height_cross_grad(uv_in: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> vec4<f32> {
+    let g = vt_grad_from(dx, dy);
     let uv = vt_wrap(uv_in);
     let l = vt_levels(g);
     let a = vt_heights_at(uv, u32(l.x), g);

@@ -248,6 +248,12 @@ pub struct SceneArgs {
     /// min/max pyramid).
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     pub tess_flatness: OnOff,
+    /// How displacement's pixels are shaded: forward (each triangle's fragments), visibility
+    /// (the draw writes which patch each sample sees, then one pass shades each pixel once per
+    /// patch; needs MSAA and no wireframe, else forward, said once), or auto (the visibility
+    /// buffer where triangles average 2 pixels or less).
+    #[arg(long, value_enum, default_value_t = ShadingArg::Auto)]
+    pub shading: ShadingArg,
     /// Displace ratio: world units per unit of height (negative pushes inwards); by default
     /// 0.06, and 0.12 for the terrain, whose material is made for it.
     #[arg(long = "displace", value_parser = parse_displace, value_name = "RATIO", allow_negative_numbers = true)]
@@ -297,6 +303,23 @@ impl From<NormalConventionArg> for crate::scene::texture_set::NormalConvention {
         match c {
             NormalConventionArg::Gl => Self::OpenGl,
             NormalConventionArg::Dx => Self::DirectX,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShadingArg {
+    Forward,
+    Visibility,
+    Auto,
+}
+
+impl From<ShadingArg> for crate::settings::Shading {
+    fn from(s: ShadingArg) -> Self {
+        match s {
+            ShadingArg::Forward => Self::Forward,
+            ShadingArg::Visibility => Self::Visibility,
+            ShadingArg::Auto => Self::Auto,
         }
     }
 }
@@ -568,6 +591,7 @@ impl SceneArgs {
             bump_scale: self.bump_scale,
             vt_debug: self.vt_debug.into(),
             lod_bias: self.lod_bias,
+            shading: self.shading.into(),
             cull_back_faces: self.cull == CullArg::Back,
             clear_color: match self.background {
                 Some(rgb) => {

@@ -265,7 +265,43 @@ pub struct RenderSettings {
     /// Mip levels added to every material lookup, direct or virtual (negative: sharper).
     /// The virtual texture adds its own bias while its cache is oversubscribed.
     pub lod_bias: f32,
+    /// How displacement's pixels are shaded. The default is the forward path, which the
+    /// tests' references were drawn with; the command line and the viewer start in `Auto`.
+    pub shading: Shading,
 }
+
+/// How displacement's pixels are shaded (`--shading`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Shading {
+    /// The draw's fragment stage shades every pixel each triangle touches.
+    #[default]
+    Forward,
+    /// The draw writes a visibility buffer (which patch, where in it, at what depth), and a
+    /// full-screen pass shades each distinct surface point of a pixel once.
+    Visibility,
+    /// The visibility buffer where triangles are small ([`AUTO_VISIBILITY_PIXELS`]), else the
+    /// forward path.
+    Auto,
+}
+
+impl Shading {
+    pub const ALL: [Shading; 3] = [Shading::Forward, Shading::Visibility, Shading::Auto];
+
+    /// Its name on the command line and in the panel.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Forward => "forward",
+            Shading::Visibility => "visibility",
+            Shading::Auto => "auto",
+        }
+    }
+}
+
+/// `Shading::Auto` takes the visibility buffer where the frame's triangles would cover this
+/// many pixels each or fewer, were they all on screen: in adaptive mode, a target of s pixels a
+/// segment makes triangles of about s²/2 pixels; in uniform mode, the frame's pixels over its
+/// triangles.
+pub const AUTO_VISIBILITY_PIXELS: f32 = 2.0;
 
 /// How displacement picks its tessellation levels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -373,6 +409,7 @@ impl Default for RenderSettings {
             watertight: true,
             flag_back_faces: false,
             lod_bias: 0.0,
+            shading: Shading::Forward,
         }
     }
 }

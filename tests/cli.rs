@@ -763,6 +763,7 @@ fn render_takes_a_background_a_camera_and_culling_of_its_own() {
     assert_bad_input(&["render", "--out", path, "--fov", "180"], &["--fov", "180"]);
     assert_bad_input(&["render", "--out", path, "--camera", "0,0,0", "--look-at", "0,0,0"], &["--camera", "--look-at"]);
     assert_bad_input(&["render", "--out", path, "--cull", "front"], &["--cull", "front"]);
+    assert_bad_input(&["render", "--out", path, "--shading", "deferred"], &["--shading", "deferred"]);
 }
 
 #[test]

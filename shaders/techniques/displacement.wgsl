@@ -19,9 +19,13 @@
 struct PartUniforms {
     // The part's first triangle: the domain pass's patch i is triangle base_triangle + i.
     base_triangle: u32,
+    // The part's triangles (the visibility buffer's shading pass shades the part's pixels).
+    triangles: u32,
     // 0: displace as the thesis does (interpolated normal, own UV), which cracks at hard edges
     // and UV seams; kept to show the cracks the watertight path closes.
     watertight: u32,
+    // 1 for the part whose visibility-buffer shading pass adds the background (the first).
+    shades_background: u32,
 }
 
 @group(2) @binding(0) var<uniform> part: PartUniforms;
@@ -56,6 +60,10 @@ struct DisplacedPoint {
     height_mip: f32,
     tangent: vec4<f32>,
     uv: vec2<f32>,
+    // The patch (its triangle) and the point's (u, v) in it as pack2x16unorm: what the
+    // visibility buffer's pixels interpolate to find their surface point (visibility.wgsl).
+    patch_index: u32,
+    patch_uv: u32,
 }
 
 // Rust twin: `render::adaptive::DomainWindow`.
@@ -203,9 +211,28 @@ fn corner_input(c: ptr<function, PatchInputs>, k: u32, log2_uv_step: f32, level:
     return d;
 }
 
-// The displaced point: the height at the point's mip moves it along its direction; the
-// shading frame is the patch's own, interpolated.
-fn displaced_point(d: DisplaceInput, c: ptr<function, PatchInputs>, b: vec3<f32>) -> DisplacedPoint {
+// The patch's shading frame and uv at barycentrics `b`, model space: the displaced points'
+// and, per pixel, the visibility buffer's.
+struct PatchFrame {
+    normal: vec3<f32>,
+    tangent: vec4<f32>,
+    uv: vec2<f32>,
+}
+
+fn patch_frame(c: ptr<function, PatchInputs>, b: vec3<f32>) -> PatchFrame {
+    var f: PatchFrame;
+    f.normal = mix3((*c).normal, b);
+    let t = &(*c).tangent;
+    let tangent = b.x * (*t)[0] + b.y * (*t)[1] + b.z * (*t)[2];
+    let sign = select(-1.0, 1.0, (*t)[0].w >= 0.0);
+    f.tangent = vec4<f32>(tangent.xyz, sign);
+    f.uv = mix2((*c).uv, b);
+    return f;
+}
+
+// The displaced point of patch `tri`: the height at the point's mip moves it along its
+// direction; the shading frame is the patch's own, interpolated.
+fn displaced_point(d: DisplaceInput, c: ptr<function, PatchInputs>, b: vec3<f32>, tri: u32) -> DisplacedPoint {
     // The mip whose texels are as far apart as the pattern's points, so that height detail
     // finer than the mesh can follow is filtered out instead of aliasing into the surface.
     let size = height_size();
@@ -213,14 +240,14 @@ fn displaced_point(d: DisplaceInput, c: ptr<function, PatchInputs>, b: vec3<f32>
     let h = height_exact(d.uv, mip);
     var p: DisplacedPoint;
     p.position = d.position + d.direction * (h * frame.displace_ratio);
-    p.normal = mix3((*c).normal, b);
-    let t = &(*c).tangent;
-    let tangent = b.x * (*t)[0] + b.y * (*t)[1] + b.z * (*t)[2];
-    let sign = select(-1.0, 1.0, (*t)[0].w >= 0.0);
-    p.tangent = vec4<f32>(tangent.xyz, sign);
-    p.uv = mix2((*c).uv, b);
+    let f = patch_frame(c, b);
+    p.normal = f.normal;
+    p.tangent = f.tangent;
+    p.uv = f.uv;
     p.tess_level = d.level;
     p.height_mip = mip;
+    p.patch_index = tri;
+    p.patch_uv = pack2x16unorm(b.xy);
     return p;
 }
 
@@ -281,12 +308,13 @@ fn cs_domain(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= chunk.patches {
         return;
     }
-    var c = patch_inputs(part.base_triangle + chunk.first_patch + id.x);
+    let tri = part.base_triangle + chunk.first_patch + id.x;
+    var c = patch_inputs(tri);
     let first = id.y * DOMAIN_SLICE;
     let end = min(first + DOMAIN_SLICE, chunk.points);
     for (var slot = first; slot < end; slot++) {
         let pt = pattern[slot];
-        domain_out[id.x * chunk.points + slot] = displaced_point(displace_input(pt, &c, pt.bary), &c, pt.bary);
+        domain_out[id.x * chunk.points + slot] = displaced_point(displace_input(pt, &c, pt.bary), &c, pt.bary, tri);
     }
 }
 
@@ -305,7 +333,7 @@ fn cs_domain_adaptive(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num
     let u = f32(p.u) / f32(FXP_ONE);
     let v = f32(p.v) / f32(FXP_ONE);
     let b = vec3<f32>(u, v, 1.0 - u - v);
-    domain_out[i - domain_window.first_point] = displaced_point(adaptive_input(p, &c, b), &c, b);
+    domain_out[i - domain_window.first_point] = displaced_point(adaptive_input(p, &c, b), &c, b, p.patch_index);
 }
 
 // What the draw fetches of a displaced point (`DOMAIN_LAYOUT`).
@@ -342,3 +370,6 @@ fn fs_displace(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0
     let t = material_texels(in.uv, false);
     return facing_output(shade(surface_point(in.world_pos, bump_normal(in), t)), front);
 }
+
+#include "visibility.wgsl"
+

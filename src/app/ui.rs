@@ -261,6 +261,14 @@ fn tessellation_controls(ui: &mut egui::Ui, settings: &mut RenderSettings) {
             }
         }
     });
+    ui.horizontal(|ui| {
+        ui.label("shading");
+        for shading in crate::settings::Shading::ALL {
+            if ui.selectable_value(&mut settings.shading, shading, shading.name()).changed() {
+                log::info!("displacement shading: {}", shading.name());
+            }
+        }
+    });
     match settings.tess_mode {
         TessMode::Uniform => {
             if ui.add(egui::Slider::new(&mut settings.tess_level, 1..=MAX_LEVEL).text("tessellation level")).changed() {
@@ -510,6 +518,12 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
             "adaptive tessellation unavailable at this budget (see the log): drawing uniform levels",
         );
     }
+    if info.stats.tess_level > 0 || info.stats.tess_adaptive {
+        ui.label(if info.stats.visibility { "shaded through the visibility buffer" } else { "shaded forward" });
+    }
+    if let Some(why) = info.stats.visibility_fallback {
+        ui.colored_label(Color32::from_rgb(255, 190, 90), format!("visibility buffer off: {}", why.describe()));
+    }
     let ms = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} ms"));
     let t = &info.gpu_times;
     if info.stats.tess_adaptive {
@@ -517,6 +531,9 @@ fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
         ui.label(format!("GPU: {passes}, draw {}", ms(t.draw_ms)));
     } else {
         ui.label(format!("GPU: pre-pass {}, domain {}, draw {}", ms(t.prepass_ms), ms(t.domain_ms), ms(t.draw_ms)));
+    }
+    if info.stats.visibility {
+        ui.label(format!("GPU: visibility shading {}", ms(t.shade_ms)));
     }
     if t.feedback_ms.is_some() {
         ui.label(format!("GPU: feedback pass {}", ms(t.feedback_ms)));

@@ -14,10 +14,14 @@ use crate::gpu::{GpuContext, ReadbackImage};
 use crate::render::{GpuScene, GpuTimes, Offscreen};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{AdaptiveTess, RenderSettings, SurfaceDetail, TessMode};
+use crate::settings::{AdaptiveTess, RenderSettings, Shading, SurfaceDetail, TessMode};
 
 /// The target pixels per segment the report tries.
 const PIXELS: [f32; 6] = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
+/// Each shading path is measured up to this target (past it, triangles are large and the
+/// visibility buffer only adds its pass).
+const VISIBILITY_PIXELS: f32 = 4.0;
+const SHADINGS: [Shading; 2] = [Shading::Forward, Shading::Visibility];
 
 #[derive(Serialize, Debug, Clone)]
 pub struct AdaptiveRow {
@@ -26,6 +30,8 @@ pub struct AdaptiveRow {
     pub test: String,
     pub level: Option<u32>,
     pub pixels: Option<f32>,
+    /// How displacement's pixels were shaded: "forward" or "visibility" (`settings::Shading`).
+    pub shading: String,
     pub triangles_per_frame: u64,
     /// Triangles over uniform 64's.
     pub share_of_level_64: f64,
@@ -43,6 +49,8 @@ pub struct AdaptiveRow {
     pub gpu_level_pass_ms: Option<f64>,
     pub gpu_pattern_pass_ms: Option<f64>,
     pub gpu_draw_ms: Option<f64>,
+    /// The visibility buffer's shading pass.
+    pub gpu_shade_ms: Option<f64>,
     /// CPU time a frame of the driver's queue thread and of its rasteriser threads
     /// (`cpu_time::CpuSplit`; on lavapipe the vertex stage and setup, and rasterisation and
     /// the fragment stage). `None` where the threads cannot be read.
@@ -71,6 +79,7 @@ struct Measured {
     test: &'static str,
     level: Option<u32>,
     pixels: Option<f32>,
+    shading: Shading,
     ms: f64,
     image: ReadbackImage,
     triangles: u64,
@@ -103,12 +112,13 @@ pub(super) fn run(args: &BenchOptions, bench: &mut Bencher, reference: &Offscree
     })
 }
 
-fn displaced(tess_mode: TessMode, level: u32, pixels: f32) -> RenderSettings {
+fn displaced(tess_mode: TessMode, level: u32, pixels: f32, shading: Shading) -> RenderSettings {
     RenderSettings {
         detail: SurfaceDetail::Displacement,
         tess_mode,
         tess_level: level,
         adaptive: AdaptiveTess { pixels, ..Default::default() },
+        shading,
         ..Default::default()
     }
 }
@@ -117,17 +127,21 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
     let gpu = bench.gpu;
     let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
     let mut gpu_scene = bench.renderer.upload_scene(gpu, &scene);
-    let uniform64 = displaced(TessMode::Uniform, 64, 1.0);
+    let uniform = |level, shading| displaced(TessMode::Uniform, level, 1.0, shading);
     let (truth, background) = bench.truth(reference, &mut gpu_scene)?;
     let normal = RenderSettings { detail: SurfaceDetail::NormalMap, ..Default::default() };
+    let (forward, visibility) = (Shading::Forward, Shading::Visibility);
     let mut cases = vec![
         measure(bench, gpu, &mut gpu_scene, ("normal mapping", None, None), &normal)?,
-        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(16), None), &displaced(TessMode::Uniform, 16, 1.0))?,
-        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(64), None), &uniform64)?,
+        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(16), None), &uniform(16, forward))?,
+        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(64), None), &uniform(64, forward))?,
+        measure(bench, gpu, &mut gpu_scene, ("uniform", Some(64), None), &uniform(64, visibility))?,
     ];
     for p in PIXELS {
-        let settings = displaced(TessMode::Adaptive, 16, p);
-        cases.push(measure(bench, gpu, &mut gpu_scene, ("adaptive", None, Some(p)), &settings)?);
+        for shading in SHADINGS.iter().copied().filter(|&s| s == forward || p <= VISIBILITY_PIXELS) {
+            let settings = displaced(TessMode::Adaptive, 16, p, shading);
+            cases.push(measure(bench, gpu, &mut gpu_scene, ("adaptive", None, Some(p)), &settings)?);
+        }
     }
     let normal_ms = cases[0].ms;
     let level64 = &cases[2];
@@ -142,6 +156,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
                 test: c.test.to_string(),
                 level: c.level,
                 pixels: c.pixels,
+                shading: c.shading.name().to_string(),
                 triangles_per_frame: c.triangles,
                 share_of_level_64: c.triangles as f64 / level64_triangles,
                 ms_per_frame: c.ms,
@@ -154,6 +169,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
                 gpu_level_pass_ms: c.gpu.levels_ms.filter(|_| c.test == "adaptive"),
                 gpu_pattern_pass_ms: c.gpu.patterns_ms.filter(|_| c.test == "adaptive"),
                 gpu_draw_ms: c.gpu.draw_ms,
+                gpu_shade_ms: c.gpu.shade_ms,
                 cpu_queue_ms: c.cpu.map(|t| t.queue_ns as f64 / 1e6),
                 cpu_raster_ms: c.cpu.map(|t| t.raster_ns as f64 / 1e6),
                 patches_culled: c.culled,
@@ -174,11 +190,13 @@ fn measure(
     let cpu = bench.cpu_per_frame;
     let (image, stats) = bench.offscreen.render(gpu, &mut bench.renderer, scene, &Camera::default(), settings)?;
     let times = bench.renderer.gpu_times;
-    eprintln!("  {test} {level:?} {pixels:?}: {ms:.1} ms a frame, {} triangles", stats.triangles);
+    let shading = if stats.visibility { Shading::Visibility } else { Shading::Forward };
+    eprintln!("  {test} {level:?} {pixels:?} {}: {ms:.1} ms a frame, {} triangles", shading.name(), stats.triangles);
     Ok(Measured {
         test,
         level,
         pixels,
+        shading,
         ms,
         image,
         triangles: stats.triangles,
@@ -191,8 +209,8 @@ fn measure(
 pub fn markdown(r: &AdaptiveReport) -> String {
     let mut out = format!(
         "Adapter: {}, {}×{}, {}× MSAA, plain textures, {} frames × {} runs per case. {}\n\n\
-         | model | test | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass + domain / level pass + pattern pass + domain ms | GPU draw ms | CPU ms: queue thread / rasteriser threads | patches culled |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | model | test | shading | triangles/frame | of level 64's | ms/frame | fps | vs normal mapping | FLIP | FLIP − level 64's | GPU pre-pass + domain / level pass + pattern pass + domain ms | GPU draw ms | GPU shading ms | CPU ms: queue thread / rasteriser threads | patches culled |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
         r.width,
         r.height,
@@ -209,8 +227,9 @@ pub fn markdown(r: &AdaptiveReport) -> String {
             _ => c.test.clone(),
         };
         out += &format!(
-            "| {} | {test} | {} | {} % | {} | {} | {} % | {:.4} | {:+.4} | {} | {} | {} | {} |\n",
+            "| {} | {test} | {} | {} | {} % | {} | {} | {} % | {:.4} | {:+.4} | {} | {} | {} | {} | {} |\n",
             c.model,
+            c.shading,
             c.triangles_per_frame,
             significant(c.share_of_level_64 * 100.0),
             significant(c.ms_per_frame),
@@ -224,6 +243,7 @@ pub fn markdown(r: &AdaptiveReport) -> String {
                 _ => "–".to_string(),
             },
             opt(c.gpu_draw_ms),
+            opt(c.gpu_shade_ms),
             match (c.cpu_queue_ms, c.cpu_raster_ms) {
                 (Some(q), Some(r)) => format!("{} / {}", significant(q), significant(r)),
                 _ => "–".to_string(),

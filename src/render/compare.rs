@@ -104,8 +104,9 @@ impl ComparePass {
         );
         let module = pipeline::shader_module(device, "compare.wgsl", source);
         let pipeline_layout = pipeline::pipeline_layout(device, "compare", &[&layout]);
-        let pipeline =
-            pipeline::overlay_pipeline(device, &pipeline_layout, &module, ("vs_compare", "fs_compare"), format);
+        let entries = ("vs_compare", "fs_compare");
+        let target = pipeline::opaque_target(format);
+        let pipeline = pipeline::overlay_pipeline(device, (&pipeline_layout, &module), entries, &[], target);
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("compare params"),
             size: std::mem::size_of::<CompareParams>() as u64,

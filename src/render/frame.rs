@@ -26,6 +26,8 @@ const LEVEL_PASS: &str = "adaptive level pass";
 const PATTERN_PASS: &str = "adaptive pattern pass";
 /// The separate feedback pass's label, under which it is timed too.
 const FEEDBACK_PASS: &str = "vt feedback";
+/// The visibility buffer's shading pass.
+const SHADE_PASS: &str = "visibility shading";
 
 /// What one frame draws: the scene, from where, and how.
 #[derive(Clone, Copy)]
@@ -81,6 +83,8 @@ pub struct PreparedFrame<'a> {
     line_list: bool,
     /// Levels from the screen (`TessMode::Adaptive`), where the scene's adaptive half exists.
     pub adaptive: bool,
+    /// Shaded through the visibility buffer (set by [`Renderer::choose_shading`]).
+    pub visibility: bool,
 }
 
 impl<'a> PreparedFrame<'a> {
@@ -95,7 +99,7 @@ impl<'a> PreparedFrame<'a> {
     }
 }
 
-/// Group 0 of every surface shader: the frame uniforms, the material sampler and, where the
+/// Group 0 of every surface shader: the frame uniforms, the material samplers and, where the
 /// main pass writes the virtual textures' page requests, their buffer; once for the main pass
 /// and once for the separate feedback pass (whose LOD offset differs).
 pub(super) struct FrameBindings {
@@ -105,30 +109,24 @@ pub(super) struct FrameBindings {
     pub feedback_buffer: wgpu::Buffer,
     pub feedback_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
-    /// The main pass's page requests (binding 2), with `FeedbackSource::MainPass`.
+    probe_sampler: wgpu::Sampler,
+    /// The main pass's page requests (binding 3), with `FeedbackSource::MainPass`.
     pub requests: Option<wgpu::Buffer>,
 }
 
 impl FrameBindings {
     pub fn new(device: &wgpu::Device, anisotropy: u16, source: FeedbackSource) -> Self {
         let all = wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE;
-        let mut entries = vec![entry::uniform(0, all), entry::filtering_sampler(1, all)];
+        let mut entries =
+            vec![entry::uniform(0, all), entry::filtering_sampler(1, all), entry::filtering_sampler(2, all)];
         if source == FeedbackSource::MainPass {
-            entries.push(entry::storage(2, wgpu::ShaderStages::FRAGMENT, false));
+            entries.push(entry::storage(3, wgpu::ShaderStages::FRAGMENT, false));
         }
         let layout = super::pipeline::bind_group_layout(device, "frame", &entries);
         // Trilinear and anisotropic (8× by default): tiling materials are seen at grazing angles.
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("material"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: anisotropy.clamp(1, 16),
-            ..Default::default()
-        });
+        // The probe sampler is trilinear only: its lookups filter anisotropically themselves.
+        let sampler = material_sampler(device, "material", anisotropy.clamp(1, 16));
+        let probe_sampler = material_sampler(device, "material probes", 1);
         let uniforms = |label| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -139,9 +137,10 @@ impl FrameBindings {
         };
         let (buffer, feedback_buffer) = (uniforms("frame uniforms"), uniforms("feedback frame uniforms"));
         let requests = (source == FeedbackSource::MainPass).then(|| request_buffer(device, 1));
-        let group = frame_group(device, &layout, (&buffer, &sampler, requests.as_ref()));
-        let feedback_group = frame_group(device, &layout, (&feedback_buffer, &sampler, requests.as_ref()));
-        Self { layout, buffer, group, feedback_buffer, feedback_group, sampler, requests }
+        let samplers = [&sampler, &probe_sampler];
+        let group = frame_group(device, &layout, (&buffer, samplers, requests.as_ref()));
+        let feedback_group = frame_group(device, &layout, (&feedback_buffer, samplers, requests.as_ref()));
+        Self { layout, buffer, group, feedback_buffer, feedback_group, sampler, probe_sampler, requests }
     }
 
     /// The page-request buffer, with room for `slots` requests (remade, and the groups with
@@ -150,13 +149,28 @@ impl FrameBindings {
         let old = self.requests.as_ref()?;
         if old.size() < slots * u64::from(feedback::REQUEST_BYTES) {
             let requests = request_buffer(device, slots);
-            self.group = frame_group(device, &self.layout, (&self.buffer, &self.sampler, Some(&requests)));
-            self.feedback_group =
-                frame_group(device, &self.layout, (&self.feedback_buffer, &self.sampler, Some(&requests)));
+            let samplers = [&self.sampler, &self.probe_sampler];
+            self.group = frame_group(device, &self.layout, (&self.buffer, samplers, Some(&requests)));
+            self.feedback_group = frame_group(device, &self.layout, (&self.feedback_buffer, samplers, Some(&requests)));
             self.requests = Some(requests);
         }
         self.requests.clone()
     }
+}
+
+/// A repeating, trilinear sampler of the material maps, anisotropic up to `anisotropy`.
+fn material_sampler(device: &wgpu::Device, label: &str, anisotropy: u16) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some(label),
+        address_mode_u: wgpu::AddressMode::Repeat,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        address_mode_w: wgpu::AddressMode::Repeat,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        anisotropy_clamp: anisotropy,
+        ..Default::default()
+    })
 }
 
 fn request_buffer(device: &wgpu::Device, slots: u64) -> wgpu::Buffer {
@@ -171,9 +185,13 @@ fn request_buffer(device: &wgpu::Device, slots: u64) -> wgpu::Buffer {
 fn frame_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
-    (uniforms, sampler, requests): (&wgpu::Buffer, &wgpu::Sampler, Option<&wgpu::Buffer>),
+    (uniforms, [sampler, probe_sampler], requests): (&wgpu::Buffer, [&wgpu::Sampler; 2], Option<&wgpu::Buffer>),
 ) -> wgpu::BindGroup {
-    let mut resources = vec![uniforms.as_entire_binding(), wgpu::BindingResource::Sampler(sampler)];
+    let mut resources = vec![
+        uniforms.as_entire_binding(),
+        wgpu::BindingResource::Sampler(sampler),
+        wgpu::BindingResource::Sampler(probe_sampler),
+    ];
     resources.extend(requests.map(wgpu::Buffer::as_entire_binding));
     super::pipeline::bind_group(device, "frame", layout, resources)
 }
@@ -240,7 +258,24 @@ impl Renderer {
             adaptive_unavailable: adaptive_asked(settings) && displaced.is_some_and(|d| d.adaptive.is_none()),
             line_list: settings.wireframe && self.wireframe_mode == WireframeMode::LineList,
             adaptive,
+            visibility: false,
         }
+    }
+
+    /// Whether `prepared` is shaded through the visibility buffer on `targets`, and why not
+    /// where it asked and cannot be (`VisibilityPass::choose`).
+    pub fn choose_shading(
+        &self,
+        prepared: &PreparedFrame,
+        targets: &FrameTargets,
+    ) -> (bool, Option<super::visibility::Fallback>) {
+        let Some(d) = prepared.displaced.filter(|d| !d.parts.is_empty()) else {
+            return (false, None);
+        };
+        let per_patch = u64::from(crate::tess::triangle_count(prepared.tess_level));
+        let triangles = (!prepared.adaptive).then(|| d.patches * per_patch);
+        let budget = ((targets.width, targets.height), super::targets::MAX_TARGET_BYTES);
+        self.visibility.choose(prepared.frame.settings, triangles, budget)
     }
 
     /// Fails where adaptive tessellation is asked of a displaced scene whose budget this
@@ -300,11 +335,14 @@ impl Renderer {
         extras: FrameExtras,
     ) -> Result<FrameStats> {
         self.ensure_adaptive(gpu, scene, settings);
-        let prepared = self.prepare(&Frame { scene, camera, settings });
+        let mut prepared = self.prepare(&Frame { scene, camera, settings });
         let adaptive = prepared.adaptive;
-        self.ensure_pipelines(gpu, prepared.frame.scene.variant(settings), settings, adaptive);
+        let (visible, fallback) = self.choose_shading(&prepared, view.0);
+        prepared.visibility = visible;
+        self.ensure_pipelines(gpu, prepared.frame.scene.variant(settings), settings, (adaptive, visible));
         let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let mut stats = self.record(gpu, &mut encoder, &prepared, view, extras.wait);
+        stats.visibility_fallback = fallback;
         if adaptive
             && let Ok(d) = &mut scene.displace
             && let Some(a) = &mut d.adaptive
@@ -386,11 +424,15 @@ impl Renderer {
             displacement_unavailable: prepared.displacement_unavailable,
             adaptive_unavailable: prepared.adaptive_unavailable,
             tess_adaptive: prepared.adaptive,
+            visibility: prepared.visibility,
             ..Default::default()
         };
         match prepared.displaced.filter(|_| !chunks.is_empty()) {
-            Some(d) => self.record_uniform(encoder, prepared, (d, &chunks), (targets, view), &mut stats),
-            None => self.record_main(encoder, prepared, (targets, view), &mut stats),
+            Some(d) => self.record_uniform(gpu, encoder, prepared, (d, &chunks), (targets, view), &mut stats),
+            None => self.record_main(gpu, encoder, prepared, (targets, view), &mut stats),
+        }
+        if let Some(d) = prepared.displaced.filter(|_| prepared.visibility) {
+            self.record_shade(gpu, encoder, prepared, d, (targets, view));
         }
         if let Some(r) = &requests {
             self.feedback.copy_requests(&gpu.device, encoder, &r.buffer, r.tiles);
@@ -481,19 +523,21 @@ impl Renderer {
         }
     }
 
-    /// The main pass: the scene into the frame's view, timed as "draw".
+    /// The main pass: the scene into the frame's view (or the visibility buffer), timed as
+    /// "draw".
     fn record_main(
         &self,
+        gpu: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         prepared: &PreparedFrame,
         (targets, view): (&FrameTargets, &wgpu::TextureView),
         stats: &mut FrameStats,
     ) {
-        let [r, g, b, a] = prepared.frame.settings.clear_color;
         let query = self.profiler.as_ref().map(|p| p.begin_pass_query("draw", encoder));
         {
             let timestamps = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
-            let mut pass = targets.begin_pass(encoder, view, "surface", wgpu::Color { r, g, b, a }, timestamps);
+            let mut pass =
+                self.begin_surface_pass(gpu, encoder, prepared, (targets, view), PassPart::WHOLE, timestamps);
             pass.set_bind_group(0, &self.frame.group, &[]);
             self.draw_scene(&mut pass, prepared, stats);
         }
@@ -507,6 +551,7 @@ impl Renderer {
     /// it drew; the domain passes are timed together, and so are the draws.
     fn record_uniform(
         &self,
+        gpu: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         prepared: &PreparedFrame,
         (d, chunks): (&DisplaceScene, &[Chunk]),
@@ -514,10 +559,11 @@ impl Renderer {
         stats: &mut FrameStats,
     ) {
         let Frame { scene, settings, .. } = prepared.frame;
-        let [r, g, b, a] = settings.clear_color;
         let variant = scene.variant(settings);
-        let technique =
-            self.pipelines.technique(variant, settings.detail, super::pipeline_set::RasterKey::of(settings));
+        let technique = match prepared.visibility {
+            true => self.pipelines.visible(variant, settings.detail, settings.cull_back_faces),
+            false => self.pipelines.technique(variant, settings.detail, super::pipeline_set::RasterKey::of(settings)),
+        };
         for (i, &chunk) in chunks.iter().enumerate() {
             let material = scene.material_group(d.parts[chunk.part].2);
             self.timed_compute(encoder, DOMAIN_PASS, |pass| {
@@ -530,8 +576,7 @@ impl Renderer {
             {
                 let timestamps = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
                 let part = PassPart::of(i, chunks.len());
-                let mut pass =
-                    targets.begin_pass_part(encoder, (view, "surface"), part, wgpu::Color { r, g, b, a }, timestamps);
+                let mut pass = self.begin_surface_pass(gpu, encoder, prepared, (targets, view), part, timestamps);
                 pass.set_bind_group(0, &self.frame.group, &[]);
                 pass.set_pipeline(technique);
                 pass.set_bind_group(1, material, &[]);
@@ -544,6 +589,55 @@ impl Renderer {
         }
         let per_patch = u64::from(crate::tess::triangle_count(prepared.tess_level));
         stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
+    }
+
+    /// One of the passes that draw the surface in turns: into the frame's view, or into the
+    /// visibility buffer where the frame is shaded through it.
+    fn begin_surface_pass<'e>(
+        &self,
+        gpu: &GpuContext,
+        encoder: &'e mut wgpu::CommandEncoder,
+        prepared: &PreparedFrame,
+        (targets, view): (&FrameTargets, &wgpu::TextureView),
+        part: PassPart,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> wgpu::RenderPass<'e> {
+        if prepared.visibility {
+            let vis = targets.visibility(&gpu.device, &self.visibility);
+            return targets.begin_visible_part(encoder, vis, part, timestamps);
+        }
+        let [r, g, b, a] = prepared.frame.settings.clear_color;
+        targets.begin_pass_part(encoder, (view, "surface"), part, wgpu::Color { r, g, b, a }, timestamps)
+    }
+
+    /// The visibility buffer's shading pass into `view`: one full-screen draw per mesh part,
+    /// with the part's material, timed as "visibility shading".
+    fn record_shade(
+        &self,
+        gpu: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        prepared: &PreparedFrame,
+        d: &DisplaceScene,
+        (targets, view): (&FrameTargets, &wgpu::TextureView),
+    ) {
+        let Frame { scene, settings, .. } = prepared.frame;
+        let vis = targets.visibility(&gpu.device, &self.visibility);
+        let query = self.profiler.as_ref().map(|p| p.begin_pass_query(SHADE_PASS, encoder));
+        {
+            let timestamps = query.as_ref().and_then(|q| q.render_pass_timestamp_writes());
+            let mut pass = super::visibility::begin_shade_pass(encoder, view, timestamps);
+            pass.set_pipeline(self.pipelines.shade(scene.variant(settings), settings.detail));
+            pass.set_bind_group(0, &self.frame.group, &[]);
+            pass.set_bind_group(3, &vis.group, &[]);
+            for (i, part) in d.parts.iter().enumerate() {
+                pass.set_bind_group(1, scene.material_group(part.2), &[]);
+                pass.set_bind_group(2, &d.draw_group, &[self.displace.part_offset(i)]);
+                pass.draw(0..3, 0..1);
+            }
+        }
+        if let (Some(p), Some(q)) = (&self.profiler, query) {
+            p.end_query(encoder, q);
+        }
     }
 
     /// The main pass's page-request tiles for a frame of `targets`' size: one pixel in
@@ -681,6 +775,7 @@ impl Renderer {
                 levels_ms: ms(LEVEL_PASS),
                 patterns_ms: ms(PATTERN_PASS),
                 draw_ms: ms("draw"),
+                shade_ms: ms(SHADE_PASS),
                 feedback_ms: ms(FEEDBACK_PASS),
             };
         }

@@ -31,6 +31,8 @@ pub const MATERIAL_FUNCTIONS: &[WgslFunction] = &[
     },
     // Heights one level-0 texel to either side: (+u, −u, +v, −v).
     WgslFunction { name: "height_cross", params: &["vec2<f32>"], result: "vec4<f32>" },
+    // The same with the footprint of given screen-space derivatives.
+    WgslFunction { name: "height_cross_grad", params: &["vec2<f32>", "vec2<f32>", "vec2<f32>"], result: "vec4<f32>" },
     // Where the fragment is, and the mip its heights were read at: the virtual texture's page
     // requests from the main pass.
     WgslFunction { name: "material_fragment", params: &["vec4<f32>", "f32"], result: "()" },

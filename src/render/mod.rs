@@ -23,6 +23,7 @@ pub mod shaders;
 pub mod targets;
 pub mod techniques;
 pub mod uniforms;
+pub mod visibility;
 pub mod vt_gpu;
 
 use std::collections::HashMap;
@@ -134,6 +135,11 @@ pub struct FrameStats {
     /// Adaptive tessellation's counters: this frame's where the frame waited for the GPU
     /// (headless), otherwise the newest that have come back.
     pub adaptive: Option<adaptive::AdaptiveStats>,
+    /// Displacement was shaded through the visibility buffer (`settings::Shading`).
+    pub visibility: bool,
+    /// The visibility buffer was asked for (or chosen by `Auto`) but the frame was shaded
+    /// forward, for this reason.
+    pub visibility_fallback: Option<visibility::Fallback>,
 }
 
 /// GPU time of the parts of a frame, in milliseconds, from timestamp queries.
@@ -147,8 +153,11 @@ pub struct GpuTimes {
     /// patches tessellated into the emitted lists).
     pub levels_ms: Option<f64>,
     pub patterns_ms: Option<f64>,
-    /// The main render pass (summed over uniform mode's chunks).
+    /// The main render pass (summed over uniform mode's chunks); with the visibility buffer,
+    /// its draw.
     pub draw_ms: Option<f64>,
+    /// The visibility buffer's shading pass.
+    pub shade_ms: Option<f64>,
     /// The separate feedback pass (where the virtual textures' page requests come from it).
     pub feedback_ms: Option<f64>,
 }
@@ -156,7 +165,15 @@ pub struct GpuTimes {
 impl GpuTimes {
     /// The frame's GPU time: every pass timed, summed; `None` when none was.
     pub fn total_ms(&self) -> Option<f64> {
-        let parts = [self.prepass_ms, self.domain_ms, self.levels_ms, self.patterns_ms, self.draw_ms, self.feedback_ms];
+        let parts = [
+            self.prepass_ms,
+            self.domain_ms,
+            self.levels_ms,
+            self.patterns_ms,
+            self.draw_ms,
+            self.shade_ms,
+            self.feedback_ms,
+        ];
         parts.iter().flatten().copied().reduce(|a, b| a + b)
     }
 }
@@ -275,6 +292,7 @@ pub struct Renderer {
     displace: DisplacePass,
     adaptive: adaptive::AdaptivePass,
     compare: compare::ComparePass,
+    visibility: visibility::VisibilityPass,
     /// Adaptive mode was refused for a budget this adapter cannot hold (logged once).
     adaptive_refused: std::cell::Cell<bool>,
     /// The newest adaptive counters, for frames whose own have not come back yet.
@@ -303,11 +321,12 @@ impl Renderer {
             adaptive::AdaptivePass::new(device, &frame.layout, &adaptive_source, config.adaptive_window_points);
         let compare =
             compare::ComparePass::new(device, &config.shaders.load_validated(COMPARE_SHADER)?, config.color_format);
+        let visibility = visibility::VisibilityPass::new(gpu, samples);
         let layouts = Layouts::all(
             device,
             &frame.layout,
             (&materials.direct_layout, &materials.virtual_layout),
-            [&displace.draw_layout, &displace.domain_layout, &adaptive.domain_layout],
+            [&displace.draw_layout, &displace.domain_layout, &adaptive.domain_layout, &visibility.layout],
         );
         let profiler = (config.gpu_timers && gpu.has_feature(wgpu::Features::TIMESTAMP_QUERY))
             .then(|| wgpu_profiler::GpuProfiler::new(device, wgpu_profiler::GpuProfilerSettings::default()).ok())
@@ -338,6 +357,7 @@ impl Renderer {
             displace,
             adaptive,
             compare,
+            visibility,
             adaptive_refused: std::cell::Cell::new(false),
             last_adaptive: std::cell::Cell::new(None),
             profiler,
@@ -376,13 +396,23 @@ impl Renderer {
 
     /// Makes the shader modules of `variant`'s composition if no frame has drawn with it yet,
     /// and builds the pipelines a frame of `settings` draws with (adaptive tessellation's
-    /// domain pass with `adaptive`) where none has.
-    fn ensure_pipelines(&mut self, gpu: &GpuContext, variant: Variant, settings: &RenderSettings, adaptive: bool) {
+    /// domain pass with `adaptive`, the visibility buffer's passes with `visible`) where none
+    /// has.
+    fn ensure_pipelines(
+        &mut self,
+        gpu: &GpuContext,
+        variant: Variant,
+        settings: &RenderSettings,
+        (adaptive, visible): (bool, bool),
+    ) {
         let build = pipeline_build(gpu, &self.shaders, &self.layouts, self.pipeline_targets());
         self.pipelines.ensure(&build, variant.composition);
         let keys = PipelineSet::frame_keys(variant, settings.detail, RasterKey::of(settings));
         let mode = if adaptive { DomainMode::Adaptive } else { DomainMode::Uniform };
         self.pipelines.ensure_pipelines(&build, keys, &[mode]);
+        if visible {
+            self.pipelines.ensure_visibility(&build, variant, settings.detail, settings.cull_back_faces);
+        }
     }
 
     /// Builds every pipeline of the default lighting model with either material module, which
@@ -393,6 +423,11 @@ impl Renderer {
             let composition = Composition { material, ..Default::default() };
             let modes = [DomainMode::Uniform, DomainMode::Adaptive];
             self.pipelines.ensure_pipelines(&build, PipelineSet::every_key(composition), &modes);
+            for (variant, detail, raster) in PipelineSet::every_key(composition) {
+                if techniques::info(detail).geometry == techniques::Geometry::Tessellated && !raster.wireframe {
+                    self.pipelines.ensure_visibility(&build, variant, detail, raster.cull);
+                }
+            }
         }
     }
 
@@ -482,11 +517,11 @@ impl Renderer {
                 if prepared.adaptive
                     && let Some(a) = &d.adaptive =>
             {
-                pass.set_pipeline(self.pipelines.technique(
-                    scene.variant(settings),
-                    settings.detail,
-                    RasterKey::of(settings),
-                ));
+                let variant = scene.variant(settings);
+                pass.set_pipeline(match prepared.visibility {
+                    true => self.pipelines.visible(variant, settings.detail, settings.cull_back_faces),
+                    false => self.pipelines.technique(variant, settings.detail, RasterKey::of(settings)),
+                });
                 a.record_draws(pass, |pass, i| pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]));
                 stats.draw_calls = d.parts.len() as u32;
             }

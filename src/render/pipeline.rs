@@ -122,7 +122,7 @@ pub fn opaque_target(format: wgpu::TextureFormat) -> wgpu::ColorTargetState {
 }
 
 /// What differs between the renderer's render pipelines. Every one of them tests and writes
-/// depth ([`DEPTH_FORMAT`], nearer wins) and draws one colour target.
+/// depth ([`DEPTH_FORMAT`], nearer wins).
 pub struct RenderPipelineSpec<'a> {
     pub layout: &'a wgpu::PipelineLayout,
     pub module: &'a wgpu::ShaderModule,
@@ -132,7 +132,7 @@ pub struct RenderPipelineSpec<'a> {
     /// The fragment stage's pipeline-overridable constants.
     pub constants: &'a [(&'a str, f64)],
     pub primitive: wgpu::PrimitiveState,
-    pub target: wgpu::ColorTargetState,
+    pub targets: &'a [Option<wgpu::ColorTargetState>],
     pub samples: u32,
 }
 
@@ -165,7 +165,7 @@ impl RenderPipelineSpec<'_> {
                     constants: self.constants,
                     ..Default::default()
                 },
-                targets: &[Some(self.target.clone())],
+                targets: self.targets,
             }),
             multiview_mask: None,
             cache: None,
@@ -173,14 +173,15 @@ impl RenderPipelineSpec<'_> {
     }
 }
 
-/// A pass drawn over a finished, single-sampled frame (compare mode's right side): no depth,
-/// no vertex buffers, opaque; the vertex and fragment entry points.
+/// A pass drawn over a single-sampled frame (compare mode's right side, the visibility
+/// buffer's shading): no depth, no vertex buffers; the vertex and fragment entry points, the
+/// fragment stage's constants, and how it writes `target`.
 pub fn overlay_pipeline(
     device: &wgpu::Device,
-    layout: &wgpu::PipelineLayout,
-    module: &wgpu::ShaderModule,
+    (layout, module): (&wgpu::PipelineLayout, &wgpu::ShaderModule),
     (vertex, fragment): (&str, &str),
-    format: wgpu::TextureFormat,
+    constants: &[(&str, f64)],
+    target: wgpu::ColorTargetState,
 ) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(fragment),
@@ -197,8 +198,8 @@ pub fn overlay_pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some(fragment),
-            compilation_options: Default::default(),
-            targets: &[Some(opaque_target(format))],
+            compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
+            targets: &[Some(target)],
         }),
         multiview_mask: None,
         cache: None,

@@ -11,7 +11,7 @@ use anyhow::Result;
 use super::pipeline::{self, RenderPipelineSpec};
 use super::shaders::{Composition, FEEDBACK_SHADER, MaterialVariant, ShaderSource};
 use super::techniques::{self, Geometry, displacement};
-use super::{feedback, mesh_gpu};
+use super::{feedback, mesh_gpu, visibility};
 use crate::settings::{RenderSettings, SurfaceDetail};
 
 /// Which pipelines a scene draws with: its shaders' composition and a specialisation by
@@ -64,6 +64,8 @@ pub struct Layouts {
     domain: wgpu::PipelineLayout,
     /// Adaptive mode's domain pass: the tessellated draw's groups and adaptive mode's own.
     adaptive_domain: wgpu::PipelineLayout,
+    /// The visibility buffer's shading pass: the tessellated draw's groups and the buffer's.
+    shade: wgpu::PipelineLayout,
 }
 
 impl Layouts {
@@ -73,7 +75,7 @@ impl Layouts {
         device: &wgpu::Device,
         frame: &wgpu::BindGroupLayout,
         (direct, virtual_): (&wgpu::BindGroupLayout, &wgpu::BindGroupLayout),
-        [tessellated_draw, domain, adaptive_domain]: [&wgpu::BindGroupLayout; 3],
+        [tessellated_draw, domain, adaptive_domain, visibility]: [&wgpu::BindGroupLayout; 4],
     ) -> HashMap<MaterialVariant, Layouts> {
         MaterialVariant::ALL
             .into_iter()
@@ -87,7 +89,9 @@ impl Layouts {
                     pipeline::pipeline_layout(device, "domain pass", &[frame, material, tessellated_draw, domain]);
                 let groups = [frame, material, tessellated_draw, adaptive_domain];
                 let adaptive_domain = pipeline::pipeline_layout(device, "adaptive domain pass", &groups);
-                (v, Layouts { mesh, domain, adaptive_domain })
+                let groups = [frame, material, tessellated_draw, visibility];
+                let shade = pipeline::pipeline_layout(device, "visibility shading", &groups);
+                (v, Layouts { mesh, domain, adaptive_domain, shade })
             })
             .collect()
     }
@@ -159,10 +163,17 @@ impl DomainMode {
 /// is the fragment stage's).
 type DomainKey = (Composition, SurfaceDetail, DomainMode);
 
+/// A tessellated technique's visibility draw: its composition, technique and culling (its
+/// fragment stage reads no material, so it takes no specialisation either).
+type VisibleKey = (Composition, SurfaceDetail, bool);
+
 pub struct PipelineSet {
     techniques: HashMap<TechniqueKey, wgpu::RenderPipeline>,
     /// Each tessellated technique's domain passes.
     domains: HashMap<DomainKey, wgpu::ComputePipeline>,
+    /// Each tessellated technique's visibility draw and shading pass.
+    visible: HashMap<VisibleKey, wgpu::RenderPipeline>,
+    shade: HashMap<(Variant, SurfaceDetail), wgpu::RenderPipeline>,
     /// The feedback pass, by culling and which vertex-stage height pages it also asks for.
     feedback: HashMap<(bool, FeedbackHeights), wgpu::RenderPipeline>,
     /// The composed WGSL of each module, so that a reload rebuilds only what changed.
@@ -193,6 +204,8 @@ impl PipelineSet {
         Self {
             techniques: HashMap::new(),
             domains: HashMap::new(),
+            visible: HashMap::new(),
+            shade: HashMap::new(),
             feedback: HashMap::new(),
             sources: HashMap::new(),
             built: HashSet::new(),
@@ -294,6 +307,10 @@ impl PipelineSet {
                     let same_domain = |(c, d, _): &DomainKey| *c == composition && *d == detail;
                     let domains = p.domains.iter().filter(|(k, _)| same_domain(k));
                     self.domains.extend(domains.map(|(k, v)| (*k, v.clone())));
+                    let visible = p.visible.iter().filter(|((c, d, _), _)| *c == composition && *d == detail);
+                    self.visible.extend(visible.map(|(k, v)| (*k, v.clone())));
+                    let shade = p.shade.iter().filter(|((v, d), _)| v.composition == composition && *d == detail);
+                    self.shade.extend(shade.map(|(k, v)| (*k, v.clone())));
                     if let Some(m) = p.modules.get(&key) {
                         self.modules.insert(key, m.clone());
                     }
@@ -335,6 +352,38 @@ impl PipelineSet {
                 self.domains.entry(domain).or_insert_with(|| b.domain_pipeline(module, material, mode));
             }
         }
+    }
+
+    /// Builds a tessellated technique's visibility draw (culled or not) and shading pass in
+    /// `variant` where no frame has drawn with them yet.
+    pub fn ensure_visibility(&mut self, b: &PipelineBuild, variant: Variant, detail: SurfaceDetail, cull: bool) {
+        let (variant, detail, _) = self.drawn_key((variant, detail, RasterKey { wireframe: false, cull }));
+        let Some(module) = self.modules.get(&(variant.composition, Some(detail))) else {
+            return;
+        };
+        let material = variant.composition.material;
+        let visible = (variant.composition, detail, cull);
+        self.visible.entry(visible).or_insert_with(|| b.visible_pipeline(module, material, cull));
+        self.shade.entry((variant, detail)).or_insert_with(|| {
+            let layout = &b.layouts[&material].shade;
+            let mut constants = variant.constants(b);
+            if material == MaterialVariant::Direct {
+                constants.extend([("GRAD_PROBES", 1.0), ("GRAD_MAX_PROBES", f64::from(b.anisotropy))]);
+            }
+            visibility::shade_pipeline(b.device, layout, module, &constants, b.color_format)
+        });
+    }
+
+    /// The visibility draw of [`ensure_visibility`](Self::ensure_visibility).
+    pub fn visible(&self, variant: Variant, detail: SurfaceDetail, cull: bool) -> &wgpu::RenderPipeline {
+        let (variant, detail, _) = self.drawn_key((variant, detail, RasterKey { wireframe: false, cull }));
+        &self.visible[&(variant.composition, detail, cull)]
+    }
+
+    /// The shading pass of [`ensure_visibility`](Self::ensure_visibility).
+    pub fn shade(&self, variant: Variant, detail: SurfaceDetail) -> &wgpu::RenderPipeline {
+        let (variant, detail, _) = self.drawn_key((variant, detail, RasterKey { wireframe: false, cull: false }));
+        &self.shade[&(variant, detail)]
     }
 
     /// The pipelines a frame of `detail` in `variant` may draw with: the technique's own, the
@@ -421,7 +470,28 @@ impl PipelineBuild<'_> {
             fragment: info.fragment,
             constants: &variant.constants(self),
             primitive: pipeline::primitive_state(raster.wireframe, raster.cull, line_list),
-            target: pipeline::opaque_target(self.color_format),
+            targets: &[Some(pipeline::opaque_target(self.color_format))],
+            samples: self.samples,
+        }
+        .build(self.device)
+    }
+
+    /// The visibility draw: the domain pass's points into the visibility targets.
+    fn visible_pipeline(
+        &self,
+        module: &wgpu::ShaderModule,
+        material: MaterialVariant,
+        cull: bool,
+    ) -> wgpu::RenderPipeline {
+        RenderPipelineSpec {
+            layout: &self.layouts[&material].mesh,
+            module,
+            vertex: visibility::DRAW_VERTEX,
+            buffers: &[Some(super::displaced_points::VISIBLE_LAYOUT)],
+            fragment: visibility::DRAW_FRAGMENT,
+            constants: &[],
+            primitive: pipeline::primitive_state(false, cull, false),
+            targets: &visibility::draw_targets(),
             samples: self.samples,
         }
         .build(self.device)
@@ -470,7 +540,7 @@ impl PipelineBuild<'_> {
                     fragment,
                     constants: &self.vt_constants(),
                     primitive: pipeline::primitive_state(false, cull, false),
-                    target: pipeline::opaque_target(feedback::FORMAT),
+                    targets: &[Some(pipeline::opaque_target(feedback::FORMAT))],
                     samples: 1,
                 };
                 out.insert((cull, heights), spec.build(self.device));

@@ -33,7 +33,7 @@ impl RawPass {
             fragment: "fs_raw",
             constants: &[],
             primitive: pipeline::primitive_state(false, true, false),
-            target: pipeline::opaque_target(format),
+            targets: &[Some(pipeline::opaque_target(format))],
             samples,
         }
         .build(device);

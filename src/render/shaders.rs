@@ -37,6 +37,7 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("tess_levels.wgsl", include_str!("../../shaders/tess_levels.wgsl")),
     ("tess_pattern.wgsl", include_str!("../../shaders/tess_pattern.wgsl")),
     ("varyings.wgsl", include_str!("../../shaders/varyings.wgsl")),
+    ("visibility.wgsl", include_str!("../../shaders/visibility.wgsl")),
 ];
 
 /// The feedback pass's vertex stages (its fragment stage is the virtual material module's).

@@ -3,6 +3,7 @@
 
 use anyhow::{Result, bail};
 
+use super::visibility::{VisibilityPass, VisibilityTargets};
 use super::{DEPTH_FORMAT, Frame, FrameExtras, FrameStats, Renderer};
 use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
 
@@ -82,6 +83,7 @@ pub struct FrameTargets {
     pub depth: wgpu::TextureView,
     /// The multisampled colour attachment, resolved into the frame's view; `None` without MSAA.
     pub msaa: Option<wgpu::TextureView>,
+    visibility: std::cell::OnceCell<VisibilityTargets>,
 }
 
 impl FrameTargets {
@@ -101,10 +103,48 @@ impl FrameTargets {
                 })
                 .create_view(&wgpu::TextureViewDescriptor::default())
         };
-        let depth = make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        // The visibility buffer's shading pass reads the depth.
+        let depth =
+            make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING);
         let msaa = (renderer.samples > 1)
             .then(|| make("msaa colour", renderer.color_format, wgpu::TextureUsages::RENDER_ATTACHMENT));
-        Self { width, height, depth, msaa }
+        Self { width, height, depth, msaa, visibility: std::cell::OnceCell::new() }
+    }
+
+    /// The visibility buffer's targets at this size, made when a frame first shades through it.
+    pub fn visibility(&self, device: &wgpu::Device, pass: &VisibilityPass) -> &VisibilityTargets {
+        self.visibility.get_or_init(|| VisibilityTargets::new(device, pass, (self.width, self.height), &self.depth))
+    }
+
+    /// One of the visibility draw's passes in turns: the first clears the targets and depth
+    /// (the surface word to 0, no patch), every one keeps them for the shading pass.
+    pub fn begin_visible_part<'e>(
+        &self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        vis: &VisibilityTargets,
+        part: PassPart,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) -> wgpu::RenderPass<'e> {
+        fn ops<T>(first: bool, clear: T) -> wgpu::Operations<T> {
+            let load = if first { wgpu::LoadOp::Clear(clear) } else { wgpu::LoadOp::Load };
+            wgpu::Operations { load, store: wgpu::StoreOp::Store }
+        }
+        let attachment = |view| {
+            let ops = ops(part.first, wgpu::Color::TRANSPARENT);
+            Some(wgpu::RenderPassColorAttachment { view, depth_slice: None, resolve_target: None, ops })
+        };
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("visibility draw"),
+            color_attachments: &[attachment(&vis.surface), attachment(&vis.detail)],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth,
+                depth_ops: Some(ops(part.first, 1.0)),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
     }
 }
 

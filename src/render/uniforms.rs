@@ -96,8 +96,12 @@ crate::gpu_struct! {
         pub feedback_tile: u32,
         pub feedback_tiles_x: u32,
         pub feedback_frame: u32,
-        /// WGSL rounds the struct up to its 16-byte alignment.
+        /// WGSL aligns the matrix to 16 bytes.
         pub _pad: [u32; 2],
+        /// The inverse of `view_proj` (the visibility buffer's shading pass unprojects depths).
+        pub inverse_view_proj: [[f32; 4]; 4],
+        /// `RenderSettings::clear_color`, for the visibility buffer's empty samples.
+        pub background: [f32; 4],
     }
 }
 
@@ -112,12 +116,13 @@ impl FrameUniforms {
         bump: f32,
     ) -> Self {
         let normal = Mat4::from_mat3(Mat3::from_mat4(model).inverse().transpose());
+        let view_proj = camera.view_projection(aspect);
         let mut lights = [LightUniform::OFF; MAX_LIGHTS];
         for (slot, light) in lights.iter_mut().zip(settings.lights.lights()) {
             *slot = LightUniform::from(light);
         }
         Self {
-            view_proj: camera.view_projection(aspect).to_cols_array_2d(),
+            view_proj: view_proj.to_cols_array_2d(),
             model: model.to_cols_array_2d(),
             normal_matrix: normal.to_cols_array_2d(),
             lights,
@@ -150,6 +155,8 @@ impl FrameUniforms {
             feedback_tiles_x: 0,
             feedback_frame: 0,
             _pad: [0; 2],
+            inverse_view_proj: view_proj.inverse().to_cols_array_2d(),
+            background: settings.clear_color.map(|c| c as f32),
         }
     }
 }

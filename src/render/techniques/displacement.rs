@@ -72,10 +72,13 @@ crate::gpu_struct! {
 }
 
 crate::gpu_struct! {
-    /// One mesh part's draw: its first triangle, and whether it displaces watertight.
+    /// One mesh part's draw: its first triangle and its triangles, and whether it displaces
+    /// watertight; whether its visibility-buffer shading pass adds the background.
     pub struct PartUniforms {
         pub base_triangle: u32,
+        pub triangles: u32,
         pub watertight: u32,
+        pub shades_background: u32,
     }
 }
 
@@ -251,9 +254,9 @@ impl DisplacePass {
         let c = wgpu::ShaderStages::COMPUTE;
         let compute_entries = [entry::uniform(0, c), entry::storage(1, c, false), entry::storage(2, c, false)];
         let compute_layout = pipeline::bind_group_layout(device, "tess pre-pass", &compute_entries);
-        // Both modes' domain passes read these (the vertex stage of the draws that fetch the
-        // points may see them too, though it reads none).
-        let v = wgpu::ShaderStages::VERTEX | c;
+        // Both modes' domain passes read these, and the visibility buffer's shading pass,
+        // which evaluates each pixel's patch.
+        let v = wgpu::ShaderStages::FRAGMENT | c;
         let read = |binding| entry::storage(binding, v, true);
         let draw_entries = [entry::uniform_dynamic(0, v), read(1), read(2), read(3), read(4), read(5)];
         let draw_layout = pipeline::bind_group_layout(device, "displaced draw", &draw_entries);
@@ -448,8 +451,9 @@ impl DisplacePass {
 
     /// Each part's uniforms, which both modes' draws read.
     pub fn write_part_uniforms(&self, gpu: &GpuContext, scene: &DisplaceScene, watertight: bool) {
-        for (i, (base, _, _)) in scene.parts.iter().enumerate() {
-            let u = PartUniforms { base_triangle: *base, watertight: u32::from(watertight) };
+        for (i, &(base_triangle, triangles, _)) in scene.parts.iter().enumerate() {
+            let watertight = u32::from(watertight);
+            let u = PartUniforms { base_triangle, triangles, watertight, shades_background: u32::from(i == 0) };
             gpu.queue.write_buffer(&scene.part_uniforms, i as u64 * self.part_stride, bytemuck::bytes_of(&u));
         }
     }
