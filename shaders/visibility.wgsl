@@ -76,8 +76,8 @@ struct Visible {
     detail: vec2<f32>,
 }
 
-fn visible_at(pixel: vec2<i32>, s: u32) -> Visible {
-    let w = textureLoad(visible_surface, pixel, i32(s));
+// Sample `s` of `pixel`, whose surface texel `w` the caller has read.
+fn visible_at(pixel: vec2<i32>, s: u32, w: vec4<u32>) -> Visible {
     var v: Visible;
     v.uv = vec2<f32>(w.zw) / 65535.0;
     v.depth = textureLoad(visible_depth, pixel, i32(s));
@@ -126,7 +126,7 @@ fn fs_shade_visible(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32>
                 taken |= 1u << r;
             }
         }
-        sum += f32(count) * shade_visible(pos.xy, tri, visible_at(pixel, s), (word & VISIBLE_BACK) == 0u);
+        sum += f32(count) * shade_visible(pos.xy, tri, visible_at(pixel, s, w), (word & VISIBLE_BACK) == 0u);
     }
     return sum / f32(n);
 }
@@ -171,29 +171,45 @@ fn displaced_uv_gradients(c: ptr<function, PatchInputs>, b: vec3<f32>, world: ve
     let duv0 = (*c).uv[0] - (*c).uv[2];
     let duv1 = (*c).uv[1] - (*c).uv[2];
     let uv = mix2((*c).uv, b);
-    let flat = uv_gradients(mat2x3<f32>(e0, e1), mat2x2<f32>(duv0, duv1), world, ndc, size);
+    let rays = neighbour_rays(ndc, size);
+    let flat = uv_gradients(mat2x3<f32>(e0, e1), mat2x2<f32>(duv0, duv1), world, rays);
     let h = height_cross_grad(uv, flat[0], flat[1]);
     let texels = height_size();
     let slope = vec2<f32>((h.x - h.y) * 0.5 * texels.x, (h.z - h.w) * 0.5 * texels.y);
     let direction = normalize((frame.model * vec4<f32>(mix3((*c).direction, b), 0.0)).xyz) * frame.displace_ratio;
     e0 += direction * dot(slope, duv0);
     e1 += direction * dot(slope, duv1);
-    return uv_gradients(mat2x3<f32>(e0, e1), mat2x2<f32>(duv0, duv1), world, ndc, size);
+    return uv_gradients(mat2x3<f32>(e0, e1), mat2x2<f32>(duv0, duv1), world, rays);
+}
+
+// The view rays through the next pixel right and the next pixel down: origins and directions.
+struct Rays {
+    origin: array<vec3<f32>, 2>,
+    direction: array<vec3<f32>, 2>,
+}
+
+fn neighbour_rays(ndc: vec2<f32>, size: vec2<f32>) -> Rays {
+    let steps = array<vec2<f32>, 2>(vec2<f32>(2.0 / size.x, 0.0), vec2<f32>(0.0, -2.0 / size.y));
+    var rays: Rays;
+    for (var k = 0u; k < 2u; k++) {
+        rays.origin[k] = unproject(ndc + steps[k], 0.0);
+        rays.direction[k] = unproject(ndc + steps[k], 0.5) - rays.origin[k];
+    }
+    return rays;
 }
 
 // The uv's screen derivatives at `world` on the plane spanned by `edges` (world vectors along
-// which the uv changes by `duv`): where the rays through the next pixel right and the next
-// pixel down meet the plane, in the edges' coordinates, then in uv.
-fn uv_gradients(edges: mat2x3<f32>, duv: mat2x2<f32>, world: vec3<f32>, ndc: vec2<f32>, size: vec2<f32>) -> array<vec2<f32>, 2> {
+// which the uv changes by `duv`): where the neighbouring pixels' `rays` meet the plane, in the
+// edges' coordinates, then in uv.
+fn uv_gradients(edges: mat2x3<f32>, duv: mat2x2<f32>, world: vec3<f32>, rays: Rays) -> array<vec2<f32>, 2> {
     let e0 = edges[0];
     let e1 = edges[1];
     let normal = cross(e0, e1);
     let g = vec3<f32>(dot(e0, e0), dot(e0, e1), dot(e1, e1));
     let det = max(g.x * g.z - g.y * g.y, 1e-30);
-    let steps = array<vec2<f32>, 2>(vec2<f32>(2.0 / size.x, 0.0), vec2<f32>(0.0, -2.0 / size.y));
     var out: array<vec2<f32>, 2>;
     for (var k = 0u; k < 2u; k++) {
-        let d = ray_on_plane(ndc + steps[k], world, normal) - world;
+        let d = ray_on_plane(rays.origin[k], rays.direction[k], world, normal) - world;
         let r = vec2<f32>(dot(d, e0), dot(d, e1));
         let b = vec2<f32>(g.z * r.x - g.y * r.y, g.x * r.y - g.y * r.x) / det;
         let step = duv * b;
@@ -203,10 +219,8 @@ fn uv_gradients(edges: mat2x3<f32>, duv: mat2x2<f32>, world: vec3<f32>, ndc: vec
     return out;
 }
 
-// Where the ray through `ndc` meets the plane through `point` with `normal`.
-fn ray_on_plane(ndc: vec2<f32>, point: vec3<f32>, normal: vec3<f32>) -> vec3<f32> {
-    let a = unproject(ndc, 0.0);
-    let dir = unproject(ndc, 0.5) - a;
+// Where the ray from `a` along `dir` meets the plane through `point` with `normal`.
+fn ray_on_plane(a: vec3<f32>, dir: vec3<f32>, point: vec3<f32>, normal: vec3<f32>) -> vec3<f32> {
     let den = dot(dir, normal);
     let t = dot(point - a, normal) / select(den, 1e-30, abs(den) < 1e-30);
     return a + dir * t;

@@ -3,7 +3,7 @@
 
 use anyhow::{Result, bail};
 
-use super::visibility::{VisibilityPass, VisibilityTargets};
+use super::visibility::{self, VisibilityPass, VisibilityTargets};
 use super::{DEPTH_FORMAT, Frame, FrameExtras, FrameStats, Renderer};
 use crate::gpu::{GpuContext, ReadbackImage, read_texture_rgba8};
 
@@ -89,20 +89,8 @@ pub struct FrameTargets {
 impl FrameTargets {
     pub fn new(device: &wgpu::Device, renderer: &Renderer, width: u32, height: u32) -> Self {
         let (width, height) = (width.max(1), height.max(1));
-        let make = |label, format, usage| {
-            device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: renderer.samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage,
-                    view_formats: &[],
-                })
-                .create_view(&wgpu::TextureViewDescriptor::default())
-        };
+        let size = (width, height, renderer.samples);
+        let make = |label, format, usage| attachment(device, label, size, format, usage);
         // The visibility buffer's shading pass reads the depth.
         let depth =
             make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING);
@@ -113,7 +101,14 @@ impl FrameTargets {
 
     /// The visibility buffer's targets at this size, made when a frame first shades through it.
     pub fn visibility(&self, device: &wgpu::Device, pass: &VisibilityPass) -> &VisibilityTargets {
-        self.visibility.get_or_init(|| VisibilityTargets::new(device, pass, (self.width, self.height), &self.depth))
+        self.visibility.get_or_init(|| {
+            let size = (self.width, self.height, pass.samples());
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+            let make = |label, format| attachment(device, label, size, format, usage);
+            let surface = make("visibility surface", visibility::SURFACE_FORMAT);
+            let detail = make("visibility detail", visibility::DETAIL_FORMAT);
+            VisibilityTargets::new(device, pass, (surface, detail), &self.depth)
+        })
     }
 
     /// One of the visibility draw's passes in turns: the first clears the targets and depth
@@ -205,6 +200,28 @@ impl FrameTargets {
             multiview_mask: None,
         })
     }
+}
+
+/// One view of a new single-level texture of `width` × `height` at `samples`.
+fn attachment(
+    device: &wgpu::Device,
+    label: &str,
+    (width, height, samples): (u32, u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+        .create_view(&wgpu::TextureViewDescriptor::default())
 }
 
 /// Where a render pass stands among those that draw one frame in turns.

@@ -81,6 +81,11 @@ impl VisibilityPass {
         Self { layout, samples, samples_supported, said: Cell::new(None) }
     }
 
+    /// The sample count the visibility targets are made at (the renderer's).
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
     /// Whether a displaced frame of `settings` on `size` is shaded through the visibility
     /// buffer; `uniform_triangles` is uniform mode's count (`None` in adaptive mode), and the
     /// visibility targets may take half of `budget` bytes. Where the frame asks for it and
@@ -140,27 +145,15 @@ pub struct VisibilityTargets {
 }
 
 impl VisibilityTargets {
+    /// The targets `surface` ([`SURFACE_FORMAT`]) and `detail` ([`DETAIL_FORMAT`]), which the
+    /// caller made at [`VisibilityPass::samples`], with the shading pass's group over them and
+    /// `depth`.
     pub fn new(
         device: &wgpu::Device,
         pass: &VisibilityPass,
-        (width, height): (u32, u32),
+        (surface, detail): (wgpu::TextureView, wgpu::TextureView),
         depth: &wgpu::TextureView,
     ) -> Self {
-        let make = |label, format| {
-            device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-                    mip_level_count: 1,
-                    sample_count: pass.samples,
-                    dimension: wgpu::TextureDimension::D2,
-                    format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
-                .create_view(&wgpu::TextureViewDescriptor::default())
-        };
-        let (surface, detail) = (make("visibility surface", SURFACE_FORMAT), make("visibility detail", DETAIL_FORMAT));
         let resources = [&surface, &detail, depth].map(wgpu::BindingResource::TextureView);
         let entries: Vec<wgpu::BindGroupEntry> = resources
             .into_iter()
