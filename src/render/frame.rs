@@ -560,10 +560,7 @@ impl Renderer {
     ) {
         let Frame { scene, settings, .. } = prepared.frame;
         let variant = scene.variant(settings);
-        let technique = match prepared.visibility {
-            true => self.pipelines.visible(variant, settings.detail, settings.cull_back_faces),
-            false => self.pipelines.technique(variant, settings.detail, super::pipeline_set::RasterKey::of(settings)),
-        };
+        let technique = self.displaced_pipeline(prepared);
         for (i, &chunk) in chunks.iter().enumerate() {
             let material = scene.material_group(d.parts[chunk.part].2);
             self.timed_compute(encoder, DOMAIN_PASS, |pass| {
@@ -589,6 +586,16 @@ impl Renderer {
         }
         let per_patch = u64::from(crate::tess::triangle_count(prepared.tess_level));
         stats.triangles = d.parts.iter().map(|p| u64::from(p.1) * per_patch).sum();
+    }
+
+    /// The displaced draws' pipeline: into the visibility buffer, or the technique's own.
+    pub(super) fn displaced_pipeline(&self, prepared: &PreparedFrame) -> &wgpu::RenderPipeline {
+        let Frame { scene, settings, .. } = prepared.frame;
+        let variant = scene.variant(settings);
+        match prepared.visibility {
+            true => self.pipelines.visible(variant, settings.detail, settings.cull_back_faces),
+            false => self.pipelines.technique(variant, settings.detail, super::pipeline_set::RasterKey::of(settings)),
+        }
     }
 
     /// One of the passes that draw the surface in turns: into the frame's view, or into the

@@ -517,11 +517,7 @@ impl Renderer {
                 if prepared.adaptive
                     && let Some(a) = &d.adaptive =>
             {
-                let variant = scene.variant(settings);
-                pass.set_pipeline(match prepared.visibility {
-                    true => self.pipelines.visible(variant, settings.detail, settings.cull_back_faces),
-                    false => self.pipelines.technique(variant, settings.detail, RasterKey::of(settings)),
-                });
+                pass.set_pipeline(self.displaced_pipeline(prepared));
                 a.record_draws(pass, |pass, i| pass.set_bind_group(1, scene.material_group(d.parts[i].2), &[]));
                 stats.draw_calls = d.parts.len() as u32;
             }

@@ -449,7 +449,8 @@ impl DisplacePass {
         pass.dispatch_workgroups(chunk.patches.div_ceil(WORKGROUP), chunk.points.div_ceil(DOMAIN_SLICE), 1);
     }
 
-    /// Each part's uniforms, which both modes' draws read.
+    /// Each part's uniforms, which both modes' domain passes and the visibility buffer's
+    /// shading pass read.
     pub fn write_part_uniforms(&self, gpu: &GpuContext, scene: &DisplaceScene, watertight: bool) {
         for (i, &(base_triangle, triangles, _)) in scene.parts.iter().enumerate() {
             let watertight = u32::from(watertight);
