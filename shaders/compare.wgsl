@@ -1,5 +1,5 @@
 // Compare mode's split frame: the right side's picture laid over the frame from the divider
-// on, with the divider drawn (src/render/compare.rs). The frame's pass covers the divider and
+// on, with the divider drawn (src/render/record/compare.rs). The frame's pass covers the divider and
 // what lies right of it (a scissor rectangle), so every pixel it runs for is the right side's
 // or the divider's.
 

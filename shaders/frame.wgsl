@@ -1,9 +1,9 @@
 // Per-frame resources shared by every surface technique. The Rust twin is `FrameUniforms` in
-// src/render/uniforms.rs (the tests check that the two agree). Materials (group 1) come from
+// src/render/base/uniforms.rs (the tests check that the two agree). Materials (group 1) come from
 // material_direct.wgsl or material_vt.wgsl (the `<material>` slot), which give the same
 // functions.
 
-// One light (`LightUniform` in src/render/uniforms.rs).
+// One light (`LightUniform` in src/render/base/uniforms.rs).
 struct LightUniform {
     // A directional light's unit vector towards it (kind LIGHT_DIRECTIONAL), or a point
     // light's world position (kind LIGHT_POINT).

@@ -1,8 +1,8 @@
 // A material's maps as ordinary textures (group 1). material_vt.wgsl gives the same functions
 // through the virtual texture; shaders call only these, never the textures themselves.
-// Rust side: src/render/material_gpu.rs.
+// Rust side: src/render/materials/direct.rs.
 
-// Rust twin: `render::uniforms::MaterialUniforms`.
+// Rust twin: `render::base::uniforms::MaterialUniforms`.
 struct MaterialUniforms {
     // Multiplied by the specular map.
     specular_color: vec3<f32>,
@@ -18,7 +18,7 @@ struct MaterialUniforms {
 @group(1) @binding(2) var normal_map: texture_2d<f32>;
 @group(1) @binding(3) var specular_map: texture_2d<f32>;
 @group(1) @binding(4) var height_map: texture_2d<f32>;
-// Every mip of `height_map` in one level (src/render/height_atlas.rs), read with texel loads.
+// Every mip of `height_map` in one level (src/render/tess/height_atlas.rs), read with texel loads.
 @group(1) @binding(5) var height_atlas: texture_2d<f32>;
 
 // Whether the fragment stage's lookups take `frame.lod_bias`: a pipeline constant, so that the
@@ -169,7 +169,7 @@ fn height_level_size(level: u32) -> vec2<u32> {
     return max(material.height_size >> vec2<u32>(level), vec2<u32>(1u));
 }
 
-// Mirror of `AtlasLayout` in src/render/height_atlas.rs.
+// Mirror of `AtlasLayout` in src/render/tess/height_atlas.rs.
 fn height_atlas_origin(level: u32) -> vec2<u32> {
     let first = material.height_first_level;
     let base = height_level_size(first);

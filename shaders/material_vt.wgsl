@@ -1,6 +1,6 @@
 // A material's maps through the software virtual texture (group 1): the same functions as
 // material_direct.wgsl, answered from four physical caches that share one slot layout, found
-// through a page table that always leads to a resident page. Rust side: src/render/vt_gpu.rs
+// through a page table that always leads to a resident page. Rust side: src/render/materials/virtual_texture.rs
 // (resources) and src/vt/ (residency, streaming).
 //
 // Every texture read here is at level 0 of a one-level texture: the mip is chosen by address.
@@ -12,22 +12,22 @@ const VT_PAYLOAD: u32 = 128u;
 const VT_BORDER: u32 = 4u;
 const VT_STORED: u32 = 136u;
 
-// Levels `table` holds: `render::vt_gpu::TABLE_LEVELS`.
+// Levels `table` holds: `render::materials::virtual_texture::TABLE_LEVELS`.
 const VT_TABLE_LEVELS: u32 = 24u;
 // A page-table entry: the slot's column and row in the cache (VT_TABLE_SLOT_BITS each) and,
 // from VT_TABLE_LEVEL_SHIFT up, the level of the page the slot holds.
-// `render::vt_gpu::{TABLE_SLOT_BITS, TABLE_LEVEL_SHIFT}`.
+// `render::materials::virtual_texture::{TABLE_SLOT_BITS, TABLE_LEVEL_SHIFT}`.
 const VT_TABLE_SLOT_BITS: u32 = 12u;
 const VT_TABLE_LEVEL_SHIFT: u32 = 24u;
 // A page request: the page's column and row (VT_FEEDBACK_PAGE_BITS each), from
 // VT_FEEDBACK_LEVEL_SHIFT up its level, and VT_FEEDBACK_VALID, which zeros (no request) lack.
-// `render::feedback::{PAGE_BITS, LEVEL_SHIFT, VALID}`.
+// `render::materials::feedback::{PAGE_BITS, LEVEL_SHIFT, VALID}`.
 const VT_FEEDBACK_PAGE_BITS: u32 = 13u;
 const VT_FEEDBACK_LEVEL_SHIFT: u32 = 26u;
 const VT_FEEDBACK_VALID: u32 = 0x80000000u;
 
 // One page request of the main pass: the page word and the virtual texture's id, as the
-// separate feedback pass's texels hold them. Rust twin: `render::feedback::PageRequest`.
+// separate feedback pass's texels hold them. Rust twin: `render::materials::feedback::PageRequest`.
 struct PageRequest {
     page: u32,
     texture: u32,
@@ -35,7 +35,7 @@ struct PageRequest {
 
 // The main pass's page requests, one slot per tile (`frame.feedback_tile`), cleared to zeros
 // before the pass. Lines marked "in-pass feedback" are left out for an adapter that cannot
-// write storage from fragments or force early depth tests (src/render/shaders.rs).
+// write storage from fragments or force early depth tests (src/render/pipelines/shaders.rs).
 @group(0) @binding(3) var<storage, read_write> page_requests: array<PageRequest>; // in-pass feedback
 
 // This fragment's slot in `page_requests`, where it is the pixel of its tile that asks this
@@ -47,13 +47,13 @@ var<private> vt_height_mip: f32 = -1.0;
 
 // Where one level's page table lies in `page_table`, and its page grid: the lookups compute
 // the grid (`vt_page`); the field fills the element to the 16 bytes a uniform array's
-// stride takes, with the value a reader expects. Rust twin: `render::vt_gpu::VtTableLevel`.
+// stride takes, with the value a reader expects. Rust twin: `render::materials::virtual_texture::VtTableLevel`.
 struct VtTableLevel {
     origin: vec2<u32>,
     pages: vec2<u32>,
 }
 
-// Rust twin: `render::vt_gpu::VtUniforms`.
+// Rust twin: `render::materials::virtual_texture::VtUniforms`.
 struct VtUniforms {
     // Multiplied by the specular map.
     specular_color: vec3<f32>,

@@ -2,7 +2,7 @@
 // lighting, laid as a grid over a square of the screen, to measure the adapter's raw triangle
 // rate beside the displaced draw of the same number of triangles.
 
-// Rust twin: `render::raw::RawParams`.
+// Rust twin: `render::record::raw::RawParams`.
 struct RawParams {
     // Grid cells per row; each cell holds two triangles.
     columns: u32,

@@ -1,8 +1,8 @@
 // Shading shared by every surface technique: the point a technique hands over, the albedo
 // switch, the debug views, the ambient term and the sum over the frame's lights. The lighting
 // model itself fills the `<lighting>` slot: one file under lighting/, chosen by the composer
-// (src/render/lighting.rs lists them), offering `lighting_model`, one light's share (the
-// interface in src/render/gpu_interface.rs).
+// (src/render/pipelines/lighting.rs lists them), offering `lighting_model`, one light's share (the
+// interface in src/render/pipelines/gpu_interface.rs).
 #include "light_vectors.wgsl"
 #include <lighting>
 

@@ -1,5 +1,5 @@
 // Adaptive tessellation's compute passes, in the order the renderer dispatches them
-// (src/render/adaptive.rs):
+// (src/render/tess/adaptive.rs):
 //   measure_edges  every distinct edge gets its level from its projected length (1 where
 //                  its heights are flat on screen);
 //   count_patches  every visible patch's triangle count at those levels, summed;
@@ -16,7 +16,7 @@
 #include "patch_data.wgsl"
 #include "tess_adaptive_common.wgsl"
 
-// Rust twin: `render::adaptive::AdaptiveParams`. One copy per mesh part, at a dynamic offset.
+// Rust twin: `render::tess::adaptive::AdaptiveParams`. One copy per mesh part, at a dynamic offset.
 struct AdaptiveParams {
     // This part's patches: mesh triangles first_patch .. first_patch + part_patches.
     first_patch: u32,
@@ -40,10 +40,16 @@ struct AdaptiveParams {
     watertight: u32,
     // 0: no patch is culled (the tests compare against it).
     cull_patches: u32,
+    // INNER_* below (`settings::InnerLevel`).
+    inner_rule: u32,
 }
 
+const INNER_FINEST: u32 = 0u;
+const INNER_AREA: u32 = 1u;
+const INNER_AREA_LEAST: f32 = 3.0;
+
 // The frame's counters, reset by the renderer before the passes. Rust twin:
-// `render::adaptive::AdaptiveCounters` (which reads them back for the stats).
+// `render::tess::adaptive::AdaptiveCounters` (which reads them back for the stats).
 struct AdaptiveCounters {
     // Triangles the visible patches want at the current scale (counted, then reset, by each
     // count and fit).
@@ -238,6 +244,18 @@ fn patch_visible(tri: u32) -> bool {
     return !outside_frustum(p) && !(params.cull_back != 0u && faces_away(p));
 }
 
+// The inner level the patch's area calls for: an inner level n puts about 3n²/4 points in
+// the patch, so n = sqrt(4A/3) / s makes one point per s² for a target of s pixels a segment.
+// As the edges, from the sphere round the patch, so that it does not shrink edge-on.
+fn area_level(tri: u32) -> f32 {
+    let idx = patch_corners(tri);
+    let a = world_position(vertex_position(idx[0]));
+    let b = world_position(vertex_position(idx[1]));
+    let c = world_position(vertex_position(idx[2]));
+    let area = 0.5 * length(cross(b - a, c - a));
+    return level_for(sqrt(area * (4.0 / 3.0)), distance((a + b + c) / 3.0, frame.camera_pos));
+}
+
 // The patch's levels at the budget's scale `k` (1 once `scale_edges` has made them final).
 fn scaled_levels(tri: u32, k: f32, flat: bool) -> PatchLevels {
     let e = patches[tri].edges;
@@ -246,6 +264,15 @@ fn scaled_levels(tri: u32, k: f32, flat: bool) -> PatchLevels {
         clamp_level(adaptive_edges[e[2].id].level * k),
         clamp_level(adaptive_edges[e[0].id].level * k),
     );
+    if params.inner_rule == INNER_AREA {
+        // No pass stores the area's level, so it takes the budget's whole scale, where `k` is
+        // what the edges still lack. It is at least 3 (or the finest outer level, if lower):
+        // odd spacing puts the inner ring a fractional segment from the edges, so an inner level
+        // just above 1 beside finer edges makes a band of slivers that displacement folds over.
+        let finest = max(max(outer[0], outer[1]), outer[2]);
+        let area = clamp_level(area_level(tri) * state.counters.scale);
+        return PatchLevels(outer, max(select(area, 1.0, flat), min(finest, INNER_AREA_LEAST)));
+    }
     let screen = max(max(adaptive_edges[e[0].id].screen, adaptive_edges[e[1].id].screen), adaptive_edges[e[2].id].screen);
     return PatchLevels(outer, inner_from_outer(outer, clamp_level(screen * k), flat));
 }
@@ -269,8 +296,13 @@ fn fit_budget() {
     if state.counters.first_wanted == 0u {
         state.counters.first_wanted = wanted;
     }
+    // The first step takes triangles as growing with the square of the scale, as they do while
+    // inner levels follow it. Later steps take them as linear, as they are once levels reach
+    // their floors (or the area's inner level is held at its least), so that the last count
+    // fits.
     if wanted > params.budget {
-        state.counters.scale *= sqrt(f32(params.budget) / f32(wanted)) * 0.95;
+        let step = f32(params.budget) / f32(wanted);
+        state.counters.scale *= select(step, sqrt(step), state.counters.first_wanted == wanted) * 0.95;
     }
     atomicStore(&state.counters.wanted, 0u);
 }

@@ -8,7 +8,7 @@
 
 // One distinct mesh edge: a vertex at its canonical start and end, and its level this frame
 // (the level pass writes it; after the budget pass it is final). Rust twin:
-// `render::adaptive::AdaptiveEdge`.
+// `render::tess::adaptive::AdaptiveEdge`.
 struct AdaptiveEdge {
     start: u32,
     end: u32,
@@ -23,7 +23,7 @@ struct AdaptiveEdge {
     height_max: f32,
 }
 
-// What adaptive mode keeps per patch. Rust twin: `render::adaptive::AdaptivePatch`.
+// What adaptive mode keeps per patch. Rust twin: `render::tess::adaptive::AdaptivePatch`.
 struct AdaptivePatch {
     // The heights the patch can be displaced by, in 0..1.
     height_min: f32,
@@ -33,7 +33,7 @@ struct AdaptivePatch {
 }
 
 // One emitted pattern point: its patch (mesh triangle) and its gl_TessCoord (u, v) in 16.16
-// fixed point. Rust twin: `render::adaptive::EmittedPoint`.
+// fixed point. Rust twin: `render::tess::adaptive::EmittedPoint`.
 struct EmittedPoint {
     patch_index: u32,
     u: u32,
@@ -47,7 +47,7 @@ const DOMAIN_WORKGROUP: u32 = 64u;
 // What `close_part` hands each mesh part: its indexed indirect draw (wgpu's
 // DrawIndexedIndirectArgs, the first five fields), the domain pass's indirect dispatch over
 // the part's emitted points (DispatchIndirectArgs), and those points. Rust twin:
-// `render::adaptive::PartArgs`.
+// `render::tess::adaptive::PartArgs`.
 struct PartArgs {
     index_count: u32,
     instance_count: u32,
@@ -72,8 +72,9 @@ fn patch_outer_levels(tri: u32) -> array<f32, 3> {
     );
 }
 
-// The inner level is the finest outer one: the interior's triangles are then no larger than
-// the finest edge's segments, and it changes only where an edge's level does (ARCHITECTURE.md).
+// The finest rule (`settings::InnerLevel::Finest`; the area rule is `scaled_levels`' in
+// tess_adaptive.wgsl): the inner level is the finest outer one, so the interior's triangles are
+// no larger than the finest edge's segments.
 // Where the height map is flat that is all; elsewhere it is at least the finest edge's level
 // from the screen alone (`screen`), so a bump inside a patch with flat edges keeps its points.
 fn inner_from_outer(outer: array<f32, 3>, screen: f32, flat: bool) -> f32 {

@@ -1,5 +1,5 @@
 // The tessellation pattern as the compute pre-pass writes it and the displaced draw reads it.
-// Rust twin: `render::techniques::displacement::PatternPoint` (the tests check that the two agree).
+// Rust twin: `render::tess::displacement::PatternPoint` (the tests check that the two agree).
 
 const POINT_CORNER: u32 = 0u;
 const POINT_EDGE: u32 = 1u;

@@ -5,7 +5,7 @@
 
 #include "tess_general_core.wgsl"
 
-// Rust twin: `render::general_pattern::GeneralParams`.
+// Rust twin: `render::tess::general_pattern::GeneralParams`.
 struct GeneralParams {
     patches: u32,
     // SPACING_EQUAL, SPACING_FRACTIONAL_ODD or SPACING_FRACTIONAL_EVEN.
@@ -15,7 +15,7 @@ struct GeneralParams {
     triangles_per_patch: u32,
 }
 
-// Rust twin: `render::general_pattern::PatchCounts`.
+// Rust twin: `render::tess::general_pattern::PatchCounts`.
 struct PatchCounts {
     points: u32,
     triangles: u32,

@@ -7,7 +7,7 @@
 
 #include "tess_fixed.wgsl"
 
-// Rust twin: `render::general_pattern::PatchLevels`.
+// Rust twin: `render::tess::general_pattern::PatchLevels`.
 struct PatchLevels {
     outer: array<f32, 3>,
     inner: f32,

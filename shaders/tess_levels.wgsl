@@ -30,7 +30,7 @@ fn is_flat(extent: f32, distance: f32) -> bool {
 // Adaptive mode reads heights this many times finer than its points lie apart (but never
 // finer than the highest level's spacing): its points then sit on the surface a fine uniform
 // level shows, instead of on a smoothed one. Measured against uniform 64 on the sphere at one
-// pixel a segment (README, Adaptive tessellation): FLIP 0.034 above it at the points' own
+// pixel a segment (docs/benchmarks.md): FLIP 0.034 above it at the points' own
 // spacing, 0.0057 at eight times finer.
 const HEIGHT_DETAIL: f32 = 8.0;
 
@@ -49,7 +49,7 @@ fn corner_log2_step(world_pos: vec3<f32>, corner_log2_uv: f32) -> f32 {
     return corner_log2_uv - log2(height_level(level));
 }
 
-// The level view's colours (Rust twin: `render::adaptive::LEVEL_COLOURS`, which the panel's
+// The level view's colours (Rust twin: `render::tess::adaptive::LEVEL_COLOURS`, which the panel's
 // legend shows): levels 1, 2–3, 4–7, 8–15, 16–31, 32–63 and 64, as the stats' histogram.
 fn tess_level_colour(level: f32) -> vec3<f32> {
     let palette = array<vec3<f32>, 7>(

@@ -3,7 +3,7 @@
 // rules and the CPU reference this must equal). The displaced draw then runs it once per patch.
 #include "tess_common.wgsl"
 
-// Rust twin: `render::techniques::displacement::TessParams`.
+// Rust twin: `render::tess::displacement::TessParams`.
 struct TessParams {
     level: u32,
     // Points and triangles in one patch at `level`.

@@ -5,7 +5,7 @@
 // every triangle's pixels, and a rasteriser shades whole blocks per triangle (llvmpipe 4×4, a GPU
 // 2×2), which at a pixel a segment is many times per covered pixel. Included by
 // techniques/displacement.wgsl, whose patch data and evaluation it shares; Rust side:
-// src/render/visibility.rs.
+// src/render/tess/visibility.rs.
 
 // What the visibility draw's vertex stage fetches of a displaced point (`VISIBLE_LAYOUT`).
 struct VisibleIn {

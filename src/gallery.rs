@@ -11,7 +11,8 @@ use crate::chart::draw_text;
 use crate::gpu::GpuContext;
 use crate::output::{check_output_path, refuse_overwrite};
 use crate::render::load::SceneSetup;
-use crate::render::{HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, lighting, techniques, upload_scene};
+use crate::render::pipelines::{lighting, techniques};
+use crate::render::{HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, upload_scene};
 use crate::scene::Scene;
 use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, SurfaceDetail};
@@ -53,7 +54,7 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
     check_scene_fits(&scene, None, setup.vt.is_some())?;
     let gpu = GpuContext::headless()?;
     let (width, height) = (setup.width, setup.height);
-    crate::render::targets::check_frame_size(&gpu, HEADLESS_FORMAT, setup.renderer.msaa, width, height, true)?;
+    crate::render::record::targets::check_frame_size(&gpu, HEADLESS_FORMAT, setup.renderer.msaa, width, height, true)?;
     let mut renderer = Renderer::new(&gpu, setup.renderer_config(HEADLESS_FORMAT))?;
     let mut gpu_scene = upload_scene(&gpu, &renderer, &scene, setup.vt)?;
     let offscreen = Offscreen::try_new(&gpu, &renderer, width, height)?;
@@ -75,7 +76,7 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
             }
             let cell = GalleryCell {
                 lighting: lighting::LightingInfo::of(model).name,
-                technique: technique_name(detail),
+                technique: techniques::info(detail).name,
                 gpu_ms: renderer.gpu_times.total_ms(),
             };
             let (x, y) = (column as u32 * width, TITLE_HEIGHT + row as u32 * (LABEL_HEIGHT + height));
@@ -103,15 +104,6 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
         .with_context(|| format!("{}: cannot write PNG", args.out.display()))?;
     log::info!("wrote {} ({} cells)", args.out.display(), cells.len());
     Ok(cells)
-}
-
-/// A technique as its cell names it: flat detail by its other name, since "blinn-phong" under a
-/// row of another lighting model would read as a lighting model.
-fn technique_name(detail: SurfaceDetail) -> &'static str {
-    match detail {
-        SurfaceDetail::Flat => "flat",
-        _ => techniques::info(detail).name,
-    }
 }
 
 impl GalleryCell {

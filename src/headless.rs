@@ -7,8 +7,8 @@ use serde::Serialize;
 
 use crate::gpu::GpuContext;
 use crate::output::{check_output_path, refuse_overwrite};
-use crate::render::compare::{Side, Split};
 use crate::render::load::SceneSetup;
+use crate::render::record::compare::{Side, Split};
 use crate::render::{FrameStats, HEADLESS_FORMAT, Offscreen, Renderer, check_scene_fits, upload_scene};
 use crate::scene::Scene;
 use crate::scene::camera::Camera;
@@ -53,7 +53,7 @@ pub struct VtReport {
     /// Frames rendered until the feedback reported no missing page.
     pub frames_to_settle: u32,
     pub settled: bool,
-    pub materials: Vec<crate::render::vt_gpu::VtStats>,
+    pub materials: Vec<crate::render::materials::virtual_texture::VtStats>,
 }
 
 /// Frames `render --vt on` waits at most for the virtual textures to settle.
@@ -86,7 +86,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
     let gpu = GpuContext::headless()?;
     // Before any pipeline or target exists: a frame too large for the adapter or the memory
     // budget is one error line, not a validation error or an allocation failure.
-    crate::render::targets::check_frame_size(
+    crate::render::record::targets::check_frame_size(
         &gpu,
         HEADLESS_FORMAT,
         setup.renderer.msaa,
@@ -106,7 +106,7 @@ pub fn run_render(args: &RenderOptions) -> Result<RenderStats> {
         None => {
             let settle = offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings, SETTLE_FRAMES)?;
             let (image, frame) = offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &camera, &settings)?;
-            (image, frame, settle, crate::render::techniques::info(settings.detail).name.to_string())
+            (image, frame, settle, crate::render::pipelines::techniques::info(settings.detail).name.to_string())
         }
         Some(c) => {
             let right = c.right.apply(&settings);

@@ -14,6 +14,7 @@ pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod soak;
+pub mod surface_detail;
 pub mod tess;
 pub mod texture;
 pub mod vt;

@@ -14,7 +14,7 @@ fn main() {
 /// size of each large block freed (up to 32 MiB), so that later blocks of that size come
 /// from the heap and stay resident when freed: textures, images and staging memory of a
 /// scene that was replaced. With it fixed, a replaced scene's memory goes back to the system,
-/// and resident memory follows what the program holds (README, Soak).
+/// and resident memory follows what the program holds (docs/tests.md, Soak).
 fn return_large_blocks_when_freed() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {

@@ -4,41 +4,7 @@ use glam::Vec3;
 
 use crate::tess::general::Spacing;
 
-/// How a surface's detail is found before it is lit: one of the surface-detail techniques of
-/// `render::techniques`, whose registry names and describes each.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum SurfaceDetail {
-    /// The interpolated normal (thesis pipeline 1, "Blinn-Phong").
-    Flat,
-    /// Tangent-space normal mapping (thesis pipeline 2).
-    NormalMap,
-    /// Tessellated displacement with bump-mapped normals (thesis pipeline 3).
-    Displacement,
-    /// The normal tilted by the height map's slopes (Blinn 1978).
-    Bump,
-    /// Normal mapping at the uv the view ray meets the height field (Kaneko 2001).
-    Parallax,
-    /// The view ray marched through the height field in steps (McGuire and McGuire 2005).
-    SteepParallax,
-    /// Steep parallax with the hit refined between the last two steps (Tatarchuk 2006).
-    Pom,
-    /// Parallax occlusion mapping with soft self-shadowing towards the light.
-    PomShadow,
-}
-
-impl SurfaceDetail {
-    /// In the order of the viewer's keys 1 to 8.
-    pub const ALL: [SurfaceDetail; 8] = [
-        SurfaceDetail::Flat,
-        SurfaceDetail::NormalMap,
-        SurfaceDetail::Displacement,
-        SurfaceDetail::Bump,
-        SurfaceDetail::Parallax,
-        SurfaceDetail::SteepParallax,
-        SurfaceDetail::Pom,
-        SurfaceDetail::PomShadow,
-    ];
-}
+pub use crate::surface_detail::SurfaceDetail;
 
 /// The most lights a frame sums over (`FrameUniforms::lights`).
 pub const MAX_LIGHTS: usize = 4;
@@ -203,7 +169,7 @@ impl Default for Reflectance {
     }
 }
 
-/// A lighting model, as an entry of the renderer's list (`render::lighting::MODELS`; the
+/// A lighting model, as an entry of the renderer's list (`render::pipelines::lighting::MODELS`; the
 /// first, Blinn-Phong, is the default). Only that list makes them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct LightingModel(usize);
@@ -323,6 +289,8 @@ pub struct AdaptiveTess {
     /// The most triangles one frame may emit; above it every level is lowered.
     pub budget: u32,
     pub spacing: Spacing,
+    /// How a patch's inner level follows its size.
+    pub inner: InnerLevel,
     /// Cull patches outside the view (and, with back-face culling, those facing away); off
     /// only to show that culling changes no pixel.
     pub cull_patches: bool,
@@ -331,12 +299,34 @@ pub struct AdaptiveTess {
     pub flatness: bool,
 }
 
+/// How adaptive mode sets a patch's inner level, which no neighbour shares (the outer levels
+/// follow the edges). The inner ring pattern divides every side into as many segments, so a
+/// long side and a short one get the same count.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum InnerLevel {
+    /// The finest outer level: no interior segment is longer than the finest edge's.
+    Finest,
+    /// From the patch's area: the inner pattern then has about one point per target segment
+    /// squared, however long and thin the patch is.
+    #[default]
+    Area,
+}
+
+impl InnerLevel {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Finest => "finest",
+            Self::Area => "area",
+        }
+    }
+}
+
 /// The flatness rule's threshold: displacement that spans less than this many pixels on screen
 /// is drawn flat.
 pub const FLATNESS_PIXELS: f32 = 0.25;
 
 /// The target pixels per segment by default.
-pub const DEFAULT_TESS_PIXELS: f32 = 1.0;
+pub const DEFAULT_TESS_PIXELS: f32 = 0.75;
 /// The triangle budget by default: 2²¹, 24 MiB of emitted indices, as much of emitted points,
 /// and 128 MiB of their displaced points.
 pub const DEFAULT_TESS_BUDGET: u32 = 1 << 21;
@@ -348,6 +338,7 @@ impl Default for AdaptiveTess {
             max_level: crate::tess::MAX_LEVEL,
             budget: DEFAULT_TESS_BUDGET,
             spacing: Spacing::FractionalOdd,
+            inner: InnerLevel::Area,
             cull_patches: true,
             flatness: true,
         }

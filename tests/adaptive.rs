@@ -12,10 +12,11 @@ use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::ReadbackImage;
 use tessera::render::FrameStats;
-use tessera::render::{Offscreen, adaptive::AdaptiveStats};
+use tessera::render::Offscreen;
+use tessera::render::tess::adaptive::AdaptiveStats;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
-use tessera::settings::{AdaptiveTess, RenderSettings, SurfaceDetail, TessMode};
+use tessera::settings::{AdaptiveTess, InnerLevel, RenderSettings, SurfaceDetail, TessMode};
 
 fn scene(model: BuiltinModel) -> Scene {
     Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() }).unwrap()
@@ -69,8 +70,11 @@ fn sweep() -> Vec<Camera> {
 
 const SWEEP_RATIOS: [f32; 2] = [0.1, -0.06];
 /// Coarse enough at 200² that levels range over 1..64 along the sweep (the stats' histogram
-/// shows it), so neighbouring patches meet at different levels.
-const SWEEP_PIXELS: f32 = 3.0;
+/// shows it), so neighbouring patches meet at different levels. The terrain's patches are
+/// small, so they take a finer target for as wide a range.
+fn sweep_pixels(model: BuiltinModel) -> f32 {
+    if model == BuiltinModel::Terrain { 1.5 } else { 3.0 }
+}
 
 /// Crack pixels of `model` at each view of the sweep: culling off over magenta, back faces
 /// flagged, as the uniform crack test counts them.
@@ -81,7 +85,7 @@ fn sweep_cracks(h: &mut Harness, model: BuiltinModel, ratio: f32, watertight: bo
         .iter()
         .enumerate()
         .map(|(v, camera)| {
-            let settings = crack_settings(adaptive(SWEEP_PIXELS, ratio), watertight);
+            let settings = crack_settings(adaptive(sweep_pixels(model), ratio), watertight);
             let (img, stats) = render(h, &s, camera, &settings, (200, 200));
             for (sum, n) in histogram.iter_mut().zip(adaptive_stats(&stats).histogram) {
                 *sum += n;
@@ -121,6 +125,50 @@ fn adaptive_meshes_are_watertight_over_a_camera_sweep() {
         }
     }
     assert!(cracked.is_empty(), "{cracked:#?}");
+}
+
+/// The fault the sweep exists to catch on smooth meshes: each patch tessellates all three of
+/// its edges at its first edge's level, so neighbours split a shared edge differently
+/// (T-junctions).
+fn patch_local_edge_levels() -> tessera::render::ShaderSource {
+    common::shaders_with_edit(
+        "tess_adaptive.wgsl",
+        "clamp_level(adaptive_edges[e[1].id].level * k),\n        clamp_level(adaptive_edges[e[2].id].level * k),",
+        "clamp_level(adaptive_edges[e[0].id].level * k),\n        clamp_level(adaptive_edges[e[0].id].level * k),",
+    )
+}
+
+/// Hole pixels the sweep must find over its views on each model with the fault its edges rely
+/// on (measured on lavapipe: the cube 17 304 and the cylinder 8479 without the shared-edge
+/// rule, the sphere 5931 and the terrain 2720 with T-junctions; every view 0 without a fault).
+/// The far views (the model 48 pixels wide) and some close ones resolve no fault's gap at
+/// 200², so the bar is on the sum, and on holes in at least half the views.
+const FAULT_HOLES: usize = 1000;
+
+#[test]
+fn the_sweep_finds_holes_on_every_model_with_the_fault_its_edges_rely_on() {
+    let mut plain = Harness::with_config(|c| c.msaa = 1);
+    let mut t_junctions = Harness::with_config(|c| {
+        c.msaa = 1;
+        c.shaders = patch_local_edge_levels();
+    });
+    let mut missed = Vec::new();
+    for model in BuiltinModel::ALL {
+        // Hard edges and seams rely on the shared-edge rule; smooth, seamless edges on both
+        // sides tessellating an edge alike.
+        let (fault, counts) = match model {
+            BuiltinModel::Cube | BuiltinModel::Cylinder => {
+                ("no shared-edge rule", sweep_cracks(&mut plain, model, SWEEP_RATIOS[0], false).0)
+            }
+            _ => ("T-junctions", sweep_cracks(&mut t_junctions, model, SWEEP_RATIOS[0], true).0),
+        };
+        let (sum, seen) = (counts.iter().sum::<usize>(), counts.iter().filter(|&&c| c > 0).count());
+        eprintln!("{} with {fault}: crack pixels per view {counts:?}, {sum} in all", model.name());
+        if sum < FAULT_HOLES || 2 * seen < counts.len() {
+            missed.push(format!("{} with {fault}: {counts:?}", model.name()));
+        }
+    }
+    assert!(missed.is_empty(), "faults the sweep did not find: {missed:#?}");
 }
 
 #[test]
@@ -214,7 +262,7 @@ fn the_domain_pass_draws_the_same_through_windows_of_its_points() {
     let mut windowed = Harness::with_config(|c| c.adaptive_window_points = Some(WINDOW));
     let s = scene(BuiltinModel::Sphere);
     let camera = Camera::looking_at(Vec3::new(1.2, 0.9, 2.2), Vec3::ZERO, 50f32.to_radians());
-    let settings = adaptive(1.0, 0.1);
+    let settings = adaptive(0.5, 0.1);
     let (whole, stats) = render(&mut h, &s, &camera, &settings, (W, H));
     let (parts, _) = render(&mut windowed, &s, &camera, &settings, (W, H));
     let triangles = adaptive_stats(&stats).triangles;
@@ -224,7 +272,7 @@ fn the_domain_pass_draws_the_same_through_windows_of_its_points() {
     };
     assert_eq!(differ(&whole, &parts), 0, "the windowed domain pass drew other pixels");
     // The comparison sees a change far smaller than a window's points lost or misplaced.
-    let (finer, _) = render(&mut h, &s, &camera, &adaptive(0.9, 0.1), (W, H));
+    let (finer, _) = render(&mut h, &s, &camera, &adaptive(0.45, 0.1), (W, H));
     assert!(differ(&whole, &finer) > 20, "pixel equality cannot tell slightly other levels apart");
 }
 
@@ -286,7 +334,7 @@ fn srgb8(shown: [f32; 3]) -> [u8; 3] {
 
 #[test]
 fn the_level_view_shows_each_level_in_its_legend_colour() {
-    use tessera::render::adaptive::LEVEL_COLOURS;
+    use tessera::render::tess::adaptive::LEVEL_COLOURS;
     let mut h = Harness::new();
     let s = scene(BuiltinModel::Cube);
     let centre = |settings: &RenderSettings, h: &mut Harness| {
@@ -337,7 +385,7 @@ fn a_flat_height_map_is_drawn_at_level_one_and_looks_the_same() {
         ..Default::default()
     };
     let s = Scene::load(&spec).unwrap();
-    let on = adaptive(1.0, 0.1);
+    let on = adaptive(tessera::settings::DEFAULT_TESS_PIXELS, 0.1);
     let (flat, flat_stats) = render(&mut h, &s, &Camera::default(), &on, (W, H));
     let (full, full_stats) = render(&mut h, &s, &Camera::default(), &without_flatness(&on), (W, H));
     let (a, b) = (adaptive_stats(&flat_stats), adaptive_stats(&full_stats));
@@ -362,7 +410,7 @@ const FLATNESS_FLIP: f32 = 0.01;
 
 #[test]
 fn the_terrain_s_lakes_are_flat_and_the_rule_changes_nothing_one_sees() {
-    use tessera::render::vt_gpu::VtConfig;
+    use tessera::render::materials::virtual_texture::VtConfig;
     let mut h = Harness::new();
     let spec = SceneSpec {
         model: ModelChoice::Builtin(BuiltinModel::Terrain),
@@ -371,7 +419,7 @@ fn the_terrain_s_lakes_are_flat_and_the_rule_changes_nothing_one_sees() {
     };
     let s = Scene::load(&spec).unwrap();
     let camera = spec.model.default_camera();
-    let on = adaptive(1.0, tessera::vt::terrain::DISPLACE_RATIO);
+    let on = adaptive(1.0, tessera::vt::procedural_terrain::DISPLACE_RATIO);
     let mut frame = |settings: &RenderSettings| {
         let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
         let off = Offscreen::new(&h.gpu, &h.renderer, W, H);
@@ -395,8 +443,8 @@ fn the_terrain_s_lakes_are_flat_and_the_rule_changes_nothing_one_sees() {
 
 #[test]
 fn flying_low_over_the_terrain_shows_no_hole() {
-    use tessera::render::vt_gpu::VtConfig;
-    use tessera::vt::terrain::{DISPLACE_RATIO, ProceduralTerrain};
+    use tessera::render::materials::virtual_texture::VtConfig;
+    use tessera::vt::procedural_terrain::{DISPLACE_RATIO, ProceduralTerrain};
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let spec = SceneSpec {
         model: ModelChoice::Builtin(BuiltinModel::Terrain),
@@ -404,9 +452,9 @@ fn flying_low_over_the_terrain_shows_no_hole() {
         ..Default::default()
     };
     let s = Scene::load(&spec).unwrap();
-    let shape = ProceduralTerrain::new(tessera::vt::terrain::DEFAULT_SIZE, 1).unwrap();
+    let shape = ProceduralTerrain::new(tessera::vt::procedural_terrain::DEFAULT_SIZE, 1).unwrap();
     // The highest ground near (x, z), where a camera can fly without meeting a hill.
-    let ground = |x: f32, z: f32| tessera::bench::terrain::highest_ground_near(&shape, x, z, 0.04);
+    let ground = |x: f32, z: f32| tessera::bench::fly_through::highest_ground_near(&shape, x, z, 0.04);
     let settings = crack_settings(adaptive(1.0, DISPLACE_RATIO), true);
     let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
     let off = Offscreen::new(&h.gpu, &h.renderer, 200, 150);
@@ -427,4 +475,36 @@ fn flying_low_over_the_terrain_shows_no_hole() {
         }
         assert_eq!(holes, 0, "holes at {eye}");
     }
+}
+
+/// A face-on right triangle, the example: tiled by right triangles with legs of s
+/// pixels it takes 2A/s² of them. The finest-outer inner level follows the hypotenuse and made
+/// 3.4 times that (777 where 225 tile it); the area's inner level comes within 1.5 times, as
+/// the CPU tessellator counts for its levels (267).
+#[test]
+fn the_inner_level_follows_the_patch_area() {
+    let dir = common::output_dir().join("right-triangle");
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("right-triangle.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\n").unwrap();
+    let s = Scene::load(&SceneSpec { model: ModelChoice::File(obj), ..Default::default() }).unwrap();
+    let p = s.mesh.vertices.iter().map(|v| Vec3::from(v.position)).collect::<Vec<_>>();
+    let (leg, centre) = ((p[1] - p[0]).length(), (p[0] + p[1] + p[2]) / 3.0);
+    let (fov, distance) = (50f32.to_radians(), 3.0 * leg);
+    let camera = Camera::looking_at(centre + Vec3::Z * distance, centre, fov);
+    // The target that makes 225 tiling triangles, from the level rule's own pixels per length.
+    let pixels_per_length = H as f32 / (2.0 * (fov / 2.0).tan()) / distance;
+    let area_px = 0.5 * (leg * pixels_per_length).powi(2);
+    let tiling = 225.0;
+    let pixels = (2.0 * area_px / tiling).sqrt();
+    let count = |h: &mut Harness, inner: InnerLevel| {
+        let mut settings = without_flatness(&adaptive(pixels, 0.1));
+        settings.adaptive.inner = inner;
+        adaptive_stats(&render(h, &s, &camera, &settings, (W, H)).1).triangles as f32 / tiling
+    };
+    let mut h = Harness::new();
+    let (area, finest) = (count(&mut h, InnerLevel::Area), count(&mut h, InnerLevel::Finest));
+    eprintln!("{pixels:.1} px a segment: area {area:.2}×, finest {finest:.2}× the tiling's {tiling} triangles");
+    assert!((1.0..=1.5).contains(&area), "area rule: {area:.2}× the tiling");
+    assert!(finest >= 2.5, "the finest rule's {finest:.2}× is no longer above the bound");
 }

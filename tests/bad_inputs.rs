@@ -371,7 +371,7 @@ fn draw(h: &mut common::Harness, scene: &mut GpuScene, settings: &RenderSettings
 fn viewer_reload(
     h: &common::Harness,
     spec: &SceneSpec,
-    vt: Option<tessera::render::vt_gpu::VtConfig>,
+    vt: Option<tessera::render::materials::virtual_texture::VtConfig>,
 ) -> anyhow::Result<(Scene, GpuScene)> {
     tessera::render::load_scene(&h.gpu, &h.renderer, spec, vt, None)
 }
@@ -406,7 +406,7 @@ fn a_failed_scene_load_in_the_viewer_keeps_the_previous_scene() {
     let mut tried = 0;
     for case in cases().iter().filter(|c| c.stage == Stage::Load) {
         let Some((spec, vt)) = case_scene(case) else { continue };
-        let vt = vt.then(tessera::render::vt_gpu::VtConfig::default);
+        let vt = vt.then(tessera::render::materials::virtual_texture::VtConfig::default);
         match viewer_reload(&h, &spec, vt) {
             Err(e) => {
                 let e = format!("{e:#}");

@@ -10,7 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use tessera::bake::{BakeOptions, source_for};
-use tessera::render::vt_gpu::VtConfig;
+use tessera::render::materials::virtual_texture::VtConfig;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::RenderSettings;
@@ -64,8 +64,10 @@ fn render(h: &mut common::Harness, page_file: &Path) -> tessera::gpu::ReadbackIm
         ..Default::default()
     };
     let scene = Scene::load(&spec).unwrap();
-    let settings =
-        RenderSettings { detail: tessera::render::techniques::by_name("normal-map").unwrap(), ..Default::default() };
+    let settings = RenderSettings {
+        detail: tessera::render::pipelines::techniques::by_name("normal-map").unwrap(),
+        ..Default::default()
+    };
     h.render_virtual(&scene, &Camera::default(), &settings, (160, 120), VtConfig::default()).0
 }
 

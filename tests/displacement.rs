@@ -65,7 +65,7 @@ fn the_gpu_pre_pass_builds_the_cpu_reference_pattern_at_every_level() {
             assert_eq!(w[3], level);
         }
         // The index list repeats for a draw group of patches, copy k offset by k patterns.
-        let copies = tessera::render::techniques::displacement::group_patches(level);
+        let copies = tessera::render::tess::displacement::group_patches(level);
         let per_copy = reference.triangles.len() * 3;
         let idx = read_buffer(&h.gpu, indices, u64::from(copies) * per_copy as u64 * 4);
         let idx: &[u32] = bytemuck::cast_slice(&idx);

@@ -30,10 +30,10 @@ fn every_model_and_technique_matches_its_reference() {
     // Displacement has references of its own, at several levels (tests/displacement.rs).
     let cases: Vec<_> = BuiltinModel::THESIS
         .into_iter()
-        .flat_map(|model| [SurfaceDetail::Flat, SurfaceDetail::NormalMap].map(move |t| (model, t)))
+        .flat_map(|model| [SurfaceDetail::BlinnPhong, SurfaceDetail::NormalMap].map(move |t| (model, t)))
         .map(|(model, t)| {
             (
-                format!("{}-{}", model.name(), tessera::render::techniques::info(t).name),
+                format!("{}-{}", model.name(), tessera::render::pipelines::techniques::info(t).name),
                 h.render_spec(&spec(model, None), &settings(t)),
             )
         })
@@ -88,7 +88,7 @@ fn switches_change_the_frame() {
         RenderSettings { show_normals: true, ..Default::default() },
         RenderSettings { color_texture: false, ..Default::default() },
         RenderSettings { wireframe: true, ..Default::default() },
-        RenderSettings { detail: SurfaceDetail::Flat, ..Default::default() },
+        RenderSettings { detail: SurfaceDetail::BlinnPhong, ..Default::default() },
     ] {
         let img = h.render_spec(&sphere, &s);
         // Over the model's pixels: the background, the same in both, would dilute the mean.
@@ -113,7 +113,7 @@ fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
         let s = SceneSpec { material: Some(dir.display().to_string()), ..spec(model, None) };
         let scene = Scene::load(&s).unwrap();
         let nm = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::NormalMap), W, H);
-        let bp = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::Flat), W, H);
+        let bp = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::BlinnPhong), W, H);
         let e = flip_mean(&bp, &nm);
         // The flat texel (128, 128, 255) decodes to a normal tilted by 0.2°, not exactly +Z.
         let max_diff = nm.rgba.iter().zip(&bp.rgba).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
@@ -245,7 +245,7 @@ fn colour_is_decoded_and_encoded_as_srgb() {
     image::RgbImage::from_pixel(8, 8, image::Rgb([188, 188, 188])).save(dir.join("color.png")).unwrap();
     let scene = Scene::load(&SceneSpec { material: Some(dir.display().to_string()), ..spec(BuiltinModel::Cube, None) })
         .unwrap();
-    let mut s = settings(SurfaceDetail::Flat);
+    let mut s = settings(SurfaceDetail::BlinnPhong);
     s.lights = tessera::settings::LightSet::ambient_only(1.0);
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let img = h.render(&scene, &Camera::default(), &s, W, H);
@@ -266,9 +266,9 @@ fn bump_and_parallax_reduce_to_their_bases_without_height() {
     for model in [BuiltinModel::Cube, BuiltinModel::Sphere] {
         let scene = Scene::load(&spec(model, Some("bricks"))).unwrap();
         for (detail, base) in
-            [(SurfaceDetail::Bump, SurfaceDetail::Flat), (SurfaceDetail::Parallax, SurfaceDetail::NormalMap)]
+            [(SurfaceDetail::Bump, SurfaceDetail::BlinnPhong), (SurfaceDetail::Parallax, SurfaceDetail::NormalMap)]
         {
-            let name = tessera::render::techniques::info(detail).name;
+            let name = tessera::render::pipelines::techniques::info(detail).name;
             let at = |h: &mut Harness, d, ratio| {
                 h.render(
                     &scene,
@@ -342,4 +342,46 @@ fn a_directx_normal_map_draws_as_its_opengl_twin() {
         largest(&reference, &converted)
     );
     assert!(flip > 0.02, "read as OpenGL's, the DirectX map draws FLIP {flip} from the reference");
+}
+
+/// The viewer's render scale: a frame drawn at half the size on each side and stretched over
+/// the view looks like the frame drawn at full size, within this mean FLIP over the model.
+/// Measured on lavapipe (the cube, normal mapping, 160×120): 0.1055, the bricks' detail lost
+/// to the half size; stretched upside down, 0.3308.
+const SCALED_FLIP: f32 = 0.2;
+
+/// The frame of `scene` drawn at `scale` by `h`'s renderer into a `W`×`H` view, read back.
+fn render_scaled(h: &mut Harness, scene: &Scene, settings: &RenderSettings, scale: f32) -> tessera::gpu::ReadbackImage {
+    let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, W, H);
+    let size = ((W as f32 * scale) as u32, (H as f32 * scale) as u32);
+    let scaled = h.renderer.scaled_target(&h.gpu.device, size);
+    let mut gpu_scene = h.renderer.upload_scene(&h.gpu, scene);
+    let camera = Camera::default();
+    let extras = tessera::render::FrameExtras { wait: true, ..Default::default() };
+    h.renderer.draw_frame_scaled(&h.gpu, &mut gpu_scene, (&scaled, &off.view), (&camera, settings), extras).unwrap();
+    let image = tessera::gpu::read_texture_rgba8(&h.gpu.device, &h.gpu.queue, &off.texture).unwrap();
+    h.assert_no_errors();
+    image
+}
+
+#[test]
+fn a_frame_drawn_at_half_scale_and_stretched_looks_like_the_full_frame() {
+    let scene = Scene::load(&spec(BuiltinModel::Cube, Some("bricks"))).unwrap();
+    let s = settings(SurfaceDetail::NormalMap);
+    let mut h = Harness::new();
+    let bg = background(&mut h, &RenderSettings::default());
+    let full = h.render(&scene, &Camera::default(), &s, W, H);
+    let half = render_scaled(&mut h, &scene, &s, 0.5);
+    let mut flipped = Harness::with_config(|c| {
+        c.shaders = common::shaders_with_edit(
+            "upscale.wgsl",
+            "out.uv = vec2<f32>(corner.x, 1.0 - corner.y);",
+            "out.uv = corner;",
+        );
+    });
+    let upside_down = render_scaled(&mut flipped, &scene, &s, 0.5);
+    let (e, broken) = (common::flip_over_model(&full, &half, bg), common::flip_over_model(&full, &upside_down, bg));
+    eprintln!("half scale, stretched: FLIP {e:.4} over the model; stretched upside down: {broken:.4}");
+    assert!(e < SCALED_FLIP, "half scale: FLIP {e}");
+    assert!(broken > SCALED_FLIP, "upside down: FLIP {broken}");
 }

@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 
 use common::Harness;
 use glam::Vec3;
-use tessera::render::{techniques, vt_gpu::VtConfig};
+use tessera::render::materials::virtual_texture::VtConfig;
+use tessera::render::pipelines::techniques;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::RenderSettings;

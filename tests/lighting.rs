@@ -1,4 +1,4 @@
-//! Every lighting model's WGSL against its CPU port (`render::lighting::cpu`): a compute probe
+//! Every lighting model's WGSL against its CPU port (`render::pipelines::lighting::cpu`): a compute probe
 //! composes the model's file with frame.wgsl and shading.wgsl, as the surface shaders do, and
 //! shades known points (the ambient term and the sum over the lights included); the CPU lights the same points with the same uniforms. Then the
 //! properties the formulas promise, measured on the GPU's output.
@@ -7,9 +7,9 @@ mod common;
 
 use glam::{Mat4, Vec3};
 use tessera::gpu::read_buffer;
-use tessera::render::lighting::{self, LightingInfo, MODELS, ShadedPoint};
-use tessera::render::shaders::{Composition, ShaderSource, embedded};
-use tessera::render::uniforms::FrameUniforms;
+use tessera::render::base::uniforms::FrameUniforms;
+use tessera::render::pipelines::lighting::{self, LightingInfo, MODELS, ShadedPoint};
+use tessera::render::pipelines::shaders::{Composition, ShaderSource, embedded};
 use tessera::scene::camera::Camera;
 use tessera::settings::{Light, LightSet, Reflectance, RenderSettings};
 use wgpu::util::DeviceExt;
@@ -309,7 +309,7 @@ fn every_lighting_model_renders_through_both_material_paths() {
         let settings = RenderSettings { lighting: model, ..Default::default() };
         let camera = Camera::default();
         let direct = h.render(&scene, &camera, &settings, common::W, common::H);
-        let config = tessera::render::vt_gpu::VtConfig::default();
+        let config = tessera::render::materials::virtual_texture::VtConfig::default();
         let (paged, _, _) = h.render_virtual(&scene, &camera, &settings, (common::W, common::H), config);
         // Over the model's pixels. The two paths differ by their filtering (tests/virtual_texture.rs
         // holds that difference); a lighting model must not add to it.
@@ -384,7 +384,7 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
         for (model, lights) in lighting::all().flat_map(|m| light_sets.iter().map(move |l| (m, *l))) {
             let settings = RenderSettings {
                 lighting: model,
-                detail: tessera::settings::SurfaceDetail::Flat,
+                detail: tessera::settings::SurfaceDetail::BlinnPhong,
                 color_texture: false,
                 lights,
                 reflectance,
@@ -422,7 +422,7 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
             assert!(largest_off > 2, "{}: the light 5° off passes too ({largest_off})", info.name);
             if reads_roughness {
                 // The roughness rides in the specular map's alpha through the virtual texture too.
-                let config = tessera::render::vt_gpu::VtConfig::default();
+                let config = tessera::render::materials::virtual_texture::VtConfig::default();
                 let (paged, _, _) = harness.render_virtual(&scene, &face.camera, &settings, (face.w, face.h), config);
                 let points = face.points();
                 let apart = points.iter().map(|&(x, y, _)| {
@@ -502,7 +502,7 @@ fn every_combination_renders_without_errors_through_both_material_paths() {
     let camera = Camera::default();
     let (w, hgt) = (64, 48);
     let off = Offscreen::new(&h.gpu, &h.renderer, w, hgt);
-    let config = tessera::render::vt_gpu::VtConfig::default();
+    let config = tessera::render::materials::virtual_texture::VtConfig::default();
     let direct = h.renderer.upload_scene(&h.gpu, &scene);
     let paged = h.renderer.upload_scene_virtual(&h.gpu, &scene, config).unwrap();
     let background = common::background(&mut h, &RenderSettings::default());

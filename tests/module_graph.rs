@@ -204,35 +204,155 @@ fn names_after(code: &str, prefix: &str) -> Vec<String> {
     names
 }
 
-/// The renderer's modules (`src/render/`, its front `mod.rs` aside, which declares and
-/// re-exports them all) → the renderer modules each names, as `crate::render::NAME`, or as
-/// `super::NAME` from a file of its own folder (`super::super::NAME` one folder down).
-fn render_graph() -> BTreeMap<String, BTreeSet<String>> {
+/// The renderer's rooms (`src/render/NAME/`), lowest first. A file imports from its own room
+/// and the rooms below it; the front (the files of `src/render/` itself) from every room. The
+/// few imports that run back up are listed in ARCHITECTURE.md.
+const RENDER_ROOMS: [&str; 5] = ["base", "tess", "materials", "pipelines", "record"];
+
+/// A renderer file's module, from its path under `src/render/`: `room/file` in a room, `file`
+/// in the front; `None` for the `mod.rs` files, which only declare and re-export.
+fn render_module(rel: &Path) -> Option<String> {
+    let parts: Vec<String> =
+        rel.components().map(|c| c.as_os_str().to_string_lossy().trim_end_matches(".rs").to_string()).collect();
+    (parts.last()? != "mod").then(|| parts.join("/"))
+}
+
+/// The rank of a renderer module's room in `RENDER_ROOMS`; the front ranks above them all.
+fn room_rank(module: &str) -> usize {
+    let room = module.split_once('/').map_or("", |(room, _)| room);
+    RENDER_ROOMS.iter().position(|r| *r == room).unwrap_or(RENDER_ROOMS.len())
+}
+
+/// The paths a use continues with after a prefix, up to their first two names: `a::b` of
+/// `prefix::a::b::C`, and each path of a group, `prefix::{a, b::{c, d}}` giving a, b::c, b::d.
+fn paths_in(rest: &str, base: &[String], out: &mut Vec<Vec<String>>) {
+    let rest = rest.trim_start();
+    if base.len() == 2 {
+        out.push(base.to_vec());
+        return;
+    }
+    if let Some(group) = rest.strip_prefix('{') {
+        let mut depth = 0usize;
+        let mut start = 0;
+        for (i, c) in group.char_indices() {
+            match c {
+                '{' => depth += 1,
+                '}' if depth == 0 => {
+                    paths_in(&group[start..i], base, out);
+                    return;
+                }
+                '}' => depth -= 1,
+                ',' if depth == 0 => {
+                    paths_in(&group[start..i], base, out);
+                    start = i + 1;
+                }
+                _ => {}
+            }
+        }
+        return;
+    }
+    let name = ident(rest);
+    if name.is_empty() || name == "self" {
+        if !base.is_empty() {
+            out.push(base.to_vec());
+        }
+        return;
+    }
+    let mut path = base.to_vec();
+    path.push(name.clone());
+    match rest[name.len()..].trim_start().strip_prefix("::") {
+        Some(after) => paths_in(after, &path, out),
+        None => out.push(path),
+    }
+}
+
+/// Every path `code` names after `prefix` where `prefix` is the whole of the path's start
+/// (`super::x` in `super::super::x` is not counted), as its first two names.
+fn paths_after(code: &str, prefix: &str) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    for (at, _) in code.match_indices(prefix) {
+        let rest = &code[at + prefix.len()..];
+        if !code[..at].ends_with(':') && !rest.starts_with(prefix) {
+            paths_in(rest, &[], &mut out);
+        }
+    }
+    out
+}
+
+/// The renderer's imports among its own files.
+struct RenderGraph {
+    /// Each file's module (see `render_module`) → the modules it imports.
+    edges: BTreeMap<String, BTreeSet<String>>,
+    /// `crate::render::` paths that name no module of the renderer: an item taken through
+    /// the front's re-exports, which hides the module that defines it.
+    through_the_front: Vec<String>,
+}
+
+/// Reads `src/render/`: `crate::render::a::b`, and `super::a` (`super::super::a` from a room)
+/// resolved from the file's own folder, each to the module it names.
+fn render_graph() -> RenderGraph {
     let render = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join("render");
     let mut files = Vec::new();
     rust_files(&render, &mut files);
-    let module_of = |path: &Path| -> Option<(String, usize)> {
-        let rel = path.strip_prefix(&render).unwrap();
-        let first = rel.components().next()?.as_os_str().to_string_lossy().into_owned();
-        let name = first.strip_suffix(".rs").unwrap_or(&first).to_string();
-        (name != "mod").then_some((name, rel.components().count()))
+    let sources: Vec<(PathBuf, String)> =
+        files.iter().map(|f| (f.strip_prefix(&render).unwrap().to_path_buf(), program_code(f))).collect();
+    render_graph_of(&sources)
+}
+
+/// `render_graph` of the files given as (path under `src/render/`, program code).
+fn render_graph_of(files: &[(PathBuf, String)]) -> RenderGraph {
+    let modules: BTreeSet<String> = files.iter().filter_map(|(rel, _)| render_module(rel)).collect();
+    let resolve = |path: &[String]| -> Option<String> {
+        let two = path.get(..2).map(|p| p.join("/"));
+        two.filter(|m| modules.contains(m)).or_else(|| path.first().filter(|m| modules.contains(*m)).cloned())
     };
-    let modules: BTreeSet<String> = files.iter().filter_map(|f| module_of(f)).map(|m| m.0).collect();
-    let mut graph: BTreeMap<String, BTreeSet<String>> = modules.iter().map(|m| (m.clone(), BTreeSet::new())).collect();
-    for file in &files {
-        let Some((from, depth)) = module_of(file) else { continue };
-        let code = program_code(file);
-        let mut names = names_after(&code, "crate::render::");
-        // From render/x.rs, `super::` is the renderer; from render/x/y.rs, `super::super::`.
-        let up = if depth == 1 { "super::".to_string() } else { "super::".repeat(depth) };
-        names.extend(names_after(&code, &up).into_iter().filter(|_| depth <= 2));
-        for name in names {
-            if name != from && modules.contains(&name) {
-                graph.get_mut(&from).unwrap().insert(name);
+    let mut graph = RenderGraph { edges: BTreeMap::new(), through_the_front: Vec::new() };
+    for (rel, code) in files {
+        let Some(from) = render_module(rel) else { continue };
+        let folder: Vec<String> =
+            from.split('/').map(String::from).collect::<Vec<_>>()[..from.matches('/').count()].to_vec();
+        let mut names: Vec<Vec<String>> = Vec::new();
+        for path in paths_after(code, "crate::render::") {
+            match resolve(&path) {
+                Some(_) => names.push(path),
+                None => graph.through_the_front.push(format!("{from}: crate::render::{}", path.join("::"))),
             }
         }
+        let relative = |path: Vec<String>| [folder.clone(), path].concat();
+        names.extend(paths_after(code, "super::").into_iter().map(relative));
+        if !folder.is_empty() {
+            names.extend(paths_after(code, "super::super::"));
+        }
+        let deps = graph.edges.entry(from.clone()).or_default();
+        deps.extend(names.iter().filter_map(|p| resolve(p)).filter(|m| *m != from));
     }
     graph
+}
+
+/// The imports that run from a room up to a higher one (or to the front).
+fn upward_imports(graph: &RenderGraph) -> BTreeSet<(String, String)> {
+    let mut up = BTreeSet::new();
+    for (from, deps) in &graph.edges {
+        up.extend(deps.iter().filter(|to| room_rank(to) > room_rank(from)).map(|to| (from.clone(), to.clone())));
+    }
+    up
+}
+
+/// The imports ARCHITECTURE.md lets run back up: its lines `` - `from` → `to`: why `` under
+/// "Imports that run back up".
+fn listed_upward_imports() -> BTreeSet<(String, String)> {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("ARCHITECTURE.md")).unwrap();
+    let section =
+        text.split_once("Imports that run back up").expect("ARCHITECTURE.md lists the imports that run back up").1;
+    let section = section.split("\n#").next().unwrap();
+    let mut listed = BTreeSet::new();
+    for line in section.lines().filter_map(|l| l.strip_prefix("- `")) {
+        let Some((from, rest)) = line.split_once("` → `") else { continue };
+        let Some((to, why)) = rest.split_once("`:") else { continue };
+        assert!(why.trim().len() > 20, "ARCHITECTURE.md gives no reason for {from} → {to}");
+        listed.insert((from.to_string(), to.to_string()));
+    }
+    listed
 }
 
 /// A circle in `graph`, as the modules along it, if there is one.
@@ -277,15 +397,65 @@ fn src_modules_import_in_no_circle() {
 }
 
 #[test]
-fn the_renderer_s_modules_import_in_no_circle() {
+fn the_renderer_s_files_import_in_no_circle() {
     let graph = render_graph();
-    for (m, deps) in &graph {
+    for (m, deps) in &graph.edges {
         eprintln!("render::{m} → {}", deps.iter().cloned().collect::<Vec<_>>().join(", "));
     }
-    assert!(graph["frame"].contains("adaptive"), "the scan misses render/'s own imports: {graph:?}");
-    if let Some(circle) = find_circle(&graph) {
-        panic!("render's modules import in a circle: {}", circle.join(" → "));
+    let draw = &graph.edges["record/draw"];
+    assert!(draw.contains("tess/adaptive") && draw.contains("renderer"), "the scan misses render/'s imports: {draw:?}");
+    if let Some(circle) = find_circle(&graph.edges) {
+        panic!("render's files import in a circle: {}", circle.join(" → "));
     }
+}
+
+#[test]
+fn the_renderer_s_rooms_import_downward_but_for_the_few_listed() {
+    let graph = render_graph();
+    assert!(
+        graph.through_the_front.is_empty(),
+        "inside render/, name the module that defines an item, not the front's re-export: {:?}",
+        graph.through_the_front
+    );
+    for base in graph.edges.keys().filter(|m| room_rank(m) == 0) {
+        assert!(graph.edges[base].iter().all(|d| room_rank(d) == 0), "base/ imports from above: {base}");
+    }
+    let up = upward_imports(&graph);
+    assert!(up.len() <= 3, "more than 3 imports run back up in render/: {up:?}");
+    assert_eq!(
+        listed_upward_imports(),
+        up,
+        "ARCHITECTURE.md's imports that run back up (left) are not the code's (right)"
+    );
+}
+
+#[test]
+fn the_render_scan_resolves_paths_and_groups() {
+    let mut out = Vec::new();
+    paths_in("{a, b::{c, d::E}, f::G}; x", &[], &mut out);
+    assert_eq!(out, [vec!["a"], vec!["b", "c"], vec!["b", "d"], vec!["f", "G"]]);
+    assert_eq!(paths_after("use super::super::x::Y; super::z", "super::"), [vec!["z"]]);
+    assert_eq!(render_module(Path::new("tess/adaptive.rs")).as_deref(), Some("tess/adaptive"));
+    assert_eq!(render_module(Path::new("tess/mod.rs")), None);
+    assert!(room_rank("base/pipeline") < room_rank("record/draw") && room_rank("record/draw") < room_rank("renderer"));
+}
+
+#[test]
+fn the_render_checks_see_a_circle_an_upward_import_and_one_through_the_front() {
+    let file = |path: &str, code: &str| (PathBuf::from(path), program_code_of(code));
+    let files = [
+        file("mod.rs", "pub mod base; pub use base::a::Item;"),
+        file("renderer.rs", "use super::tess::b::B;"),
+        file("base/a.rs", "use crate::render::tess::b::B;"),
+        file("tess/b.rs", "use crate::render::base::a::A; use super::super::Item;"),
+        file("tess/c.rs", "use super::{b, d::D};"),
+        file("tess/d.rs", "use crate::render::Item;"),
+    ];
+    let graph = render_graph_of(&files);
+    assert_eq!(graph.edges["tess/c"], BTreeSet::from(["tess/b".to_string(), "tess/d".to_string()]));
+    assert_eq!(find_circle(&graph.edges).unwrap(), ["base/a", "tess/b", "base/a"]);
+    assert_eq!(upward_imports(&graph), BTreeSet::from([("base/a".to_string(), "tess/b".to_string())]));
+    assert_eq!(graph.through_the_front, ["tess/d: crate::render::Item"]);
 }
 
 #[test]
@@ -358,11 +528,30 @@ fn only_the_command_line_knows_clap() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
+    let cli = src.join("cli");
     for file in files {
-        if file.ends_with("cli.rs") {
+        if file.starts_with(&cli) {
             continue;
         }
         let code = code_of(&std::fs::read_to_string(&file).unwrap());
         assert!(!code.contains("clap"), "{}: names clap; the command line maps its own types", file.display());
     }
+}
+
+/// A file holds one idea: past 600 lines it holds several, or its tests belong in a file of
+/// their own (`NAME/tests.rs`).
+const MAX_FILE_LINES: usize = 600;
+
+#[test]
+fn no_source_file_is_over_600_lines() {
+    let mut files = Vec::new();
+    rust_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut files);
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let lines = std::fs::read_to_string(f).unwrap().lines().count();
+            (lines > MAX_FILE_LINES).then(|| format!("{} ({lines} lines)", f.display()))
+        })
+        .collect();
+    assert!(files.len() > 100 && long.is_empty(), "over {MAX_FILE_LINES} lines: {long:?}");
 }

@@ -167,7 +167,7 @@ fn a_step_hides_the_ground_behind_it_as_its_height_projects() {
 
 #[test]
 fn through_the_virtual_texture_the_march_settles_on_the_same_picture() {
-    use tessera::render::vt_gpu::VtConfig;
+    use tessera::render::materials::virtual_texture::VtConfig;
     // Trilinear on both paths: the driver's anisotropic filter and the virtual texture's own
     // probes differ by design (tests/virtual_texture.rs).
     let mut h = Harness::with_config(|c| c.anisotropy = 1);
@@ -204,7 +204,7 @@ fn a_material_without_height_draws_the_height_techniques_as_normal_mapping() {
     let (plain, plain_height) = (normal_map(&heightless, &mut h), normal_map(&with_height, &mut h));
     let height_techniques = [SurfaceDetail::Bump, SurfaceDetail::Parallax, MARCHING[0], MARCHING[1], MARCHING[2]];
     for detail in height_techniques {
-        let name = tessera::render::techniques::info(detail).name;
+        let name = tessera::render::pipelines::techniques::info(detail).name;
         let drawn = h.render(&heightless, &camera, &settings(detail, 0.1), W, H);
         assert!(drawn.rgba == plain.rgba, "{name} without height is not normal mapping");
         let relief = h.render(&with_height, &camera, &settings(detail, 0.1), W, H);
@@ -217,4 +217,54 @@ fn a_material_without_height_draws_the_height_techniques_as_normal_mapping() {
     assert_eq!(gpu_scene.fallback_note(SurfaceDetail::NormalMap), None);
     assert_eq!(h.renderer.upload_scene(&h.gpu, &with_height).fallback_note(SurfaceDetail::Pom), None);
     h.assert_no_errors();
+}
+
+/// The mean difference in the red channel (the hit's u, on the ramp below) over the pixels
+/// both pictures draw the model at (neither is the clear colour).
+fn mean_red_difference(a: &ReadbackImage, b: &ReadbackImage, background: [u8; 4]) -> f32 {
+    let (mut sum, mut n) = (0.0f64, 0u32);
+    for (p, q) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
+        if p != background && q != background {
+            sum += f64::from(p[0].abs_diff(q[0]));
+            n += 1;
+        }
+    }
+    assert!(n > 1000, "the ramp covers {n} pixels");
+    (sum / f64::from(n)) as f32
+}
+
+/// Halving steep parallax's steps, as a shader edit.
+const STEPS: &str = "let n = clamp(steps, 1.0, f32(PARALLAX_MAX_STEPS));";
+const HALF_THE_STEPS: &str = "let n = clamp(0.5 * steps, 1.0, f32(PARALLAX_MAX_STEPS));";
+
+/// The mean red difference allowed between steep parallax and parallax occlusion mapping on
+/// the ramp below, at ratio 0.2. Measured on lavapipe: 1.48 with the march's own steps, 2.85
+/// with half of them (and at ratios 0.02 to 0.1, 0.11 to 0.58 against 0.25 to 1.29: the gap
+/// grows with the depth, and halving the steps doubles it at every depth).
+const STEP_GAP: f32 = 2.0;
+
+#[test]
+fn steep_parallax_takes_as_many_steps_as_the_view_asks() {
+    // A plane ramp rising along u, coloured by u (red): parallax occlusion mapping's refined
+    // hit lies on it exactly, where steep parallax stops at the first of its steps below, so
+    // the red of the two differs by the u the ray travels in a fraction of a step, on average
+    // half of one: a march of fewer steps differs by more.
+    let size = 256;
+    let folder = material("ramp", size, |x, _| [x as u8, 128, 255 - x as u8], |x, _| (x * 257) as u16);
+    let s = scene(BuiltinModel::Terrain, &folder);
+    let camera = Camera::looking_at(Vec3::new(-1.4, 0.45, 0.0), Vec3::new(0.3, 0.0, 0.0), 40f32.to_radians());
+    let gap = |h: &mut Harness| {
+        let background = common::background(h, &RenderSettings::default());
+        let steep = h.render(&s, &camera, &settings(SurfaceDetail::SteepParallax, 0.2), W, H);
+        let pom = h.render(&s, &camera, &settings(SurfaceDetail::Pom, 0.2), W, H);
+        mean_red_difference(&steep, &pom, background)
+    };
+    let full = gap(&mut Harness::with_config(|c| c.msaa = 1));
+    let half = gap(&mut Harness::with_config(|c| {
+        c.msaa = 1;
+        c.shaders = common::shaders_with_edit("parallax_march.wgsl", STEPS, HALF_THE_STEPS);
+    }));
+    eprintln!("steep against pom: {full:.3} with the march's steps, {half:.3} with half of them");
+    assert!(full < STEP_GAP, "steep parallax is {full} from pom, over {STEP_GAP}");
+    assert!(half > STEP_GAP, "with half the steps, steep parallax is only {half} from pom");
 }

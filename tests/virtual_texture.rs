@@ -9,8 +9,8 @@ use common::{Harness, flip_mean};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::render::FeedbackFault;
-use tessera::render::feedback::FeedbackSource;
-use tessera::render::vt_gpu::VtConfig;
+use tessera::render::materials::feedback::FeedbackSource;
+use tessera::render::materials::virtual_texture::VtConfig;
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::{RenderSettings, SurfaceDetail};
@@ -40,7 +40,7 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
         let config = VtConfig { slots: 256, ..Default::default() };
         for model in BuiltinModel::THESIS {
             let s = scene(model);
-            for technique in [SurfaceDetail::Flat, SurfaceDetail::NormalMap, SurfaceDetail::Displacement] {
+            for technique in [SurfaceDetail::BlinnPhong, SurfaceDetail::NormalMap, SurfaceDetail::Displacement] {
                 for (c, camera) in cameras().iter().enumerate() {
                     let settings = RenderSettings { detail: technique, tess_level: 4, ..Default::default() };
                     let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
@@ -49,7 +49,7 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
                     let name = format!(
                         "vt-{}-{}-{c}-aniso{anisotropy}",
                         model.name(),
-                        tessera::render::techniques::info(technique).name
+                        tessera::render::pipelines::techniques::info(technique).name
                     );
                     common::save(&paged, &common::output_dir().join(format!("{name}.png")));
                     eprintln!(
@@ -268,7 +268,7 @@ fn three_material_scene() -> Scene {
 fn every_material_streams_its_own_pages() {
     let s = three_material_scene();
     let camera = Camera::looking_at(Vec3::new(0.0, 0.0, 2.6), Vec3::ZERO, 50f32.to_radians());
-    let settings = RenderSettings { detail: SurfaceDetail::Flat, ..Default::default() };
+    let settings = RenderSettings { detail: SurfaceDetail::BlinnPhong, ..Default::default() };
     for fault in [None, Some(FeedbackFault::TextureIdZeroed)] {
         let mut h = Harness::with_config(|c| {
             c.anisotropy = 1;

@@ -8,8 +8,8 @@ mod common;
 use common::{Harness, flip_over_model};
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::ReadbackImage;
-use tessera::render::visibility::Fallback;
-use tessera::render::vt_gpu::VtConfig;
+use tessera::render::materials::virtual_texture::VtConfig;
+use tessera::render::tess::visibility::Fallback;
 use tessera::render::{FrameStats, Offscreen};
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
@@ -128,7 +128,7 @@ fn every_lighting_model_and_the_level_view_shade_the_same_through_it() {
     let mut h = Harness::new();
     let background = common::background(&mut h, &RenderSettings::default());
     let s = scene(BuiltinModel::Sphere);
-    for lighting in tessera::render::lighting::all() {
+    for lighting in tessera::render::pipelines::lighting::all() {
         let settings = RenderSettings { lighting, ..displaced(TessMode::Adaptive, Shading::Visibility) };
         let error = forward_against_visibility(&mut h, &s, &settings, background);
         eprintln!("{lighting:?}: FLIP {error:.4}");

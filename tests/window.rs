@@ -105,12 +105,26 @@ fn xdotool(display: &str, args: &[&str]) -> Option<String> {
 /// frame's centre column, which the camera looks along at any window shape; in a wide, short
 /// frame of the resize burst, 638×242, a column at 5/8 of the width missed it) and the panel
 /// (left) both differ from the clear colour, and the frame has the many colours of a lit,
-/// textured model and the panel's anti-aliased text. Measured: 2266
-/// (363×367, after the resizes) to 17 591 (726×734 at scale 2) distinct colours with the panel,
-/// 4933 at 480×320 with the panel hidden; a frame of the clear colour alone has 1.
+/// textured model and the panel's anti-aliased text. Measured with the panel's sections folded
+/// as they start: 783 (363×367, after the resizes, where the panel covers most of the frame)
+/// and more at every other size, 4933 at 480×320 with the panel hidden; a frame of the clear
+/// colour alone has 1, and the window grabbed before the frame of its new size reached it once
+/// had 191.
+const LEAST_COLOURS: usize = 400;
+
+/// The frame-time governor off: these tests judge the window's frames, and under a loaded
+/// machine its render scale would shrink the 3D view to a few hundred colours (a screenshot
+/// after the resize burst once had 231).
+const NO_GOVERNOR: [&str; 2] = ["--frame-target-ms", "0"];
+
+fn colours(img: &image::RgbImage) -> usize {
+    img.pixels().map(|p| p.0).collect::<std::collections::HashSet<[u8; 3]>>().len()
+}
+
 fn assert_not_blank(img: &image::RgbImage, what: &str) {
-    let distinct: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 1000, "{what}: only {} colours", distinct.len());
+    let distinct = colours(img);
+    eprintln!("{what}: {distinct} colours");
+    assert!(distinct > LEAST_COLOURS, "{what}: only {distinct} colours");
     let clear = img.get_pixel(img.width() - 2, 2).0;
     let model =
         (img.height() / 3..img.height() * 2 / 3).filter(|&y| img.get_pixel(img.width() / 2, y).0 != clear).count();
@@ -166,6 +180,7 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
     let start = Instant::now();
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["view", "--frames", "30", "--width", "480", "--height", "320", "--screenshot", shot.to_str().unwrap()])
+        .args(NO_GOVERNOR)
         .env("DISPLAY", &display)
         .env_remove("WAYLAND_DISPLAY")
         .output()
@@ -183,6 +198,7 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
     let _ = std::fs::remove_file(&uncopied);
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["view", "--frames", "10", "--width", "480", "--height", "320"])
+        .args(NO_GOVERNOR)
         .arg("--screenshot")
         .arg(&uncopied)
         .env("DISPLAY", &display)
@@ -201,6 +217,7 @@ fn viewer_runs_frames_and_saves_a_screenshot() {
     let _ = std::fs::remove_file(&split);
     let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["view", "--frames", "5", "--width", "480", "--height", "320", "--no-panel", "--model", "cube"])
+        .args(NO_GOVERNOR)
         .args(["--material", "bricks", "--compare", "blinn-phong:normal-map", "lambert:flat", "--divider", "0.25"])
         .arg("--screenshot")
         .arg(&split)
@@ -276,12 +293,15 @@ impl Session {
         img
     }
 
-    /// What the window itself shows (the frame the surface presented) once it has `size`:
-    /// not blank.
+    /// What the window itself shows once the viewer has presented a frame at `size`: not
+    /// blank. The X server holds the window at its new size before a frame of that size
+    /// reaches it (what it shows in between is the old frame cut or padded), so the check waits
+    /// for the viewer's word that it presented one, then for the server to show it.
     fn check_window(&self, what: &str, size: (u32, u32)) {
+        self.wait_log(&format!("presented a frame at {}×{}", size.0, size.1), 1);
         let mut grab = grab_window(&self.display, &self.window);
-        for _ in 0..25 {
-            if grab.dimensions() == size {
+        for _ in 0..50 {
+            if grab.dimensions() == size && colours(&grab) > LEAST_COLOURS {
                 break;
             }
             std::thread::sleep(Duration::from_millis(200));
@@ -315,9 +335,10 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     wait_for(Duration::from_secs(10), "xsettingsd", || log(&daemon_log).contains("Took ownership"));
     let viewer = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .args(["view", "--width", "480", "--height", "320", "--model", "cube", "--material", "bricks"])
+        .args(NO_GOVERNOR)
         .current_dir(&dir)
         .env("DISPLAY", &display)
-        .env("RUST_LOG", "info")
+        .env("RUST_LOG", "info,tessera::app::surface=debug")
         // The surface goes out of date, then is lost, in the first frames.
         .env("TESSERA_SURFACE_FAULTS", "outdated@10,lost@20")
         .env_remove("WAYLAND_DISPLAY")

@@ -17,7 +17,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use tessera::render::shaders::{Composition, ShaderSource, entry_shaders};
+use tessera::render::pipelines::shaders::{Composition, ShaderSource, entry_shaders};
 use tessera::scene::gltf_model;
 use tessera::scene::mesh::Mesh;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};

@@ -2,9 +2,9 @@
 // tessellation stages, so a compute domain pass plays the evaluation shader: it evaluates and
 // displaces points into a vertex buffer, and the draw's vertex stage only fetches them
 // (`vs_displaced`). Uniform mode: every (patch, pattern point) of a chunk of patches
-// (`cs_domain`; src/render/techniques/displacement.rs). Adaptive mode: every point the pattern
+// (`cs_domain`; src/render/tess/displacement.rs). Adaptive mode: every point the pattern
 // pass emitted, which names its patch (`cs_domain_adaptive`; tess_adaptive.wgsl,
-// src/render/adaptive.rs).
+// src/render/tess/adaptive.rs).
 #include "frame.wgsl"
 #include <material>
 #include "shading.wgsl"
@@ -15,7 +15,7 @@
 #include "bump.wgsl"
 #include "tess_levels.wgsl"
 
-// Rust twin: `render::techniques::displacement::PartUniforms`.
+// Rust twin: `render::tess::displacement::PartUniforms`.
 struct PartUniforms {
     // The part's first triangle: the domain pass's patch i is triangle base_triangle + i.
     base_triangle: u32,
@@ -42,7 +42,7 @@ struct PartUniforms {
 @group(3) @binding(1) var<storage, read> emitted_points: array<EmittedPoint>;
 @group(3) @binding(2) var<storage, read> adaptive_patches: array<AdaptivePatch>;
 
-// Rust twin: `render::techniques::displacement::DomainChunk`.
+// Rust twin: `render::tess::displacement::DomainChunk`.
 struct DomainChunk {
     // The chunk's first patch, counted from the part's first.
     first_patch: u32,
@@ -52,7 +52,7 @@ struct DomainChunk {
 }
 
 // One evaluated, displaced point in model space, as the domain pass writes it and the draw
-// fetches it (`DOMAIN_LAYOUT`). Rust twin: `render::techniques::displacement::DisplacedPoint`.
+// fetches it (`DOMAIN_LAYOUT`). Rust twin: `render::tess::displacement::DisplacedPoint`.
 struct DisplacedPoint {
     position: vec3<f32>,
     tess_level: f32,
@@ -66,7 +66,7 @@ struct DisplacedPoint {
     patch_uv: u32,
 }
 
-// Rust twin: `render::adaptive::DomainWindow`.
+// Rust twin: `render::tess::adaptive::DomainWindow`.
 struct DomainWindow {
     // The mesh part whose points this dispatch evaluates (its entry of `adaptive_args`).
     part: u32,
@@ -291,11 +291,14 @@ fn adaptive_input(p: EmittedPoint, c: ptr<function, PatchInputs>, b: vec3<f32>) 
     if p.v == 0u {
         return edge_input(c, 2u, p.u, FXP_ONE, outer[1], log2(height_level(outer[1])));
     }
-    return interior_input(c, b, inner, log2(height_level(inner)));
+    // Heights as fine as the finest edge's, as the area's inner level can be coarser: a band
+    // between an edge and the inner ring then joins points read at the same mip.
+    let finest = max(max(outer[0], outer[1]), max(outer[2], inner));
+    return interior_input(c, b, inner, log2(height_level(finest)));
 }
 
 // Points one domain invocation evaluates, each patch's data read once for them all
-// (`DOMAIN_SLICE` in src/render/techniques/displacement.rs).
+// (`DOMAIN_SLICE` in src/render/tess/displacement.rs).
 const DOMAIN_SLICE: u32 = 64u;
 
 // Uniform mode's domain pass: invocation (x, y) evaluates points y * DOMAIN_SLICE.. of the

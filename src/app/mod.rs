@@ -2,8 +2,13 @@
 //! only turns events into camera moves and settings, and hands frames to the renderer.
 
 pub mod drop;
+mod events;
+mod governor;
 pub mod input;
 mod overlay;
+mod redraw;
+
+use redraw::PanelFacts;
 mod schedule;
 mod surface;
 pub mod ui;
@@ -21,9 +26,9 @@ use winit::window::{Window, WindowId};
 
 use crate::gpu::{GpuContext, PendingReadback};
 use crate::output::refuse_overwrite;
-use crate::render::compare::Split;
 use crate::render::load::SceneSetup;
-use crate::render::techniques;
+use crate::render::pipelines::techniques;
+use crate::render::record::compare::Split;
 use crate::render::{FrameExtras, FrameStats, FrameTargets, GpuScene, Offscreen, Renderer, WireframeMode};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -49,6 +54,8 @@ pub struct ViewerOptions {
     pub force: bool,
     /// Start with the panel hidden.
     pub no_panel: bool,
+    /// The frame-time governor's target in milliseconds; 0: off.
+    pub frame_target_ms: f32,
 }
 
 pub fn run(args: ViewerOptions) -> Result<()> {
@@ -166,6 +173,10 @@ struct Viewer {
     vt: VtChoice,
     /// Rendering is paused while the window is minimised (or has no area).
     paused: bool,
+    /// Coarsens the settings drawn when frames run over their target (`None`: off).
+    governor: Option<governor::Governor>,
+    /// The 3D view's targets at the governor's render scale, made when the scale changes.
+    scaled: Option<crate::render::record::upscale::ScaledTarget>,
 }
 
 impl Viewer {
@@ -188,7 +199,7 @@ impl Viewer {
         let renderer = Renderer::new(&gpu, args.setup.renderer_config(scene_format))?;
         let vt = args.setup.vt;
         let gpu_scene = crate::render::upload_scene(&gpu, &renderer, &scene, vt)?;
-        let targets = FrameTargets::new(&gpu.device, &renderer, surface.config.width, surface.config.height);
+        let targets = renderer.frame_targets(&gpu.device, surface.config.width, surface.config.height);
 
         let overlay = Overlay::new(&window, &gpu.device, format, &gpu_scene);
         log::info!(
@@ -220,6 +231,8 @@ impl Viewer {
             schedule: Schedule::new(args.frames, args.screenshot.clone()),
             facts: PanelFacts::new(&gpu, &scene),
             paused: false,
+            governor: governor::Governor::new(args.frame_target_ms),
+            scaled: None,
             vt: VtChoice { current: vt, default: vt.unwrap_or_default() },
             gpu,
             scene,
@@ -233,125 +246,11 @@ impl Viewer {
         Ok((gpu, surface))
     }
 
-    fn window_event(&mut self, event: WindowEvent) -> Result<Flow> {
-        let egui_wants = self.overlay.state.on_window_event(&self.window, &event).consumed;
-        match event {
-            WindowEvent::CloseRequested => {
-                log::info!("window closed");
-                return Ok(Flow::Exit);
-            }
-            WindowEvent::Resized(size) => self.resize(size.width, size.height),
-            // The window's new size follows as a Resized event.
-            WindowEvent::ScaleFactorChanged { scale_factor, .. } => {
-                self.overlay.scale_factor = scale_factor;
-                log::info!("scale factor: {scale_factor}");
-            }
-            WindowEvent::Focused(false) => self.input.clear(),
-            WindowEvent::DroppedFile(path) => self.load_path(&path),
-            WindowEvent::KeyboardInput { event, .. } => {
-                if let PhysicalKey::Code(code) = event.physical_key {
-                    let pressed = event.state == ElementState::Pressed;
-                    if pressed
-                        && !event.repeat
-                        && !egui_wants
-                        && let Some(flow) = self.key_action(code)
-                    {
-                        return Ok(flow);
-                    }
-                    // Releases always count, so a key let go over the panel does not stick.
-                    if !pressed || !egui_wants {
-                        self.input.key(code, pressed);
-                    }
-                }
-            }
-            WindowEvent::MouseInput { state, button: MouseButton::Right, .. } => {
-                let on = state == ElementState::Pressed && !egui_wants;
-                if on != self.input.looking {
-                    self.input.set_looking(on);
-                }
-            }
-            WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
-                let grab = state == ElementState::Pressed && !egui_wants && self.panel.compare.on;
-                if self.dragging_divider && !grab {
-                    log::info!("compare divider: {:.2}", self.panel.compare.choice.divider);
-                }
-                self.dragging_divider = grab;
-                self.drag_divider();
-            }
-            WindowEvent::CursorMoved { position, .. } => {
-                self.cursor_x = position.x;
-                self.drag_divider();
-                self.input.cursor(&mut self.camera, position.x, position.y);
-            }
-            WindowEvent::MouseWheel { delta, .. } if !egui_wants => {
-                let steps = match delta {
-                    MouseScrollDelta::LineDelta(_, y) => y,
-                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
-                };
-                self.camera.zoom(steps);
-                log::info!("field of view: {:.1}°", self.camera.fov_y.to_degrees());
-            }
-            WindowEvent::RedrawRequested => return self.redraw(),
-            _ => {}
-        }
-        Ok(Flow::Continue)
-    }
-
-    /// While the left button is held in compare mode, the divider follows the cursor.
-    fn drag_divider(&mut self) {
-        if self.dragging_divider {
-            let width = f64::from(self.surface.config.width.max(1));
-            self.panel.compare.choice.divider = (self.cursor_x / width).clamp(0.0, 1.0) as f32;
-        }
-    }
-
-    /// Keys that act once per press.
-    fn key_action(&mut self, code: KeyCode) -> Option<Flow> {
-        let technique = match code {
-            KeyCode::Digit1 => Some(SurfaceDetail::Flat),
-            KeyCode::Digit2 => Some(SurfaceDetail::NormalMap),
-            KeyCode::Digit3 => Some(SurfaceDetail::Displacement),
-            KeyCode::Digit4 => Some(SurfaceDetail::Bump),
-            KeyCode::Digit5 => Some(SurfaceDetail::Parallax),
-            KeyCode::Digit6 => Some(SurfaceDetail::SteepParallax),
-            KeyCode::Digit7 => Some(SurfaceDetail::Pom),
-            KeyCode::Digit8 => Some(SurfaceDetail::PomShadow),
-            _ => None,
-        };
-        if let Some(t) = technique {
-            let info = techniques::info(t);
-            if self.scene.mesh.has_uvs || !info.needs_uvs {
-                self.settings.detail = t;
-                log::info!("technique: {}", info.name);
-            } else {
-                log::warn!("technique {} needs texture coordinates, which this model lacks", info.name);
-            }
-        }
-        match code {
-            KeyCode::Escape => {
-                log::info!("Esc: quit");
-                return Some(Flow::Exit);
-            }
-            KeyCode::F1 => {
-                self.panel.visible = !self.panel.visible;
-                log::info!("panel: {}", if self.panel.visible { "shown" } else { "hidden" });
-            }
-            KeyCode::F12 => self.schedule.request_screenshot(),
-            KeyCode::KeyC => self.panel.compare.toggle(),
-            KeyCode::KeyL => {
-                self.settings.lighting = crate::render::lighting::next(self.settings.lighting);
-                log::info!("lighting: {}", crate::render::lighting::LightingInfo::of(self.settings.lighting).name);
-            }
-            _ => {}
-        }
-        None
-    }
-
     fn resize(&mut self, width: u32, height: u32) {
         if !self.surface.resize(&self.gpu.device, width, height) {
             return;
         }
-        self.targets = FrameTargets::new(&self.gpu.device, &self.renderer, width, height);
+        self.targets = self.renderer.frame_targets(&self.gpu.device, width, height);
         log::debug!("window resized to {width}×{height}");
     }
 
@@ -398,7 +297,7 @@ impl Viewer {
 
     /// Replaces the scene, or keeps it and shows the error in the panel: nothing changes
     /// unless the new scene loads and uploads. Returns whether it loaded.
-    fn load_scene(&mut self, spec: SceneSpec, vt: Option<crate::render::vt_gpu::VtConfig>) -> bool {
+    fn load_scene(&mut self, spec: SceneSpec, vt: Option<crate::render::materials::virtual_texture::VtConfig>) -> bool {
         log::info!(
             "loading model {} with material {}",
             spec.model.label(),
@@ -413,7 +312,7 @@ impl Viewer {
             }
         };
         if !scene.mesh.has_uvs && techniques::info(self.settings.detail).needs_uvs {
-            self.settings.detail = SurfaceDetail::Flat;
+            self.settings.detail = SurfaceDetail::BlinnPhong;
             log::warn!("the model has no texture coordinates: switched to Blinn-Phong");
         }
         self.vt.current = vt;
@@ -425,213 +324,13 @@ impl Viewer {
         self.panel.error = None;
         true
     }
-
-    fn redraw(&mut self) -> Result<Flow> {
-        let now = Instant::now();
-        let dt = (now - self.last_frame).as_secs_f32().min(0.25);
-        self.last_frame = now;
-        self.panel.push_frame_time(dt * 1000.0);
-        self.input.fly(&mut self.camera, self.panel.speed, dt);
-        if now - self.last_shader_poll > SHADER_POLL {
-            self.last_shader_poll = now;
-            self.renderer.reload_shaders_if_changed(&self.gpu);
-        }
-        if self.pause_while_hidden() {
-            return Ok(Flow::Continue);
-        }
-        let Some(frame) = self.surface.acquire(&self.gpu, self.schedule.frames())? else {
-            return Ok(Flow::Continue);
-        };
-        // The panel runs before the scene is drawn so that this frame already shows its edits.
-        let mut ui = self.run_panel(now);
-        let last = self.schedule.is_last();
-        let image = self.draw_and_present(frame, self.schedule.wants_capture(), &ui.paint_jobs, &ui.screen)?;
-        for id in ui.textures.free.drain() {
-            self.overlay.renderer.free_texture(&id);
-        }
-        self.schedule.frame_done(image)?;
-        for a in ui.actions {
-            self.apply(a);
-        }
-        if last {
-            self.gpu.check_errors()?;
-            log::info!("{} frames done", self.schedule.frames());
-            return Ok(Flow::Exit);
-        }
-        Ok(Flow::Continue)
-    }
-
-    /// Logs the technique's fallback once, when it starts (a technique or scene change).
-    fn note_fallback(&mut self) {
-        if self.fallback_for == Some(self.settings.detail) {
-            return;
-        }
-        self.fallback_for = Some(self.settings.detail);
-        let note = self.gpu_scene.fallback_note(self.settings.detail);
-        if note != self.fallback {
-            if let Some(n) = &note {
-                log::warn!("{n}");
-            }
-            self.fallback = note;
-        }
-    }
-
-    /// Runs the panel for this frame: what it asked for, and what egui will draw.
-    fn run_panel(&mut self, now: Instant) -> PanelFrame {
-        self.overlay.follow_scale_factor(&self.window);
-        let raw_input = self.overlay.state.take_egui_input(&self.window);
-        let wireframe_by = match self.renderer.wireframe_mode {
-            WireframeMode::PolygonLine => "polygon mode",
-            WireframeMode::LineList => "line list",
-        };
-        let model = self.scene.spec.model.label();
-        let material = self.scene.spec.material.clone();
-        let vt_stats: Vec<_> = self.gpu_scene.virtual_materials.iter().map(|m| m.stats()).collect();
-        let table_image = self.overlay.table_image(&self.gpu_scene, self.panel.visible, now);
-        let info = PanelInfo {
-            adapter: &self.facts.adapter,
-            stats: self.last_stats,
-            gpu_times: self.renderer.gpu_times,
-            msaa: self.renderer.samples,
-            wireframe_by,
-            model: &model,
-            material: material.as_deref(),
-            bundled_materials: &self.facts.bundled_materials,
-            notes: &self.facts.notes,
-            fallback: self.fallback.as_deref(),
-            vt: &vt_stats,
-            cache_image: self.overlay.cache_image,
-            table_image,
-        };
-        let mut actions = Vec::new();
-        let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);
-        let full = self.overlay.ctx.run_ui(raw_input, |ui| {
-            if panel.visible {
-                actions = ui::panel(ui, panel, settings, camera, &info);
-            }
-        });
-        self.overlay.state.handle_platform_output(&self.window, full.platform_output);
-        self.overlay.note_scale(full.pixels_per_point);
-        let paint_jobs = self.overlay.ctx.tessellate(full.shapes, full.pixels_per_point);
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [self.surface.config.width, self.surface.config.height],
-            pixels_per_point: full.pixels_per_point,
-        };
-        let mut textures = full.textures_delta;
-        for (id, deltas) in textures.set.drain() {
-            for delta in deltas {
-                self.overlay.renderer.update_texture(&self.gpu.device, &self.gpu.queue, id, &delta);
-            }
-        }
-        PanelFrame { actions, paint_jobs, screen, textures }
-    }
-
-    /// Pauses rendering while the window is minimised or has no area, and resumes it when
-    /// the window is back; returns whether it is paused.
-    fn pause_while_hidden(&mut self) -> bool {
-        let hidden = self.window.is_minimized() == Some(true) || {
-            let size = self.window.inner_size();
-            size.width == 0 || size.height == 0
-        };
-        if hidden != self.paused {
-            self.paused = hidden;
-            log::info!(
-                "{}",
-                if hidden { "window hidden: rendering paused" } else { "window shown: rendering resumed" }
-            );
-        }
-        hidden
-    }
-
-    /// Draws the frame, panel included, through the renderer's frame driver and presents it.
-    /// With `capture`, the frame is also read back: copied from the surface where its
-    /// textures allow it, or else drawn into an offscreen texture instead (that one frame is
-    /// not presented, and the window keeps the one before).
-    fn draw_and_present(
-        &mut self,
-        frame: wgpu::SurfaceTexture,
-        capture: bool,
-        paint_jobs: &[egui::ClippedPrimitive],
-        screen: &egui_wgpu::ScreenDescriptor,
-    ) -> Result<Option<crate::gpu::ReadbackImage>> {
-        let (width, height) = (self.surface.config.width, self.surface.config.height);
-        let offscreen =
-            (capture && !self.surface.copyable).then(|| Offscreen::new(&self.gpu, &self.renderer, width, height));
-        let texture = offscreen.as_ref().map_or(&frame.texture, |o| &o.texture);
-        let targets = offscreen.as_ref().map_or(&self.targets, |o| &o.targets);
-        let view_as =
-            |format| texture.create_view(&wgpu::TextureViewDescriptor { format: Some(format), ..Default::default() });
-        // The scene through the sRGB view; the panel, which blends in gamma space, through the plain one.
-        let (view, ui_view) = (view_as(self.renderer.color_format), view_as(self.surface.config.format));
-        let readback = capture.then(|| PendingReadback::new(&self.gpu.device, texture)).transpose()?;
-
-        let mut ui_encoder =
-            self.gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("panel uploads") });
-        let mut before = self.overlay.renderer.update_buffers(
-            &self.gpu.device,
-            &self.gpu.queue,
-            &mut ui_encoder,
-            paint_jobs,
-            screen,
-        );
-        before.push(ui_encoder.finish());
-        let overlay = &self.overlay;
-        let mut after = |encoder: &mut wgpu::CommandEncoder| {
-            overlay.draw(encoder, &ui_view, paint_jobs, screen);
-            if let Some(r) = &readback {
-                r.record(encoder, texture);
-            }
-        };
-        let extras = FrameExtras { before, after: Some(&mut after), wait: false };
-        let (camera, settings) = (&self.camera, &self.settings);
-        let gpu_scene = &mut self.gpu_scene;
-        self.last_stats = if self.panel.compare.on {
-            let choice = self.panel.compare.choice;
-            let right = choice.right.apply(settings);
-            let split = Split { left: settings, right: &right, divider: choice.divider };
-            self.renderer.draw_split(&self.gpu, gpu_scene, (targets, &view), camera, split, extras)?[0]
-        } else {
-            self.renderer.draw_frame(&self.gpu, gpu_scene, (targets, &view), (camera, settings), extras)?
-        };
-        self.note_fallback();
-        if offscreen.is_none() {
-            self.surface.present(&self.gpu, frame);
-        }
-        readback.map(|r| r.finish(&self.gpu.device)).transpose()
-    }
-}
-
-/// What the panel asked for in one frame, and what egui draws.
-struct PanelFrame {
-    actions: Vec<PanelAction>,
-    paint_jobs: Vec<egui::ClippedPrimitive>,
-    screen: egui_wgpu::ScreenDescriptor,
-    /// Its textures: those set were uploaded; those to free go after the frame.
-    textures: egui::TexturesDelta,
-}
-
-/// What the panel shows that changes only with the scene.
-struct PanelFacts {
-    adapter: String,
-    bundled_materials: Vec<String>,
-    /// The scene's warnings, made when it loads.
-    notes: Vec<String>,
-}
-
-impl PanelFacts {
-    fn new(gpu: &GpuContext, scene: &Scene) -> Self {
-        let mut bundled_materials = crate::assets::bundled_material_names();
-        bundled_materials.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
-        bundled_materials.push(crate::scene::DEFAULT_TERRAIN_MATERIAL.to_string());
-        Self { adapter: gpu.adapter_name(), bundled_materials, notes: scene.notes() }
-    }
 }
 
 /// The virtual texture's settings, and those the panel's switch turns it on with.
 struct VtChoice {
     /// `None` while materials are plain textures.
-    current: Option<crate::render::vt_gpu::VtConfig>,
-    default: crate::render::vt_gpu::VtConfig,
+    current: Option<crate::render::materials::virtual_texture::VtConfig>,
+    default: crate::render::materials::virtual_texture::VtConfig,
 }
 
 /// Fails in plain words where no display server is named, before winit tries one.
@@ -661,5 +360,21 @@ mod tests {
         let e = "os error at /home/u/.cargo/registry/src/i/winit-0.30.13/src/platform_impl/linux/mod.rs:765: failed to open display";
         assert_eq!(super::without_source_location(&e), "failed to open display");
         assert_eq!(super::without_source_location(&"no location here"), "no location here");
+    }
+
+    #[test]
+    fn digit_keys_select_the_table_s_techniques() {
+        use crate::settings::SurfaceDetail;
+        use winit::keyboard::KeyCode;
+        assert_eq!(
+            super::events::digit(KeyCode::Digit3).and_then(SurfaceDetail::by_key),
+            Some(SurfaceDetail::Displacement)
+        );
+        assert_eq!(
+            super::events::digit(KeyCode::Numpad8).and_then(SurfaceDetail::by_key),
+            Some(SurfaceDetail::PomShadow)
+        );
+        assert_eq!(super::events::digit(KeyCode::Digit0), Some(0));
+        assert_eq!(super::events::digit(KeyCode::KeyW), None);
     }
 }

@@ -128,7 +128,7 @@ impl Overlay {
         jobs: &[egui::ClippedPrimitive],
         screen: &egui_wgpu::ScreenDescriptor,
     ) {
-        let mut pass = crate::render::pipeline::begin_overlay_pass(encoder, view, "egui").forget_lifetime();
+        let mut pass = crate::render::base::pipeline::begin_overlay_pass(encoder, view, "egui").forget_lifetime();
         self.renderer.render(&mut pass, jobs, screen);
     }
 }

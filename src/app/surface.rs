@@ -104,6 +104,9 @@ pub struct WindowSurface {
     reconfigure_after_present: bool,
     /// Faults still to inject, by frame (`FAULTS_VAR`).
     faults: Vec<(u64, SurfaceFault)>,
+    /// The size of the last frame presented, logged when it changes: the window shows a frame
+    /// of its new size only from then on (the window test waits for it).
+    presented: (u32, u32),
 }
 
 impl WindowSurface {
@@ -151,7 +154,7 @@ impl WindowSurface {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         // A window larger than the adapter's textures or the target budget is one error line.
-        crate::render::targets::check_frame_size(gpu, scene_format, msaa, config.width, config.height, false)?;
+        crate::render::record::targets::check_frame_size(gpu, scene_format, msaa, config.width, config.height, false)?;
         surface.configure(&gpu.device, &config);
         Ok(Self {
             window,
@@ -161,6 +164,7 @@ impl WindowSurface {
             copyable,
             reconfigure_after_present: false,
             faults: faults.at,
+            presented: (0, 0),
         })
     }
 
@@ -217,7 +221,11 @@ impl WindowSurface {
     /// Presents `frame`, and configures the surface again where it no longer matched.
     pub fn present(&mut self, gpu: &GpuContext, frame: wgpu::SurfaceTexture) {
         self.window.pre_present_notify();
+        let size = (frame.texture.width(), frame.texture.height());
         gpu.queue.present(frame);
+        if size != std::mem::replace(&mut self.presented, size) {
+            log::debug!("presented a frame at {}×{}", size.0, size.1);
+        }
         if std::mem::take(&mut self.reconfigure_after_present) {
             self.surface.configure(&gpu.device, &self.config);
         }

@@ -7,10 +7,16 @@ use std::collections::VecDeque;
 use egui::{Color32, Pos2, Stroke};
 
 use crate::assets::models::BuiltinModel;
-use crate::render::compare::{Side, SplitChoice};
+use crate::render::record::compare::{Side, SplitChoice};
 use crate::scene::camera::{Camera, FOV_MAX_DEG, FOV_MIN_DEG};
 use crate::settings::{Light, LightKind, MAX_LIGHTS, RenderSettings, SurfaceDetail, TessMode};
 use crate::tess::MAX_LEVEL;
+
+mod lights;
+mod readouts;
+
+use lights::light_section;
+use readouts::{level_legend, stats_section, vt_section};
 
 const HISTORY: usize = 240;
 
@@ -40,13 +46,16 @@ pub struct PanelState {
     pub path: String,
     /// Paths loaded this run, newest first.
     pub recent: Vec<String>,
+    /// Keep the frame-time governor's choice as it is.
+    pub hold_governor: bool,
 }
 
 impl PanelState {
     pub fn new(visible: bool, speed: f32, compare: Option<SplitChoice>) -> Self {
         let frame_times = VecDeque::with_capacity(HISTORY);
         let (path, recent) = (String::new(), Vec::new());
-        Self { visible, compare: CompareState::new(compare), frame_times, speed, error: None, path, recent }
+        let compare = CompareState::new(compare);
+        Self { visible, compare, frame_times, speed, error: None, path, recent, hold_governor: false }
     }
 
     /// Puts `path` first in the list of this run's paths.
@@ -107,11 +116,17 @@ pub struct PanelInfo<'a> {
     /// The technique is drawn as normal mapping on some material, and why.
     pub fallback: Option<&'a str>,
     /// Per material, when the scene reads them through virtual textures.
-    pub vt: &'a [crate::render::vt_gpu::VtStats],
+    pub vt: &'a [crate::render::materials::virtual_texture::VtStats],
     /// The first virtual material's colour cache as an egui image.
     pub cache_image: Option<egui::TextureId>,
     /// Its page table as a picture, with its size.
     pub table_image: Option<(egui::TextureId, egui::Vec2)>,
+    /// The frame-time governor's choice in words, when it is on.
+    pub governor: Option<&'a str>,
+    /// Whether the governor has coarsened anything.
+    pub governed: bool,
+    /// The pixels a segment adaptive tessellation drew with (the governor's, where it chose).
+    pub drawn_pixels: f32,
 }
 
 pub fn panel(
@@ -123,22 +138,20 @@ pub fn panel(
 ) -> Vec<PanelAction> {
     let mut actions = Vec::new();
     egui::Panel::left("tessera-panel").resizable(false).default_size(250.0).show(ui, |ui| {
+        // Above the scrolled sections, so that it stays in sight however far they scroll.
+        ui.strong(status_line(state, settings, info));
+        ui.separator();
         egui::ScrollArea::vertical().show(ui, |ui| {
-            ui.heading("tessera");
-            technique_section(ui, settings);
-            ui.separator();
-            compare_section(ui, &mut state.compare);
-            ui.separator();
-            scene_section(ui, state, info, &mut actions);
-            ui.separator();
-            ui.label("Light");
-            light_section(ui, settings);
-            ui.separator();
-            camera_section(ui, state, camera, &mut actions);
-            ui.separator();
-            vt_section(ui, info, settings, &mut actions);
-            ui.separator();
-            stats_section(ui, state, info);
+            section(ui, "Technique", true, |ui| {
+                technique_section(ui, settings);
+                governor_row(ui, state, info);
+            });
+            section(ui, "Compare", false, |ui| compare_section(ui, &mut state.compare));
+            section(ui, "Scene", true, |ui| scene_section(ui, state, info, &mut actions));
+            section(ui, "Lights", false, |ui| light_section(ui, settings));
+            section(ui, "Camera", false, |ui| camera_section(ui, state, camera, &mut actions));
+            section(ui, "Virtual texture", false, |ui| vt_section(ui, info, settings, &mut actions));
+            section(ui, "Stats", true, |ui| stats_section(ui, state, info));
             if let Some(e) = &state.error {
                 ui.separator();
                 ui.colored_label(Color32::from_rgb(255, 120, 100), e);
@@ -148,9 +161,52 @@ pub fn panel(
     actions
 }
 
+/// One of the panel's sections, folded unless `open` (the common ones), so that the panel
+/// fits a 720-pixel window with them open.
+fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
+    egui::CollapsingHeader::new(title).default_open(open).show(ui, body);
+}
+
+/// The line the panel always shows on top: frame rate and time, triangles, technique and
+/// lighting, the tessellation, and the virtual texture's LOD bias where it is raised.
+pub fn status_line(state: &PanelState, settings: &RenderSettings, info: &PanelInfo) -> String {
+    let ms = state.mean_frame_ms();
+    let fps = if ms > 0.0 { 1000.0 / ms } else { 0.0 };
+    let mut parts = vec![
+        format!("{fps:.1} fps, {ms:.1} ms"),
+        format!("{} triangles", info.stats.triangles),
+        format!(
+            "{}, {}",
+            crate::render::pipelines::techniques::info(settings.detail).name,
+            crate::render::pipelines::lighting::LightingInfo::of(settings.lighting).name
+        ),
+    ];
+    match info.governor.filter(|_| info.governed) {
+        // Its words name the pixels a segment it chose.
+        Some(g) => parts.push(format!("governor: {g}")),
+        None if info.stats.tess_adaptive => parts.push(format!("adaptive {:.2} px a segment", info.drawn_pixels)),
+        None if info.stats.tess_level > 0 => parts.push(format!("level {}", info.stats.tess_level)),
+        None => {}
+    }
+    let bias = info.vt.iter().map(|v| v.lod_bias).fold(0.0, f32::max);
+    if bias > 0.0 {
+        parts.push(format!("LOD bias {bias}"));
+    }
+    parts.join(" · ")
+}
+
+/// The frame-time governor's choice, and the switch that holds it.
+fn governor_row(ui: &mut egui::Ui, state: &mut PanelState, info: &PanelInfo) {
+    let Some(text) = info.governor else { return };
+    ui.label(format!("Frame-time governor: {text}"));
+    if ui.checkbox(&mut state.hold_governor, "hold the governor's choice").changed() {
+        log::info!("governor held: {}", state.hold_governor);
+    }
+}
+
 /// The sliders of the settings the current lighting model reads.
 fn lighting_params(ui: &mut egui::Ui, settings: &mut RenderSettings) {
-    use crate::render::lighting::{LightingInfo, LightingParam};
+    use crate::render::pipelines::lighting::{LightingInfo, LightingParam};
     let r = &mut settings.reflectance;
     for param in LightingInfo::of(settings.lighting).params {
         let (value, range, label) = match param {
@@ -168,9 +224,9 @@ fn lighting_params(ui: &mut egui::Ui, settings: &mut RenderSettings) {
 }
 
 fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
-    ui.label("Technique (keys 1 to 8)");
+    ui.label(format!("Technique (keys {})", SurfaceDetail::key_range()));
     for t in SurfaceDetail::ALL {
-        let info = crate::render::techniques::info(t);
+        let info = crate::render::pipelines::techniques::info(t);
         if ui.radio_value(&mut settings.detail, t, info.label).changed() {
             log::info!("technique: {}", info.name);
         }
@@ -190,8 +246,8 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
     if ui.add(egui::Slider::new(&mut settings.lod_bias, -max_bias..=max_bias).text("texture LOD bias")).changed() {
         log::info!("texture LOD bias: {:.2}", settings.lod_bias);
     }
-    let info = crate::render::techniques::info(settings.detail);
-    let tessellated = info.geometry == crate::render::techniques::Geometry::Tessellated;
+    let info = crate::render::pipelines::techniques::info(settings.detail);
+    let tessellated = info.geometry == crate::render::pipelines::techniques::Geometry::Tessellated;
     ui.add_enabled_ui(tessellated, |ui| tessellation_controls(ui, settings));
     ui.add_enabled_ui(info.uses_height, |ui| {
         if ui.add(egui::Slider::new(&mut settings.displace_ratio, -0.5..=0.5).text("displace ratio")).changed() {
@@ -210,10 +266,10 @@ fn technique_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
 
 /// A list of the lighting models; a choice is logged as `what: NAME`.
 fn lighting_choice(ui: &mut egui::Ui, label: &str, model: &mut crate::settings::LightingModel, what: &str) {
-    let current = crate::render::lighting::LightingInfo::of(*model);
+    let current = crate::render::pipelines::lighting::LightingInfo::of(*model);
     egui::ComboBox::from_label(label).selected_text(current.label).show_ui(ui, |ui| {
-        for m in crate::render::lighting::all() {
-            let info = crate::render::lighting::LightingInfo::of(m);
+        for m in crate::render::pipelines::lighting::all() {
+            let info = crate::render::pipelines::lighting::LightingInfo::of(m);
             if ui.selectable_value(model, m, info.label).changed() {
                 log::info!("{what}: {}", info.name);
             }
@@ -230,10 +286,10 @@ fn compare_section(ui: &mut egui::Ui, compare: &mut CompareState) {
     }
     ui.add_enabled_ui(compare.on, |ui| {
         let right = &mut compare.choice.right;
-        let technique = crate::render::techniques::info(right.detail);
+        let technique = crate::render::pipelines::techniques::info(right.detail);
         egui::ComboBox::from_label("right: technique").selected_text(technique.label).show_ui(ui, |ui| {
             for t in SurfaceDetail::ALL {
-                let info = crate::render::techniques::info(t);
+                let info = crate::render::pipelines::techniques::info(t);
                 if ui.selectable_value(&mut right.detail, t, info.label).changed() {
                     log::info!("compare, right side: {}", right.name());
                 }
@@ -347,90 +403,6 @@ fn path_field(ui: &mut egui::Ui, state: &mut PanelState, actions: &mut Vec<Panel
     }
 }
 
-fn light_section(ui: &mut egui::Ui, settings: &mut RenderSettings) {
-    let lights = &mut settings.lights;
-    let mut remove = None;
-    for (i, light) in lights.lights_mut().iter_mut().enumerate() {
-        ui.push_id(i, |ui| {
-            ui.horizontal(|ui| {
-                ui.label(format!("light {}", i + 1));
-                light_kind_choice(ui, i, light);
-                if ui.small_button("remove").clicked() {
-                    remove = Some(i);
-                }
-            });
-            light_editor(ui, i, light);
-        });
-    }
-    if let Some(i) = remove {
-        lights.remove(i);
-        log::info!("light {} removed", i + 1);
-    }
-    if lights.lights().len() < MAX_LIGHTS && ui.button("Add light").clicked() {
-        lights.push(Light::point(glam::Vec3::new(1.0, 1.5, 1.5), 2.0));
-        log::info!("light {} added (point)", lights.lights().len());
-    }
-    if ui.add(egui::Slider::new(&mut lights.ambient, 0.0..=1.0).text("ambient")).changed() {
-        log::info!("ambient: {:.2}", lights.ambient);
-    }
-}
-
-/// Directional or point; switching keeps the light where it appears to come from.
-fn light_kind_choice(ui: &mut egui::Ui, i: usize, light: &mut Light) {
-    let before = light.kind;
-    egui::ComboBox::from_id_salt("kind").selected_text(light.kind.label()).show_ui(ui, |ui| {
-        for kind in LightKind::ALL {
-            ui.selectable_value(&mut light.kind, kind, kind.label());
-        }
-    });
-    if light.kind != before {
-        let distance = 2.0;
-        *light = match light.kind {
-            LightKind::Point => Light { color: light.color, ..Light::point(light.vector * distance, distance) },
-            LightKind::Directional => Light { color: light.color, ..Light::sun(0.0, 0.0) }.towards(light.vector),
-        };
-        log::info!("light {}: {}", i + 1, light.kind.label());
-    }
-}
-
-/// A light's direction or position, colour and intensity.
-fn light_editor(ui: &mut egui::Ui, i: usize, light: &mut Light) {
-    match light.kind {
-        LightKind::Directional => {
-            let (mut az, mut el) = Light::angles_of(light.vector);
-            let a = ui.add(egui::Slider::new(&mut az, -180.0..=180.0).text("azimuth °"));
-            let e = ui.add(egui::Slider::new(&mut el, -89.0..=89.0).text("elevation °"));
-            if a.changed() || e.changed() {
-                light.vector = Light::direction_from_angles(az, el);
-                log::info!("light {}: azimuth {az:.0}°, elevation {el:.0}°", i + 1);
-            }
-        }
-        LightKind::Point => {
-            let mut changed = false;
-            ui.horizontal(|ui| {
-                for (axis, v) in ["x", "y", "z"].iter().zip(light.vector.as_mut()) {
-                    changed |= ui.add(egui::DragValue::new(v).speed(0.02).prefix(format!("{axis} "))).changed();
-                }
-                ui.label("position");
-            });
-            if changed {
-                log::info!("light {}: at {:.2}", i + 1, light.vector);
-            }
-        }
-    }
-    ui.horizontal(|ui| {
-        let mut rgb = light.color.to_array();
-        if ui.color_edit_button_rgb(&mut rgb).changed() {
-            light.color = rgb.into();
-            log::info!("light {}: colour {:.2} {:.2} {:.2}", i + 1, rgb[0], rgb[1], rgb[2]);
-        }
-        let slider = egui::Slider::new(&mut light.intensity, 0.0..=16.0).logarithmic(true).text("intensity");
-        if ui.add(slider).changed() {
-            log::info!("light {}: intensity {:.2}", i + 1, light.intensity);
-        }
-    });
-}
-
 fn camera_section(ui: &mut egui::Ui, state: &mut PanelState, camera: &mut Camera, actions: &mut Vec<PanelAction>) {
     ui.label("Camera (WASD, Q/E, Shift; right drag looks; wheel zooms)");
     let mut fov = camera.fov_y.to_degrees();
@@ -446,156 +418,48 @@ fn camera_section(ui: &mut egui::Ui, state: &mut PanelState, camera: &mut Camera
     }
 }
 
-fn vt_section(ui: &mut egui::Ui, info: &PanelInfo, settings: &mut RenderSettings, actions: &mut Vec<PanelAction>) {
-    let mut on = !info.vt.is_empty();
-    if ui.checkbox(&mut on, "Virtual texture").changed() {
-        actions.push(PanelAction::VirtualTextures(on));
-    }
-    if on {
-        ui.horizontal(|ui| {
-            ui.label("debug view");
-            for d in crate::settings::VtDebug::ALL {
-                ui.radio_value(&mut settings.vt_debug, d, d.label());
-            }
-        });
-    }
-    for (i, s) in info.vt.iter().enumerate() {
-        ui.label(format!("material {i}: {} / {} pages resident", s.resident_pages, s.capacity));
-        ui.label(format!(
-            "faults {} and uploads {} this frame; hit rate {:.1} %",
-            s.faults_last_frame,
-            s.uploads_last_frame,
-            s.hit_rate * 100.0
-        ));
-        ui.label(format!(
-            "LOD bias {}, {} in flight, {:.0} MiB on the GPU",
-            s.lod_bias,
-            s.in_flight,
-            s.gpu_bytes as f64 / f64::from(1u32 << 20)
-        ));
-    }
-    if let Some(id) = info.cache_image {
-        egui::CollapsingHeader::new("colour cache").show(ui, |ui| {
-            let side = ui.available_width();
-            ui.image((id, egui::vec2(side, side)));
-        });
-    }
-    if let Some((id, size)) = info.table_image {
-        egui::CollapsingHeader::new("page table").show(ui, |ui| {
-            ui.small("level 0 on top, coarser levels in the row below; colour: the level an entry leads to (as in the mip view), bright where its own page is resident, dark where it falls back");
-            let width = ui.available_width();
-            ui.image((id, egui::vec2(width, width * size.y / size.x.max(1.0))));
-        });
-    }
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelInfo) {
-    let ms = state.mean_frame_ms();
-    ui.label(format!("{:.1} fps, {:.2} ms a frame", if ms > 0.0 { 1000.0 / ms } else { 0.0 }, ms));
-    frame_time_graph(ui, &state.frame_times);
-    ui.label(format!("triangles drawn: {}", info.stats.triangles));
-    if info.stats.tess_level > 0 {
-        ui.label(format!("tessellation level {}", info.stats.tess_level));
-    }
-    if let Some(a) = &info.stats.adaptive {
-        adaptive_stats(ui, a);
-    }
-    if info.stats.tess_clamped {
-        ui.colored_label(Color32::from_rgb(255, 190, 90), "level clamped: the mesh would exceed the triangle budget");
-    }
-    if let Some(note) = info.fallback {
-        ui.colored_label(Color32::from_rgb(255, 190, 90), note);
-    }
-    if info.stats.displacement_unavailable {
-        ui.colored_label(
-            Color32::from_rgb(255, 190, 90),
-            "displacement unavailable for this mesh: drawing normal mapping",
-        );
-    }
-    if info.stats.adaptive_unavailable {
-        ui.colored_label(
-            Color32::from_rgb(255, 190, 90),
-            "adaptive tessellation unavailable at this budget (see the log): drawing uniform levels",
-        );
-    }
-    if info.stats.tess_level > 0 || info.stats.tess_adaptive {
-        ui.label(if info.stats.visibility { "shaded through the visibility buffer" } else { "shaded forward" });
-    }
-    if let Some(why) = info.stats.visibility_fallback {
-        ui.colored_label(Color32::from_rgb(255, 190, 90), format!("visibility buffer off: {}", why.describe()));
-    }
-    let ms = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} ms"));
-    let t = &info.gpu_times;
-    if info.stats.tess_adaptive {
-        let passes = format!("levels {}, patterns {}, domain {}", ms(t.levels_ms), ms(t.patterns_ms), ms(t.domain_ms));
-        ui.label(format!("GPU: {passes}, draw {}", ms(t.draw_ms)));
-    } else {
-        ui.label(format!("GPU: pre-pass {}, domain {}, draw {}", ms(t.prepass_ms), ms(t.domain_ms), ms(t.draw_ms)));
-    }
-    if info.stats.visibility {
-        ui.label(format!("GPU: visibility shading {}", ms(t.shade_ms)));
-    }
-    if t.feedback_ms.is_some() {
-        ui.label(format!("GPU: feedback pass {}", ms(t.feedback_ms)));
-    }
-    ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
-    ui.label(format!("GPU: {}", info.adapter));
-    ui.small("F1 panel, F12 screenshot, Esc quit");
-}
-
-/// The level view's colours and the levels each stands for.
-fn level_legend(ui: &mut egui::Ui) {
-    use crate::render::adaptive::{BUCKET_LABELS, LEVEL_COLOURS};
-    ui.horizontal_wrapped(|ui| {
-        for (label, [r, g, b]) in BUCKET_LABELS.iter().zip(LEVEL_COLOURS) {
-            let byte = |v: f32| (v * 255.0).round() as u8;
-            let c = Color32::from_rgb(byte(r), byte(g), byte(b));
-            ui.label(egui::RichText::new(format!("■ {label}")).color(c));
+    fn info_with(vt: &[crate::render::materials::virtual_texture::VtStats], triangles: u64) -> PanelInfo<'_> {
+        let stats = crate::render::FrameStats { triangles, ..Default::default() };
+        PanelInfo {
+            adapter: "test",
+            stats,
+            gpu_times: Default::default(),
+            msaa: 4,
+            wireframe_by: "PolygonLine",
+            model: "cube",
+            material: None,
+            bundled_materials: &[],
+            notes: &[],
+            fallback: None,
+            vt,
+            cache_image: None,
+            table_image: None,
+            governor: None,
+            governed: false,
+            drawn_pixels: 0.75,
         }
-    });
-    ui.small("patch interiors by inner level, edges by their own level");
-}
-
-/// What adaptive tessellation made of the last frame whose counters came back.
-fn adaptive_stats(ui: &mut egui::Ui, a: &crate::render::adaptive::AdaptiveStats) {
-    ui.label(format!("adaptive: {} patches culled, {} drawn flat", a.patches_culled, a.patches_flat));
-    if a.budget_scaled {
-        ui.colored_label(
-            Color32::from_rgb(255, 190, 90),
-            format!("over the triangle budget: {} wanted, every level lowered", a.wanted),
-        );
     }
-    if a.patches_dropped > 0 {
-        ui.colored_label(
-            Color32::from_rgb(255, 120, 90),
-            format!("{} patches did not fit the budget", a.patches_dropped),
-        );
-    }
-    let labels = crate::render::adaptive::BUCKET_LABELS;
-    let histogram: Vec<String> = labels.iter().zip(a.histogram).map(|(l, n)| format!("{l}: {n}")).collect();
-    ui.small(format!("patches by inner level: {}", histogram.join(", ")));
-}
 
-/// Frame times as a line over the last few seconds, scaled to the slowest frame shown.
-fn frame_time_graph(ui: &mut egui::Ui, times: &VecDeque<f32>) {
-    let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width(), 60.0), egui::Sense::hover());
-    let painter = ui.painter_at(rect);
-    painter.rect_filled(rect, 2.0, Color32::from_gray(24));
-    let max = times.iter().copied().fold(1.0f32, f32::max);
-    let points: Vec<Pos2> = times
-        .iter()
-        .enumerate()
-        .map(|(i, &t)| {
-            let x = rect.left() + rect.width() * i as f32 / (HISTORY - 1) as f32;
-            Pos2::new(x, rect.bottom() - rect.height() * (t / max).min(1.0))
-        })
-        .collect();
-    painter.add(egui::Shape::line(points, Stroke::new(1.5, Color32::from_rgb(120, 200, 255))));
-    painter.text(
-        rect.left_top() + egui::vec2(4.0, 2.0),
-        egui::Align2::LEFT_TOP,
-        format!("{max:.1} ms"),
-        egui::FontId::monospace(10.0),
-        Color32::GRAY,
-    );
+    #[test]
+    fn the_status_line_names_the_frame_and_a_raised_lod_bias() {
+        let mut state = PanelState::new(true, 1.0, None);
+        state.push_frame_time(100.0);
+        let settings = RenderSettings::default();
+        let line = status_line(&state, &settings, &info_with(&[], 5120));
+        assert_eq!(line, "10.0 fps, 100.0 ms · 5120 triangles · normal-map, blinn-phong");
+        let raised = [crate::render::materials::virtual_texture::VtStats { lod_bias: 2.0, ..Default::default() }];
+        assert!(status_line(&state, &settings, &info_with(&raised, 5120)).ends_with(" · LOD bias 2"));
+        let settled = [crate::render::materials::virtual_texture::VtStats::default()];
+        assert!(!status_line(&state, &settings, &info_with(&settled, 5120)).contains("LOD bias"));
+        let adaptive = crate::render::FrameStats { tess_adaptive: true, ..Default::default() };
+        let info = PanelInfo { stats: adaptive, ..info_with(&[], 0) };
+        assert!(status_line(&state, &settings, &info).ends_with(" · adaptive 0.75 px a segment"));
+        let choice = "adaptive 16.0 px a segment, scale 0.25 (target 100 ms)";
+        let governed = PanelInfo { governor: Some(choice), governed: true, ..info };
+        assert!(status_line(&state, &settings, &governed).ends_with(&format!(" · governor: {choice}")));
+    }
 }

@@ -14,10 +14,13 @@ use crate::gpu::{GpuContext, ReadbackImage};
 use crate::render::{GpuScene, GpuTimes, Offscreen};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{AdaptiveTess, RenderSettings, Shading, SurfaceDetail, TessMode};
+use crate::settings::{AdaptiveTess, InnerLevel, RenderSettings, Shading, SurfaceDetail, TessMode};
 
 /// The target pixels per segment the report tries.
-const PIXELS: [f32; 6] = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
+const PIXELS: [f32; 7] = [0.5, 0.75, 1.0, 2.0, 4.0, 8.0, 16.0];
+/// The targets also measured with the finest-outer inner level, through the visibility
+/// buffer, so that the table shows what the area rule buys at each look.
+const FINEST_PIXELS: [f32; 2] = [1.0, 2.0];
 /// Each shading path is measured up to this target (past it, triangles are large and the
 /// visibility buffer only adds its pass).
 const VISIBILITY_PIXELS: f32 = 4.0;
@@ -32,6 +35,8 @@ pub struct AdaptiveRow {
     pub pixels: Option<f32>,
     /// How displacement's pixels were shaded: "forward" or "visibility" (`settings::Shading`).
     pub shading: String,
+    /// Adaptive mode's inner-level rule (`settings::InnerLevel`): "area" or "finest".
+    pub inner: Option<String>,
     pub triangles_per_frame: u64,
     /// Triangles over uniform 64's.
     pub share_of_level_64: f64,
@@ -69,9 +74,9 @@ pub struct AdaptiveReport {
     pub runs: u32,
     pub rows: Vec<AdaptiveRow>,
     /// What the flatness rule saves, per model and material.
-    pub flatness: Vec<super::terrain::FlatnessRow>,
+    pub flatness: Vec<super::flatness::FlatnessRow>,
     /// Over the default scene, frame by frame.
-    pub fly_through: super::terrain::Flight,
+    pub fly_through: super::fly_through::Flight,
 }
 
 /// One measured case before it is compared.
@@ -80,6 +85,7 @@ struct Measured {
     level: Option<u32>,
     pixels: Option<f32>,
     shading: Shading,
+    inner: Option<InnerLevel>,
     ms: f64,
     image: ReadbackImage,
     triangles: u64,
@@ -95,8 +101,8 @@ pub(super) fn run(args: &BenchOptions, bench: &mut Bencher, reference: &Offscree
     for model in models {
         rows.extend(model_rows(bench, reference, model)?);
     }
-    let flatness = super::terrain::flatness(bench)?;
-    let fly_through = super::terrain::fly(bench, if args.quick { 8 } else { 48 })?;
+    let flatness = super::flatness::flatness(bench)?;
+    let fly_through = super::fly_through::fly(bench, if args.quick { 8 } else { 48 })?;
     let (width, height) = (bench.offscreen.targets.width, bench.offscreen.targets.height);
     let (frames, runs, msaa) = (bench.frames, bench.runs, bench.renderer.samples);
     Ok(AdaptiveReport {
@@ -143,6 +149,11 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
             cases.push(measure(bench, gpu, &mut gpu_scene, ("adaptive", None, Some(p)), &settings)?);
         }
     }
+    for p in FINEST_PIXELS {
+        let mut settings = displaced(TessMode::Adaptive, 16, p, visibility);
+        settings.adaptive.inner = InnerLevel::Finest;
+        cases.push(measure(bench, gpu, &mut gpu_scene, ("adaptive", None, Some(p)), &settings)?);
+    }
     let normal_ms = cases[0].ms;
     let level64 = &cases[2];
     let floor = flip_over_model(&truth, &level64.image, background);
@@ -157,6 +168,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
                 level: c.level,
                 pixels: c.pixels,
                 shading: c.shading.name().to_string(),
+                inner: c.inner.map(|i| i.name().to_string()),
                 triangles_per_frame: c.triangles,
                 share_of_level_64: c.triangles as f64 / level64_triangles,
                 ms_per_frame: c.ms,
@@ -191,12 +203,18 @@ fn measure(
     let (image, stats) = bench.offscreen.render(gpu, &mut bench.renderer, scene, &Camera::default(), settings)?;
     let times = bench.renderer.gpu_times;
     let shading = if stats.visibility { Shading::Visibility } else { Shading::Forward };
-    eprintln!("  {test} {level:?} {pixels:?} {}: {ms:.1} ms a frame, {} triangles", shading.name(), stats.triangles);
+    let inner = (settings.tess_mode == TessMode::Adaptive).then_some(settings.adaptive.inner);
+    eprintln!(
+        "  {test} {level:?} {pixels:?} {inner:?} {}: {ms:.1} ms a frame, {} triangles",
+        shading.name(),
+        stats.triangles
+    );
     Ok(Measured {
         test,
         level,
         pixels,
         shading,
+        inner,
         ms,
         image,
         triangles: stats.triangles,
@@ -223,6 +241,9 @@ pub fn markdown(r: &AdaptiveReport) -> String {
     for c in &r.rows {
         let test = match (c.level, c.pixels) {
             (Some(l), _) => format!("uniform {l}"),
+            (_, Some(p)) if c.inner.as_deref() == Some(InnerLevel::Finest.name()) => {
+                format!("adaptive, {p} px a segment, finest inner")
+            }
             (_, Some(p)) => format!("adaptive, {p} px a segment"),
             _ => c.test.clone(),
         };
@@ -251,5 +272,5 @@ pub fn markdown(r: &AdaptiveReport) -> String {
             c.patches_culled.map_or("–".to_string(), |n| n.to_string()),
         );
     }
-    out + &super::terrain::markdown(&r.flatness, &r.fly_through)
+    out + &super::flatness::markdown(&r.flatness) + &super::fly_through::markdown(&r.fly_through)
 }

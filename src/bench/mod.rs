@@ -5,10 +5,11 @@
 
 pub mod adaptive;
 pub mod cpu_time;
+pub mod flatness;
+pub mod fly_through;
 pub mod quality;
 pub mod report;
 pub mod techniques;
-pub mod terrain;
 pub mod vt;
 
 use std::path::PathBuf;
@@ -20,8 +21,8 @@ use serde::Serialize;
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
 use crate::output::refuse_overwrite;
-use crate::render::raw::RawPass;
-use crate::render::vt_gpu::VtConfig;
+use crate::render::materials::virtual_texture::VtConfig;
+use crate::render::record::raw::RawPass;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -259,7 +260,7 @@ fn run_mode(args: &BenchOptions) -> Result<ModeOutput> {
     let width = args.width.unwrap_or(if args.quick { 320 } else { 640 });
     let height = args.height.unwrap_or(if args.quick { 180 } else { 360 });
     let gpu = GpuContext::headless()?;
-    let mut config = RendererConfig::new(crate::render::targets::HEADLESS_FORMAT);
+    let mut config = RendererConfig::new(crate::render::HEADLESS_FORMAT);
     config.msaa = args.msaa;
     config.anisotropy = args.anisotropy;
     let renderer = Renderer::new(&gpu, config.clone())?;
@@ -271,7 +272,7 @@ fn run_mode(args: &BenchOptions) -> Result<ModeOutput> {
             gpu.adapter_name()
         );
         // The same virtual textures with their page requests from a separate pass, beside.
-        config.feedback = crate::render::feedback::FeedbackSource::SeparatePass;
+        config.feedback = crate::render::materials::feedback::FeedbackSource::SeparatePass;
         let separate = Renderer::new(&gpu, config)?;
         let report = vt::run(args, &gpu, (renderer, separate), offscreen, (frames, runs))?;
         return ModeOutput::of(vt::markdown(&report), &report);

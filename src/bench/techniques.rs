@@ -13,7 +13,7 @@ use super::{BenchOptions, Bencher, significant};
 use crate::assets::models::BuiltinModel;
 use crate::chart::{Scatter, ScatterPoint, ScatterSeries};
 use crate::render::Offscreen;
-use crate::render::techniques;
+use crate::render::pipelines::techniques;
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail, TessMode};

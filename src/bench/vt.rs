@@ -13,8 +13,8 @@ use super::cpu_time::process_cpu_ns;
 use super::{BenchOptions, median, percentile};
 use crate::assets::models::BuiltinModel;
 use crate::gpu::GpuContext;
-use crate::render::techniques::{self, Geometry};
-use crate::render::vt_gpu::VtConfig;
+use crate::render::materials::virtual_texture::VtConfig;
+use crate::render::pipelines::techniques::{self, Geometry};
 use crate::render::{FrameExtras, GpuScene, GpuTimes, Offscreen, Renderer};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -332,7 +332,7 @@ fn fly_through(
 
 /// Frames a settled texture must stay settled: the main pass's requests come from one pixel
 /// of each tile a frame, so one frame without a miss says little until every pixel has asked.
-const SETTLED_FOR: u32 = crate::render::feedback::TILE * crate::render::feedback::TILE;
+const SETTLED_FOR: u32 = crate::render::materials::feedback::TILE * crate::render::materials::feedback::TILE;
 
 /// Frames from a fresh upload of `scene` (its pinned levels only) until its texture settles
 /// at `camera` and stays settled for `SETTLED_FOR` frames (at most 300).

@@ -1,7 +1,7 @@
 //! Structs shared with WGSL, declared once in Rust with named fields (`gpu_struct!`), and the
 //! check that holds each to the WGSL struct of the same name: every field at the same offset,
 //! of the same size and scalar kind, and the same total size. The tests run it over every
-//! composed shader (`render::shaders`), so a field renamed, moved or retyped on one side fails
+//! composed shader (`render::pipelines::shaders`), so a field renamed, moved or retyped on one side fails
 //! there rather than on the GPU.
 
 use anyhow::{Result, anyhow, bail};

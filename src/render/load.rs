@@ -3,8 +3,9 @@
 
 use anyhow::{Result, bail};
 
-use super::vt_gpu::VtConfig;
-use super::{GpuScene, Renderer, RendererConfig};
+use super::materials::virtual_texture::VtConfig;
+use super::record::gpu_scene::GpuScene;
+use super::renderer::{Renderer, RendererConfig};
 use crate::gpu::GpuContext;
 use crate::scene::{Scene, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail};
@@ -24,7 +25,7 @@ pub struct SceneSetup {
     /// ([`SceneSetup::renderer_config`]).
     pub renderer: RendererConfig,
     /// Compare mode's right side and divider, where the frame starts split.
-    pub compare: Option<super::compare::SplitChoice>,
+    pub compare: Option<super::record::compare::SplitChoice>,
 }
 
 impl SceneSetup {
@@ -41,7 +42,7 @@ pub fn check_scene_fits(scene: &Scene, detail: Option<SurfaceDetail>, virtual_te
     if let Some(m) = scene.materials.iter().find(|m| m.virtual_only && !virtual_textures) {
         bail!("material {}: it exists only as a virtual texture; turn the virtual texture on (--vt on)", m.name);
     }
-    if let Some(t) = detail.map(super::techniques::info).filter(|t| !scene.mesh.has_uvs && t.needs_uvs) {
+    if let Some(t) = detail.map(super::pipelines::techniques::info).filter(|t| !scene.mesh.has_uvs && t.needs_uvs) {
         bail!(
             "{}: the model has no texture coordinates (OBJ vt lines, glTF TEXCOORD_0), which {} needs; use --technique blinn-phong",
             scene.mesh.source.display(),

@@ -12,6 +12,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use crate::assets::models::BuiltinModel;
+use crate::surface_detail::SurfaceDetail;
 use material::{DEFAULT_MATERIAL, MapOverrides, Material, MaterialSpec};
 use mesh::Mesh;
 
@@ -65,11 +66,20 @@ impl ModelChoice {
         camera::Camera::looking_at(position, target, camera::Camera::default().fov_y)
     }
 
+    /// The surface-detail technique the model is shown with unless the user picks one: the
+    /// terrain is displaced (what it is for), the rest normal-mapped.
+    pub fn default_detail(&self) -> SurfaceDetail {
+        match self {
+            ModelChoice::Builtin(BuiltinModel::Terrain) => SurfaceDetail::Displacement,
+            _ => SurfaceDetail::NormalMap,
+        }
+    }
+
     /// The displace ratio the model is shown with unless the user picks one, where it has its
     /// own (`None`: the settings' default): the terrain's material is made for the terrain's.
     pub fn own_displace_ratio(&self) -> Option<f32> {
         match self {
-            ModelChoice::Builtin(BuiltinModel::Terrain) => Some(crate::vt::terrain::DISPLACE_RATIO),
+            ModelChoice::Builtin(BuiltinModel::Terrain) => Some(crate::vt::procedural_terrain::DISPLACE_RATIO),
             _ => None,
         }
     }

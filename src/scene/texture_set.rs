@@ -43,7 +43,7 @@ impl MapRole {
     }
 }
 
-/// Every name a map goes by, words run together; the README's table lists the same.
+/// Every name a map goes by, words run together; docs/assets.md's table lists the same.
 const NAMES: &[(&str, MapRole)] = &[
     ("color", MapRole::Color),
     ("colour", MapRole::Color),

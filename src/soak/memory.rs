@@ -105,10 +105,9 @@ impl GpuObjects {
 /// Memory growth in percent: from frame [`RSS_FRAME`] to the end, as read, and the growth
 /// judged.
 ///
-/// Resident memory and the C heap are poor leak detectors on lavapipe: both hold the driver,
-/// whose glibc arenas, JIT code and caches of compiled shader variants come and go by tens of
-/// MiB between two readings of the same scene in the same state (heaptrack puts those bytes
-/// in `libvulkan_lvp.so`, on its queue thread). So the quantity judged is what tessera holds
+/// Resident memory and the C heap are poor leak detectors on a CPU adapter: both hold the
+/// driver, whose arenas and shader caches come and go between two readings of the same state
+/// (docs/benchmarks.md, Soak). So the quantity judged is what tessera holds
 /// ([`MemorySample::held_bytes`]: its Rust heap and its device memory), which a leaked scene,
 /// texture, buffer or pipeline raises and the driver's caches do not. Where the Rust heap is
 /// not counted it is the C heap, and off glibc the trimmed resident set.

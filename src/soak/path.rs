@@ -289,7 +289,7 @@ impl<'a> Planner<'a> {
             self.detail = others[combo / MATERIALS.len()];
             (BASE_MODEL, MATERIALS[combo % MATERIALS.len()])
         };
-        let name = crate::render::techniques::info(self.detail).name;
+        let name = crate::render::pipelines::techniques::info(self.detail).name;
         let capped = self.config.capped_level(model, self.level, self.wireframe);
         let level =
             if self.detail == SurfaceDetail::Displacement { format!(" at level {capped}") } else { String::new() };
@@ -321,7 +321,7 @@ impl<'a> Planner<'a> {
             "back to the start for a memory reading: {} in {}, {w}×{h}, {}",
             self.model.name(),
             self.material,
-            crate::render::techniques::info(self.detail).name
+            crate::render::pipelines::techniques::info(self.detail).name
         ));
     }
 
@@ -350,7 +350,7 @@ impl<'a> Planner<'a> {
         self.detail = pick_other(&mut self.rng, &SurfaceDetail::ALL, self.detail);
         let in_shader_edit = self.shader_frame.is_some_and(|b| (b..=b + FRAMES_ON_OLD_SHADERS).contains(&f));
         self.wireframe = self.rng.chance(0.1) && !in_shader_edit;
-        let mut change = format!("technique {}", crate::render::techniques::info(self.detail).name);
+        let mut change = format!("technique {}", crate::render::pipelines::techniques::info(self.detail).name);
         if self.detail == SurfaceDetail::Displacement {
             self.level = pick_level(&mut self.rng);
             self.ratio = self.rng.pick(&DISPLACE_RATIOS);
@@ -454,7 +454,7 @@ pub fn path_checksum(steps: &[Step]) -> u64 {
         eat(s.material.as_bytes());
         eat(&s.size.0.to_le_bytes());
         eat(&s.size.1.to_le_bytes());
-        eat(crate::render::techniques::info(s.detail).name.as_bytes());
+        eat(crate::render::pipelines::techniques::info(s.detail).name.as_bytes());
         eat(&s.tess_level.to_le_bytes());
         eat(&s.displace_ratio.to_bits().to_le_bytes());
         eat(&[u8::from(s.reload), u8::from(s.resize), u8::from(s.wireframe)]);

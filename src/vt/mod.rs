@@ -11,9 +11,9 @@ pub mod noise;
 pub mod page_file;
 pub mod policy;
 pub mod procedural;
+pub mod procedural_terrain;
 pub mod source;
 pub mod streamer;
-pub mod terrain;
 
 use std::sync::Arc;
 
@@ -35,7 +35,7 @@ impl Generated {
             if let Some(rest) = name.strip_prefix("procedural") {
                 (Self::Rock, rest, "procedural", procedural::DEFAULT_SIZE)
             } else if let Some(rest) = name.strip_prefix("terrain") {
-                (Self::Terrain, rest, "terrain", terrain::DEFAULT_SIZE)
+                (Self::Terrain, rest, "terrain", procedural_terrain::DEFAULT_SIZE)
             } else {
                 return None;
             };
@@ -72,7 +72,7 @@ impl Generated {
     pub fn source(self) -> Result<Arc<dyn source::PageSource>> {
         Ok(match self {
             Self::Rock(s) => Arc::new(procedural::ProceduralRock::new(s, 1)?),
-            Self::Terrain(s) => Arc::new(terrain::ProceduralTerrain::new(s, 1)?),
+            Self::Terrain(s) => Arc::new(procedural_terrain::ProceduralTerrain::new(s, 1)?),
         })
     }
 
@@ -83,7 +83,7 @@ impl Generated {
         }
         Ok(match self {
             Self::Rock(s) => Box::new(procedural::ProceduralRock::new(s, 1)?),
-            Self::Terrain(s) => Box::new(terrain::ProceduralTerrain::new(s, 1)?),
+            Self::Terrain(s) => Box::new(procedural_terrain::ProceduralTerrain::new(s, 1)?),
         })
     }
 }

@@ -1,6 +1,6 @@
 //! The virtual texture's CPU policy: what to ask for (feedback → requests), what to keep
 //! (finished pages → residency), and how sharp to read (the LOD bias while the working set
-//! exceeds the cache). Each frame it returns an [`UploadPlan`]; `render::vt_gpu` applies that
+//! exceeds the cache). Each frame it returns an [`UploadPlan`]; `render::materials::virtual_texture` applies that
 //! to the GPU and knows nothing of the policy.
 
 use std::collections::HashMap;

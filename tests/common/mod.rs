@@ -26,6 +26,9 @@ pub const REFERENCE_FLIP: f32 = 0.01;
 /// Set to 1 to rewrite the reference PNGs under tests/references/ from this machine's renders;
 /// the tests that wrote them then fail, and under `CI` the variable is refused.
 pub const UPDATE_ENV: &str = "TESSERA_UPDATE_REFERENCES";
+/// A shader folder every harness renders with in place of the embedded shaders: how
+/// `scripts/mutations.py` runs the tests against a mutated shader without a rebuild.
+pub const SHADER_DIR_ENV: &str = "TESSERA_TEST_SHADER_DIR";
 
 pub struct Harness {
     pub gpu: GpuContext,
@@ -40,6 +43,9 @@ impl Harness {
     pub fn with_config(edit: impl FnOnce(&mut RendererConfig)) -> Self {
         let gpu = GpuContext::headless().expect("a GPU adapter (install mesa-vulkan-drivers for lavapipe)");
         let mut config = RendererConfig::new(wgpu::TextureFormat::Rgba8UnormSrgb);
+        if let Some(dir) = std::env::var_os(SHADER_DIR_ENV) {
+            config.shaders = tessera::render::ShaderSource::from_dir(dir);
+        }
         edit(&mut config);
         let renderer = Renderer::new(&gpu, config).expect("renderer");
         Self { gpu, renderer }
@@ -69,8 +75,8 @@ impl Harness {
         camera: &Camera,
         settings: &RenderSettings,
         size: (u32, u32),
-        config: tessera::render::vt_gpu::VtConfig,
-    ) -> (ReadbackImage, u32, Vec<tessera::render::vt_gpu::VtStats>) {
+        config: tessera::render::materials::virtual_texture::VtConfig,
+    ) -> (ReadbackImage, u32, Vec<tessera::render::materials::virtual_texture::VtStats>) {
         let mut gpu_scene = self.renderer.upload_scene_virtual(&self.gpu, scene, config).expect("virtual scene");
         let off = Offscreen::new(&self.gpu, &self.renderer, size.0, size.1);
         let frames = off.settle(&self.gpu, &mut self.renderer, &mut gpu_scene, camera, settings, 64).expect("settle");
@@ -184,4 +190,19 @@ pub fn background(h: &mut Harness, settings: &RenderSettings) -> [u8; 4] {
     // A camera looking away from the model sees only the clear colour.
     let camera = Camera::looking_at(glam::Vec3::new(0.0, 0.0, 5.0), glam::Vec3::new(0.0, 0.0, 10.0), 0.5);
     h.render(&scene, &camera, settings, 8, 8).pixel(4, 4)
+}
+
+/// The embedded shaders with one edit, for a negative control's broken picture: `from`, which
+/// must occur exactly once in `file`, replaced by `to`.
+pub fn shaders_with_edit(file: &str, from: &str, to: &str) -> tessera::render::ShaderSource {
+    let files = tessera::render::pipelines::shaders::embedded().map(|(name, text)| {
+        if name != file {
+            return (name.to_string(), text.to_string());
+        }
+        assert_eq!(text.matches(from).count(), 1, "{file}: the edit's text must occur once: {from}");
+        (name.to_string(), text.replace(from, to))
+    });
+    let files: Vec<_> = files.collect();
+    assert!(files.iter().any(|(name, _)| name == file), "no shader {file}");
+    tessera::render::ShaderSource::from_memory(files)
 }
