@@ -6,6 +6,7 @@
 
 mod common;
 
+use common::bracket::Bracket;
 use common::cracks::{MAGENTA, crack_pixels, crack_settings, enclosed_background};
 use common::{H, Harness, W, flip_over_model};
 use glam::Vec3;
@@ -103,30 +104,6 @@ fn sweep_cracks(h: &mut Harness, model: BuiltinModel, ratio: f32, watertight: bo
     (counts, histogram)
 }
 
-#[test]
-fn adaptive_meshes_are_watertight_over_a_camera_sweep() {
-    // The sphere and the cylinder have a uv seam (their first and last columns meet with
-    // different u), the cube hard edges: both kinds of shared edge are swept; the terrain is
-    // an open grid, seen from above and below.
-    let mut h = Harness::with_config(|c| c.msaa = 1);
-    let mut cracked = Vec::new();
-    for model in BuiltinModel::ALL {
-        for ratio in SWEEP_RATIOS {
-            let (counts, histogram) = sweep_cracks(&mut h, model, ratio, true);
-            eprintln!(
-                "{} ratio {ratio}: crack pixels per view {counts:?}, patches by level {histogram:?}",
-                model.name()
-            );
-            // Neighbouring patches must meet at different levels somewhere in the sweep.
-            assert!(histogram.iter().filter(|&&n| n > 0).count() >= 3, "{}: levels {histogram:?}", model.name());
-            if counts.iter().any(|&c| c > 0) {
-                cracked.push(format!("{} ratio {ratio}: {counts:?}", model.name()));
-            }
-        }
-    }
-    assert!(cracked.is_empty(), "{cracked:#?}");
-}
-
 /// The fault the sweep exists to catch on smooth meshes: each patch tessellates all three of
 /// its edges at its first edge's level, so neighbours split a shared edge differently
 /// (T-junctions).
@@ -138,59 +115,65 @@ fn patch_local_edge_levels() -> tessera::render::ShaderSource {
     )
 }
 
-/// Hole pixels the sweep must find over its views on each model with the fault its edges rely
-/// on (measured on lavapipe: the cube 17 304 and the cylinder 8479 without the shared-edge
-/// rule, the sphere 5931 and the terrain 2720 with T-junctions; every view 0 without a fault).
-/// The far views (the model 48 pixels wide) and some close ones resolve no fault's gap at
-/// 200², so the bar is on the sum, and on holes in at least half the views.
-const FAULT_HOLES: usize = 1000;
+/// Watertight adaptive meshes show no hole over the sweep; with the fault their edges rely on
+/// (measured on lavapipe: the cube 17 304 and the cylinder 8479 without the shared-edge rule,
+/// the sphere 5931 and the terrain 2720 with T-junctions) they must. The far views (the model
+/// 48 pixels wide) and some close ones resolve no fault's gap at 200², so the bar is on the
+/// sum over the views, and holes must show in at least half of them.
+const SWEEP_CRACKS: Bracket = Bracket {
+    name: "adaptive meshes are watertight over a camera sweep",
+    metric: "crack pixels summed over the sweep's 18 views",
+    pass: 0.0,
+    fail: 1000.0,
+    breakage: "the cube and cylinder without the shared-edge rule, the sphere and terrain with T-junctions",
+};
 
 #[test]
-fn the_sweep_finds_holes_on_every_model_with_the_fault_its_edges_rely_on() {
-    let mut plain = Harness::with_config(|c| c.msaa = 1);
+fn adaptive_meshes_are_watertight_over_a_camera_sweep() {
+    // The sphere and the cylinder have a uv seam (their first and last columns meet with
+    // different u), the cube hard edges: both kinds of shared edge are swept; the terrain is
+    // an open grid, seen from above and below.
+    let mut h = Harness::with_config(|c| c.msaa = 1);
     let mut t_junctions = Harness::with_config(|c| {
         c.msaa = 1;
         c.shaders = patch_local_edge_levels();
     });
-    let mut missed = Vec::new();
     for model in BuiltinModel::ALL {
+        for ratio in SWEEP_RATIOS {
+            let (counts, histogram) = sweep_cracks(&mut h, model, ratio, true);
+            eprintln!("{} ratio {ratio}: patches by level {histogram:?}", model.name());
+            // Neighbouring patches must meet at different levels somewhere in the sweep.
+            assert!(histogram.iter().filter(|&&n| n > 0).count() >= 3, "{}: levels {histogram:?}", model.name());
+            SWEEP_CRACKS
+                .good(&format!("{} ratio {ratio}: {counts:?}", model.name()), counts.iter().sum::<usize>() as f64);
+        }
         // Hard edges and seams rely on the shared-edge rule; smooth, seamless edges on both
         // sides tessellating an edge alike.
         let (fault, counts) = match model {
             BuiltinModel::Cube | BuiltinModel::Cylinder => {
-                ("no shared-edge rule", sweep_cracks(&mut plain, model, SWEEP_RATIOS[0], false).0)
+                ("no shared-edge rule", sweep_cracks(&mut h, model, SWEEP_RATIOS[0], false).0)
             }
             _ => ("T-junctions", sweep_cracks(&mut t_junctions, model, SWEEP_RATIOS[0], true).0),
         };
-        let (sum, seen) = (counts.iter().sum::<usize>(), counts.iter().filter(|&&c| c > 0).count());
-        eprintln!("{} with {fault}: crack pixels per view {counts:?}, {sum} in all", model.name());
-        if sum < FAULT_HOLES || 2 * seen < counts.len() {
-            missed.push(format!("{} with {fault}: {counts:?}", model.name()));
-        }
-    }
-    assert!(missed.is_empty(), "faults the sweep did not find: {missed:#?}");
-}
-
-#[test]
-fn the_sweep_finds_holes_without_the_shared_edge_rule() {
-    // The very loop above with shared edge data off: the cube's faces move apart along their
-    // own normals, so every non-zero ratio must show holes.
-    let mut h = Harness::with_config(|c| c.msaa = 1);
-    for ratio in SWEEP_RATIOS {
-        let (counts, _) = sweep_cracks(&mut h, BuiltinModel::Cube, ratio, false);
-        eprintln!("thesis-style cube, ratio {ratio}: crack pixels per view {counts:?}");
-        assert!(counts.iter().sum::<usize>() > 0, "ratio {ratio}: no hole seen");
+        let seen = counts.iter().filter(|&&c| c > 0).count();
+        assert!(2 * seen >= counts.len(), "{} with {fault}: holes in {seen} views only: {counts:?}", model.name());
+        SWEEP_CRACKS.broken(&format!("{} with {fault}: {counts:?}", model.name()), counts.iter().sum::<usize>() as f64);
     }
 }
 
 /// Segments of about a third of a pixel: at 160×120 the sphere's patches are a few pixels
 /// wide, and relief finer than a pixel still moves what a pixel shows.
 const QUALITY_PIXELS: f32 = 0.35;
-/// FLIP allowed above uniform 32's own (its aliasing floor at this size: 0.144 on the sphere,
-/// 0.116 on the cylinder, on lavapipe). Measured there: adaptive 0.0015 above on the sphere and
-/// 0.0009 below on the cylinder, with 6 % and 37 % of uniform 32's triangles; normal mapping,
-/// which has the texture but not the relief, 0.165 and 0.10 above.
-const QUALITY_MARGIN: f32 = 0.01;
+/// FLIP above uniform 32's own (its aliasing floor at this size: 0.144 on the sphere, 0.116 on
+/// the cylinder, on lavapipe), with 6 % and 37 % of uniform 32's triangles; normal mapping has
+/// the texture but not the relief.
+const QUALITY: Bracket = Bracket {
+    name: "adaptive looks like uniform 32",
+    metric: "mean FLIP over the model against uniform 32 at 2×, above uniform 32's own",
+    pass: 0.01,
+    fail: 0.06,
+    breakage: "normal mapping",
+};
 
 #[test]
 fn adaptive_looks_like_a_fine_uniform_level_for_far_fewer_triangles() {
@@ -216,12 +199,19 @@ fn adaptive_looks_like_a_fine_uniform_level_for_far_fewer_triangles() {
             stats.triangles,
             fine_stats.triangles
         );
-        let threshold = floor + QUALITY_MARGIN;
-        assert!(error < threshold, "{}: adaptive FLIP {error}, uniform 32 {floor}", model.name());
-        assert!(wrong > threshold + 0.05, "{}: the check cannot tell normal mapping ({wrong}) from it", model.name());
+        QUALITY.good(model.name(), error - floor);
+        QUALITY.broken(&format!("{}, normal mapping", model.name()), wrong - floor);
         assert!(stats.triangles * 2 < fine_stats.triangles, "{}: {} triangles", model.name(), stats.triangles);
     }
 }
+
+const CULLING: Bracket = Bracket {
+    name: "culling changes no pixel",
+    metric: "pixels that differ from the frame without culling",
+    pass: 0.0,
+    fail: 20.0,
+    breakage: "levels a little finer (1.8 px a segment for 2)",
+};
 
 #[test]
 fn culling_drops_patches_and_changes_no_pixel() {
@@ -239,19 +229,24 @@ fn culling_drops_patches_and_changes_no_pixel() {
     assert!(sa.patches_culled > patches / 2, "{} of {patches} culled", sa.patches_culled);
     assert_eq!(sb.patches_culled, 0);
     assert!(sa.triangles < sb.triangles / 2);
-    let differ = |x: &ReadbackImage, y: &ReadbackImage| {
-        x.rgba.chunks_exact(4).zip(y.rgba.chunks_exact(4)).filter(|(p, q)| p != q).count()
-    };
     let culled_frustum_only = RenderSettings { cull_back_faces: false, ..culled };
     let kept_no_back = RenderSettings { cull_back_faces: false, ..kept };
     let (c, _) = render(&mut h, &s, &camera, &culled_frustum_only, (W, H));
     let (d, _) = render(&mut h, &s, &camera, &kept_no_back, (W, H));
-    eprintln!("differ: back {} frustum {}", differ(&a, &b), differ(&c, &d));
-    assert_eq!(differ(&a, &b), 0, "culling changed pixels");
+    CULLING.good("back faces", common::differing_pixels(&a, &b));
+    CULLING.good("frustum", common::differing_pixels(&c, &d));
     // The comparison sees a change far smaller than a missing patch: levels a little finer.
     let (finer, _) = render(&mut h, &s, &camera, &adaptive(1.8, 0.1), (W, H));
-    assert!(differ(&a, &finer) > 20, "pixel equality cannot tell slightly other levels apart");
+    CULLING.broken("1.8 px a segment", common::differing_pixels(&a, &finer));
 }
+
+const WINDOWS: Bracket = Bracket {
+    name: "the domain pass draws the same through windows",
+    metric: "pixels that differ from the one-window frame",
+    pass: 0.0,
+    fail: 20.0,
+    breakage: "levels a little finer (0.45 px a segment for 0.5)",
+};
 
 #[test]
 fn the_domain_pass_draws_the_same_through_windows_of_its_points() {
@@ -267,13 +262,10 @@ fn the_domain_pass_draws_the_same_through_windows_of_its_points() {
     let (parts, _) = render(&mut windowed, &s, &camera, &settings, (W, H));
     let triangles = adaptive_stats(&stats).triangles;
     assert!(triangles > 8 * WINDOW, "{triangles} triangles: too few points to span windows");
-    let differ = |x: &ReadbackImage, y: &ReadbackImage| {
-        x.rgba.chunks_exact(4).zip(y.rgba.chunks_exact(4)).filter(|(p, q)| p != q).count()
-    };
-    assert_eq!(differ(&whole, &parts), 0, "the windowed domain pass drew other pixels");
+    WINDOWS.good("2^14 points a window", common::differing_pixels(&whole, &parts));
     // The comparison sees a change far smaller than a window's points lost or misplaced.
     let (finer, _) = render(&mut h, &s, &camera, &adaptive(0.45, 0.1), (W, H));
-    assert!(differ(&whole, &finer) > 20, "pixel equality cannot tell slightly other levels apart");
+    WINDOWS.broken("0.45 px a segment", common::differing_pixels(&whole, &finer));
 }
 
 #[test]
@@ -324,8 +316,22 @@ fn the_budget_lowers_every_level_and_keeps_the_mesh_closed() {
     eprintln!("unbounded {unbounded:?}\nbudget {budget}: {a:?}");
     assert!(a.budget_scaled && a.patches_dropped == 0, "{a:?}");
     assert!(a.triangles <= u64::from(budget) && a.triangles > u64::from(budget) / 3, "{a:?}");
-    assert_eq!(enclosed_background(&img), 0, "the lowered levels opened cracks");
+    BUDGET_HOLES.good("a fifth of the triangles", enclosed_background(&img) as f64);
+    let mut t_junctions = Harness::with_config(|c| {
+        c.msaa = 1;
+        c.shaders = patch_local_edge_levels();
+    });
+    let (broken, _) = render(&mut t_junctions, &s, &camera, &tight, (160, 160));
+    BUDGET_HOLES.broken("a fifth of the triangles, T-junctions", enclosed_background(&broken) as f64);
 }
+
+const BUDGET_HOLES: Bracket = Bracket {
+    name: "the budget keeps the mesh closed",
+    metric: "hole pixels (background inside the silhouette)",
+    pass: 0.0,
+    fail: 5.0,
+    breakage: "the same budget with T-junctions",
+};
 
 /// A debug colour (0..1, as shown) in the bytes an image stores.
 fn srgb8(shown: [f32; 3]) -> [u8; 3] {
@@ -342,23 +348,32 @@ fn the_level_view_shows_each_level_in_its_legend_colour() {
         let p = img.pixel(W / 2, H / 2);
         [p[0], p[1], p[2]]
     };
+    let distance =
+        |got: [u8; 3], want: [u8; 3]| f64::from(got.iter().zip(want).map(|(g, w)| g.abs_diff(w)).max().unwrap());
     // Uniform levels: every point of every patch at one level, so the face is one colour.
-    for (level, bucket) in [(1, 0), (3, 1), (4, 2), (8, 3), (16, 4), (32, 5), (64, 6)] {
+    let buckets = [(1, 0), (3, 1), (4, 2), (8, 3), (16, 4), (32, 5), (64, 6)];
+    for (i, (level, bucket)) in buckets.into_iter().enumerate() {
         let settings = RenderSettings {
             detail: SurfaceDetail::Displacement,
             tess_level: level,
             show_tess_levels: true,
             ..Default::default()
         };
-        let (got, want) = (centre(&settings, &mut h), srgb8(LEVEL_COLOURS[bucket]));
-        let close = got.iter().zip(want).all(|(g, w)| g.abs_diff(w) <= 1);
-        assert!(close, "level {level}: {got:?}, the legend says {want:?}");
+        let got = centre(&settings, &mut h);
+        LEVEL_VIEW.good(&format!("level {level}"), distance(got, srgb8(LEVEL_COLOURS[bucket])));
+        // The wrong level: the next bucket's colour.
+        let next = buckets[(i + 1) % buckets.len()];
+        LEVEL_VIEW.broken(&format!("level {level} as {}", next.0), distance(got, srgb8(LEVEL_COLOURS[next.1])));
     }
-    // Shading on: not a legend colour.
-    let shaded = RenderSettings { detail: SurfaceDetail::Displacement, tess_level: 4, ..Default::default() };
-    let got = centre(&shaded, &mut h);
-    assert!(LEVEL_COLOURS.iter().all(|&c| srgb8(c) != got), "{got:?}");
 }
+
+const LEVEL_VIEW: Bracket = Bracket {
+    name: "the level view shows each level in its legend colour",
+    metric: "largest channel distance from the legend colour at the centre, in 8-bit levels",
+    pass: 1.0,
+    fail: 16.0,
+    breakage: "each level held to the next level's colour",
+};
 
 /// A folder holding a colour map and a height map of one grey everywhere.
 fn flat_material(height: u16) -> std::path::PathBuf {
@@ -398,15 +413,21 @@ fn a_flat_height_map_is_drawn_at_level_one_and_looks_the_same() {
     assert!(b.triangles > 20 * a.triangles, "{b:?}");
     // The same surface: a constant height displaces a level-1 patch as a fine one, to within
     // how far its interpolated directions bow (which the rule counts).
-    let error = flip_over_model(&full, &flat, background);
-    eprintln!("FLIP of level 1 against the fine pattern over the model: {error:.4}");
-    assert!(error < FLATNESS_FLIP, "{error}");
+    FLATNESS.good("a constant height at level 1", flip_over_model(&full, &flat, background));
+    // Level 1 without its displacement: a flatness rule that dropped the height.
+    let (undisplaced, _) =
+        render(&mut h, &s, &Camera::default(), &RenderSettings { displace_ratio: 0.0, ..on }, (W, H));
+    FLATNESS.broken("a constant height, undisplaced", flip_over_model(&full, &undisplaced, background));
 }
 
-/// FLIP over the model allowed between a frame with the flatness rule and one without.
-/// Measured on lavapipe: 0.0018 on a constant height, 0.0001 on the terrain; flattening
-/// everything (uniform level 1) instead: 0.078 on the terrain.
-const FLATNESS_FLIP: f32 = 0.01;
+/// The flatness rule changes nothing one sees.
+const FLATNESS: Bracket = Bracket {
+    name: "the flatness rule changes nothing one sees",
+    metric: "mean FLIP over the model against the frame without the rule",
+    pass: 0.01,
+    fail: 0.03,
+    breakage: "a constant height drawn undisplaced; the terrain at level 1 everywhere",
+};
 
 #[test]
 fn the_terrain_s_lakes_are_flat_and_the_rule_changes_nothing_one_sees() {
@@ -435,11 +456,19 @@ fn the_terrain_s_lakes_are_flat_and_the_rule_changes_nothing_one_sees() {
     let background = without.pixel(0, 0);
     let (a, b) = (adaptive_stats(&with_stats), adaptive_stats(&without_stats));
     let (error, wrong) = (flip_over_model(&without, &with, background), flip_over_model(&without, &coarse, background));
-    eprintln!("terrain: with the rule {a:?}\nwithout {b:?}\nFLIP {error:.4}, level 1 everywhere {wrong:.4}");
+    eprintln!("terrain: with the rule {a:?}\nwithout {b:?}");
     assert!(a.patches_flat > 100 && a.triangles < b.triangles, "{a:?} {b:?}");
-    assert!(error < FLATNESS_FLIP, "the rule changed the picture: FLIP {error}");
-    assert!(wrong > 3.0 * FLATNESS_FLIP, "the check cannot tell level 1 everywhere ({wrong}) from it");
+    FLATNESS.good("the terrain", error);
+    FLATNESS.broken("the terrain at level 1 everywhere", wrong);
 }
+
+const LOW_HOLES: Bracket = Bracket {
+    name: "flying low over the terrain shows no hole",
+    metric: "hole pixels (background inside the outline): in a view; broken, over the three",
+    pass: 0.0,
+    fail: 5.0,
+    breakage: "the same views with T-junctions",
+};
 
 #[test]
 fn flying_low_over_the_terrain_shows_no_hole() {
@@ -456,8 +485,11 @@ fn flying_low_over_the_terrain_shows_no_hole() {
     // The highest ground near (x, z), where a camera can fly without meeting a hill.
     let ground = |x: f32, z: f32| tessera::bench::fly_through::highest_ground_near(&shape, x, z, 0.04);
     let settings = crack_settings(adaptive(1.0, DISPLACE_RATIO), true);
-    let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
-    let off = Offscreen::new(&h.gpu, &h.renderer, 200, 150);
+    let mut t_junctions = Harness::with_config(|c| {
+        c.msaa = 1;
+        c.shaders = patch_local_edge_levels();
+    });
+    let mut broken = 0.0;
     for (x, z, look) in [
         (0.0, 0.9, Vec3::new(0.1, 0.0, -0.6)),
         (-0.5, 0.2, Vec3::new(0.3, 0.0, -0.5)),
@@ -465,22 +497,32 @@ fn flying_low_over_the_terrain_shows_no_hole() {
     ] {
         let eye = Vec3::new(x, ground(x, z) + 0.03, z);
         let camera = Camera::looking_at(eye, eye + look - Vec3::new(0.0, 0.05, 0.0), 60f32.to_radians());
-        off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings, 64).expect("settle");
-        let (img, stats) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings).expect("render");
-        h.assert_no_errors();
-        let holes = enclosed_background(&img);
-        eprintln!("low over the terrain at {eye}: {} triangles, {holes} hole pixels", stats.triangles);
-        if holes > 0 {
-            common::save(&img, &common::output_dir().join(format!("terrain-low-{x}-{z}.png")));
-        }
-        assert_eq!(holes, 0, "holes at {eye}");
+        let holes = |h: &mut Harness| {
+            let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig::default()).unwrap();
+            let off = Offscreen::new(&h.gpu, &h.renderer, 200, 150);
+            off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings, 64).expect("settle");
+            let (img, _) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &camera, &settings).expect("render");
+            h.assert_no_errors();
+            enclosed_background(&img) as f64
+        };
+        LOW_HOLES.good(&format!("at {eye}"), holes(&mut h));
+        broken += holes(&mut t_junctions);
     }
+    LOW_HOLES.broken("the three views, T-junctions", broken);
 }
 
 /// A face-on right triangle, the example: tiled by right triangles with legs of s
 /// pixels it takes 2A/s² of them. The finest-outer inner level follows the hypotenuse and made
 /// 3.4 times that (777 where 225 tile it); the area's inner level comes within 1.5 times, as
 /// the CPU tessellator counts for its levels (267).
+const INNER_LEVEL: Bracket = Bracket {
+    name: "the inner level follows the patch area",
+    metric: "triangles over the 225 that tile the triangle",
+    pass: 1.5,
+    fail: 2.5,
+    breakage: "the inner level following the finest outer level",
+};
+
 #[test]
 fn the_inner_level_follows_the_patch_area() {
     let dir = common::output_dir().join("right-triangle");
@@ -505,6 +547,7 @@ fn the_inner_level_follows_the_patch_area() {
     let mut h = Harness::new();
     let (area, finest) = (count(&mut h, InnerLevel::Area), count(&mut h, InnerLevel::Finest));
     eprintln!("{pixels:.1} px a segment: area {area:.2}×, finest {finest:.2}× the tiling's {tiling} triangles");
-    assert!((1.0..=1.5).contains(&area), "area rule: {area:.2}× the tiling");
-    assert!(finest >= 2.5, "the finest rule's {finest:.2}× is no longer above the bound");
+    assert!(area >= 1.0, "area rule: {area:.2}× the tiling, fewer triangles than tile it");
+    INNER_LEVEL.good("the area rule", f64::from(area));
+    INNER_LEVEL.broken("the finest outer level", f64::from(finest));
 }

@@ -13,6 +13,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clap::Parser as _;
+use common::bracket::Bracket;
 use tessera::gpu::ReadbackImage;
 use tessera::render::{GpuScene, Offscreen, Renderer};
 use tessera::scene::camera::Camera;
@@ -421,11 +422,11 @@ fn a_failed_scene_load_in_the_viewer_keeps_the_previous_scene() {
     assert!(tried >= 30, "only {tried} cases reached the viewer's reload");
     // Nothing of the failed loads reached the renderer: the previous scene draws as before.
     assert_eq!(scene.notes(), notes);
-    assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba, "the previous scene draws differently");
+    KEPT.good("the previous scene", common::differing_pixels(&draw(&mut h, &mut gpu_scene, &settings), &first));
     // The control: a good reload does change the picture.
     let other = SceneSpec { material: Some("cobblestone".into()), ..good };
     let (_, mut cobble) = viewer_reload(&h, &other, None).expect("cobblestone");
-    assert!(draw(&mut h, &mut cobble, &settings).rgba != first.rgba, "another material draws the same");
+    KEPT.broken("another material", common::differing_pixels(&draw(&mut h, &mut cobble, &settings), &first));
 }
 
 fn copy_dir_files(from: &Path, to: &Path) {
@@ -473,13 +474,16 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
         std::thread::sleep(Duration::from_millis(20));
         copy_dir_files(folder, &live);
         assert!(!reload(&mut h.renderer, &h.gpu), "{}: reloaded", folder.display());
-        assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba, "{}: the frame changed", folder.display());
+        KEPT.good(
+            &folder.display().to_string(),
+            common::differing_pixels(&draw(&mut h, &mut gpu_scene, &settings), &first),
+        );
     }
     // The control: the real shaders again reload, and draw the first frame.
     std::thread::sleep(Duration::from_millis(20));
     copy_dir_files(&real, &live);
     assert!(reload(&mut h.renderer, &h.gpu), "the real shaders did not reload");
-    assert!(draw(&mut h, &mut gpu_scene, &settings).rgba == first.rgba);
+    KEPT.good("the real shaders again", common::differing_pixels(&draw(&mut h, &mut gpu_scene, &settings), &first));
     // A valid edit is taken: the reload rebuilds the pipelines the edited file reaches (and
     // only those), and the frame shows it.
     std::thread::sleep(Duration::from_millis(20));
@@ -491,10 +495,20 @@ fn a_broken_shader_folder_in_the_viewer_keeps_the_previous_shaders() {
     std::fs::write(&file, edited).unwrap();
     assert!(reload(&mut h.renderer, &h.gpu), "the edit was not taken");
     let red = draw(&mut h, &mut gpu_scene, &settings);
-    assert!(red.rgba != first.rgba, "the edit does not show");
+    KEPT.broken("the edit", common::differing_pixels(&red, &first));
     assert!(red.rgba.chunks_exact(4).any(|p| p[..3] == [255, 0, 0]), "no pixel is the edit's red");
     let _ = std::fs::remove_dir_all(&live);
 }
+
+/// A reload that fails keeps the frame as it was; the broken pictures are what a reload that
+/// was taken draws.
+const KEPT: Bracket = Bracket {
+    name: "a failed reload in the viewer keeps the frame",
+    metric: "pixels that differ from the frame before the reload",
+    pass: 0.0,
+    fail: 100.0,
+    breakage: "another material loaded; a shader edit taken",
+};
 
 fn reload(renderer: &mut Renderer, gpu: &tessera::gpu::GpuContext) -> bool {
     let reloaded = renderer.reload_shaders_if_changed(gpu);

@@ -7,6 +7,7 @@
 
 mod common;
 
+use common::bracket::Bracket;
 use std::path::{Path, PathBuf};
 
 use tessera::bake::{BakeOptions, source_for};
@@ -71,9 +72,21 @@ fn render(h: &mut common::Harness, page_file: &Path) -> tessera::gpu::ReadbackIm
     h.render_virtual(&scene, &Camera::default(), &settings, (160, 120), VtConfig::default()).0
 }
 
-fn pixels_differing(a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackImage) -> usize {
-    a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)).filter(|(x, y)| x != y).count()
-}
+const BAKE_PAGES: Bracket = Bracket {
+    name: "a streamed bake is the bake in one piece",
+    metric: "pages that differ from the one-piece bake, byte for byte",
+    pass: 0.0,
+    fail: 8.0,
+    breakage: "one texel changed; two tiles swapped; one tile zeroed",
+};
+
+const BAKE_FRAME: Bracket = Bracket {
+    name: "a streamed bake renders as the bake in one piece",
+    metric: "pixels that differ, through the virtual texture",
+    pass: 0.0,
+    fail: 100.0,
+    breakage: "the strip bake read one mip too coarse",
+};
 
 /// The pattern at `size`, saved in `dir` as NAME.png and baked in one piece to
 /// NAME-whole.tvt: the reference other sources must bake to.
@@ -98,7 +111,7 @@ fn an_image_over_8192_wide_bakes_in_strips_as_in_one_piece() {
     in_one_piece(&png, &whole);
     let layout = PageFile::open(&streamed).unwrap().layout().clone();
     assert_eq!((layout.width, layout.height, layout.levels), (w, h, 14));
-    assert_eq!(differing_pages(&streamed, &whole), 0, "pages differ between the strip and the one-piece bake");
+    BAKE_PAGES.good("strips", differing_pages(&streamed, &whole) as f64);
 
     // The negative: one texel changed (in page (1, 1) of level 0 and its ancestors).
     let mut changed = img;
@@ -107,14 +120,14 @@ fn an_image_over_8192_wide_bakes_in_strips_as_in_one_piece() {
     changed.save(&png2).unwrap();
     let streamed2 = dir.join("wide-changed.tvt");
     stream(&png2, &streamed2, false);
-    let differ = differing_pages(&streamed2, &whole);
-    eprintln!("one texel changed: {differ} pages differ");
     // It shows at every level until averaging rounds it away (measured: 13 of 14 levels).
-    assert!(differ >= 8, "one changed texel changed {differ} pages: the check cannot fail");
+    BAKE_PAGES.broken("one texel changed", differing_pages(&streamed2, &whole) as f64);
 
     let mut h = common::Harness::new();
     let (a, b) = (render(&mut h, &streamed), render(&mut h, &whole));
-    assert_eq!(pixels_differing(&a, &b), 0, "the strip bake renders differently");
+    BAKE_FRAME.good("strips", common::differing_pixels(&a, &b));
+    let mut coarse = common::Harness::with_config(|c| c.shaders = common::one_mip_too_coarse());
+    BAKE_FRAME.broken("a mip too coarse", common::differing_pixels(&render(&mut coarse, &streamed), &b));
 }
 
 #[test]
@@ -127,7 +140,7 @@ fn a_strip_tiff_and_a_folder_of_tiles_bake_as_the_image_in_one_piece() {
     image::DynamicImage::ImageRgb8(img.clone()).into_rgba8().save(&tif).unwrap();
     let from_tiff = dir.join("small-tiff.tvt");
     stream(&tif, &from_tiff, false);
-    assert_eq!(differing_pages(&from_tiff, &whole), 0, "the TIFF's strips bake differently");
+    BAKE_PAGES.good("a strip TIFF", differing_pages(&from_tiff, &whole) as f64);
 
     // 3 × 2 tiles of 256 × 200, the last column and row smaller.
     let tiles = dir.join("tiles");
@@ -141,7 +154,7 @@ fn a_strip_tiff_and_a_folder_of_tiles_bake_as_the_image_in_one_piece() {
     }
     let from_tiles = dir.join("small-tiles.tvt");
     stream(&tiles, &from_tiles, true);
-    assert_eq!(differing_pages(&from_tiles, &whole), 0, "the tile folder bakes differently");
+    BAKE_PAGES.good("a folder of tiles", differing_pages(&from_tiles, &whole) as f64);
 
     // The negative: two tiles of one size swapped.
     std::fs::rename(tiles.join("r0_c0.png"), tiles.join("swap.png")).unwrap();
@@ -149,9 +162,7 @@ fn a_strip_tiff_and_a_folder_of_tiles_bake_as_the_image_in_one_piece() {
     std::fs::rename(tiles.join("swap.png"), tiles.join("r0_c1.png")).unwrap();
     let swapped = dir.join("small-swapped.tvt");
     stream(&tiles, &swapped, true);
-    let differ = differing_pages(&swapped, &whole);
-    eprintln!("two tiles swapped: {differ} pages differ");
-    assert!(differ > 4, "swapping two tiles changed {differ} pages only: the check cannot fail");
+    BAKE_PAGES.broken("two tiles swapped", differing_pages(&swapped, &whole) as f64);
 }
 
 /// An uncompressed RGB TIFF in 16 × 16 tiles (the `image` crate writes only strips), the
@@ -220,14 +231,12 @@ fn a_tiled_tiff_bakes_a_row_of_tiles_at_a_time_as_in_one_piece() {
     assert_eq!(image::open(&tif).unwrap().to_rgb8(), img, "the hand-made tiled TIFF is not the image");
     let from_tiles = dir.join("tiled.tvt");
     stream(&tif, &from_tiles, false);
-    assert_eq!(differing_pages(&from_tiles, &whole), 0, "the TIFF's tiles bake differently");
+    BAKE_PAGES.good("a tiled TIFF", differing_pages(&from_tiles, &whole) as f64);
     // The negative: the same file with one tile's bytes zeroed.
     let mut broken = tiled_tiff(&img);
     let start = 8 + 16 * 16 * 3 * 20;
     broken[start..start + 16 * 16 * 3].fill(0);
     std::fs::write(&tif, broken).unwrap();
     stream(&tif, &from_tiles, false);
-    let differ = differing_pages(&from_tiles, &whole);
-    eprintln!("one tile zeroed: {differ} pages differ");
-    assert!(differ > 0, "a zeroed tile changed no page: the check cannot fail");
+    BAKE_PAGES.broken("one tile zeroed", differing_pages(&from_tiles, &whole) as f64);
 }

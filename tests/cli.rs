@@ -1,5 +1,9 @@
 //! The binary's contract: outputs, stats, and bad input as one error line with exit code 2.
 
+#[path = "common/bracket.rs"]
+mod bracket;
+
+use bracket::Bracket;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -321,10 +325,22 @@ fn a_baked_material_renders_exactly_like_its_source() {
     let paged = render(tvt.to_str().unwrap(), &temp("paged.png"));
     // Per-pixel tolerance 0: the page file holds the same texels, and the mips are made again
     // by the same code.
-    let worst = direct.as_raw().iter().zip(paged.as_raw()).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
-    eprintln!("bricks direct vs baked page file: largest channel difference {worst}");
-    assert_eq!(worst, 0);
+    let largest = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        f64::from(a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
+    };
+    BAKED.good("the bricks baked", largest(&direct, &paged));
+    let other = temp("cobblestone.tvt");
+    bake("cobblestone", &other);
+    BAKED.broken("the cobblestone baked", largest(&direct, &render(other.to_str().unwrap(), &temp("other.png"))));
 }
+
+const BAKED: Bracket = Bracket {
+    name: "a baked material renders exactly like its source",
+    metric: "largest channel difference in 8-bit levels",
+    pass: 0.0,
+    fail: 20.0,
+    breakage: "another material's page file",
+};
 
 #[test]
 fn bake_never_overwrites_without_force() {
@@ -776,22 +792,30 @@ fn render_takes_several_lights_and_an_ambient_term() {
         image::open(&out).unwrap().to_rgb8()
     };
     let largest = |a: &image::RgbImage, b: &image::RgbImage| {
-        a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap()
+        f64::from(a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
     };
     let default = render("lights-default.png", &[]);
     // The default light spelt out, as angles and as a vector, is the default picture.
     let spelt = render("lights-sun.png", &["--light", "sun:35,40", "--ambient", "0.15"]);
-    assert!(largest(&default, &spelt) <= 1, "sun:35,40 is not the default light");
+    LIGHT_SPELLINGS.good("sun:35,40", largest(&default, &spelt));
     let vector = render("lights-dir.png", &["--light", "dir:0.4393850,0.6427876,0.6275069@1#ffffff"]);
-    assert!(largest(&default, &vector) <= 1, "dir: with the default's vector is not the default light");
+    LIGHT_SPELLINGS.good("dir: with the default's vector", largest(&default, &vector));
     // A second light, a dimmer first one, no ambient: each changes the picture.
     let two = render("lights-two.png", &["--light", "sun:35,40", "--light", "point:1.2,0.8,1.4@3#ffb060"]);
     let dim = render("lights-dim.png", &["--light", "sun:35,40@0.5"]);
     let dark = render("lights-dark.png", &["--ambient", "0"]);
     for (name, img) in [("a point light added", &two), ("intensity 0.5", &dim), ("ambient 0", &dark)] {
-        assert!(largest(&default, img) > 20, "{name} changes nothing");
+        LIGHT_SPELLINGS.broken(name, largest(&default, img));
     }
 }
+
+const LIGHT_SPELLINGS: Bracket = Bracket {
+    name: "the default light spelt out is the default picture",
+    metric: "largest channel difference in 8-bit levels",
+    pass: 1.0,
+    fail: 16.0,
+    breakage: "a point light added; the light at half intensity; no ambient",
+};
 
 #[test]
 fn a_height_technique_on_a_material_without_height_says_so_once() {

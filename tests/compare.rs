@@ -3,6 +3,7 @@
 
 mod common;
 
+use common::bracket::Bracket;
 use common::{H, Harness, W};
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::ReadbackImage;
@@ -20,9 +21,31 @@ fn side(lighting: &str, technique: &str) -> Side {
     Side { lighting: lighting::by_name(lighting).unwrap(), detail: techniques::by_name(technique).unwrap() }
 }
 
-/// Columns of row `y` where `a` and `b` differ.
-fn differing_columns(a: &ReadbackImage, b: &ReadbackImage, y: u32) -> Vec<u32> {
-    (0..a.width).filter(|&x| a.pixel(x, y) != b.pixel(x, y)).collect()
+const SIDES: Bracket = Bracket {
+    name: "each side of a split frame is its choice drawn alone",
+    metric: "pixels off the divider that differ from their side's choice drawn alone",
+    pass: 0.0,
+    fail: 100.0,
+    breakage: "each side held to the other side's choice",
+};
+
+/// Pixels of `image` left of column `x - 1` that differ from `left`, and right of `x` that
+/// differ from `right`: all but the divider's two columns.
+fn off_their_side(image: &ReadbackImage, left: &ReadbackImage, right: &ReadbackImage, x: u32) -> f64 {
+    let mut n = 0;
+    for y in 0..image.height {
+        for c in 0..image.width {
+            let alone = if c < x - 1 {
+                left
+            } else if c > x {
+                right
+            } else {
+                continue;
+            };
+            n += usize::from(image.pixel(c, y) != alone.pixel(c, y));
+        }
+    }
+    n as f64
 }
 
 #[test]
@@ -48,20 +71,13 @@ fn each_side_of_a_split_frame_is_its_choice_drawn_alone() {
         let x = split.divider_x(W);
         let divider_columns: Vec<u32> = (x - DIVIDER_HALF_WIDTH..x + DIVIDER_HALF_WIDTH).collect();
         for y in 0..H {
-            let off_left: Vec<u32> =
-                differing_columns(&image, &alone_left, y).into_iter().filter(|&c| c < x - 1).collect();
-            let off_right: Vec<u32> =
-                differing_columns(&image, &alone_right, y).into_iter().filter(|&c| c > x).collect();
-            assert!(off_left.is_empty(), "divider {divider}, row {y}: the left side differs at {off_left:?}");
-            assert!(off_right.is_empty(), "divider {divider}, row {y}: the right side differs at {off_right:?}");
             for &c in &divider_columns {
                 assert_eq!(image.pixel(c, y)[..3], [DIVIDER_SRGB; 3], "divider {divider}, row {y}, column {c}");
             }
         }
-        // The check can fail: the two choices differ on the model, on both sides of the divider.
-        let row = H / 2;
-        let differ = differing_columns(&alone_left, &alone_right, row);
-        assert!(differ.iter().any(|&c| c < x - 1) && differ.iter().any(|&c| c > x), "the sides look alike: {differ:?}");
+        SIDES.good(&format!("divider {divider}"), off_their_side(&image, &alone_left, &alone_right, x));
+        SIDES
+            .broken(&format!("divider {divider}, sides swapped"), off_their_side(&image, &alone_right, &alone_left, x));
     }
     h.assert_no_errors();
 }

@@ -4,8 +4,9 @@
 
 mod common;
 
+use common::bracket::Bracket;
 use common::cracks::{back_face_pixels, crack_pixels, crack_settings};
-use common::{H, Harness, W, check_references, covered, flip_mean};
+use common::{H, Harness, W, covered, flip_over_model, reference_errors};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::GpuContext;
@@ -80,28 +81,30 @@ fn the_gpu_pre_pass_builds_the_cpu_reference_pattern_at_every_level() {
     h.assert_no_errors();
 }
 
-/// Tessellation at ratio 0 moves nothing. Measured: at most 0.00016 (sphere, level 16); the
-/// negative case below, the same comparison at a ratio of 0.02, lands above the bar.
-const FLAT_FLIP: f32 = 0.002;
+/// Tessellation at ratio 0 moves nothing; a small displacement, which level 1 (corners only)
+/// cannot show, is told apart.
+const RATIO_ZERO: Bracket = Bracket {
+    name: "displacement at ratio 0 is level 1",
+    metric: "mean FLIP over the model",
+    pass: 0.002,
+    fail: 0.006,
+    breakage: "level 16 against level 1 at a ratio of 0.02",
+};
 
 #[test]
 fn ratio_zero_at_any_level_renders_like_level_one() {
     let mut h = Harness::new();
+    let bg = common::background(&mut h, &displaced(1, 0.0));
     for model in [BuiltinModel::Cube, BuiltinModel::Sphere] {
         let s = scene(model);
         let flat = h.render(&s, &Camera::default(), &displaced(1, 0.0), W, H);
         for level in [2, 7, 16] {
             let img = h.render(&s, &Camera::default(), &displaced(level, 0.0), W, H);
-            let e = flip_mean(&flat, &img);
-            eprintln!("{} level {level}: mean FLIP {e:.5} against level 1", model.name());
-            assert!(e < FLAT_FLIP, "{} level {level}: mean FLIP {e}", model.name());
+            RATIO_ZERO.good(&format!("{} level {level}", model.name()), flip_over_model(&flat, &img, bg));
         }
-        // The negative case: a small displacement, which level 1 (corners only) cannot show.
         let coarse = h.render(&s, &Camera::default(), &displaced(1, 0.02), W, H);
         let fine = h.render(&s, &Camera::default(), &displaced(16, 0.02), W, H);
-        let e = flip_mean(&coarse, &fine);
-        eprintln!("{} ratio 0.02: level 16 against level 1, mean FLIP {e:.5}", model.name());
-        assert!(e > FLAT_FLIP, "{}: a displacement of 0.02 changed the frame by only {e}", model.name());
+        RATIO_ZERO.broken(&format!("{} at ratio 0.02", model.name()), flip_over_model(&coarse, &fine, bg));
     }
 }
 
@@ -154,34 +157,57 @@ fn crack_counts(h: &mut Harness, model: BuiltinModel, level: u32, ratio: f32, wa
         .collect()
 }
 
+/// Watertight displacement leaves no crack pixel in any view. The broken pictures: the
+/// thesis' displacement (shared edge data off), whose faces move apart along their own normals
+/// at the cube's hard edges and open at the cylinder's seam, and on every model each patch
+/// displaced along its own face's normal, which its neighbours do not share.
+const CRACKS: Bracket = Bracket {
+    name: "displaced meshes are watertight",
+    metric: "crack pixels in a view",
+    pass: 0.0,
+    fail: 100.0,
+    breakage: "shared edge data off (cube, cylinder); each patch displaced along its face's normal (every model; the sphere outward)",
+};
+
 #[test]
 fn displaced_meshes_are_watertight() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
-    let mut cracked = Vec::new();
+    let mut faceted = Harness::with_config(|c| {
+        c.msaa = 1;
+        // Every point through the thesis' path, displaced along its face's normal.
+        let face_normal = "normalize(cross((*c).position[1] - (*c).position[0], (*c).position[2] - (*c).position[0]))";
+        c.shaders = common::shaders_with_edits(
+            "techniques/displacement.wgsl",
+            &[
+                (
+                    "if part.watertight == 0u {\n        return unwelded_input(c, b, n,",
+                    "if true {\n        return unwelded_input(c, b, n,",
+                ),
+                ("d.direction = normalize(mix3((*c).normal, b));", &format!("d.direction = {face_normal};")),
+            ],
+        );
+    });
+    let least = |counts: Vec<usize>| *counts.iter().min().unwrap() as f64;
     for model in BuiltinModel::THESIS {
         for level in CRACK_LEVELS {
             for ratio in CRACK_RATIOS {
+                let what = format!("{} level {level} ratio {ratio}", model.name());
                 let counts = crack_counts(&mut h, model, level, ratio, true);
-                eprintln!("{} level {level} ratio {ratio}: crack pixels per view {counts:?}", model.name());
-                if counts.iter().any(|&c| c > 0) {
-                    cracked.push(format!("{} level {level} ratio {ratio}: {counts:?}", model.name()));
+                CRACKS.good(&what, *counts.iter().max().unwrap() as f64);
+                if ratio == 0.0 {
+                    continue;
+                }
+                // A convex model's faces moved inward along their own normals fold over one
+                // another instead of opening (measured: 0 to 3 pixels on the sphere).
+                if ratio > 0.0 || model != BuiltinModel::Sphere {
+                    let faceted_counts = crack_counts(&mut faceted, model, level, ratio, true);
+                    CRACKS.broken(&format!("{what}, along the faces' normals"), least(faceted_counts));
+                }
+                if model != BuiltinModel::Sphere {
+                    let thesis = crack_counts(&mut h, model, level, ratio, false);
+                    CRACKS.broken(&format!("{what}, not watertight"), least(thesis));
                 }
             }
-        }
-    }
-    assert!(cracked.is_empty(), "{cracked:#?}");
-}
-
-#[test]
-fn the_thesis_displacement_cracks_and_the_crack_test_sees_it() {
-    // The very loop of the crack test, with shared edge data off: the cube's faces move apart
-    // along their own normals at every non-zero ratio, so every such case must show cracks.
-    let mut h = Harness::with_config(|c| c.msaa = 1);
-    for level in CRACK_LEVELS {
-        for ratio in CRACK_RATIOS.into_iter().filter(|r| *r != 0.0) {
-            let counts = crack_counts(&mut h, BuiltinModel::Cube, level, ratio, false);
-            eprintln!("thesis-style cube, level {level} ratio {ratio}: crack pixels per view {counts:?}");
-            assert!(counts.iter().sum::<usize>() > 0, "level {level} ratio {ratio}: no crack seen");
         }
     }
 }
@@ -196,28 +222,49 @@ fn back_faces_seen_through_the_surface_are_counted() {
     assert_eq!(back_face_pixels(&img), 64 * 64);
 }
 
+const DISPLACEMENT_REFERENCES: Bracket = Bracket {
+    name: "references: displacement",
+    metric: "mean FLIP over the model against the reference PNG",
+    pass: 0.01,
+    fail: 0.03,
+    breakage: "each case drawn at half its level",
+};
+
 #[test]
 fn displacement_matches_its_references() {
     let mut h = Harness::new();
     let bg = common::background(&mut h, &RenderSettings::default());
-    let mut cases: Vec<_> =
-        [(BuiltinModel::Cube, 16, 0.1), (BuiltinModel::Sphere, 8, 0.06), (BuiltinModel::Cylinder, 4, -0.08)]
-            .into_iter()
-            .map(|(model, level, ratio)| {
-                let img = h.render(&scene(model), &Camera::default(), &displaced(level, ratio), W, H);
-                (format!("{}-displacement-{level}", model.name()), img)
-            })
-            .collect();
-    let wire = h.render(
-        &scene(BuiltinModel::Cube),
-        &Camera::default(),
-        &RenderSettings { wireframe: true, ..displaced(6, 0.1) },
-        W,
-        H,
-    );
-    cases.push(("cube-displacement-6-wireframe".to_string(), wire));
-    check_references(&cases, bg, common::REFERENCE_FLIP);
+    let cases = [
+        ("cube", BuiltinModel::Cube, displaced(16, 0.1)),
+        ("sphere", BuiltinModel::Sphere, displaced(8, 0.06)),
+        ("cylinder", BuiltinModel::Cylinder, displaced(4, -0.08)),
+        ("cube", BuiltinModel::Cube, RenderSettings { wireframe: true, ..displaced(6, 0.1) }),
+    ];
+    let name = |(model, _, s): &(&str, BuiltinModel, RenderSettings)| {
+        let wire = if s.wireframe { "-wireframe" } else { "" };
+        format!("{model}-displacement-{}{wire}", s.tess_level)
+    };
+    fn draw(h: &mut Harness, model: BuiltinModel, s: &RenderSettings) -> tessera::gpu::ReadbackImage {
+        h.render(&scene(model), &Camera::default(), s, W, H)
+    }
+    let images: Vec<_> = cases.iter().map(|c| (name(c), draw(&mut h, c.1, &c.2))).collect();
+    for (name, e) in reference_errors(&images, bg) {
+        DISPLACEMENT_REFERENCES.good(&name, e);
+    }
+    for (case, (name, _)) in cases.iter().zip(&images) {
+        let coarse = draw(&mut h, case.1, &RenderSettings { tess_level: case.2.tess_level / 2, ..case.2 });
+        let reference = common::load_png(&common::reference_path(name));
+        DISPLACEMENT_REFERENCES.broken(&format!("{name} at half the level"), flip_over_model(&reference, &coarse, bg));
+    }
 }
+
+const SPHERE_64: Bracket = Bracket {
+    name: "the sphere at level 64 has level 8's silhouette",
+    metric: "share of level 8's covered pixels whose coverage differs, at 48×48",
+    pass: 0.02,
+    fail: 0.05,
+    breakage: "the sphere at level 8 without its displacement",
+};
 
 #[test]
 fn the_sphere_at_level_64_renders_without_errors() {
@@ -225,23 +272,27 @@ fn the_sphere_at_level_64_renders_without_errors() {
     let mut h = Harness::with_config(|c| c.msaa = 1);
     let s = scene(BuiltinModel::Sphere);
     let mut gpu_scene = h.renderer.upload_scene(&h.gpu, &s);
-    let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, 24, 24);
-    let mut render = |level| {
-        let settings = displaced(level, 0.06);
+    let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, 48, 48);
+    let mut render = |level, ratio| {
+        let settings = displaced(level, ratio);
         off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, &Camera::default(), &settings).unwrap()
     };
-    let (img, stats) = render(64);
-    let (reference, _) = render(8);
+    let (img, stats) = render(64, 0.06);
+    let (reference, _) = render(8, 0.06);
+    let (undisplaced, _) = render(8, 0.0);
     h.assert_no_errors();
     assert_eq!(stats.triangles, 31_457_280);
     assert!(!stats.tess_clamped);
     // The same sphere as at level 8: the silhouettes of the two levels differ by a few edge
-    // pixels at this size, a dropped or misplaced draw by the whole sphere.
+    // pixels at this size, a dropped or misplaced draw, or one without its displacement, by
+    // a ring of them.
     let bg = img.pixel(0, 0);
-    let (a, b) = (covered(&img, bg), covered(&reference, bg));
-    let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
-    let n = b.iter().filter(|c| **c).count();
-    eprintln!("level 64 against level 8 at 24×24: {differ} of {n} covered pixels differ");
-    // Measured: 120 covered pixels, 0 differing.
-    assert!(n > 60 && differ * 10 < n, "{differ} of {n} pixels differ");
+    let differ = |a: &tessera::gpu::ReadbackImage| {
+        let (a, b) = (covered(a, bg), covered(&reference, bg));
+        let n = b.iter().filter(|c| **c).count();
+        assert!(n > 300, "only {n} pixels covered");
+        a.iter().zip(&b).filter(|(x, y)| x != y).count() as f64 / n as f64
+    };
+    SPHERE_64.good("level 64", differ(&img));
+    SPHERE_64.broken("level 8 undisplaced", differ(&undisplaced));
 }

@@ -3,7 +3,8 @@
 
 mod common;
 
-use common::{H, Harness, W, background, check_references, covered, flip_mean, flip_mean_masked};
+use common::bracket::Bracket;
+use common::{H, Harness, W, background, covered, flip_mean_masked, reference_errors};
 use tessera::assets::models::BuiltinModel;
 use tessera::render::RendererConfig;
 use tessera::scene::camera::Camera;
@@ -23,6 +24,14 @@ fn settings(detail: SurfaceDetail) -> RenderSettings {
     RenderSettings { detail, ..Default::default() }
 }
 
+const MODEL_REFERENCES: Bracket = Bracket {
+    name: "references: models and techniques",
+    metric: "mean FLIP over the model against the reference PNG",
+    pass: 0.01,
+    fail: 0.03,
+    breakage: "normal mapping against each model's Blinn-Phong reference",
+};
+
 #[test]
 fn every_model_and_technique_matches_its_reference() {
     let mut h = Harness::new();
@@ -38,29 +47,24 @@ fn every_model_and_technique_matches_its_reference() {
             )
         })
         .collect();
-    check_references(&cases, bg, common::REFERENCE_FLIP);
-}
-
-/// How far above the reference threshold the closest wrong technique must land: the check
-/// has to tell the techniques apart with room to spare, not by a hair.
-const NEGATIVE_MARGIN: f32 = 3.0;
-
-#[test]
-fn the_reference_check_tells_blinn_phong_from_normal_mapping() {
-    // The negative control of the test above: on every model, normal mapping and Blinn-Phong
-    // differ by only a few levels on the model's pixels; the check must still reject one
-    // technique's render against the other's reference.
-    let mut h = Harness::new();
-    let bg = background(&mut h, &RenderSettings::default());
-    for model in BuiltinModel::THESIS {
-        let reference = format!("tests/references/{}-blinn-phong.png", model.name());
-        let bp = common::load_png(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(reference));
-        let nm = h.render_spec(&spec(model, None), &settings(SurfaceDetail::NormalMap));
-        let e = common::flip_over_model(&bp, &nm, bg);
-        eprintln!("{}: normal mapping against the Blinn-Phong reference, FLIP over the model {e:.5}", model.name());
-        assert!(e > NEGATIVE_MARGIN * common::REFERENCE_FLIP, "{}: only {e}", model.name());
+    for (name, e) in reference_errors(&cases, bg) {
+        MODEL_REFERENCES.good(&name, e);
+    }
+    // Normal mapping and Blinn-Phong differ by only a few levels on the model's pixels; the
+    // check must still reject one technique's render against the other's reference.
+    for (model, pair) in BuiltinModel::THESIS.iter().zip(cases.chunks(2)) {
+        let bp = common::load_png(&common::reference_path(&pair[0].0));
+        MODEL_REFERENCES.broken(model.name(), common::flip_over_model(&bp, &pair[1].1, bg));
     }
 }
+
+const SWITCH_REFERENCES: Bracket = Bracket {
+    name: "references: switches",
+    metric: "mean FLIP over the model against the reference PNG",
+    pass: 0.01,
+    fail: 0.03,
+    breakage: "each switch's render against the next switch's reference",
+};
 
 #[test]
 fn switches_match_their_references() {
@@ -74,29 +78,34 @@ fn switches_match_their_references() {
         ("sphere-cobblestone-wireframe", RenderSettings { wireframe: true, ..Default::default() }),
     ];
     let cases: Vec<_> = cases.into_iter().map(|(name, s)| (name.to_string(), h.render_spec(&sphere, &s))).collect();
-    check_references(&cases, bg, common::REFERENCE_FLIP);
-}
-
-#[test]
-fn switches_change_the_frame() {
-    // Guards the references above: each switch must make a visible difference.
-    let mut h = Harness::new();
-    let sphere = spec(BuiltinModel::Sphere, None);
-    let base = h.render_spec(&sphere, &RenderSettings::default());
-    let model = covered(&base, background(&mut h, &RenderSettings::default()));
-    for s in [
-        RenderSettings { show_normals: true, ..Default::default() },
-        RenderSettings { color_texture: false, ..Default::default() },
-        RenderSettings { wireframe: true, ..Default::default() },
-        RenderSettings { detail: SurfaceDetail::BlinnPhong, ..Default::default() },
-    ] {
-        let img = h.render_spec(&sphere, &s);
-        // Over the model's pixels: the background, the same in both, would dilute the mean.
-        let e = flip_mean_masked(&base, &img, &model);
-        eprintln!("{s:?}: mean FLIP over the model {e:.4}");
-        assert!(e > 0.02, "{s:?} changed the frame by only {e}");
+    for (name, e) in reference_errors(&cases, bg) {
+        SWITCH_REFERENCES.good(&name, e);
+    }
+    // Each switch makes a visible difference: a render with the switch before it in the list
+    // is told apart from each reference.
+    for (i, (name, _)) in cases.iter().enumerate() {
+        let other = &cases[(i + cases.len() - 1) % cases.len()];
+        let reference = common::load_png(&common::reference_path(name));
+        SWITCH_REFERENCES
+            .broken(&format!("{} against {name}", other.0), common::flip_over_model(&reference, &other.1, bg));
     }
 }
+
+const FLAT_NORMAL_MAP: Bracket = Bracket {
+    name: "normal mapping with a flat map is Blinn-Phong",
+    metric: "mean FLIP over the model",
+    pass: 0.02,
+    fail: 0.04,
+    breakage: "normal mapping with the bricks' normal map",
+};
+
+const FLAT_NORMAL_LEVELS: Bracket = Bracket {
+    name: "normal mapping with a flat map is Blinn-Phong, per pixel",
+    metric: "largest channel difference in 8-bit levels",
+    pass: 4.0,
+    fail: 16.0,
+    breakage: "normal mapping with the bricks' normal map",
+};
 
 #[test]
 fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
@@ -109,62 +118,99 @@ fn normal_mapping_with_a_flat_normal_map_equals_blinn_phong() {
         std::fs::copy(bricks.join(f), dir.join(f)).unwrap();
     }
     let mut h = Harness::new();
+    let bg = background(&mut h, &RenderSettings::default());
     for model in BuiltinModel::THESIS {
         let s = SceneSpec { material: Some(dir.display().to_string()), ..spec(model, None) };
         let scene = Scene::load(&s).unwrap();
         let nm = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::NormalMap), W, H);
         let bp = h.render(&scene, &Camera::default(), &settings(SurfaceDetail::BlinnPhong), W, H);
-        let e = flip_mean(&bp, &nm);
         // The flat texel (128, 128, 255) decodes to a normal tilted by 0.2°, not exactly +Z.
-        let max_diff = nm.rgba.iter().zip(&bp.rgba).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
-        eprintln!("{}: mean FLIP {e:.5}, max channel difference {max_diff}", model.name());
-        assert!(e < 0.005 && max_diff <= 4, "{}: mean FLIP {e}, max difference {max_diff}", model.name());
+        FLAT_NORMAL_MAP.good(model.name(), common::flip_over_model(&bp, &nm, bg));
+        FLAT_NORMAL_LEVELS.good(model.name(), largest_difference(&bp, &nm));
     }
+    // The broken picture: the bricks with their own normal map.
+    let bricks = Scene::load(&spec(BuiltinModel::Cube, Some("bricks"))).unwrap();
+    let nm = h.render(&bricks, &Camera::default(), &settings(SurfaceDetail::NormalMap), W, H);
+    let bp = h.render(&bricks, &Camera::default(), &settings(SurfaceDetail::BlinnPhong), W, H);
+    FLAT_NORMAL_MAP.broken("cube, the bricks' normal map", common::flip_over_model(&bp, &nm, bg));
+    FLAT_NORMAL_LEVELS.broken("cube, the bricks' normal map", largest_difference(&bp, &nm));
+}
+
+/// The largest difference of one channel of one pixel, in 8-bit levels.
+fn largest_difference(a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackImage) -> f64 {
+    f64::from(a.rgba.iter().zip(&b.rgba).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
+}
+
+const UNIT_NORMALS: Bracket = Bracket {
+    name: "show-normals writes unit normals",
+    metric: "largest distance of a normal's length from 1, over the model's interior",
+    pass: 0.03,
+    fail: 0.1,
+    breakage: "normals written at 0.8 of their length",
+};
+
+const FACING_NORMALS: Bracket = Bracket {
+    name: "show-normals' normals face the camera",
+    metric: "share of the model's interior facing away",
+    pass: 0.05,
+    fail: 0.5,
+    breakage: "normals turned over",
+};
+
+/// The largest error in length of the normals a show-normals frame writes on the model's
+/// interior, and the share of them that face away from the camera.
+fn normal_errors(img: &tessera::gpu::ReadbackImage, bg: [u8; 4], camera: &Camera) -> (f64, f64) {
+    let cov = covered(img, bg);
+    let (mut checked, mut away, mut worst) = (0, 0, 0f32);
+    for y in 1..H - 1 {
+        for x in 1..W - 1 {
+            let interior = [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1)]
+                .iter()
+                .all(|(dx, dy)| cov[((y as i32 + dy) as u32 * W + (x as i32 + dx) as u32) as usize]);
+            if interior {
+                let p = img.pixel(x, y);
+                let n = glam::Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - 1.0;
+                worst = worst.max((n.length() - 1.0).abs());
+                checked += 1;
+                away += usize::from(n.dot(-camera.forward) <= 0.0);
+            }
+        }
+    }
+    assert!(checked > 1000, "only {checked} pixels covered");
+    (f64::from(worst), away as f64 / checked as f64)
 }
 
 #[test]
 fn show_normals_writes_unit_normals_facing_the_camera() {
+    let camera = Camera::default();
+    let draw = |h: &mut Harness, technique, model| {
+        let s = RenderSettings { detail: technique, show_normals: true, ..Default::default() };
+        let bg = background(h, &s);
+        let img = h.render(&Scene::load(&spec(model, None)).unwrap(), &camera, &s, W, H);
+        normal_errors(&img, bg, &camera)
+    };
     let mut h = Harness::with_config(|c| c.msaa = 1);
     for technique in SurfaceDetail::ALL {
         for model in BuiltinModel::THESIS {
-            let s = RenderSettings { detail: technique, show_normals: true, ..Default::default() };
-            let bg = background(&mut h, &s);
-            let scene = Scene::load(&spec(model, None)).unwrap();
-            let camera = Camera::default();
-            let img = h.render(&scene, &camera, &s, W, H);
-            let cov = covered(&img, bg);
-            let (mut checked, mut facing) = (0, 0);
-            for y in 1..H - 1 {
-                for x in 1..W - 1 {
-                    let interior = [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1)]
-                        .iter()
-                        .all(|(dx, dy)| cov[((y as i32 + dy) as u32 * W + (x as i32 + dx) as u32) as usize]);
-                    if !interior {
-                        continue;
-                    }
-                    let p = img.pixel(x, y);
-                    let n = glam::Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - 1.0;
-                    assert!(
-                        (n.length() - 1.0).abs() < 0.03,
-                        "{} {technique:?}: |n| = {} at ({x}, {y})",
-                        model.name(),
-                        n.length()
-                    );
-                    checked += 1;
-                    facing += usize::from(n.dot(-camera.forward) > 0.0);
-                }
-            }
-            assert!(checked > 1000, "{}: only {checked} pixels covered", model.name());
+            let (length, away) = draw(&mut h, technique, model);
+            let what = format!("{} {technique:?}", model.name());
+            UNIT_NORMALS.good(&what, length);
             // World-space normals of a convex model seen from outside face the viewer, but for
-            // a sliver at the silhouette that perspective shows; flipped or view-space
-            // normals fail this.
-            assert!(
-                facing as f32 > 0.95 * checked as f32,
-                "{}: {facing} of {checked} normals face the camera",
-                model.name()
-            );
+            // a sliver at the silhouette that perspective shows.
+            FACING_NORMALS.good(&what, away);
         }
     }
+    let written = "return raw_output(p.normal * 0.5 + 0.5);";
+    let broken = |edit: &str| {
+        let to = written.replace("p.normal * 0.5 + 0.5", edit);
+        let mut h = Harness::with_config(|c| {
+            c.msaa = 1;
+            c.shaders = common::shaders_with_edit("shading.wgsl", written, &to);
+        });
+        draw(&mut h, SurfaceDetail::NormalMap, BuiltinModel::Sphere)
+    };
+    UNIT_NORMALS.broken("sphere, normals at 0.8", broken("p.normal * 0.4 + 0.5").0);
+    FACING_NORMALS.broken("sphere, normals turned over", broken("-p.normal * 0.5 + 0.5").1);
 }
 
 #[test]
@@ -180,16 +226,30 @@ fn line_list_wireframe_matches_polygon_mode_wireframe() {
     assert_eq!(lines.renderer.wireframe_mode, tessera::render::WireframeMode::LineList);
     let s = RenderSettings { wireframe: true, cull_back_faces: false, ..Default::default() };
     let bg = background(&mut poly, &s);
+    // The broken picture: the same wireframe seen from 10° higher, edges of the same lengths
+    // in other places.
+    let turned = Camera::looking_at(
+        glam::Quat::from_rotation_x(10f32.to_radians()) * Camera::default().position,
+        glam::Vec3::ZERO,
+        50f32.to_radians(),
+    );
     for model in BuiltinModel::THESIS {
-        let a = poly.render_spec(&spec(model, None), &s);
-        let b = lines.render_spec(&spec(model, None), &s);
-        let (ca, cb) = (covered(&a, bg).iter().filter(|c| **c).count(), covered(&b, bg).iter().filter(|c| **c).count());
-        let e = flip_mean(&a, &b);
-        eprintln!("{}: line pixels {ca} vs {cb}, mean FLIP {e:.4}", model.name());
-        assert!(ca > 200 && (ca as f32 / cb as f32 - 1.0).abs() < 0.15, "{}: {ca} vs {cb}", model.name());
-        assert!(e < 0.1, "{}: mean FLIP {e}", model.name());
+        let scene = Scene::load(&spec(model, None)).unwrap();
+        let a = poly.render(&scene, &Camera::default(), &s, W, H);
+        let b = lines.render(&scene, &Camera::default(), &s, W, H);
+        let c = poly.render(&scene, &turned, &s, W, H);
+        WIREFRAME.good(model.name(), common::flip_over_model(&a, &b, bg));
+        WIREFRAME.broken(model.name(), common::flip_over_model(&a, &c, bg));
     }
 }
+
+const WIREFRAME: Bracket = Bracket {
+    name: "line-list wireframe is polygon mode's",
+    metric: "mean FLIP over the line pixels of either frame",
+    pass: 0.02,
+    fail: 0.1,
+    breakage: "the polygon-mode wireframe seen from 10° higher",
+};
 
 #[test]
 fn every_pipeline_of_the_default_lighting_model_builds() {
@@ -247,19 +307,40 @@ fn colour_is_decoded_and_encoded_as_srgb() {
         .unwrap();
     let mut s = settings(SurfaceDetail::BlinnPhong);
     s.lights = tessera::settings::LightSet::ambient_only(1.0);
-    let mut h = Harness::with_config(|c| c.msaa = 1);
-    let img = h.render(&scene, &Camera::default(), &s, W, H);
-    let centre = img.pixel(W / 2, H / 2);
-    assert!(centre[..3].iter().all(|c| c.abs_diff(188) <= 1), "{centre:?}");
+    let off_188 = |format| {
+        let mut h = Harness::with_config(|c| {
+            c.msaa = 1;
+            c.color_format = format;
+        });
+        let centre = h.render(&scene, &Camera::default(), &s, W, H).pixel(W / 2, H / 2);
+        f64::from(centre[..3].iter().map(|c| c.abs_diff(188)).max().unwrap())
+    };
+    SRGB.good("an sRGB target", off_188(wgpu::TextureFormat::Rgba8UnormSrgb));
+    SRGB.broken("a linear target", off_188(wgpu::TextureFormat::Rgba8Unorm));
 }
+
+const SRGB: Bracket = Bracket {
+    name: "sRGB 188 comes back as 188",
+    metric: "largest channel distance from 188 at the centre, in 8-bit levels",
+    pass: 1.0,
+    fail: 10.0,
+    breakage: "the frame written to a linear target, without encoding",
+};
 
 /// The height techniques against what they reduce to: with no height (a displace ratio of 0)
 /// bump mapping is the flat technique and parallax mapping is normal mapping, both to within
 /// FLIP 0.005 over the model; with the default ratio each differs from its base by more than
 /// that (the negative case), and parallax keeps the mesh's silhouette.
+const HEIGHTLESS: Bracket = Bracket {
+    name: "bump and parallax without height are their bases",
+    metric: "mean FLIP over the base's model pixels",
+    pass: 0.005,
+    fail: 0.02,
+    breakage: "the technique at a displace ratio of 0.1",
+};
+
 #[test]
 fn bump_and_parallax_reduce_to_their_bases_without_height() {
-    const SAME: f32 = 0.005;
     let mut h = Harness::new();
     let bg = background(&mut h, &RenderSettings::default());
     let camera = Camera::looking_at(glam::Vec3::new(1.3, 1.0, 2.0), glam::Vec3::ZERO, 50f32.to_radians());
@@ -283,9 +364,8 @@ fn bump_and_parallax_reduce_to_their_bases_without_height() {
             let e = flip_mean_masked(&reference, &flat, &mask);
             let raised = at(&mut h, detail, 0.1);
             let moved = flip_mean_masked(&reference, &raised, &mask);
-            eprintln!("{} {name}: ratio 0 against its base {e:.5}; ratio 0.1 {moved:.5}", model.name());
-            assert!(e < SAME, "{} {name}: {e}", model.name());
-            assert!(moved > SAME, "{} {name}: height changes nothing ({moved})", model.name());
+            HEIGHTLESS.good(&format!("{} {name} at ratio 0", model.name()), e);
+            HEIGHTLESS.broken(&format!("{} {name} at ratio 0.1", model.name()), moved);
             if detail == SurfaceDetail::Parallax {
                 assert_eq!(covered(&raised, bg), mask, "{}: parallax changed the silhouette", model.name());
             }
@@ -321,34 +401,34 @@ fn a_directx_normal_map_draws_as_its_opengl_twin() {
     let render = |h: &mut Harness, scene: &Scene| h.render(scene, &Camera::default(), &s, W, H);
     let reference = render(&mut h, &load(&gl, Default::default()));
     let converted = render(&mut h, &load(&dx, Default::default()));
-    let largest = |a: &tessera::gpu::ReadbackImage, b: &tessera::gpu::ReadbackImage| {
-        a.rgba.iter().zip(&b.rgba).map(|(x, y)| x.abs_diff(*y)).max().unwrap()
-    };
     // Level 0 comes back exactly; the mips may round a tie the other way.
-    assert!(
-        largest(&reference, &converted) <= 1,
-        "the converted DirectX map draws {} apart",
-        largest(&reference, &converted)
-    );
+    DIRECTX.good("converted", largest_difference(&reference, &converted));
     let as_gl = MapOverrides {
         normal_convention: Some(tessera::scene::texture_set::NormalConvention::OpenGl),
         ..Default::default()
     };
     let unconverted = render(&mut h, &load(&dx, as_gl));
-    let background = background(&mut h, &s);
-    let flip = common::flip_over_model(&reference, &unconverted, background);
-    println!(
-        "DirectX map converted: {} steps apart at most; read as OpenGL's: FLIP {flip:.4}",
-        largest(&reference, &converted)
-    );
-    assert!(flip > 0.02, "read as OpenGL's, the DirectX map draws FLIP {flip} from the reference");
+    DIRECTX.broken("read as OpenGL's", largest_difference(&reference, &unconverted));
 }
 
+const DIRECTX: Bracket = Bracket {
+    name: "a DirectX normal map draws as its OpenGL twin",
+    metric: "largest channel difference in 8-bit levels",
+    pass: 1.0,
+    fail: 16.0,
+    breakage: "the DirectX map read as OpenGL's (--normal-convention gl)",
+};
+
 /// The viewer's render scale: a frame drawn at half the size on each side and stretched over
-/// the view looks like the frame drawn at full size, within this mean FLIP over the model.
-/// Measured on lavapipe (the cube, normal mapping, 160×120): 0.1055, the bricks' detail lost
-/// to the half size; stretched upside down, 0.3308.
-const SCALED_FLIP: f32 = 0.2;
+/// the view looks like the frame drawn at full size, but for the bricks' detail lost to the
+/// half size.
+const SCALED: Bracket = Bracket {
+    name: "a frame drawn at half scale and stretched is the full frame",
+    metric: "mean FLIP over the model",
+    pass: 0.2,
+    fail: 0.25,
+    breakage: "the half-scale frame stretched upside down",
+};
 
 /// The frame of `scene` drawn at `scale` by `h`'s renderer into a `W`×`H` view, read back.
 fn render_scaled(h: &mut Harness, scene: &Scene, settings: &RenderSettings, scale: f32) -> tessera::gpu::ReadbackImage {
@@ -380,8 +460,6 @@ fn a_frame_drawn_at_half_scale_and_stretched_looks_like_the_full_frame() {
         );
     });
     let upside_down = render_scaled(&mut flipped, &scene, &s, 0.5);
-    let (e, broken) = (common::flip_over_model(&full, &half, bg), common::flip_over_model(&full, &upside_down, bg));
-    eprintln!("half scale, stretched: FLIP {e:.4} over the model; stretched upside down: {broken:.4}");
-    assert!(e < SCALED_FLIP, "half scale: FLIP {e}");
-    assert!(broken > SCALED_FLIP, "upside down: FLIP {broken}");
+    SCALED.good("half scale", common::flip_over_model(&full, &half, bg));
+    SCALED.broken("upside down", common::flip_over_model(&full, &upside_down, bg));
 }

@@ -10,6 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
+use common::bracket::Bracket;
 use common::{H, Harness, W};
 use glam::{Mat4, Quat, Vec3};
 use serde_json::{Value, json};
@@ -21,10 +22,13 @@ use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::RenderSettings;
 
 const TOLERANCE: u8 = 2;
-/// At most this share of the model's pixels may differ in equal renders.
-const SAME: f64 = 0.002;
-/// A negative twin must differ on more than this share.
-const DIFFERENT: f64 = 0.05;
+const TWINS: Bracket = Bracket {
+    name: "a glTF renders as its OBJ twin",
+    metric: "share of the model's pixels where a channel differs by more than 2 levels",
+    pass: 0.002,
+    fail: 0.05,
+    breakage: "a wrong twin: v not turned, the bitangent sign flipped, the root's rotation left out, the base colour halved",
+};
 const MAP_SIZE: u32 = 32;
 
 /// One primitive's vertices, UVs in glTF's convention (v = 0 at the image's top).
@@ -276,13 +280,11 @@ fn differing(h: &mut Harness, a: &ReadbackImage, b: &ReadbackImage) -> f64 {
 }
 
 fn assert_same(what: &str, share: f64) {
-    eprintln!("{what}: {:.4} % of the model's pixels differ by more than {TOLERANCE}", share * 100.0);
-    assert!(share <= SAME, "{what}: {share} of the pixels differ (at most {SAME})");
+    TWINS.good(what, share);
 }
 
 fn assert_different(what: &str, share: f64) {
-    eprintln!("{what} (negative): {:.2} % differ", share * 100.0);
-    assert!(share > DIFFERENT, "{what}: the wrong twin differs on {share} only; the check cannot fail");
+    TWINS.broken(what, share);
 }
 
 #[test]

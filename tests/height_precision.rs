@@ -10,6 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::Harness;
+use common::bracket::Bracket;
 use glam::Vec3;
 use tessera::render::materials::virtual_texture::VtConfig;
 use tessera::render::pipelines::techniques;
@@ -25,10 +26,15 @@ const RAMP: u32 = 256;
 const STEPS: f32 = 4.0;
 /// World units per unit of height: one 8-bit step rises 0.27 units, about 11 rows.
 const RATIO: f32 = 70.0;
-/// A smooth silhouette rises at most this many rows from one column to the next.
-const SMOOTH: i32 = 2;
-/// The 8-bit ramp's stairs must rise more than this at a step.
+/// The rise of the ramp's silhouette must show in more rows than 8-bit stairs rise.
 const STAIRS: i32 = 4;
+const SMOOTH_RAMP: Bracket = Bracket {
+    name: "a 16-bit or float height ramp draws a smooth silhouette",
+    metric: "largest rise of the silhouette from one column to the next, in rows",
+    pass: 2.0,
+    fail: 5.0,
+    breakage: "the same ramp in 8 bits, whose stairs rise at once",
+};
 
 /// The ramp at texel `x`, 0..1 of the height range.
 fn ramp(x: u32) -> f32 {
@@ -131,9 +137,9 @@ fn a_16_bit_or_float_height_ramp_draws_a_smooth_silhouette_where_8_bits_draw_sta
                 "{what}, {path}: the silhouette rises {span} rows only; the ramp is not in view"
             );
             if what.starts_with("8-bit") {
-                assert!(rise > STAIRS, "{what}, {path}: rises at most {rise} rows: no stairs, the check cannot fail");
+                SMOOTH_RAMP.broken(&format!("{what}, {path}"), f64::from(rise));
             } else {
-                assert!(rise <= SMOOTH, "{what}, {path}: rises {rise} rows at once: 8-bit stairs");
+                SMOOTH_RAMP.good(&format!("{what}, {path}"), f64::from(rise));
             }
         }
     }

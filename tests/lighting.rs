@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::bracket::Bracket;
 use glam::{Mat4, Vec3};
 use tessera::gpu::read_buffer;
 use tessera::render::base::uniforms::FrameUniforms;
@@ -296,7 +297,8 @@ fn the_formulas_keep_their_promises() {
 fn every_lighting_model_renders_through_both_material_paths() {
     use tessera::assets::models::BuiltinModel;
     use tessera::scene::{ModelChoice, Scene, SceneSpec};
-    let mut h = common::Harness::new();
+    // Anisotropy 1: both paths filter trilinearly with the same math.
+    let mut h = common::Harness::with_config(|c| c.anisotropy = 1);
     let spec = SceneSpec {
         model: ModelChoice::Builtin(BuiltinModel::Sphere),
         material: Some("bricks".into()),
@@ -304,33 +306,36 @@ fn every_lighting_model_renders_through_both_material_paths() {
     };
     let scene = Scene::load(&spec).unwrap();
     let bg = common::background(&mut h, &RenderSettings::default());
-    let (mut frames, mut flips) = (Vec::new(), Vec::new());
+    let mut frames: Vec<(&str, _, _, Vec<bool>)> = Vec::new();
     for model in lighting::all() {
         let settings = RenderSettings { lighting: model, ..Default::default() };
         let camera = Camera::default();
         let direct = h.render(&scene, &camera, &settings, common::W, common::H);
         let config = tessera::render::materials::virtual_texture::VtConfig::default();
         let (paged, _, _) = h.render_virtual(&scene, &camera, &settings, (common::W, common::H), config);
-        // Over the model's pixels. The two paths differ by their filtering (tests/virtual_texture.rs
-        // holds that difference); a lighting model must not add to it.
         let mask: Vec<bool> =
             common::covered(&direct, bg).iter().zip(common::covered(&paged, bg)).map(|(a, b)| *a || b).collect();
-        let e = common::flip_mean_masked(&direct, &paged, &mask);
         let name = lighting::LightingInfo::of(model).name;
-        println!("{name}: virtual against direct, FLIP over the model {e:.4}");
-        let first = *flips.first().unwrap_or(&e);
-        assert!(e < first + 0.02, "{name}: virtual against direct, FLIP {e}, Blinn-Phong's {first}");
-        flips.push(e);
-        frames.push((name, direct));
+        LIGHTING_VT.good(name, common::flip_mean_masked(&direct, &paged, &mask));
+        frames.push((name, direct, paged, mask));
     }
-    // Each model draws its own picture.
-    for (i, (a, fa)) in frames.iter().enumerate() {
-        for (b, fb) in &frames[i + 1..] {
-            assert!(fa.rgba != fb.rgba, "{a} and {b} drew the same frame");
-        }
+    // Each model draws its own picture: another model's direct render is told apart.
+    for (i, (name, _, paged, mask)) in frames.iter().enumerate() {
+        let (other, direct, _, _) = &frames[(i + 1) % frames.len()];
+        LIGHTING_VT.broken(&format!("{name} against {other}"), common::flip_mean_masked(direct, paged, mask));
     }
     h.assert_no_errors();
 }
+
+/// The two material paths differ by the virtual texture's own error (tests/virtual_texture.rs
+/// holds it); a lighting model must not add to it.
+const LIGHTING_VT: Bracket = Bracket {
+    name: "every lighting model draws through both material paths alike",
+    metric: "mean FLIP over the model, virtual texture against direct, anisotropy 1",
+    pass: 0.015,
+    fail: 0.025,
+    breakage: "the direct render of the next lighting model",
+};
 
 /// 8-bit sRGB of a linear value, as the render target stores it.
 fn srgb8(c: f32) -> i32 {
@@ -338,6 +343,14 @@ fn srgb8(c: f32) -> i32 {
     let s = if c <= 0.003_130_8 { c * 12.92 } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0).round() as i32
 }
+
+const FORMULA: Bracket = Bracket {
+    name: "a rendered cube face is each model's formula",
+    metric: "largest channel distance from the CPU port, in 8-bit sRGB steps",
+    pass: 2.0,
+    fail: 3.0,
+    breakage: "the formula with the light 5° off; where the model reads roughness, without the roughness map",
+};
 
 #[test]
 fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
@@ -419,29 +432,32 @@ fn a_rendered_cube_face_is_each_models_formula_within_2_of_255() {
                 largest_unscaled = largest_unscaled.max(diff(&u, &ShadedPoint { roughness: 1.0, ..point }));
             }
             worst.push((info.name, lights.lights().len(), roughness < 1.0, largest));
-            assert!(largest_off > 2, "{}: the light 5° off passes too ({largest_off})", info.name);
+            let what =
+                format!("{} with {} lights, roughness map {}", info.name, lights.lights().len(), roughness < 1.0);
+            FORMULA.good(&what, f64::from(largest));
+            FORMULA.broken(&format!("{what}, the light 5° off"), f64::from(largest_off));
             if reads_roughness {
                 // The roughness rides in the specular map's alpha through the virtual texture too.
                 let config = tessera::render::materials::virtual_texture::VtConfig::default();
                 let (paged, _, _) = harness.render_virtual(&scene, &face.camera, &settings, (face.w, face.h), config);
-                let points = face.points();
-                let apart = points.iter().map(|&(x, y, _)| {
-                    let (a, b) = (image.pixel(x, y), paged.pixel(x, y));
-                    (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap()
+                let from_formula = face.points().into_iter().map(|(x, y, at)| {
+                    let p = ShadedPoint {
+                        world_pos: at,
+                        normal: Vec3::Z,
+                        albedo: Vec3::ONE,
+                        specular: Vec3::splat(specular),
+                        roughness,
+                    };
+                    let (got, want) = (paged.pixel(x, y), lighting::cpu::shade(info, &u, &p).to_array().map(srgb8));
+                    (0..3).map(|k| (i32::from(got[k]) - want[k]).abs()).max().unwrap()
                 });
-                let apart = apart.max().unwrap();
-                assert!(apart <= 2, "{}: the virtual texture draws {apart} steps from the direct path", info.name);
-                assert!(
-                    largest_unscaled > 2,
-                    "{}: the roughness map left out passes too ({largest_unscaled})",
-                    info.name
-                );
+                FORMULA.good(&format!("{what}, through the virtual texture"), f64::from(from_formula.max().unwrap()));
+                FORMULA.broken(&format!("{what}, the roughness map left out"), f64::from(largest_unscaled));
             }
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
     println!("largest difference in 8-bit sRGB steps (model, lights, roughness map, steps): {worst:?}");
-    assert!(worst.iter().all(|&(.., d)| d <= 2), "{worst:?}");
     harness.assert_no_errors();
 }
 

@@ -8,6 +8,7 @@ mod common;
 
 use std::path::PathBuf;
 
+use common::bracket::Bracket;
 use common::{H, Harness, W, flip_over_model};
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
@@ -42,14 +43,15 @@ fn material(name: &str, size: u32, color: impl Fn(u32, u32) -> [u8; 3], height: 
     dir.display().to_string()
 }
 
-/// FLIP over the model allowed where a marching technique should equal normal mapping.
-/// Measured on lavapipe: 0.0033 on the bricks at ratio 0 (the sampler given derivatives does
-/// not round as it does from its own), 0.0000 on the constant maps; the bricks at ratio 0.1,
-/// where they must differ, land at 0.136 to 0.145.
-const SAME_FLIP: f32 = 0.005;
-/// FLIP over the model allowed between the virtual and the direct path, trilinear (as
-/// tests/virtual_texture.rs allows every other technique).
-const VT_FLIP: f32 = 0.01;
+/// Where a marching technique should equal normal mapping (the sampler given derivatives does
+/// not round as it does from its own).
+const NO_DEPTH: Bracket = Bracket {
+    name: "without depth every march is normal mapping",
+    metric: "mean FLIP over the model against normal mapping",
+    pass: 0.005,
+    fail: 0.02,
+    breakage: "the march on the bricks at ratio 0.1",
+};
 
 #[test]
 fn without_depth_every_march_is_normal_mapping() {
@@ -71,9 +73,7 @@ fn without_depth_every_march_is_normal_mapping() {
         let normal = h.render(s, &camera, &settings(SurfaceDetail::NormalMap, ratio), W, H);
         for detail in MARCHING {
             let img = h.render(s, &camera, &settings(detail, ratio), W, H);
-            let e = flip_over_model(&normal, &img, background);
-            eprintln!("{detail:?} ratio {ratio} against normal mapping: FLIP {e:.4}");
-            assert!(e < SAME_FLIP, "{detail:?} at ratio {ratio}: FLIP {e}");
+            NO_DEPTH.good(&format!("{detail:?} ratio {ratio}"), flip_over_model(&normal, &img, background));
         }
     }
     // With depth, each differs from normal mapping, and steep parallax from its refinement.
@@ -81,9 +81,7 @@ fn without_depth_every_march_is_normal_mapping() {
     let mut images = Vec::new();
     for detail in MARCHING {
         let img = h.render(&bricks, &camera, &settings(detail, 0.1), W, H);
-        let e = flip_over_model(&normal, &img, background);
-        eprintln!("{detail:?} on the bricks at ratio 0.1 against normal mapping: FLIP {e:.4}");
-        assert!(e > 4.0 * SAME_FLIP, "{detail:?}: FLIP {e}, no depth seen");
+        NO_DEPTH.broken(&format!("{detail:?} on the bricks at ratio 0.1"), flip_over_model(&normal, &img, background));
         images.push(img);
     }
     let refined = flip_over_model(&images[0], &images[1], background);
@@ -102,14 +100,21 @@ fn the_silhouette_is_the_mesh_s_not_displacement_s() {
         h.render(&s, &camera, settings, W, H).covered(background)
     };
     let mesh = coverage(&mut h, &settings(SurfaceDetail::NormalMap, 0.1));
+    let differ = |c: Vec<bool>| c.iter().zip(&mesh).filter(|(a, b)| a != b).count() as f64;
     for detail in MARCHING {
-        assert_eq!(coverage(&mut h, &settings(detail, 0.1)), mesh, "{detail:?} changed the silhouette");
+        SILHOUETTE.good(&format!("{detail:?}"), differ(coverage(&mut h, &settings(detail, 0.1))));
     }
     let displaced = RenderSettings { tess_level: 16, ..settings(SurfaceDetail::Displacement, 0.1) };
-    let differ = coverage(&mut h, &displaced).iter().zip(&mesh).filter(|(a, b)| a != b).count();
-    eprintln!("displacement's silhouette differs from the mesh's by {differ} pixels");
-    assert!(differ > 50, "the coverage check cannot see displacement's silhouette ({differ} pixels)");
+    SILHOUETTE.broken("displacement", differ(coverage(&mut h, &displaced)));
 }
+
+const SILHOUETTE: Bracket = Bracket {
+    name: "parallax keeps the mesh's silhouette",
+    metric: "pixels whose coverage differs from normal mapping's",
+    pass: 0.0,
+    fail: 50.0,
+    breakage: "displacement at level 16",
+};
 
 /// The lowest row of the centre column (scanning up from the bottom, the near side) where the
 /// picture shows the blue low ground instead of the red raised half.
@@ -158,12 +163,21 @@ fn a_step_hides_the_ground_behind_it_as_its_height_projects() {
         "normal mapping's ground ends at {normal}, predicted {foot}"
     );
     assert!(foot - top > 4.0, "the step projects to too few pixels to tell ({foot} against {top})");
+    let off = |row: u32| f64::from((row as f32 - expected(top)).abs());
     for detail in MARCHING {
         let row = step_row(&h.render(&s, &camera, &settings(detail, ratio), w, h_px));
-        eprintln!("{detail:?}: ground ends at row {row}");
-        assert!((row as f32 - expected(top)).abs() <= 1.0, "{detail:?}: ground ends at row {row}, predicted {top}");
+        STEP.good(&format!("{detail:?}"), off(row));
     }
+    STEP.broken("normal mapping", off(normal));
 }
+
+const STEP: Bracket = Bracket {
+    name: "a step hides the ground behind it as its height projects",
+    metric: "rows between the last ground row and the line of sight over the step's edge",
+    pass: 1.0,
+    fail: 3.0,
+    breakage: "normal mapping, whose ground ends at the step's foot",
+};
 
 #[test]
 fn through_the_virtual_texture_the_march_settles_on_the_same_picture() {
@@ -171,6 +185,10 @@ fn through_the_virtual_texture_the_march_settles_on_the_same_picture() {
     // Trilinear on both paths: the driver's anisotropic filter and the virtual texture's own
     // probes differ by design (tests/virtual_texture.rs).
     let mut h = Harness::with_config(|c| c.anisotropy = 1);
+    let mut coarse = Harness::with_config(|c| {
+        c.anisotropy = 1;
+        c.shaders = common::one_mip_too_coarse();
+    });
     let background = common::background(&mut h, &RenderSettings::default());
     let s = scene(BuiltinModel::Cube, "bricks");
     let camera = Camera::default();
@@ -178,12 +196,29 @@ fn through_the_virtual_texture_the_march_settles_on_the_same_picture() {
         let direct = h.render(&s, &camera, &settings(detail, 0.1), W, H);
         let config = VtConfig { slots: 64, ..Default::default() };
         let (paged, frames, stats) = h.render_virtual(&s, &camera, &settings(detail, 0.1), (W, H), config);
-        let e = flip_over_model(&direct, &paged, background);
-        eprintln!("{detail:?}: virtual against direct FLIP {e:.4} after {frames} frames ({:?})", stats[0]);
+        eprintln!("{detail:?}: virtual against direct after {frames} frames ({:?})", stats[0]);
         assert!(stats[0].faults_last_frame == 0, "{detail:?}: still faulting: {:?}", stats[0]);
-        assert!(e < VT_FLIP, "{detail:?}: FLIP {e}");
+        PARALLAX_VT.good(&format!("{detail:?}"), flip_over_model(&direct, &paged, background));
+        let (wrong, _, _) = coarse.render_virtual(&s, &camera, &settings(detail, 0.1), (W, H), config);
+        PARALLAX_VT.broken(&format!("{detail:?}, a mip too coarse"), flip_over_model(&direct, &wrong, background));
     }
 }
+
+const PARALLAX_VT: Bracket = Bracket {
+    name: "through the virtual texture the march draws as direct textures",
+    metric: "mean FLIP over the model against the direct render, anisotropy 1",
+    pass: 0.01,
+    fail: 0.03,
+    breakage: "the virtual texture read one mip too coarse",
+};
+
+const HEIGHTLESS_MATERIAL: Bracket = Bracket {
+    name: "a material without height draws the height techniques as normal mapping",
+    metric: "pixels that differ from normal mapping",
+    pass: 0.0,
+    fail: 100.0,
+    breakage: "the same material with its height map",
+};
 
 #[test]
 fn a_material_without_height_draws_the_height_techniques_as_normal_mapping() {
@@ -206,9 +241,10 @@ fn a_material_without_height_draws_the_height_techniques_as_normal_mapping() {
     for detail in height_techniques {
         let name = tessera::render::pipelines::techniques::info(detail).name;
         let drawn = h.render(&heightless, &camera, &settings(detail, 0.1), W, H);
-        assert!(drawn.rgba == plain.rgba, "{name} without height is not normal mapping");
+        HEIGHTLESS_MATERIAL.good(name, common::differing_pixels(&drawn, &plain));
         let relief = h.render(&with_height, &camera, &settings(detail, 0.1), W, H);
-        assert!(relief.rgba != plain_height.rgba, "{name} with height draws as normal mapping");
+        HEIGHTLESS_MATERIAL
+            .broken(&format!("{name} with the height map"), common::differing_pixels(&relief, &plain_height));
     }
     // The note the log and the panel show names the technique and the material.
     let gpu_scene = h.renderer.upload_scene(&h.gpu, &heightless);
@@ -221,7 +257,7 @@ fn a_material_without_height_draws_the_height_techniques_as_normal_mapping() {
 
 /// The mean difference in the red channel (the hit's u, on the ramp below) over the pixels
 /// both pictures draw the model at (neither is the clear colour).
-fn mean_red_difference(a: &ReadbackImage, b: &ReadbackImage, background: [u8; 4]) -> f32 {
+fn mean_red_difference(a: &ReadbackImage, b: &ReadbackImage, background: [u8; 4]) -> f64 {
     let (mut sum, mut n) = (0.0f64, 0u32);
     for (p, q) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
         if p != background && q != background {
@@ -230,18 +266,22 @@ fn mean_red_difference(a: &ReadbackImage, b: &ReadbackImage, background: [u8; 4]
         }
     }
     assert!(n > 1000, "the ramp covers {n} pixels");
-    (sum / f64::from(n)) as f32
+    sum / f64::from(n)
 }
 
 /// Halving steep parallax's steps, as a shader edit.
 const STEPS: &str = "let n = clamp(steps, 1.0, f32(PARALLAX_MAX_STEPS));";
 const HALF_THE_STEPS: &str = "let n = clamp(0.5 * steps, 1.0, f32(PARALLAX_MAX_STEPS));";
 
-/// The mean red difference allowed between steep parallax and parallax occlusion mapping on
-/// the ramp below, at ratio 0.2. Measured on lavapipe: 1.48 with the march's own steps, 2.85
-/// with half of them (and at ratios 0.02 to 0.1, 0.11 to 0.58 against 0.25 to 1.29: the gap
-/// grows with the depth, and halving the steps doubles it at every depth).
-const STEP_GAP: f32 = 2.0;
+/// The gap grows with the depth, and halving the steps doubles it at every depth (measured on
+/// lavapipe at ratios 0.02 to 0.1: 0.11 to 0.58, against 0.25 to 1.29 with half the steps).
+const STEP_GAP: Bracket = Bracket {
+    name: "steep parallax takes as many steps as the view asks",
+    metric: "mean red difference from POM on the ramp at ratio 0.2, in 8-bit levels",
+    pass: 2.0,
+    fail: 2.5,
+    breakage: "steep parallax with half its steps",
+};
 
 #[test]
 fn steep_parallax_takes_as_many_steps_as_the_view_asks() {
@@ -264,7 +304,6 @@ fn steep_parallax_takes_as_many_steps_as_the_view_asks() {
         c.msaa = 1;
         c.shaders = common::shaders_with_edit("parallax_march.wgsl", STEPS, HALF_THE_STEPS);
     }));
-    eprintln!("steep against pom: {full:.3} with the march's steps, {half:.3} with half of them");
-    assert!(full < STEP_GAP, "steep parallax is {full} from pom, over {STEP_GAP}");
-    assert!(half > STEP_GAP, "with half the steps, steep parallax is only {half} from pom");
+    STEP_GAP.good("the march's steps", full);
+    STEP_GAP.broken("half the steps", half);
 }

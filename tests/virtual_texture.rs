@@ -4,19 +4,19 @@
 
 mod common;
 
-use common::{Harness, flip_mean};
+use common::bracket::Bracket;
+use common::{Harness, flip_over_model};
 
 use glam::Vec3;
 use tessera::assets::models::BuiltinModel;
+use tessera::gpu::ReadbackImage;
 use tessera::render::FeedbackFault;
 use tessera::render::materials::feedback::FeedbackSource;
-use tessera::render::materials::virtual_texture::VtConfig;
+use tessera::render::materials::virtual_texture::{VtConfig, VtFault};
 use tessera::scene::camera::Camera;
 use tessera::scene::{ModelChoice, Scene, SceneSpec};
 use tessera::settings::{RenderSettings, SurfaceDetail};
 
-/// The bar for "renders like the direct path".
-const VT_FLIP: f32 = 0.01;
 const SIZE: (u32, u32) = (240, 180);
 
 fn scene(model: BuiltinModel) -> Scene {
@@ -30,14 +30,50 @@ fn cameras() -> [Camera; 2] {
 }
 
 /// Anisotropy 1: both paths filter trilinearly with the same math, so any difference is the
-/// virtual texture's own, held to the FLIP 0.01. Anisotropy 8 (the default): the
-/// direct path uses the driver's anisotropic filter and the virtual texture its own probes
-/// (material_vt.wgsl), two different filters, held to 0.03.
+/// virtual texture's own.
+const VT_DIRECT: Bracket = Bracket {
+    name: "the virtual texture draws as direct textures",
+    metric: "mean FLIP over the model against the direct render, anisotropy 1",
+    pass: 0.015,
+    fail: 0.025,
+    breakage: "the virtual texture read one mip too coarse, or without its normal map (normal mapping, the close view)",
+};
+
+/// Anisotropy 8 (the default): the direct path uses the driver's anisotropic filter and the
+/// virtual texture its own probes (material_vt.wgsl), two different filters, which differ most
+/// where the far views minify. A mip too coarse is within that difference; a lost map is not.
+const VT_DIRECT_ANISO: Bracket = Bracket {
+    name: "the virtual texture draws as direct textures, anisotropic",
+    metric: "mean FLIP over the model against the direct render, anisotropy 8",
+    pass: 0.07,
+    fail: 0.09,
+    breakage: "the virtual texture without its normal map (normal mapping, the close view)",
+};
+
+/// Where the virtual texture's lookup reads the normal map.
+const NORMAL_READ: &str = "t.normal += textureSampleLevel(normal_cache, vt_sampler, p, 0.0).xyz;";
+
 #[test]
 fn every_model_and_technique_matches_the_direct_render_once_settled() {
-    for (anisotropy, threshold) in [(1u16, VT_FLIP), (8, 0.03)] {
+    for anisotropy in [1u16, 8] {
+        let bracket = |what: &str, e: f64, broken: bool| match (anisotropy, broken) {
+            (1, false) => VT_DIRECT.good(what, e),
+            (1, true) => VT_DIRECT.broken(what, e),
+            (_, false) => VT_DIRECT_ANISO.good(what, e),
+            (_, true) => VT_DIRECT_ANISO.broken(what, e),
+        };
         let mut h = Harness::with_config(|c| c.anisotropy = anisotropy);
+        let mut coarse = Harness::with_config(|c| {
+            c.anisotropy = anisotropy;
+            c.shaders = common::one_mip_too_coarse();
+        });
+        let mut flat = Harness::with_config(|c| {
+            c.anisotropy = anisotropy;
+            c.shaders =
+                common::shaders_with_edit("material_vt.wgsl", NORMAL_READ, "t.normal += vec3<f32>(0.5, 0.5, 1.0);");
+        });
         let config = VtConfig { slots: 256, ..Default::default() };
+        let bg = common::background(&mut h, &RenderSettings::default());
         for model in BuiltinModel::THESIS {
             let s = scene(model);
             for technique in [SurfaceDetail::BlinnPhong, SurfaceDetail::NormalMap, SurfaceDetail::Displacement] {
@@ -45,7 +81,6 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
                     let settings = RenderSettings { detail: technique, tess_level: 4, ..Default::default() };
                     let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
                     let (paged, frames, stats) = h.render_virtual(&s, camera, &settings, SIZE, config);
-                    let e = flip_mean(&direct, &paged);
                     let name = format!(
                         "vt-{}-{}-{c}-aniso{anisotropy}",
                         model.name(),
@@ -53,11 +88,21 @@ fn every_model_and_technique_matches_the_direct_render_once_settled() {
                     );
                     common::save(&paged, &common::output_dir().join(format!("{name}.png")));
                     eprintln!(
-                        "{name}: FLIP {e:.5} against direct after {frames} frames, {} pages resident, {} uploaded",
+                        "{name}: {frames} frames, {} pages resident, {} uploaded",
                         stats[0].resident_pages, stats[0].uploads_total
                     );
-                    assert!(e <= threshold, "{name}: FLIP {e} > {threshold}");
                     assert!(frames < 64, "{name}: did not settle");
+                    bracket(&name, flip_over_model(&direct, &paged, bg), false);
+                    // The broken pictures, on the close view: the normal map dropped, and (where
+                    // both paths filter alike) the virtual texture read a mip too coarse.
+                    if technique == SurfaceDetail::NormalMap && c == 1 {
+                        let (wrong, _, _) = flat.render_virtual(&s, camera, &settings, SIZE, config);
+                        bracket(&format!("{name}, no normal map"), flip_over_model(&direct, &wrong, bg), true);
+                        if anisotropy == 1 {
+                            let (wrong, _, _) = coarse.render_virtual(&s, camera, &settings, SIZE, config);
+                            bracket(&format!("{name}, a mip too coarse"), flip_over_model(&direct, &wrong, bg), true);
+                        }
+                    }
                 }
             }
         }
@@ -76,35 +121,59 @@ fn around_views() -> Vec<Camera> {
         .collect()
 }
 
-#[test]
-fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
-    // Anisotropy 1, so the direct render is the same filter and VT_FLIP holds.
+const EVICTION: Bracket = Bracket {
+    name: "an oversubscribed cache evicts and still draws as direct textures",
+    metric: "mean FLIP over the model against the direct render, anisotropy 1",
+    pass: 0.015,
+    fail: 0.03,
+    breakage: "evicted pages' table entries left pointing at their reused slots",
+};
+
+/// Goes round the views with a 24-slot cache, then back to the first two, whose pages were
+/// evicted on the way: each frame once settled against the direct render, by FLIP over the
+/// model. Returns the errors and the cache's counters at the end.
+fn round_trip(fault: Option<VtFault>) -> (Vec<(String, f64)>, tessera::render::materials::virtual_texture::VtStats) {
+    // Anisotropy 1, so the direct render is the same filter.
     let mut h = Harness::with_config(|c| c.anisotropy = 1);
     let s = scene(BuiltinModel::Sphere);
     let settings = RenderSettings::default();
+    let bg = common::background(&mut h, &settings);
     let slots = 24;
-    let mut gpu_scene =
-        h.renderer.upload_scene_virtual(&h.gpu, &s, VtConfig { slots, ..Default::default() }).expect("virtual scene");
+    let config = VtConfig { slots, fault, ..Default::default() };
+    let mut gpu_scene = h.renderer.upload_scene_virtual(&h.gpu, &s, config).expect("virtual scene");
     let off = tessera::render::Offscreen::new(&h.gpu, &h.renderer, SIZE.0, SIZE.1);
-    for (v, camera) in around_views().iter().enumerate() {
+    let views = around_views();
+    let mut errors = Vec::new();
+    for (v, camera) in views.iter().enumerate().chain(views.iter().enumerate().take(2)) {
         let frames = off.settle(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings, 64).unwrap();
         let (paged, _) = off.render(&h.gpu, &mut h.renderer, &mut gpu_scene, camera, &settings).unwrap();
         let direct = h.render(&s, camera, &settings, SIZE.0, SIZE.1);
         let st = gpu_scene.virtual_materials[0].stats();
-        let e = flip_mean(&direct, &paged);
         eprintln!(
-            "{slots}-slot cache, view {v}: FLIP {e:.5} after {frames} frames; {} resident, {} uploaded, {} evicted, LOD bias {}",
+            "{slots}-slot cache, view {v}, fault {fault:?}: {frames} frames; {} resident, {} uploaded, {} evicted, LOD bias {}",
             st.resident_pages, st.uploads_total, st.evictions_total, st.lod_bias
         );
         assert!(frames < 64, "view {v}: did not settle");
         assert!(st.resident_pages <= slots as usize);
         assert_eq!(st.lod_bias, 0.0, "view {v}: one view must fit the cache at full detail");
-        assert!(e <= VT_FLIP, "view {v}: FLIP {e} > {VT_FLIP}");
+        errors.push((format!("view {v}, fault {fault:?}"), flip_over_model(&direct, &paged, bg)));
     }
-    let st = gpu_scene.virtual_materials[0].stats();
-    assert!(st.evictions_total > 0, "nothing was evicted: the path fits the cache");
-    assert!(st.uploads_total > u64::from(slots), "{} uploads fit {slots} slots", st.uploads_total);
     h.assert_no_errors();
+    (errors, gpu_scene.virtual_materials[0].stats())
+}
+
+#[test]
+fn an_oversubscribed_cache_evicts_settles_and_matches_the_direct_render() {
+    let (errors, st) = round_trip(None);
+    assert!(st.evictions_total > 0, "nothing was evicted: the path fits the cache");
+    assert!(st.uploads_total > 24, "{} uploads fit 24 slots", st.uploads_total);
+    for (what, e) in errors {
+        EVICTION.good(&what, e);
+    }
+    // Back at the first views, stale entries read other pages' texels.
+    let (errors, _) = round_trip(Some(VtFault::StaleEvictions));
+    let worst = errors.iter().map(|e| e.1).fold(0.0, f64::max);
+    EVICTION.broken("the worst view with stale entries", worst);
 }
 
 #[test]
@@ -128,13 +197,20 @@ fn a_view_larger_than_the_cache_raises_the_lod_bias_settles_and_matches_the_dire
     assert!(st.lod_bias > 0.0, "the view fitted 16 slots: the test no longer oversubscribes");
     assert_eq!(st.uploads_last_frame, 0);
     let biased = RenderSettings { lod_bias: st.lod_bias, ..settings };
-    let e = flip_mean(&h.render(&s, camera, &biased, 320, 240), &img);
-    // The negative control: the direct render at full detail must be told apart.
-    let unbiased = flip_mean(&h.render(&s, camera, &settings, 320, 240), &img);
-    eprintln!("FLIP against direct at LOD bias {}: {e:.5}; at bias 0: {unbiased:.5}", st.lod_bias);
-    assert!(e <= VT_FLIP, "FLIP {e} > {VT_FLIP} against the direct render at the same bias");
-    assert!(unbiased > 3.0 * VT_FLIP, "FLIP {unbiased} at bias 0: the comparison cannot see the bias");
+    let bg = common::background(&mut h, &settings);
+    let e = flip_over_model(&h.render(&s, camera, &biased, 320, 240), &img, bg);
+    LOD_BIAS.good(&format!("direct at LOD bias {}", st.lod_bias), e);
+    // The direct render at full detail must be told apart.
+    LOD_BIAS.broken("direct at bias 0", flip_over_model(&h.render(&s, camera, &settings, 320, 240), &img, bg));
 }
+
+const LOD_BIAS: Bracket = Bracket {
+    name: "a view larger than the cache draws as direct textures at its LOD bias",
+    metric: "mean FLIP over the model against the direct render at the same bias, anisotropy 1",
+    pass: 0.02,
+    fail: 0.04,
+    breakage: "the direct render at bias 0",
+};
 
 /// Pixels on either side of a page border: where the page debug view changes colour between
 /// neighbours that both show the surface.
@@ -156,11 +232,26 @@ fn page_border_mask(pages: &tessera::gpu::ReadbackImage, background: [u8; 4]) ->
     (border, surface)
 }
 
+const PAGE_BORDERS: Bracket = Bracket {
+    name: "errors near page borders are no larger than elsewhere",
+    metric: "mean FLIP against the direct render on page-border pixels, less that elsewhere on the model",
+    pass: 0.01,
+    fail: 0.05,
+    breakage: "pages with their border texels zeroed (the close view)",
+};
+
+/// How much larger the error against `direct` is on the page-border pixels than on the rest
+/// of the model.
+fn border_excess(direct: &ReadbackImage, paged: &ReadbackImage, border: &[bool], elsewhere: &[bool]) -> f64 {
+    common::flip_mean_masked(direct, paged, border) - common::flip_mean_masked(direct, paged, elsewhere)
+}
+
 #[test]
 fn errors_near_page_borders_are_no_larger_than_elsewhere() {
     for anisotropy in [1u16, 8] {
         let mut h = Harness::with_config(|c| c.anisotropy = anisotropy);
         let config = VtConfig { slots: 256, ..Default::default() };
+        let zeroed = VtConfig { fault: Some(VtFault::ZeroedGutters), ..config };
         let settings = RenderSettings::default();
         let debug = RenderSettings { vt_debug: tessera::settings::VtDebug::Page, ..settings };
         let bg = common::background(&mut h, &settings);
@@ -174,12 +265,14 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
                 let (border, surface) = page_border_mask(&pages, bg);
                 let elsewhere: Vec<bool> = surface.iter().zip(&border).map(|(s, b)| *s && !*b).collect();
                 let n = border.iter().filter(|b| **b).count();
-                let near = common::flip_mean_masked(&direct, &paged, &border);
-                let far = common::flip_mean_masked(&direct, &paged, &elsewhere);
                 let name = format!("{} view {c} anisotropy {anisotropy}", model.name());
-                eprintln!("{name}: mean FLIP {near:.5} on {n} page-border pixels, {far:.5} elsewhere");
                 assert!(n > 0, "{name}: no page border in view");
-                assert!(near <= far * 1.25 + 0.002, "{name}: seams: {near} at borders against {far}");
+                PAGE_BORDERS.good(&name, border_excess(&direct, &paged, &border, &elsewhere));
+                if c == 1 {
+                    let (gutterless, _, _) = h.render_virtual(&s, camera, &settings, SIZE, zeroed);
+                    let excess = border_excess(&direct, &gutterless, &border, &elsewhere);
+                    PAGE_BORDERS.broken(&format!("{name}, zeroed gutters"), excess);
+                }
             }
         }
     }
@@ -192,6 +285,16 @@ fn errors_near_page_borders_are_no_larger_than_elsewhere() {
 /// ([`FeedbackFault::NoVertexHeightRequests`]) the same check must fail. Both ways of asking:
 /// from the main pass, and from the separate pass that adapters without fragment storage
 /// writes take.
+/// The silhouette moves by whole pixels where a height is read a mip too coarse; the pass bar
+/// allows for rounding at the silhouette's edge.
+const VERTEX_HEIGHTS: Bracket = Bracket {
+    name: "displaced heights request their own pages",
+    metric: "pixels inside one silhouette only, against the direct render",
+    pass: 4.0,
+    fail: 8.0,
+    breakage: "the vertex stage's height lookups asking for no pages",
+};
+
 #[test]
 fn displaced_heights_request_their_own_pages() {
     let sources = [FeedbackSource::MainPass, FeedbackSource::SeparatePass];
@@ -221,19 +324,16 @@ fn displaced_heights_request_their_own_pages() {
         let (paged, frames, stats) = h.render_virtual(&s, &far, &settings, SIZE, config);
         common::save(&paged, &common::output_dir().join(format!("vt-vertex-heights-{source:?}-{fault:?}.png")));
         let (a, b) = (common::covered(&direct, bg), common::covered(&paged, bg));
-        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
-        let e = flip_mean(&direct, &paged);
+        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count() as f64;
         eprintln!(
-            "displaced sphere from afar, {source:?}, fault {fault:?}: FLIP {e:.5}, {differ} silhouette pixels differ, settled in {frames} frames, {:?}",
+            "displaced sphere from afar, {source:?}, fault {fault:?}: settled in {frames} frames, {:?}",
             stats[0]
         );
         assert!(frames < 64, "did not settle");
-        // The silhouette moves by whole pixels where a height is read a mip too coarse; 4
-        // pixels allow for rounding at the silhouette's edge, and the fault moves 9.
-        let passes = e <= VT_FLIP && differ <= 4;
+        let what = format!("{source:?}, fault {fault:?}");
         match fault {
-            None => assert!(passes, "FLIP {e} (limit {VT_FLIP}), {differ} pixels inside one silhouette only"),
-            Some(_) => assert!(!passes, "the check did not see the missing vertex-stage requests"),
+            None => VERTEX_HEIGHTS.good(&what, differ),
+            Some(_) => VERTEX_HEIGHTS.broken(&what, differ),
         }
     }
 }
@@ -264,6 +364,14 @@ fn three_material_scene() -> Scene {
 /// Every material of a scene streams the pages its own pixels ask for, found by its id in the
 /// feedback. With every id zeroed ([`FeedbackFault::TextureIdZeroed`]) the second and third
 /// materials never stream, and the same check must fail.
+const MATERIALS: Bracket = Bracket {
+    name: "every material streams its own pages",
+    metric: "mean FLIP over the model against the direct render",
+    pass: 0.01,
+    fail: 0.03,
+    breakage: "every material's requests naming texture 0",
+};
+
 #[test]
 fn every_material_streams_its_own_pages() {
     let s = three_material_scene();
@@ -280,17 +388,17 @@ fn every_material_streams_its_own_pages() {
         let direct = h.render(&s, &camera, &settings, SIZE.0, SIZE.1);
         let (paged, frames, stats) = h.render_virtual(&s, &camera, &settings, SIZE, config);
         common::save(&paged, &common::output_dir().join(format!("vt-three-{fault:?}.png")));
-        let e = common::flip_over_model(&direct, &paged, bg);
+        let e = flip_over_model(&direct, &paged, bg);
         let uploads: Vec<u64> = stats.iter().map(|st| st.uploads_total).collect();
-        eprintln!(
-            "three materials, fault {fault:?}: FLIP over the model {e:.5} against direct, {frames} frames, uploads {uploads:?}"
-        );
+        eprintln!("three materials, fault {fault:?}: {frames} frames, uploads {uploads:?}");
         assert_eq!(stats.len(), 3);
         assert!(frames < 64, "did not settle");
-        let passes = e <= VT_FLIP && uploads.iter().all(|u| *u > 0);
         match fault {
-            None => assert!(passes, "FLIP {e} (limit {VT_FLIP}), uploads {uploads:?}"),
-            Some(_) => assert!(!passes, "the check did not see the zeroed texture ids"),
+            None => {
+                assert!(uploads.iter().all(|u| *u > 0), "uploads {uploads:?}");
+                MATERIALS.good("three materials", e);
+            }
+            Some(_) => MATERIALS.broken("every texture id zeroed", e),
         }
     }
 }

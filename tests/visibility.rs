@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::bracket::Bracket;
 use common::{Harness, flip_over_model};
 use tessera::assets::models::BuiltinModel;
 use tessera::gpu::ReadbackImage;
@@ -19,16 +20,36 @@ use tessera::settings::{AdaptiveTess, RenderSettings, Shading, SurfaceDetail, Te
 const SIZE: (u32, u32) = (320, 180);
 
 /// How much further from the reference (uniform 64 at twice the size, box-filtered down) the
-/// visibility buffer may be than the forward path. Measured on lavapipe: the visibility
-/// buffer is 0.003 to 0.009 closer; its broken pictures below are 0.019 and more further.
-const MARGIN: f32 = 0.005;
+/// visibility buffer may be than the forward path.
+const TO_REFERENCE: Bracket = Bracket {
+    name: "the visibility buffer is as close to the reference as the forward path",
+    metric: "mean FLIP over the model against uniform 64 at 2×, less the forward path's",
+    pass: 0.005,
+    fail: 0.01,
+    breakage: "derivatives ×2 (LOD bias 1); the bump-mapped normal lost",
+};
 
-/// The most mean FLIP over the model between the two paths where no reference is drawn (the
-/// lighting models, the level view, the virtual texture, the cube and the terrain). Measured
-/// on lavapipe: up to 0.099 (the paths filter the relief's sub-pixel edges differently:
-/// llvmpipe's sampler from each micro-triangle's plane, the shading pass by probes from the
-/// surface's); the broken pictures measure 0.130 and more.
-const FORWARD_GAP: f32 = 0.12;
+/// Between the two paths where no reference is drawn (the lighting models, the level view,
+/// the virtual texture, the cube and the terrain). The paths filter the relief's sub-pixel
+/// edges differently: llvmpipe's sampler from each micro-triangle's plane, the shading pass by
+/// probes from the surface's.
+const FORWARD_GAP: Bracket = Bracket {
+    name: "the visibility buffer draws near the forward path",
+    metric: "mean FLIP over the model against the forward render",
+    pass: 0.105,
+    fail: 0.115,
+    breakage: "derivatives ×2 (LOD bias 1); the bump-mapped normal lost; through the virtual texture, a mip too coarse",
+};
+
+/// The broken pictures of the sphere's adaptive frame: derivatives off by a factor of two (a
+/// pixel step of 2/size taken as 1/size) and the bump-mapped normal lost (a tangent frame from
+/// the wrong patch).
+fn broken_settings(settings: RenderSettings) -> [(&'static str, RenderSettings); 2] {
+    [
+        ("derivatives ×2", RenderSettings { lod_bias: 1.0, ..settings }),
+        ("no bump", RenderSettings { bump_scale: 0.0, ..settings }),
+    ]
+}
 
 fn scene(model: BuiltinModel) -> Scene {
     Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() }).unwrap()
@@ -55,7 +76,7 @@ fn render(h: &mut Harness, s: &Scene, settings: &RenderSettings) -> (ReadbackIma
 
 /// FLIP between the forward and the visibility render of `settings`, after checking that each
 /// took the path it asked for.
-fn forward_against_visibility(h: &mut Harness, s: &Scene, settings: &RenderSettings, background: [u8; 4]) -> f32 {
+fn forward_against_visibility(h: &mut Harness, s: &Scene, settings: &RenderSettings, background: [u8; 4]) -> f64 {
     let (forward, f) = render(h, s, &RenderSettings { shading: Shading::Forward, ..*settings });
     let (visible, v) = render(h, s, &RenderSettings { shading: Shading::Visibility, ..*settings });
     assert!(!f.visibility && v.visibility && v.visibility_fallback.is_none(), "{v:?}");
@@ -87,22 +108,11 @@ fn the_visibility_buffer_is_as_close_to_the_reference_as_the_forward_path() {
             assert!(!f.visibility && v.visibility && v.visibility_fallback.is_none(), "{v:?}");
             let to_forward = flip_over_model(&truth, &forward, background);
             let to_visible = flip_over_model(&truth, &visible, background);
-            let between = flip_over_model(&forward, &visible, background);
-            eprintln!(
-                "{} {mode:?}: FLIP to the reference: forward {to_forward:.4}, visibility {to_visible:.4}; between them {between:.4}",
-                model.name()
-            );
-            assert!(to_visible <= to_forward + MARGIN, "{} {mode:?}: {to_visible} against {to_forward}", model.name());
+            TO_REFERENCE.good(&format!("{} {mode:?}", model.name()), to_visible - to_forward);
             if mode == TessMode::Adaptive {
-                // Derivatives off by a factor of two (a pixel step of 2/size taken as 1/size)
-                // and the bump-mapped normal lost (a tangent frame from the wrong patch).
-                for (what, broken) in [
-                    ("derivatives ×2", RenderSettings { lod_bias: 1.0, ..settings }),
-                    ("no bump", RenderSettings { bump_scale: 0.0, ..settings }),
-                ] {
+                for (what, broken) in broken_settings(settings) {
                     let error = flip_over_model(&truth, &render(&mut h, &s, &broken).0, background);
-                    eprintln!("{} {what}: FLIP to the reference {error:.4}", model.name());
-                    assert!(error > to_forward + MARGIN, "{} {what}: FLIP {error} passes", model.name());
+                    TO_REFERENCE.broken(&format!("{} {what}", model.name()), error - to_forward);
                 }
             }
         }
@@ -117,9 +127,13 @@ fn every_model_draws_near_the_forward_path() {
         let s = scene(model);
         for mode in [TessMode::Adaptive, TessMode::Uniform] {
             let error = forward_against_visibility(&mut h, &s, &displaced(mode, Shading::Visibility), background);
-            eprintln!("{} {mode:?}: FLIP {error:.4}", model.name());
-            assert!(error <= FORWARD_GAP, "{} {mode:?}: FLIP {error}", model.name());
+            FORWARD_GAP.good(&format!("{} {mode:?}", model.name()), error);
         }
+        let settings = displaced(TessMode::Adaptive, Shading::Visibility);
+        let (forward, _) = render(&mut h, &s, &RenderSettings { shading: Shading::Forward, ..settings });
+        let (image, _) = render(&mut h, &s, &broken_settings(settings)[1].1);
+        FORWARD_GAP
+            .broken(&format!("{} adaptive, no bump", model.name()), flip_over_model(&forward, &image, background));
     }
 }
 
@@ -130,31 +144,15 @@ fn every_lighting_model_and_the_level_view_shade_the_same_through_it() {
     let s = scene(BuiltinModel::Sphere);
     for lighting in tessera::render::pipelines::lighting::all() {
         let settings = RenderSettings { lighting, ..displaced(TessMode::Adaptive, Shading::Visibility) };
-        let error = forward_against_visibility(&mut h, &s, &settings, background);
-        eprintln!("{lighting:?}: FLIP {error:.4}");
-        assert!(error <= FORWARD_GAP, "{lighting:?}: FLIP {error}");
+        FORWARD_GAP.good(&format!("{lighting:?}"), forward_against_visibility(&mut h, &s, &settings, background));
     }
     let levels = RenderSettings { show_tess_levels: true, ..displaced(TessMode::Adaptive, Shading::Visibility) };
-    let error = forward_against_visibility(&mut h, &s, &levels, background);
-    eprintln!("level view: FLIP {error:.4}");
-    assert!(error <= FORWARD_GAP, "level view: FLIP {error}");
-}
-
-#[test]
-fn the_gap_refuses_a_wrong_mip_and_a_wrong_normal() {
-    let mut h = Harness::new();
-    let background = common::background(&mut h, &RenderSettings::default());
-    let s = scene(BuiltinModel::Sphere);
+    FORWARD_GAP.good("the level view", forward_against_visibility(&mut h, &s, &levels, background));
     let settings = displaced(TessMode::Adaptive, Shading::Visibility);
     let (forward, _) = render(&mut h, &s, &RenderSettings { shading: Shading::Forward, ..settings });
-    for (what, broken) in [
-        ("derivatives ×2", RenderSettings { lod_bias: 1.0, ..settings }),
-        ("no bump", RenderSettings { bump_scale: 0.0, ..settings }),
-    ] {
+    for (what, broken) in broken_settings(settings) {
         let (image, _) = render(&mut h, &s, &broken);
-        let error = flip_over_model(&forward, &image, background);
-        eprintln!("{what}: FLIP {error:.4}");
-        assert!(error > FORWARD_GAP, "{what}: FLIP {error} passes as the same picture");
+        FORWARD_GAP.broken(what, flip_over_model(&forward, &image, background));
     }
 }
 
@@ -168,10 +166,12 @@ fn it_draws_the_same_through_the_virtual_texture() {
     let (forward, ..) = h.render_virtual(&s, &Camera::default(), &settings, SIZE, config);
     let visible_settings = RenderSettings { shading: Shading::Visibility, ..settings };
     let (visible, frames, stats) = h.render_virtual(&s, &Camera::default(), &visible_settings, SIZE, config);
-    let error = flip_over_model(&forward, &visible, background);
-    eprintln!("virtual texture: FLIP {error:.4}, settled in {frames} frames, {stats:?}");
+    eprintln!("virtual texture: settled in {frames} frames, {stats:?}");
     assert!(frames < 64, "the visibility buffer's page requests did not settle the texture");
-    assert!(error <= FORWARD_GAP, "virtual texture: FLIP {error}");
+    FORWARD_GAP.good("through the virtual texture", flip_over_model(&forward, &visible, background));
+    let mut coarse = Harness::with_config(|c| c.shaders = common::one_mip_too_coarse());
+    let (wrong, ..) = coarse.render_virtual(&s, &Camera::default(), &visible_settings, SIZE, config);
+    FORWARD_GAP.broken("through the virtual texture, a mip too coarse", flip_over_model(&forward, &wrong, background));
 }
 
 #[test]

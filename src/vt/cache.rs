@@ -50,6 +50,8 @@ pub struct Residency {
     /// Levels from this one up are pinned.
     pub pinned_from: u32,
     pub protect_frames: u64,
+    /// [`super::policy::VtFault::StaleEvictions`]: eviction leaves the table as it was.
+    pub stale_evictions: bool,
     dirty: Vec<DirtyRect>,
 }
 
@@ -106,7 +108,16 @@ impl Residency {
             (0..layout.levels).map(|l| vec![Entry { slot: u32::MAX, level: u8::MAX }; pages_of(l) as usize]).collect();
         let pages: Vec<PageId> = layout.pages().filter(|p| u32::from(p.level) >= pinned_from).collect();
         let slots = vec![Slot { page: None, last_used: 0, pinned: false }; capacity as usize];
-        let r = Self { layout, slots, resident: HashMap::new(), table, pinned_from, protect_frames, dirty: Vec::new() };
+        let r = Self {
+            layout,
+            slots,
+            resident: HashMap::new(),
+            table,
+            pinned_from,
+            protect_frames,
+            stale_evictions: false,
+            dirty: Vec::new(),
+        };
         // Coarse first, so that each pinned page's ancestors are in before it.
         let mut pages = pages;
         pages.sort_by_key(|p| std::cmp::Reverse(p.level));
@@ -237,7 +248,9 @@ impl Residency {
             None => Entry { slot: u32::MAX, level: u8::MAX },
         };
         let gone = Entry { slot, level: page.level };
-        self.repoint(page, |e| e == gone, fallback);
+        if !self.stale_evictions {
+            self.repoint(page, |e| e == gone, fallback);
+        }
     }
 
     /// Sets every entry at and below `page` for which `which` holds to `to`, and records the

@@ -10,7 +10,7 @@ use std::time::Duration;
 use anyhow::{Result, anyhow};
 
 use super::cache::{DirtyRect, Entry, InsertError, Residency, TableImage, plan_requests};
-use super::layout::{PageId, VtLayout};
+use super::layout::{PAGE_BORDER, PAGE_STORED, PageId, VtLayout};
 use super::source::{PageData, PageSource};
 use super::streamer::Streamer;
 
@@ -29,6 +29,18 @@ pub struct VtConfig {
     /// Frames a used page is safe from eviction.
     pub protect_frames: u64,
     pub loader_threads: usize,
+    /// A known fault, for the tests' negative controls; `None` in use.
+    pub fault: Option<VtFault>,
+}
+
+/// Faults a test switches on to show that its comparison sees them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VtFault {
+    /// An evicted page's table entries keep pointing at its slot after the slot is reused.
+    StaleEvictions,
+    /// Every page arrives with its border texels zeroed, so filtering across a page border
+    /// blends in black.
+    ZeroedGutters,
 }
 
 impl Default for VtConfig {
@@ -41,6 +53,7 @@ impl Default for VtConfig {
             upload_bytes_per_frame: 8 << 20,
             protect_frames: 4,
             loader_threads: 2,
+            fault: None,
         }
     }
 }
@@ -154,9 +167,10 @@ impl PagePolicy {
         let layout = source.layout().clone();
         let (mut residency, pinned) = Residency::new(layout.clone(), config.slots, config.protect_frames)
             .map_err(|e| anyhow!("{}: {e}", source.describe()))?;
+        residency.stale_evictions = config.fault == Some(VtFault::StaleEvictions);
         let mut plan = UploadPlan::default();
         for page in pinned {
-            let data = source.page(page)?;
+            let data = faulted(source.page(page)?, config.fault);
             let (slot, _) = residency.insert(page, 0).map_err(|e| anyhow!("pinning {page:?}: {e:?}"))?;
             plan.pages.push((slot, data));
         }
@@ -286,7 +300,7 @@ impl PagePolicy {
             let first = plan.pages.is_empty();
             let Some((page, data)) = self.streamer.finished(1, wait.filter(|_| first)).pop() else { break };
             let data = match data {
-                Ok(d) => d,
+                Ok(d) => faulted(d, self.config.fault),
                 Err(e) => {
                     self.latencies.dropped(page);
                     log::error!("{e:#}");
@@ -308,6 +322,24 @@ impl PagePolicy {
         self.stats.uploads_last_frame = plan.pages.len();
         self.stats.uploads_total += plan.pages.len() as u64;
     }
+}
+
+/// `data` as [`VtFault::ZeroedGutters`] delivers it, or as it is.
+fn faulted(mut data: PageData, fault: Option<VtFault>) -> PageData {
+    if fault != Some(VtFault::ZeroedGutters) {
+        return data;
+    }
+    let (n, border) = (PAGE_STORED as usize, PAGE_BORDER as usize);
+    for bytes in data.maps.iter_mut().flatten() {
+        let texel = bytes.len() / (n * n);
+        for (i, t) in bytes.chunks_exact_mut(texel).enumerate() {
+            let (x, y) = (i % n, i / n);
+            if x.min(y) < border || x.max(y) >= n - border {
+                t.fill(0);
+            }
+        }
+    }
+    data
 }
 
 #[cfg(test)]
@@ -333,5 +365,22 @@ mod tests {
             lod.adjust(100, 100);
         }
         assert_eq!(lod.bias, LodController::MAX_BIAS);
+    }
+
+    #[test]
+    fn zeroed_gutters_zero_the_border_and_keep_the_payload() {
+        let n = PAGE_STORED as usize;
+        let data = PageData { maps: [Some(vec![7u8; n * n * 4]), None, Some(vec![9u8; n * n]), None] };
+        assert_eq!(faulted(data.clone(), None).maps, data.maps);
+        let out = faulted(data, Some(VtFault::ZeroedGutters));
+        let colour = out.maps[0].as_ref().unwrap();
+        let b = PAGE_BORDER as usize;
+        let texel = |x: usize, y: usize| &colour[4 * (y * n + x)..4 * (y * n + x) + 4];
+        assert_eq!(texel(b - 1, n / 2), [0; 4]);
+        assert_eq!(texel(n / 2, n - b), [0; 4]);
+        assert_eq!(texel(b, b), [7; 4]);
+        assert_eq!(texel(n - b - 1, n - b - 1), [7; 4]);
+        let zeros = out.maps[2].as_ref().unwrap().iter().filter(|v| **v == 0).count();
+        assert_eq!(zeros, n * n - (n - 2 * b) * (n - 2 * b));
     }
 }

@@ -2,6 +2,7 @@
 //! reference-image comparison by FLIP, and a check that no wgpu error went unnoticed.
 #![allow(dead_code)]
 
+pub mod bracket;
 pub mod cracks;
 pub mod tess_cases;
 
@@ -16,13 +17,6 @@ use tessera::settings::RenderSettings;
 /// Frame tests render this small: lavapipe is a CPU rasteriser.
 pub const W: u32 = 160;
 pub const H: u32 = 120;
-/// Mean FLIP over the model's pixels allowed against a reference made on lavapipe. The same
-/// driver reproduces its frames exactly (measured error 0); the margin absorbs other Mesa/LLVM
-/// versions, whose rasteriser and texture filtering round differently at edges. The closest
-/// wrong technique lands at 0.038 to 0.061 (normal mapping against the Blinn-Phong
-/// references), which `the_reference_check_tells_blinn_phong_from_normal_mapping` holds above
-/// three times this.
-pub const REFERENCE_FLIP: f32 = 0.01;
 /// Set to 1 to rewrite the reference PNGs under tests/references/ from this machine's renders;
 /// the tests that wrote them then fail, and under `CI` the variable is refused.
 pub const UPDATE_ENV: &str = "TESSERA_UPDATE_REFERENCES";
@@ -102,17 +96,17 @@ pub fn to_rgb8(img: &ReadbackImage) -> Vec<u8> {
 }
 
 /// Mean FLIP error between two equally sized images (0 = identical, 1 = maximal).
-pub fn flip_mean(reference: &ReadbackImage, test: &ReadbackImage) -> f32 {
+pub fn flip_mean(reference: &ReadbackImage, test: &ReadbackImage) -> f64 {
     assert_eq!((reference.width, reference.height), (test.width, test.height), "image sizes differ");
     let r = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &to_rgb8(reference));
     let t = nv_flip::FlipImageRgb8::with_data(test.width, test.height, &to_rgb8(test));
     let map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    nv_flip::FlipPool::from_image(&map).mean()
+    f64::from(nv_flip::FlipPool::from_image(&map).mean())
 }
 
 /// Mean FLIP error over the pixels where `mask` is set.
-pub fn flip_mean_masked(reference: &ReadbackImage, test: &ReadbackImage, mask: &[bool]) -> f32 {
-    tessera::bench::quality::flip_mean_masked(reference, test, mask)
+pub fn flip_mean_masked(reference: &ReadbackImage, test: &ReadbackImage, mask: &[bool]) -> f64 {
+    f64::from(tessera::bench::quality::flip_mean_masked(reference, test, mask))
 }
 
 pub fn output_dir() -> PathBuf {
@@ -130,14 +124,18 @@ pub fn load_png(path: &Path) -> ReadbackImage {
     ReadbackImage { width: img.width(), height: img.height(), rgba: img.into_raw() }
 }
 
-/// Compares each `(name, image)` with `tests/references/NAME.png` by mean FLIP over the model's
-/// pixels (those that differ from `background` in either image: the background is the same in
-/// both and would dilute the mean) and fails if any exceeds `threshold`. Renders are kept under
+/// `tests/references/NAME.png`.
+pub fn reference_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references").join(format!("{name}.png"))
+}
+
+/// The mean FLIP over the model's pixels (those that differ from `background` in either
+/// image: the background is the same in both and would dilute the mean) of each `(name,
+/// image)` against `tests/references/NAME.png`, for a bracket to judge. Renders are kept under
 /// the target folder for a look. With `TESSERA_UPDATE_REFERENCES=1` the references are
-/// rewritten and the test then fails, so a run that only rewrote references never passes; under
-/// `CI` that is refused. Returns the measured errors.
-pub fn check_references(cases: &[(String, ReadbackImage)], background: [u8; 4], threshold: f32) -> Vec<f32> {
-    let path = |name: &str| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/references").join(format!("{name}.png"));
+/// rewritten and the test then fails, so a run that only rewrote references never passes;
+/// under `CI` that is refused.
+pub fn reference_errors(cases: &[(String, ReadbackImage)], background: [u8; 4]) -> Vec<(String, f64)> {
     for (name, img) in cases {
         save(img, &output_dir().join(format!("{name}.png")));
     }
@@ -147,36 +145,26 @@ pub fn check_references(cases: &[(String, ReadbackImage)], background: [u8; 4], 
             "{UPDATE_ENV}=1 is refused under CI: references are reviewed and committed by hand"
         );
         for (name, img) in cases {
-            save(img, &path(name));
+            save(img, &reference_path(name));
         }
         let names: Vec<&str> = cases.iter().map(|(n, _)| n.as_str()).collect();
         panic!("rewrote references {names:?}: review them, then run again without {UPDATE_ENV}");
     }
-    let mut failed = Vec::new();
-    let errors = cases
-        .iter()
-        .map(|(name, img)| {
-            let reference = path(name);
-            assert!(reference.exists(), "{}: no reference; run with {UPDATE_ENV}=1 to create it", reference.display());
-            let error = flip_over_model(&load_png(&reference), img, background);
-            eprintln!("{name}: mean FLIP over the model {error:.5} (threshold {threshold})");
-            if error > threshold {
-                failed.push(format!("{name}: {error}"));
-            }
-            error
-        })
-        .collect();
-    assert!(failed.is_empty(), "above FLIP {threshold}: {failed:?}; renders in {}", output_dir().display());
-    errors
+    let error = |(name, img): &(String, ReadbackImage)| {
+        let reference = reference_path(name);
+        assert!(reference.exists(), "{}: no reference; run with {UPDATE_ENV}=1 to create it", reference.display());
+        (name.clone(), flip_over_model(&load_png(&reference), img, background))
+    };
+    cases.iter().map(error).collect()
 }
 
 /// Mean FLIP over the pixels that differ from `background` in either image.
-pub fn flip_over_model(reference: &ReadbackImage, test: &ReadbackImage, background: [u8; 4]) -> f32 {
+pub fn flip_over_model(reference: &ReadbackImage, test: &ReadbackImage, background: [u8; 4]) -> f64 {
     assert!(
         reference.covered(background).iter().any(|m| *m) || test.covered(background).iter().any(|m| *m),
         "neither image shows the model"
     );
-    tessera::bench::quality::flip_over_model(reference, test, background)
+    f64::from(tessera::bench::quality::flip_over_model(reference, test, background))
 }
 
 /// Pixels that differ from the clear colour.
@@ -195,14 +183,35 @@ pub fn background(h: &mut Harness, settings: &RenderSettings) -> [u8; 4] {
 /// The embedded shaders with one edit, for a negative control's broken picture: `from`, which
 /// must occur exactly once in `file`, replaced by `to`.
 pub fn shaders_with_edit(file: &str, from: &str, to: &str) -> tessera::render::ShaderSource {
+    shaders_with_edits(file, &[(from, to)])
+}
+
+/// The embedded shaders with several edits of one file, each as [`shaders_with_edit`] makes it.
+pub fn shaders_with_edits(file: &str, edits: &[(&str, &str)]) -> tessera::render::ShaderSource {
     let files = tessera::render::pipelines::shaders::embedded().map(|(name, text)| {
         if name != file {
             return (name.to_string(), text.to_string());
         }
-        assert_eq!(text.matches(from).count(), 1, "{file}: the edit's text must occur once: {from}");
-        (name.to_string(), text.replace(from, to))
+        let mut text = text.to_string();
+        for (from, to) in edits {
+            assert_eq!(text.matches(from).count(), 1, "{file}: the edit's text must occur once: {from}");
+            text = text.replace(from, to);
+        }
+        (name.to_string(), text)
     });
     let files: Vec<_> = files.collect();
     assert!(files.iter().any(|(name, _)| name == file), "no shader {file}");
     tessera::render::ShaderSource::from_memory(files)
+}
+
+/// The virtual texture's trilinear lookup one mip coarser than its footprint asks: a broken
+/// picture for the tests that hold the virtual texture to direct textures.
+pub fn one_mip_too_coarse() -> tessera::render::ShaderSource {
+    shaders_with_edit("material_vt.wgsl", "let m = clamp(g.lod, 0.0, last);", "let m = clamp(g.lod + 1.0, 0.0, last);")
+}
+
+/// Pixels where two frames differ.
+pub fn differing_pixels(a: &ReadbackImage, b: &ReadbackImage) -> f64 {
+    assert_eq!((a.width, a.height), (b.width, b.height), "image sizes differ");
+    a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)).filter(|(p, q)| p != q).count() as f64
 }

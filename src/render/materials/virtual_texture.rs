@@ -15,7 +15,7 @@ use crate::render::base::uniforms::SPECULAR_COLOR;
 use crate::vt::cache::{DirtyRect, Entry, TableImage};
 use crate::vt::layout::{PAGE_STORED, PageId, VtLayout, Wrap};
 use crate::vt::policy::{PagePolicy, UploadPlan};
-pub use crate::vt::policy::{VtConfig, VtStats};
+pub use crate::vt::policy::{VtConfig, VtFault, VtStats};
 use crate::vt::source::{MAPS, PageData, PageSource, bytes_per_texel};
 
 /// Levels the shader's page-table array holds (a 2^20 texture has 21): `VT_TABLE_LEVELS` in
