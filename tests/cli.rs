@@ -325,13 +325,17 @@ fn a_baked_material_renders_exactly_like_its_source() {
     let paged = render(tvt.to_str().unwrap(), &temp("paged.png"));
     // Per-pixel tolerance 0: the page file holds the same texels, and the mips are made again
     // by the same code.
-    let largest = |a: &image::RgbaImage, b: &image::RgbaImage| {
-        f64::from(a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
-    };
-    BAKED.good("the bricks baked", largest(&direct, &paged));
+    BAKED.good("the bricks baked", largest_difference(&direct, &paged));
     let other = temp("cobblestone.tvt");
     bake("cobblestone", &other);
-    BAKED.broken("the cobblestone baked", largest(&direct, &render(other.to_str().unwrap(), &temp("other.png"))));
+    let cobblestone = render(other.to_str().unwrap(), &temp("other.png"));
+    BAKED.broken("the cobblestone baked", largest_difference(&direct, &cobblestone));
+}
+
+/// The largest difference of one channel of one pixel, in 8-bit levels.
+fn largest_difference(a: &[u8], b: &[u8]) -> f64 {
+    assert_eq!(a.len(), b.len(), "image sizes differ");
+    f64::from(a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
 }
 
 const BAKED: Bracket = Bracket {
@@ -791,21 +795,18 @@ fn render_takes_several_lights_and_an_ambient_term() {
         assert_eq!(o.status.code(), Some(0), "{extra:?}: {}", stderr(&o));
         image::open(&out).unwrap().to_rgb8()
     };
-    let largest = |a: &image::RgbImage, b: &image::RgbImage| {
-        f64::from(a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap())
-    };
     let default = render("lights-default.png", &[]);
     // The default light spelt out, as angles and as a vector, is the default picture.
     let spelt = render("lights-sun.png", &["--light", "sun:35,40", "--ambient", "0.15"]);
-    LIGHT_SPELLINGS.good("sun:35,40", largest(&default, &spelt));
+    LIGHT_SPELLINGS.good("sun:35,40", largest_difference(&default, &spelt));
     let vector = render("lights-dir.png", &["--light", "dir:0.4393850,0.6427876,0.6275069@1#ffffff"]);
-    LIGHT_SPELLINGS.good("dir: with the default's vector", largest(&default, &vector));
+    LIGHT_SPELLINGS.good("dir: with the default's vector", largest_difference(&default, &vector));
     // A second light, a dimmer first one, no ambient: each changes the picture.
     let two = render("lights-two.png", &["--light", "sun:35,40", "--light", "point:1.2,0.8,1.4@3#ffb060"]);
     let dim = render("lights-dim.png", &["--light", "sun:35,40@0.5"]);
     let dark = render("lights-dark.png", &["--ambient", "0"]);
     for (name, img) in [("a point light added", &two), ("intensity 0.5", &dim), ("ambient 0", &dark)] {
-        LIGHT_SPELLINGS.broken(name, largest(&default, img));
+        LIGHT_SPELLINGS.broken(name, largest_difference(&default, img));
     }
 }
 

@@ -7,6 +7,9 @@
 //! `TESSERA_UPDATE_THRESHOLDS=1 cargo test --test thresholds` writes the measured columns from
 //! the values the GPU tests recorded since the last update (target/tmp/brackets.tsv).
 
+#[path = "common/bracket.rs"]
+#[allow(dead_code)]
+mod bracket;
 #[path = "common/source.rs"]
 mod source;
 
@@ -98,7 +101,6 @@ fn test_files() -> Vec<(String, String)> {
     let tests = root().join("tests");
     paths
         .into_iter()
-        .filter(|p| !p.starts_with(tests.join("fuzz_regressions")) && !p.starts_with(tests.join("bad_inputs")))
         .filter(|p| !p.ends_with("thresholds.rs"))
         .map(|p| (p.strip_prefix(&tests).unwrap().display().to_string(), std::fs::read_to_string(&p).unwrap()))
         .collect()
@@ -198,8 +200,7 @@ fn number(v: f64) -> String {
 
 /// The worst correct value and the least broken one each bracket recorded.
 fn recorded() -> BTreeMap<String, (Option<f64>, Option<f64>)> {
-    let path = root().join("target/tmp/brackets.tsv");
-    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    let text = std::fs::read_to_string(bracket::record_path()).unwrap_or_default();
     let mut out: BTreeMap<String, (Option<f64>, Option<f64>)> = BTreeMap::new();
     for line in text.lines() {
         let cells: Vec<&str> = line.split('\t').collect();
@@ -257,7 +258,7 @@ fn the_table_lists_every_bracket_with_its_bars_and_a_value_on_either_side() {
         rows.iter().for_each(|r| out += &format!("{}\n", r.line()));
         after.iter().for_each(|l| out += &format!("{l}\n"));
         std::fs::write(&path, out).unwrap();
-        let _ = std::fs::remove_file(root().join("target/tmp/brackets.tsv"));
+        let _ = std::fs::remove_file(bracket::record_path());
         rows
     } else {
         rows

@@ -91,19 +91,6 @@ impl Harness {
     }
 }
 
-pub fn to_rgb8(img: &ReadbackImage) -> Vec<u8> {
-    img.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
-}
-
-/// Mean FLIP error between two equally sized images (0 = identical, 1 = maximal).
-pub fn flip_mean(reference: &ReadbackImage, test: &ReadbackImage) -> f64 {
-    assert_eq!((reference.width, reference.height), (test.width, test.height), "image sizes differ");
-    let r = nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &to_rgb8(reference));
-    let t = nv_flip::FlipImageRgb8::with_data(test.width, test.height, &to_rgb8(test));
-    let map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    f64::from(nv_flip::FlipPool::from_image(&map).mean())
-}
-
 /// Mean FLIP error over the pixels where `mask` is set.
 pub fn flip_mean_masked(reference: &ReadbackImage, test: &ReadbackImage, mask: &[bool]) -> f64 {
     f64::from(tessera::bench::quality::flip_mean_masked(reference, test, mask))
