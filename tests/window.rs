@@ -285,12 +285,34 @@ impl Session {
 
     /// Presses F12 and returns the screenshot it wrote, checked for blankness.
     fn screenshot(&mut self, what: &str) -> image::RgbImage {
+        let img = self.screenshot_unchecked(what);
+        assert_not_blank(&img, what);
+        img
+    }
+
+    /// Presses F12 until the screenshot has `size`, then checks it for blankness. The window
+    /// manager may still be handing out a burst's sizes, and a frame of one of those is not
+    /// judged: at 300 px the panel reaches the top right corner the check takes the clear
+    /// colour from.
+    fn screenshot_at(&mut self, size: (u32, u32), what: &str) -> image::RgbImage {
+        let mut img = self.screenshot_unchecked(what);
+        for _ in 0..20 {
+            if img.dimensions() == size {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(200));
+            img = self.screenshot_unchecked(what);
+        }
+        assert_eq!(img.dimensions(), size, "{what}: the frame does not follow the window");
+        assert_not_blank(&img, what);
+        img
+    }
+
+    fn screenshot_unchecked(&mut self, what: &str) -> image::RgbImage {
         self.shots += 1;
         xdotool(&self.display, &["windowactivate", "--sync", &self.window, "key", "F12"])
             .unwrap_or_else(|| panic!("{what}: cannot press F12"));
-        let img = load_when_written(&self.dir.join(format!("tessera-{:04}.png", self.shots)));
-        assert_not_blank(&img, what);
-        img
+        load_when_written(&self.dir.join(format!("tessera-{:04}.png", self.shots)))
     }
 
     /// What the window itself shows once the viewer has presented a frame at `size`: not
@@ -400,16 +422,7 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     let burst: Vec<&str> = burst.iter().map(String::as_str).collect();
     xdotool(&display, &burst).expect("resize burst");
     let last = *sizes.last().unwrap();
-    let mut img = s.screenshot("after 100 resizes");
-    for _ in 0..20 {
-        if (img.width(), img.height()) == last {
-            break;
-        }
-        // The window manager may still be handing out the last sizes: look again.
-        std::thread::sleep(Duration::from_millis(200));
-        img = s.screenshot("after 100 resizes");
-    }
-    assert_eq!((img.width(), img.height()), last, "the frame does not follow the window");
+    s.screenshot_at(last, "after 100 resizes");
     s.check_window("after 100 resizes", last);
 
     // A new Xft/DPI from the XSETTINGS daemon, as a desktop's display settings send it,
@@ -420,15 +433,7 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     s.wait_log("scale factor: 2", 1);
     // The panel follows (egui draws at 2 pixels a point), and the window doubles its size.
     s.wait_log("panel scale: 2 pixels per point", 1);
-    let mut scaled = s.screenshot("after the scale factor changed");
-    for _ in 0..20 {
-        if (scaled.width(), scaled.height()) == (2 * last.0, 2 * last.1) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(200));
-        scaled = s.screenshot("after the scale factor changed");
-    }
-    assert_eq!((scaled.width(), scaled.height()), (2 * last.0, 2 * last.1), "the window did not follow the scale");
+    s.screenshot_at((2 * last.0, 2 * last.1), "after the scale factor changed");
     s.check_window("after the scale factor changed", (2 * last.0, 2 * last.1));
 
     xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "Escape"]).expect("Esc");
