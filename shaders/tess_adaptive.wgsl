@@ -70,6 +70,8 @@ struct AdaptiveCounters {
     point_start: u32,
     // The budget's scale of every level (1: within budget).
     scale: f32,
+    // The most points one emitted patch has (the domain pass's slices a patch).
+    most_points: atomic<u32>,
     // Emitted patches by inner level: 1, 2–3, 4–7, 8–15, 16–31, 32–63, 64 and above.
     histogram: array<atomic<u32>, 8>,
 }
@@ -353,6 +355,7 @@ fn emit_patches(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let tri = params.first_patch + id.x;
+    adaptive_patches[tri].points = 0u;
     if !patch_visible(tri) {
         atomicAdd(&state.counters.culled, 1u);
         return;
@@ -379,6 +382,9 @@ fn emit_patches(@builtin(global_invocation_id) id: vec3<u32>) {
         atomicAdd(&state.counters.flat, 1u);
     }
     adaptive_patches[tri].inner = levels.inner;
+    adaptive_patches[tri].first_point = first_point;
+    adaptive_patches[tri].points = counts.x;
+    atomicMax(&state.counters.most_points, counts.x);
     current_patch = tri;
     var b: Builder;
     b.point_base = first_point;
@@ -399,14 +405,16 @@ fn close_part() {
     let count = select(0u, end - start, end > start);
     let ipt = params.indices_per_triangle;
     // The part's points: what its patches were handed, within the room. A dropped patch's
-    // points are evaluated too, from whatever its slots held, and no drawn index names them.
+    // record names no points, so its slots are not evaluated, and no drawn index names them.
     let points_end = min(atomicLoad(&state.counters.points), params.point_room);
     let first_point = state.counters.point_start;
     let points = select(0u, points_end - first_point, points_end > first_point);
-    let groups = (points + DOMAIN_WORKGROUP - 1u) / DOMAIN_WORKGROUP;
+    // The domain pass: x (and z past MAX_GROUPS) the part's patches, y slices of their points.
+    let groups = (params.part_patches + DOMAIN_WORKGROUP - 1u) / DOMAIN_WORKGROUP;
     let x = min(groups, MAX_GROUPS);
-    let y = (groups + MAX_GROUPS - 1u) / MAX_GROUPS;
-    state.args[params.part] = PartArgs(count * ipt, 1u, start * ipt, 0, 0u, x, y, 1u, first_point, points);
+    let z = (groups + MAX_GROUPS - 1u) / MAX_GROUPS;
+    let y = (atomicLoad(&state.counters.most_points) + DOMAIN_SLICE - 1u) / DOMAIN_SLICE;
+    state.args[params.part] = PartArgs(count * ipt, 1u, start * ipt, 0, 0u, x, select(0u, y, points > 0u), z, first_point, points);
     state.counters.part_start = max(handed_out, start);
     state.counters.point_start = max(points_end, first_point);
 }

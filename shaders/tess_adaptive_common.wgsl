@@ -30,6 +30,10 @@ struct AdaptivePatch {
     height_max: f32,
     // The inner level the pattern pass tessellated the patch at this frame.
     inner: f32,
+    // Its points in the emitted list this frame: first_point .. first_point + points (none
+    // where it was culled or dropped), which the domain pass evaluates patch by patch.
+    first_point: u32,
+    points: u32,
 }
 
 // One emitted pattern point: its patch (mesh triangle) and its gl_TessCoord (u, v) in 16.16
@@ -41,8 +45,11 @@ struct EmittedPoint {
 }
 
 // Invocations in a workgroup of adaptive mode's domain pass (displacement.wgsl's
-// `cs_domain_adaptive`), which `close_part` sizes its dispatch by.
+// `cs_domain_adaptive`), one patch each, which `close_part` sizes its dispatch by.
 const DOMAIN_WORKGROUP: u32 = 64u;
+// Points one invocation of either mode's domain pass evaluates, its patch's data read once for
+// them all (`DOMAIN_SLICE` in src/render/tess/displacement.rs).
+const DOMAIN_SLICE: u32 = 64u;
 
 // What `close_part` hands each mesh part: its indexed indirect draw (wgpu's
 // DrawIndexedIndirectArgs, the first five fields), the domain pass's indirect dispatch over

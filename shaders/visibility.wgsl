@@ -95,40 +95,75 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> 
 // The shading pass of one mesh part (its material's group): each distinct surface point
 // among a pixel's samples (a micro-triangle's: the draw stored the same patch and (u, v) for
 // each sample it covered) shaded once, weighted by its samples, as the forward path shades
-// each triangle once per pixel and the resolve averages the samples. The first part's pass
-// adds the background's share, and the parts' passes add up.
+// each triangle once per pixel and the resolve averages the samples. The points are found
+// first and the shading loop runs over them: a CPU adapter runs a loop's body for every lane
+// until its last lane leaves, and code behind a branch for every lane, so a loop over the
+// samples that skipped repeats shaded every sample, and this one shades a block of pixels as
+// often as its pixel with the most points needs. The first part's pass adds the background's
+// share, and the parts' passes add up.
 @fragment
 fn fs_shade_visible(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let pixel = vec2<i32>(pos.xy);
     let n = min(textureNumSamples(visible_surface), VISIBLE_MAX_SAMPLES);
     var words: array<vec4<u32>, VISIBLE_MAX_SAMPLES>;
     var empty = 0u;
+    var mine = 0u;
     for (var s = 0u; s < n; s++) {
         words[s] = textureLoad(visible_surface, pixel, i32(s));
-        empty += u32(all(words[s].xy == vec2<u32>(0u)));
+        let word = patch_word(words[s]);
+        empty += u32(word == 0u);
+        mine |= u32(word != 0u && patch_of(word) - part.base_triangle < part.triangles) << s;
     }
     var sum = vec4<f32>(0.0);
     if part.shades_background != 0u {
         sum = f32(empty) * frame.background;
     }
+    let points = distinct_points(&words, mine, n);
+    for (var k = 0u; k < points.count; k++) {
+        let s = points.first[k];
+        let word = patch_word(words[s]);
+        let v = visible_at(pixel, s, words[s]);
+        sum += f32(points.samples[k]) * shade_visible(pos.xy, patch_of(word), v, (word & VISIBLE_BACK) == 0u);
+    }
+    return sum / f32(n);
+}
+
+// A sample's patch word from its surface texel, and the patch it names.
+fn patch_word(w: vec4<u32>) -> u32 {
+    return w.x | (w.y << 16u);
+}
+
+fn patch_of(word: u32) -> u32 {
+    return (word & ~VISIBLE_BACK) - 1u;
+}
+
+// The distinct surface points among a pixel's samples: for each, its first sample and how many
+// samples see it.
+struct DistinctPoints {
+    first: array<u32, VISIBLE_MAX_SAMPLES>,
+    samples: array<u32, VISIBLE_MAX_SAMPLES>,
+    count: u32,
+}
+
+// The distinct points among the samples in `mine`, in the order of their first samples.
+fn distinct_points(words: ptr<function, array<vec4<u32>, VISIBLE_MAX_SAMPLES>>, mine: u32, n: u32) -> DistinctPoints {
+    var out: DistinctPoints;
     var taken = 0u;
     for (var s = 0u; s < n; s++) {
-        let w = words[s];
-        let word = w.x | (w.y << 16u);
-        let tri = (word & ~VISIBLE_BACK) - 1u;
-        if ((taken >> s) & 1u) != 0u || word == 0u || tri - part.base_triangle >= part.triangles {
+        if (((mine & ~taken) >> s) & 1u) == 0u {
             continue;
         }
         var count = 0u;
         for (var r = s; r < n; r++) {
-            if all(words[r] == w) {
-                count += 1u;
-                taken |= 1u << r;
-            }
+            let same = all((*words)[r] == (*words)[s]);
+            count += u32(same);
+            taken |= u32(same) << r;
         }
-        sum += f32(count) * shade_visible(pos.xy, tri, visible_at(pixel, s, w), (word & VISIBLE_BACK) == 0u);
+        out.first[out.count] = s;
+        out.samples[out.count] = count;
+        out.count += 1u;
     }
-    return sum / f32(n);
+    return out;
 }
 
 // `fs_displace` at a visibility-buffer point: the same frame and maps, with derivatives from

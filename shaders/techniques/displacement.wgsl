@@ -68,18 +68,15 @@ struct DisplacedPoint {
 
 // Rust twin: `render::tess::adaptive::DomainWindow`.
 struct DomainWindow {
-    // The mesh part whose points this dispatch evaluates (its entry of `adaptive_args`).
-    part: u32,
     // The emitted points `domain_out` holds: first_point .. first_point + points (one storage
     // binding holds 2 million points, and the emitted list can hold more).
     first_point: u32,
     points: u32,
 }
 
-// The domain passes' points; uniform mode's chunk, or adaptive mode's parts and window.
+// The domain passes' points; uniform mode's chunk, or adaptive mode's window.
 @group(3) @binding(8) var<uniform> chunk: DomainChunk;
 @group(3) @binding(9) var<storage, read_write> domain_out: array<DisplacedPoint>;
-@group(3) @binding(10) var<storage, read> adaptive_args: array<PartArgs>;
 @group(3) @binding(11) var<uniform> domain_window: DomainWindow;
 
 // What displacement needs at one point: where it is, which way it moves, where the height is
@@ -259,47 +256,60 @@ fn displaced_vertex(p: DisplacedPoint) -> VertexOut {
     return out;
 }
 
+// A patch's levels this frame: its outer levels in GL's order (`patch_outer_levels`) and its
+// inner level.
+struct AdaptiveLevels {
+    outer: array<f32, 3>,
+    inner: f32,
+}
+
 // An emitted point's input. Its fixed-point (u, v) says where it lies: a weight of one is a
 // corner, a zero weight an edge (outer level i lies where weight i is zero), and the edge's
-// fraction is the weight of its end corner, out of FXP_ONE on both patches.
-fn adaptive_input(p: EmittedPoint, c: ptr<function, PatchInputs>, b: vec3<f32>) -> DisplaceInput {
-    let outer = patch_outer_levels(p.patch_index);
-    let inner = adaptive_patches[p.patch_index].inner;
+// fraction is the weight of its end corner, out of FXP_ONE on both patches. Which corner or
+// edge is chosen before evaluating, so that each kind is evaluated once: a CPU adapter runs
+// every branch for every lane, three corners and three edges included.
+fn adaptive_input(uv: vec2<u32>, c: ptr<function, PatchInputs>, b: vec3<f32>, levels: AdaptiveLevels) -> DisplaceInput {
+    let inner = levels.inner;
     if part.watertight == 0u {
         return unwelded_input(c, b, inner, log2(height_level(inner)));
     }
-    let w = FXP_ONE - p.u - p.v;
+    let w = FXP_ONE - uv.x - uv.y;
     var corner = 3u;
-    if p.u == FXP_ONE {
+    if uv.x == FXP_ONE {
         corner = 0u;
-    } else if p.v == FXP_ONE {
+    } else if uv.y == FXP_ONE {
         corner = 1u;
     } else if w == FXP_ONE {
         corner = 2u;
+    }
+    // Patch edge e runs from corner e to corner e + 1, where weight e + 2 is zero; its outer
+    // level is number e + 2.
+    var edge = 3u;
+    var step = 0u;
+    if w == 0u {
+        edge = 0u;
+        step = uv.y;
+    } else if uv.x == 0u {
+        edge = 1u;
+        step = w;
+    } else if uv.y == 0u {
+        edge = 2u;
+        step = uv.x;
     }
     if corner < 3u {
         let world = (frame.model * vec4<f32>((*c).position[corner], 1.0)).xyz;
         return corner_input(c, corner, corner_log2_step(world, (*c).corner_log2_uv[corner]), inner);
     }
-    // Patch edge e runs from corner e to corner e + 1, where weight e + 2 is zero.
-    if w == 0u {
-        return edge_input(c, 0u, p.v, FXP_ONE, outer[2], log2(height_level(outer[2])));
-    }
-    if p.u == 0u {
-        return edge_input(c, 1u, w, FXP_ONE, outer[0], log2(height_level(outer[0])));
-    }
-    if p.v == 0u {
-        return edge_input(c, 2u, p.u, FXP_ONE, outer[1], log2(height_level(outer[1])));
+    if edge < 3u {
+        let level = levels.outer[(edge + 2u) % 3u];
+        return edge_input(c, edge, step, FXP_ONE, level, log2(height_level(level)));
     }
     // Heights as fine as the finest edge's, as the area's inner level can be coarser: a band
     // between an edge and the inner ring then joins points read at the same mip.
+    let outer = levels.outer;
     let finest = max(max(outer[0], outer[1]), max(outer[2], inner));
     return interior_input(c, b, inner, log2(height_level(finest)));
 }
-
-// Points one domain invocation evaluates, each patch's data read once for them all
-// (`DOMAIN_SLICE` in src/render/tess/displacement.rs).
-const DOMAIN_SLICE: u32 = 64u;
 
 // Uniform mode's domain pass: invocation (x, y) evaluates points y * DOMAIN_SLICE.. of the
 // chunk's patch x. It runs on every core of a CPU adapter, where a draw's vertex stage runs on
@@ -321,22 +331,38 @@ fn cs_domain(@builtin(global_invocation_id) id: vec3<u32>) {
     }
 }
 
-// Adaptive mode's domain pass: one emitted point an invocation, of the part's points that lie
-// in the window. The pattern pass's close_part sized the (indirect) dispatch.
+// Adaptive mode's domain pass: invocation (x, y) evaluates emitted points y * DOMAIN_SLICE.. of
+// the part's patch x (z counts past the most groups a dimension has), those that lie in the
+// window. A patch's points lie together in the emitted list, so its corners, edges and levels
+// are read once for a slice, as in uniform mode: read per point (on a CPU adapter, lane by
+// lane) they cost as much as the rest of the pass. The pattern pass's close_part sized the
+// (indirect) dispatch.
 @compute @workgroup_size(DOMAIN_WORKGROUP)
 fn cs_domain_adaptive(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let range = adaptive_args[domain_window.part];
-    let k = id.y * groups.x * DOMAIN_WORKGROUP + id.x;
-    let i = range.first_point + k;
-    if k >= range.points || i < domain_window.first_point || i - domain_window.first_point >= domain_window.points {
+    let k = id.z * groups.x * DOMAIN_WORKGROUP + id.x;
+    if k >= part.triangles {
         return;
     }
-    let p = emitted_points[i];
-    var c = patch_inputs(p.patch_index);
-    let u = f32(p.u) / f32(FXP_ONE);
-    let v = f32(p.v) / f32(FXP_ONE);
-    let b = vec3<f32>(u, v, 1.0 - u - v);
-    domain_out[i - domain_window.first_point] = displaced_point(adaptive_input(p, &c, b), &c, b, p.patch_index);
+    let tri = part.base_triangle + k;
+    let record = adaptive_patches[tri];
+    let first = id.y * DOMAIN_SLICE;
+    if first >= record.points {
+        return;
+    }
+    var c = patch_inputs(tri);
+    let levels = AdaptiveLevels(patch_outer_levels(tri), record.inner);
+    let end = min(first + DOMAIN_SLICE, record.points);
+    for (var j = first; j < end; j++) {
+        let i = record.first_point + j;
+        if i < domain_window.first_point || i - domain_window.first_point >= domain_window.points {
+            continue;
+        }
+        let uv = vec2<u32>(emitted_points[i].u, emitted_points[i].v);
+        let u = f32(uv.x) / f32(FXP_ONE);
+        let v = f32(uv.y) / f32(FXP_ONE);
+        let b = vec3<f32>(u, v, 1.0 - u - v);
+        domain_out[i - domain_window.first_point] = displaced_point(adaptive_input(uv, &c, b, levels), &c, b, tri);
+    }
 }
 
 // What the draw fetches of a displaced point (`DOMAIN_LAYOUT`).

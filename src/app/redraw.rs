@@ -37,7 +37,12 @@ impl Viewer {
         if last {
             self.gpu.check_errors()?;
             let ms = self.panel.mean_frame_ms();
-            log::info!("{} frames done, the last ones at {:.1} fps ({ms:.0} ms)", self.schedule.frames(), 1000.0 / ms);
+            let gpu = self.renderer.gpu_times.describe();
+            log::info!(
+                "{} frames done, the last ones at {:.1} fps ({ms:.0} ms); GPU: {gpu}",
+                self.schedule.frames(),
+                1000.0 / ms
+            );
             return Ok(Flow::Exit);
         }
         Ok(Flow::Continue)

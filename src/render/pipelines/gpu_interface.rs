@@ -113,6 +113,7 @@ pub fn shared_structs() -> Vec<RustLayout> {
         RustLayout::of::<crate::tess::patches::PatchRecord>(),
         RustLayout::of::<crate::render::tess::adaptive::AdaptiveParams>(),
         RustLayout::of::<crate::render::tess::adaptive::AdaptiveEdge>(),
+        RustLayout::of::<crate::render::tess::adaptive::AdaptivePatch>(),
         RustLayout::of::<crate::render::tess::adaptive::EmittedPoint>(),
         RustLayout::of::<crate::render::tess::adaptive::PartArgs>(),
         RustLayout::of::<crate::render::tess::adaptive::DomainWindow>(),

@@ -65,4 +65,19 @@ impl GpuTimes {
         ];
         parts.iter().flatten().copied().reduce(|a, b| a + b)
     }
+
+    /// The timed passes in words, for a log line ("draw 81.9 ms, shading 219 ms").
+    pub fn describe(&self) -> String {
+        let parts = [
+            ("pre-pass", self.prepass_ms),
+            ("levels", self.levels_ms),
+            ("patterns", self.patterns_ms),
+            ("domain", self.domain_ms),
+            ("draw", self.draw_ms),
+            ("shading", self.shade_ms),
+            ("feedback", self.feedback_ms),
+        ];
+        let timed: Vec<String> = parts.iter().filter_map(|(name, t)| Some(format!("{name} {:.3} ms", (*t)?))).collect();
+        if timed.is_empty() { "no GPU timers".to_string() } else { timed.join(", ") }
+    }
 }

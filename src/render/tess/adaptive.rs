@@ -78,6 +78,8 @@ crate::gpu_struct! {
         pub height_min: f32,
         pub height_max: f32,
         pub inner: f32,
+        pub first_point: u32,
+        pub points: u32,
     }
 }
 
@@ -116,7 +118,6 @@ crate::gpu_struct! {
     /// One dispatch of the domain pass: a part's points that lie in one window of the displaced
     /// points (`DomainWindow` in displacement.wgsl).
     pub struct DomainWindow {
-        pub part: u32,
         pub first_point: u32,
         pub points: u32,
     }
@@ -136,6 +137,7 @@ crate::gpu_struct! {
         pub part_start: u32,
         pub point_start: u32,
         pub scale: f32,
+        pub most_points: u32,
         pub histogram: [u32; 8],
     }
 }
@@ -268,7 +270,7 @@ impl AdaptivePass {
             write(9),
         ];
         let compute_layout = pipeline::bind_group_layout(device, "adaptive tessellation", &entries);
-        let domain_entries = [read(0), read(1), read(2), write(9), read(10), entry::uniform_dynamic(11, c)];
+        let domain_entries = [read(0), read(1), read(2), write(9), entry::uniform_dynamic(11, c)];
         let domain_layout = pipeline::bind_group_layout(device, "adaptive domain pass", &domain_entries);
         let pipeline_layout =
             pipeline::pipeline_layout(device, "adaptive tessellation", &[frame_layout, &compute_layout]);

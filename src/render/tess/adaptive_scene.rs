@@ -74,7 +74,7 @@ impl Buffers {
         let point_bytes = u64::from(c.point_room) * std::mem::size_of::<EmittedPoint>() as u64;
         let index_bytes = u64::from(c.triangle_room) * u64::from(c.indices_per_triangle) * 4;
         let displaced_bytes = u64::from(c.point_room) * std::mem::size_of::<DisplacedPoint>() as u64;
-        let window_bytes = (parts * windows(c, pass.window_room).len()).max(1) as u64 * pass.params_stride;
+        let window_bytes = windows(c, pass.window_room).len().max(1) as u64 * pass.params_stride;
         Self {
             edges,
             patches,
@@ -131,7 +131,6 @@ impl Buffers {
                 (1, self.points.as_entire_binding()),
                 (2, self.patches.as_entire_binding()),
                 (9, wgpu::BindingResource::Buffer(slice)),
-                (10, self.args.as_entire_binding()),
                 (11, wgpu::BindingResource::Buffer(uniform)),
             ]
             .map(|(binding, resource)| wgpu::BindGroupEntry { binding, resource });
@@ -176,17 +175,20 @@ impl AdaptiveScene {
         let patches: Vec<AdaptivePatch> = ranges
             .patches
             .iter()
-            .map(|&[height_min, height_max]| AdaptivePatch { height_min, height_max, inner: 1.0 })
+            .map(|&[height_min, height_max]| AdaptivePatch {
+                height_min,
+                height_max,
+                inner: 1.0,
+                first_point: 0,
+                points: 0,
+            })
             .collect();
         let records = Records { edges: &edges, patches: &patches };
         let buffers = Buffers::new(&gpu.device, pass, records, parts.len(), capacity);
         let windows = windows(capacity, pass.window_room);
-        for part in 0..parts.len() {
-            for (w, &(first, points)) in windows.iter().enumerate() {
-                let u = DomainWindow { part: part as u32, first_point: first as u32, points: points as u32 };
-                let at = (part * windows.len() + w) as u64 * pass.params_stride;
-                gpu.queue.write_buffer(&buffers.windows, at, bytemuck::bytes_of(&u));
-            }
+        for (w, &(first, points)) in windows.iter().enumerate() {
+            let u = DomainWindow { first_point: first as u32, points: points as u32 };
+            gpu.queue.write_buffer(&buffers.windows, w as u64 * pass.params_stride, bytemuck::bytes_of(&u));
         }
         let (compute_group, domain_groups) = buffers.bind_groups(&gpu.device, pass, mesh, &windows);
         Self {
@@ -304,11 +306,10 @@ impl AdaptiveScene {
         pass: &mut wgpu::ComputePass<'_>,
         mut bind_part: impl FnMut(&mut wgpu::ComputePass<'_>, usize),
     ) {
-        let windows = self.domain_groups.len();
         for i in 0..self.parts.len() {
             bind_part(pass, i);
             for (w, group) in self.domain_groups.iter().enumerate() {
-                let offset = ((i * windows + w) as u64 * adaptive.params_stride) as u32;
+                let offset = (w as u64 * adaptive.params_stride) as u32;
                 pass.set_bind_group(3, group, &[offset]);
                 pass.dispatch_workgroups_indirect(&self.buffers.args, i as u64 * ARGS_STRIDE + DISPATCH_OFFSET);
             }
