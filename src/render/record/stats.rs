@@ -66,7 +66,7 @@ impl GpuTimes {
         parts.iter().flatten().copied().reduce(|a, b| a + b)
     }
 
-    /// The timed passes in words, for a log line ("draw 81.9 ms, shading 219 ms").
+    /// The timed passes in words, for a log line ("draw 81.900 ms, shading 219.000 ms").
     pub fn describe(&self) -> String {
         let parts = [
             ("pre-pass", self.prepass_ms),

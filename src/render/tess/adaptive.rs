@@ -72,8 +72,8 @@ crate::gpu_struct! {
 }
 
 crate::gpu_struct! {
-    /// What adaptive mode keeps per patch: its heights' range and its inner level this frame
-    /// (`AdaptivePatch`, tess_adaptive_common.wgsl).
+    /// What adaptive mode keeps per patch: its heights' range, and its inner level and emitted
+    /// points this frame (`AdaptivePatch`, tess_adaptive_common.wgsl).
     pub struct AdaptivePatch {
         pub height_min: f32,
         pub height_max: f32,
@@ -115,8 +115,8 @@ pub(super) const ARGS_STRIDE: u64 = std::mem::size_of::<PartArgs>() as u64;
 pub(super) const DISPATCH_OFFSET: u64 = std::mem::offset_of!(PartArgs, groups_x) as u64;
 
 crate::gpu_struct! {
-    /// One dispatch of the domain pass: a part's points that lie in one window of the displaced
-    /// points (`DomainWindow` in displacement.wgsl).
+    /// One window of the displaced points, which one storage binding holds: each part's domain
+    /// pass runs once per window (`DomainWindow` in displacement.wgsl).
     pub struct DomainWindow {
         pub first_point: u32,
         pub points: u32,
