@@ -2,7 +2,8 @@
 # Uniform displacement against the thesis' own GL pipeline, side by side in one run on this
 # machine: the sphere in bricks from plain textures, 640x360, 4x MSAA. Runs gl-tess-bench
 # (OpenGL TCS/TES on Mesa's llvmpipe) at levels 16, 32 and 64, then `tessera bench` on the sphere
-# (Table 7.1, with the raw flat-shaded draw of each case's triangles), and prints both tables.
+# (Table 7.1, with the raw flat-shaded draw of each case's triangles, displacement shaded as
+# the viewer shades it), and prints both tables.
 #
 #   scripts/displacement-vs-gl.sh [OUT_DIR]     (default: a new temporary folder)
 #

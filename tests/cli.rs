@@ -703,6 +703,10 @@ fn bench_quick_reports_every_case_of_its_models() {
     assert_eq!(levels, [0, 1, 32, 64, 0]);
     let modes: Vec<&str> = cases.iter().map(|c| c["tessellation"].as_str().unwrap()).collect();
     assert_eq!(modes, ["none", "uniform", "uniform", "uniform", "adaptive"]);
+    // Displacement is shaded as the viewer shades it: through the visibility buffer where its
+    // triangles are small (`--shading auto`), at level 1 forward.
+    let shading: Vec<&str> = cases.iter().map(|c| c["shading"].as_str().unwrap()).collect();
+    assert_eq!(shading, ["forward", "forward", "visibility", "visibility", "visibility"]);
     for c in cases {
         let level = c["level"].as_u64().unwrap() as u32;
         let triangles = c["triangles_per_frame"].as_u64().unwrap();

@@ -198,7 +198,7 @@ fn measure(
     (test, level, pixels): (&'static str, Option<u32>, Option<f32>),
     settings: &RenderSettings,
 ) -> Result<Measured> {
-    let (ms, _) = bench.case(scene, settings)?;
+    let (ms, _, _) = bench.case(scene, settings)?;
     let cpu = bench.cpu_per_frame;
     let (image, stats) = bench.offscreen.render(gpu, &mut bench.renderer, scene, &Camera::default(), settings)?;
     let times = bench.renderer.gpu_times;

@@ -26,7 +26,7 @@ use crate::render::record::raw::RawPass;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
-use crate::settings::{RenderSettings, SurfaceDetail, TessMode};
+use crate::settings::{RenderSettings, Shading, SurfaceDetail, TessMode};
 
 /// What `tessera bench` runs (the command line's `bench` options).
 #[derive(Debug, Clone)]
@@ -56,6 +56,8 @@ pub struct BenchOptions {
     pub vt: BenchVt,
     /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
     pub models: Vec<BuiltinModel>,
+    /// How Table 7.1's displaced rows are shaded; `Auto`, as the viewer and `render` choose.
+    pub shading: Shading,
     /// Instead of Table 7.1, adaptive tessellation against uniform levels, with quality
     /// (`adaptive::run`).
     pub adaptive: bool,
@@ -84,6 +86,7 @@ impl Default for BenchOptions {
             force: false,
             vt: BenchVt::On,
             models: Vec::new(),
+            shading: Shading::Auto,
             adaptive: false,
             techniques: false,
             plot: None,
@@ -124,6 +127,8 @@ pub struct CaseResult {
     /// default target pixels per segment) or, for normal mapping, "none".
     pub tessellation: String,
     pub level: u32,
+    /// The path that shaded the case: "forward" or "visibility" (`Shading::name`).
+    pub shading: String,
     pub triangles_per_frame: u64,
     pub ms_per_frame: f64,
     pub fps: f64,
@@ -206,20 +211,21 @@ impl Bencher<'_> {
 
     /// With virtual textures, the scene settles first and then updates every frame as the
     /// viewer's does (feedback read, nothing left to stream).
-    fn case(&mut self, scene: &mut GpuScene, settings: &RenderSettings) -> Result<(f64, u64)> {
+    /// Returns the mean time a frame, the triangles a frame and the path that shaded them.
+    fn case(&mut self, scene: &mut GpuScene, settings: &RenderSettings) -> Result<(f64, u64, Shading)> {
         let camera = Camera::default();
         if scene.is_virtual() {
             self.offscreen.settle(self.gpu, &mut self.renderer, scene, &camera, settings, 64)?;
         }
-        let mut triangles = 0;
+        let (mut triangles, mut visibility) = (0, false);
         let gpu = self.gpu;
         let ms = self.time(|renderer, off| {
             let view = (&off.targets, &off.view);
             let stats = renderer.draw_frame(gpu, scene, view, (&camera, settings), FrameExtras::default())?;
-            triangles = stats.triangles;
+            (triangles, visibility) = (stats.triangles, stats.visibility);
             Ok(())
         })?;
-        Ok((ms, triangles))
+        Ok((ms, triangles, if visibility { Shading::Visibility } else { Shading::Forward }))
     }
 }
 
@@ -309,7 +315,7 @@ fn run_mode(args: &BenchOptions) -> Result<ModeOutput> {
     );
     let mut cases = Vec::new();
     for (model, thesis) in THESIS.into_iter().filter(|(m, _)| args.includes(*m)) {
-        cases.extend(bench.model_cases(&raw, (model, &thesis), virtual_textures)?);
+        cases.extend(bench.model_cases(&raw, (model, &thesis), (virtual_textures, args.shading))?);
     }
     let adapter = gpu.adapter_name();
     let report =
@@ -353,12 +359,13 @@ fn truth_caption(width: u32, height: u32) -> String {
 
 impl Bencher<'_> {
     /// One model's row of Table 7.1: normal mapping, then displacement at every level (at 64,
-    /// also the raw triangles of the same count), against the thesis' fps.
+    /// also the raw triangles of the same count) shaded as `shading` says, against the thesis'
+    /// fps.
     fn model_cases(
         &mut self,
         raw: &RawPass,
         (model, thesis): (BuiltinModel, &[(f64, f64)]),
-        virtual_textures: bool,
+        (virtual_textures, shading): (bool, Shading),
     ) -> Result<Vec<CaseResult>> {
         let gpu = self.gpu;
         let scene = Scene::load(&SceneSpec { model: ModelChoice::Builtin(model), ..Default::default() })?;
@@ -379,28 +386,35 @@ impl Bencher<'_> {
                     "normal mapping",
                     "none",
                 ),
-                (_, 0) => (adaptive_settings(), "displacement", "adaptive"),
+                (_, 0) => (RenderSettings { shading, ..adaptive_settings() }, "displacement", "adaptive"),
                 _ => (
-                    RenderSettings { detail: SurfaceDetail::Displacement, tess_level: level, ..Default::default() },
+                    RenderSettings {
+                        detail: SurfaceDetail::Displacement,
+                        tess_level: level,
+                        shading,
+                        ..Default::default()
+                    },
                     "displacement",
                     "uniform",
                 ),
             };
-            let (ms, triangles) = self.case(&mut gpu_scene, &settings)?;
+            let (ms, triangles, shaded) = self.case(&mut gpu_scene, &settings)?;
             let fps = 1000.0 / ms;
             if i == 0 {
                 normal_fps = fps;
             }
             let raw_ms = (i > 0).then(|| self.raw_triangles(raw, triangles)).transpose()?;
             eprintln!(
-                "  {} {technique} {tessellation} {level}: {ms:.2} ms a frame, {triangles} triangles",
-                model.name()
+                "  {} {technique} {tessellation} {level} {}: {ms:.2} ms a frame, {triangles} triangles",
+                model.name(),
+                shaded.name()
             );
             cases.push(CaseResult {
                 model: model.name().to_string(),
                 technique: technique.to_string(),
                 tessellation: tessellation.to_string(),
                 level,
+                shading: shaded.name().to_string(),
                 triangles_per_frame: triangles,
                 ms_per_frame: ms,
                 fps,
@@ -446,8 +460,8 @@ fn significant(v: f64) -> String {
 pub fn markdown(r: &BenchReport) -> String {
     let mut out = format!(
         "Adapter: {}, {}×{}, {}× MSAA, {} textures, {} frames × {} runs per case.\n\n\
-         | model | test | triangles/frame | ms/frame | fps | vs normal mapping | M triangles/s | of the raw draw's rate | thesis fps GTX 660 Ti (vs NM) | thesis fps GTX 970 (vs NM) |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | model | test | shading | triangles/frame | ms/frame | fps | vs normal mapping | M triangles/s | of the raw draw's rate | thesis fps GTX 660 Ti (vs NM) | thesis fps GTX 970 (vs NM) |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         r.adapter,
         r.width,
         r.height,
@@ -468,8 +482,9 @@ pub fn markdown(r: &BenchReport) -> String {
             _ => format!("displacement, level {}", c.level),
         };
         out += &format!(
-            "| {} | {test} | {} | {} | {} | {} % | {} | {} | {} | {} |\n",
+            "| {} | {test} | {} | {} | {} | {} | {} % | {} | {} | {} | {} |\n",
             c.model,
+            c.shading,
             c.triangles_per_frame,
             significant(c.ms_per_frame),
             significant(c.fps),

@@ -87,7 +87,7 @@ fn model_rows(bench: &mut Bencher, reference: &Offscreen, model: BuiltinModel) -
     let (truth, background) = bench.truth(reference, &mut gpu_scene)?;
     let mut measured = Vec::new();
     for (name, settings) in cases() {
-        let (ms, _) = bench.case(&mut gpu_scene, &settings)?;
+        let (ms, _, _) = bench.case(&mut gpu_scene, &settings)?;
         let (image, stats) = bench.offscreen.render(gpu, &mut bench.renderer, &mut gpu_scene, &camera, &settings)?;
         eprintln!("  {} {name}: {ms:.1} ms a frame, {} triangles", model.name(), stats.triangles);
         measured.push((name, ms, stats.triangles, flip_over_model(&truth, &image, background)));

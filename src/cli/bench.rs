@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
+use super::values::ShadingArg;
 use crate::assets::models::BuiltinModel;
 
 #[derive(Args, Debug, Clone)]
@@ -45,6 +46,11 @@ pub struct BenchArgs {
     /// Only these models' rows of Table 7.1 (comma-separated; default: all three).
     #[arg(long, value_delimiter = ',', value_parser = parse_builtin_model)]
     pub models: Vec<BuiltinModel>,
+    /// How Table 7.1's displaced rows are shaded: forward, visibility, or auto (the visibility
+    /// buffer where triangles average 2 pixels or less, as the viewer and `render` choose).
+    /// --adaptive measures both paths.
+    #[arg(long, value_enum, default_value_t = ShadingArg::Auto, conflicts_with_all = ["adaptive", "techniques"])]
+    pub shading: ShadingArg,
     /// Instead of Table 7.1: adaptive tessellation at several target pixels per segment
     /// against uniform levels 16 and 64 and normal mapping (triangles, time, GPU time per
     /// pass, and FLIP against uniform 64 at twice the size), on the sphere and the cylinder
@@ -101,6 +107,7 @@ impl BenchArgs {
                 BenchVtArg::Compare => BenchVt::Compare,
             },
             models: self.models.clone(),
+            shading: self.shading.into(),
             adaptive: self.adaptive,
             techniques: self.techniques,
             report: self.report.clone(),
