@@ -1,7 +1,8 @@
 //! `tessera gallery`: every lighting model × surface-detail technique of one model and
 //! material in one picture, a row per lighting model and a column per technique, each cell
-//! labelled with its names and the GPU time of its frame. Each cell is a whole frame of the
-//! one renderer, drawn offscreen as `tessera render` draws.
+//! labelled with its names, the GPU time of its frame and its FLIP against the geometric truth
+//! (`quality`, with the row's lighting). Each cell is a whole frame of the one renderer, drawn
+//! offscreen as `tessera render` draws.
 
 use std::path::PathBuf;
 
@@ -34,6 +35,8 @@ pub struct GalleryCell {
     pub technique: &'static str,
     /// `None` where the adapter has no timestamp queries.
     pub gpu_ms: Option<f64>,
+    /// Mean FLIP over the model against the truth.
+    pub flip: f32,
 }
 
 /// The strip above each cell that holds its label, and the sheet's title strip, in pixels.
@@ -58,6 +61,7 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
     let mut renderer = Renderer::new(&gpu, setup.renderer_config(HEADLESS_FORMAT))?;
     let mut gpu_scene = upload_scene(&gpu, &renderer, &scene, setup.vt)?;
     let offscreen = Offscreen::try_new(&gpu, &renderer, width, height)?;
+    let reference = Offscreen::try_new(&gpu, &renderer, 2 * width, 2 * height)?;
     let columns = SurfaceDetail::ALL.len() as u32;
     let rows = lighting::MODELS.len() as u32;
     let mut sheet = image::RgbImage::from_pixel(
@@ -67,6 +71,10 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
     );
     let mut cells = Vec::new();
     for (row, model) in lighting::all().enumerate() {
+        let truth_settings = crate::quality::truth_settings(&RenderSettings { lighting: model, ..setup.settings });
+        reference.settle(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &truth_settings, 64)?;
+        let truth = reference.render(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &truth_settings)?.0.half();
+        let background = truth.pixel(0, 0);
         for (column, detail) in SurfaceDetail::ALL.into_iter().enumerate() {
             let settings = RenderSettings { lighting: model, detail, ..setup.settings };
             offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &settings, 64)?;
@@ -74,15 +82,17 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
             for _ in 0..TIMED_FRAMES {
                 frame = Some(offscreen.render(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &settings)?.0);
             }
+            let frame = frame.expect("TIMED_FRAMES > 0");
             let cell = GalleryCell {
                 lighting: lighting::LightingInfo::of(model).name,
                 technique: techniques::info(detail).name,
                 gpu_ms: renderer.gpu_times.total_ms(),
+                flip: crate::quality::flip_over_model(&truth, &frame, background),
             };
             let (x, y) = (column as u32 * width, TITLE_HEIGHT + row as u32 * (LABEL_HEIGHT + height));
             image::imageops::replace(
                 &mut sheet,
-                &image::DynamicImage::ImageRgba8(frame.expect("TIMED_FRAMES > 0").to_image()).to_rgb8(),
+                &image::DynamicImage::ImageRgba8(frame.to_image()).to_rgb8(),
                 x.into(),
                 (y + LABEL_HEIGHT).into(),
             );
@@ -93,7 +103,7 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
     }
     gpu.check_errors()?;
     let title = format!(
-        "tessera gallery: {} in {}, {width}×{height} a cell, GPU time of one frame on {}",
+        "tessera gallery: {} in {}, {width}×{height} a cell, GPU time of one frame on {}; FLIP against displacement at level 64",
         setup.spec.model.label(),
         scene.materials.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "),
         gpu.adapter_name()
@@ -107,9 +117,10 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
 }
 
 impl GalleryCell {
-    /// The three lines above the cell: its lighting model, its technique and its time.
+    /// The three lines above the cell: its lighting model, its technique, and its time and
+    /// FLIP against the truth.
     fn label(&self) -> [String; 3] {
         let time = self.gpu_ms.map_or("no GPU timer".to_string(), |ms| format!("GPU {ms:.2} ms"));
-        [self.lighting.to_string(), self.technique.to_string(), time]
+        [self.lighting.to_string(), self.technique.to_string(), format!("{time}, FLIP {:.3}", self.flip)]
     }
 }

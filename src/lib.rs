@@ -10,6 +10,7 @@ pub mod gallery;
 pub mod gpu;
 pub mod headless;
 pub mod output;
+pub mod quality;
 pub mod render;
 pub mod scene;
 pub mod settings;

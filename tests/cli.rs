@@ -896,7 +896,15 @@ fn gallery_draws_every_lighting_model_and_technique_labelled() {
         }
     }
     let stderr_text = stderr(&o);
-    assert_eq!(stderr_text.lines().filter(|l| l.contains(" · ") && l.contains("ms")).count(), 40, "{stderr_text}");
+    let labels: Vec<&str> = stderr_text.lines().filter(|l| l.contains(" · ") && l.contains("ms")).collect();
+    assert_eq!(labels.len(), 40, "{stderr_text}");
+    // Each cell's FLIP against the truth: under every lighting model, adaptive displacement
+    // is nearer it than normal mapping, from the gallery's grazing view.
+    let flip = |l: &str| l.rsplit("FLIP ").next().unwrap().trim().parse::<f64>().unwrap();
+    for row in labels.chunks(8) {
+        let of = |technique: &str| flip(row.iter().find(|l| l.contains(&format!(" · {technique} · "))).unwrap());
+        assert!(of("displacement") < 0.8 * of("normal-map"), "{row:?}");
+    }
     // Not overwritten without --force.
     assert_bad_input(&args, &[out.to_str().unwrap()]);
 }
@@ -944,4 +952,138 @@ fn the_viewer_without_a_display_says_so_in_one_plain_line() {
         assert!(!lines[0].contains(".rs") && !lines[0].contains("registry"), "{:?}", lines[0]);
         assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
     }
+}
+
+/// Writes a path of the cube seen from `eyes`, half a second apart, looking at its centre.
+fn write_path(file: &Path, eyes: &[[f32; 3]]) {
+    use tessera::scene::camera::Camera;
+    use tessera::scene::path::{CameraPath, PathFrame};
+    let frame = |(i, eye): (usize, &[f32; 3])| {
+        let camera = Camera::looking_at((*eye).into(), glam::Vec3::ZERO, 50f32.to_radians());
+        PathFrame::of(i as f32 * 0.5, &camera)
+    };
+    std::fs::write(file, CameraPath { frames: eyes.iter().enumerate().map(frame).collect() }.to_json()).unwrap();
+}
+
+const REPLAYED: Bracket = Bracket {
+    name: "a replayed path's frame is the view from its camera",
+    metric: "largest channel difference in 8-bit levels",
+    pass: 2.0,
+    fail: 20.0,
+    breakage: "the next frame's camera",
+};
+
+#[test]
+fn render_path_draws_each_camera_and_resamples_by_frame_rate() {
+    let eyes = [[2.5, 1.5, 2.5], [3.0, 1.2, 1.5], [3.2, 1.0, 0.5]];
+    let file = temp("cube-path.json");
+    write_path(&file, &eyes);
+    let (file, dir) = (file.to_str().unwrap(), temp("replay"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let size = ["--model", "cube", "--width", "96", "--height", "64"];
+    let o = tessera(&[&["render", "--path", file, "--out", dir.to_str().unwrap()][..], &size].concat());
+    assert_ok(&o, "render --path");
+    let frame = |i: usize| image::open(dir.join(format!("frame-{i:04}.png"))).unwrap().to_rgba8().into_raw();
+    assert!(!dir.join("frame-0003.png").exists(), "a path of three frames drew more");
+    let single = temp("replay-single.png");
+    let eye = eyes[1].map(|v| v.to_string()).join(",");
+    let args = ["render", "--camera", &eye, "--look-at", "0,0,0", "--fov", "50", "--out", single.to_str().unwrap()];
+    assert_ok(&tessera(&[&args[..], &size, &["--force"]].concat()), "render --camera");
+    let single = image::open(&single).unwrap().to_rgba8().into_raw();
+    REPLAYED.good("frame 1 against its camera's render", largest_difference(&frame(1), &single));
+    REPLAYED.broken("frame 2 against frame 1's camera", largest_difference(&frame(2), &single));
+
+    // One second at 4 frames a second: 5 frames, the first and last the path's own.
+    let resampled = temp("replay-4fps");
+    let _ = std::fs::remove_dir_all(&resampled);
+    let args = ["render", "--model", "cube", "--width", "32", "--height", "24", "--path", file, "--fps", "4", "--out"];
+    let o = tessera(&[&args[..], &[resampled.to_str().unwrap()]].concat());
+    assert_ok(&o, "render --path --fps 4");
+    assert!(resampled.join("frame-0004.png").exists() && !resampled.join("frame-0005.png").exists());
+
+    // Nothing drawn is overwritten, and a path that is no path is one error line.
+    assert_bad_input(&["render", "--path", file, "--out", dir.to_str().unwrap()], &["frame-0000.png", "--force"]);
+    let out = temp("never-replayed").to_str().unwrap().to_string();
+    for (text, says) in [
+        ("{\"frames\": [", "EOF"),
+        ("{\"frames\": []}", "no frames"),
+        ("{\"frames\": [{\"time\": NaN}]}", "expected value"),
+    ] {
+        let bad = temp("bad-path.json");
+        std::fs::write(&bad, text).unwrap();
+        assert_bad_input(&["render", "--path", bad.to_str().unwrap(), "--out", &out], &["not a camera path", says]);
+        assert_bad_input(&["bench", "--path", bad.to_str().unwrap()], &["not a camera path", says]);
+    }
+    assert_bad_input(&["render", "--path", "nowhere.json", "--out", &out], &["nowhere.json", "cannot read"]);
+    assert!(!Path::new(&out).exists(), "a bad path made its output folder");
+}
+
+#[test]
+fn bench_path_times_a_technique_along_the_path() {
+    let file = temp("bench-path.json");
+    write_path(&file, &[[0.0, 0.6, 1.2], [0.2, 0.4, 0.8], [0.3, 0.3, 0.4]]);
+    let json = temp("bench-path-out.json");
+    let _ = std::fs::remove_file(&json);
+    let args = ["bench", "--quick", "--width", "64", "--height", "36", "--technique", "normal-map", "--json"];
+    let o = tessera(&[&args[..], &[json.to_str().unwrap(), "--path", file.to_str().unwrap()]].concat());
+    assert_ok(&o, "bench --path");
+    let flight: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(flight["technique"], "normal-map", "{flight}");
+    let frames = flight["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 3, "{flight}");
+    assert!(frames.iter().all(|f| f["ms"].as_f64().unwrap() > 0.0 && f["triangles"].as_u64().unwrap() > 0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("normal-map, 3 frames"));
+}
+
+const AGAINST_TRUTH: Bracket = Bracket {
+    name: "render --flip-against truth finds uniform level 64 near the truth",
+    metric: "mean FLIP over the model against the truth at 320×180",
+    pass: 0.15,
+    fail: 0.2,
+    breakage: "normal mapping instead",
+};
+
+#[test]
+fn render_measures_flip_against_the_truth_as_bench_techniques_does() {
+    let json = temp("techniques-truth.json");
+    let bench = ["bench", "--techniques", "--quick", "--models", "sphere", "--force", "--json"];
+    assert_ok(&tessera(&[&bench[..], &[json.to_str().unwrap()]].concat()), "bench --techniques");
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let bench_flip = |technique: &str| {
+        let rows = report["rows"].as_array().unwrap();
+        rows.iter().find(|r| r["technique"] == technique).unwrap()["flip"].as_f64().unwrap()
+    };
+    let measure = |technique: &[&str], name: &str| {
+        let (out, map, stats) =
+            (temp(&format!("{name}.png")), temp(&format!("{name}-flip.png")), temp(&format!("{name}.json")));
+        let paths = [out.to_str().unwrap(), map.to_str().unwrap(), stats.to_str().unwrap()];
+        let args = ["render", "--model", "sphere", "--vt", "off", "--width", "320", "--height", "180", "--force"];
+        let against = ["--out", paths[0], "--flip-against", "truth", "--flip-map", paths[1], "--stats", paths[2]];
+        let o = tessera(&[&args[..], technique, &against].concat());
+        assert_ok(&o, &format!("render --flip-against truth, {name}"));
+        let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let flip = stats["flip"].as_f64().unwrap();
+        let printed = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(printed.contains(&format!("{flip:.4} mean over the model")), "{printed}");
+        let map = image::open(&map).unwrap().to_rgb8();
+        assert_eq!(map.dimensions(), (320, 180));
+        assert!(map.pixels().any(|p| p.0.iter().any(|&c| c > 40)), "{name}: the FLIP map is black");
+        flip
+    };
+    let level_64 = measure(&["--technique", "displacement", "--tess", "64", "--shading", "forward"], "truth-64");
+    let normal_map = measure(&["--technique", "normal-map"], "truth-nm");
+    // The same figure as the benchmark's, for the same case.
+    assert!((level_64 - bench_flip("displacement, level 64")).abs() < 1e-4, "{level_64} against {report}");
+    assert!((normal_map - bench_flip("normal-map")).abs() < 1e-4, "{normal_map} against {report}");
+    AGAINST_TRUTH.good("uniform level 64", level_64);
+    AGAINST_TRUTH.broken("normal mapping", normal_map);
+
+    let out = temp("never-flipped.png");
+    let out = out.to_str().unwrap();
+    assert_bad_input(&["render", "--out", out, "--flip-against", "nowhere.png"], &["nowhere.png", "cannot read"]);
+    let small = temp("truth-nm.png");
+    let args = ["render", "--model", "sphere", "--out", out, "--width", "64", "--height", "36", "--flip-against"];
+    assert_bad_input(&[&args[..], &[small.to_str().unwrap()]].concat(), &["320×180, not the frame's 64×36"]);
+    assert_bad_input(&["render", "--out", out, "--flip-map", "m.png"], &["--flip-against"]);
+    assert!(!Path::new(out).exists());
 }

@@ -141,7 +141,9 @@ fn a_leak_of_bytes_or_of_device_objects_fails_the_soak() {
         let o = soak(&[&small[..], &["--leak", leak]].concat());
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "--leak {leak}: {stderr}");
-        let error: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+        // Mesa's WSI says "error:" too where XDG_RUNTIME_DIR is unset; those lines are not ours.
+        let error: Vec<&str> =
+            stderr.lines().filter(|l| l.starts_with("error:") && !l.contains("XDG_RUNTIME_DIR")).collect();
         assert_eq!(error.len(), 1, "{stderr}");
         assert!(error[0].contains(words), "--leak {leak}: {}", error[0]);
     }

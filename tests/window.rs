@@ -413,6 +413,37 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "c"]).expect("C");
     s.wait_log("compare: off", 1);
 
+    // R records the camera while W flies it forward; R again writes the path, which holds
+    // the flight: times in order, the camera moved along the way it looks.
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "r"]).expect("R");
+    s.wait_log("recording the camera path", 1);
+    xdotool(&display, &["keydown", "w"]).expect("W down");
+    std::thread::sleep(Duration::from_millis(1500));
+    xdotool(&display, &["keyup", "w"]).expect("W up");
+    std::thread::sleep(Duration::from_millis(500));
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "r"]).expect("R");
+    s.wait_log("written to ./tessera-path-0001.json", 1);
+    let path = tessera::scene::path::CameraPath::load(s.dir.join("tessera-path-0001.json").to_str().unwrap())
+        .expect("the recorded path loads");
+    let (first, last) = (path.frames[0].camera(), path.frames[path.frames.len() - 1].camera());
+    assert!(path.frames.len() >= 2, "{path:?}");
+    assert!((last.position - first.position).dot(first.forward) > 0.05, "W did not move the recorded camera: {path:?}");
+
+    // T shows the FLIP map against the truth once the camera is still, in the magma scale
+    // (purple where the bricks differ a little; the bricks themselves are red and grey), and
+    // its mean in the log.
+    let magma = |img: &image::RgbImage| img.pixels().filter(|p| p.0[2] > p.0[1] + 40 && p.0[0] > p.0[1]).count();
+    let before = magma(&s.screenshot("before the error view"));
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "t"]).expect("T");
+    s.wait_log("error view: mean FLIP", 1);
+    let after = magma(&s.screenshot("the error view"));
+    assert!(
+        after > 2000 && after > 10 * before,
+        "the error view shows no FLIP map: {before} then {after} purple pixels"
+    );
+    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "t"]).expect("T");
+    s.wait_log("error view: off", 1);
+
     // 100 resizes in one burst of requests; the frame then has the last size.
     let sizes: Vec<(u32, u32)> = (0..100).map(|i| (300 + (i * 37) % 400, 220 + (i * 53) % 300)).collect();
     let mut burst = Vec::new();

@@ -97,6 +97,12 @@ impl Viewer {
                 log::info!("panel: {}", if self.panel.visible { "shown" } else { "hidden" });
             }
             KeyCode::F12 => self.schedule.request_screenshot(),
+            KeyCode::KeyT => self.error_view.toggle(),
+            KeyCode::KeyR if self.recorder.is_some() => self.stop_recording(),
+            KeyCode::KeyR => {
+                self.recorder = Some(crate::scene::path::PathRecorder::start());
+                log::info!("recording the camera path (R stops)");
+            }
             KeyCode::KeyC => self.panel.compare.toggle(),
             KeyCode::KeyL => {
                 self.settings.lighting = crate::render::pipelines::lighting::next(self.settings.lighting);
@@ -108,6 +114,23 @@ impl Viewer {
             _ => {}
         }
         None
+    }
+}
+
+impl Viewer {
+    /// Ends a recording, if one runs, into the first free `tessera-path-NNNN.json` of the
+    /// working folder; a failure to write is logged, and the viewer goes on.
+    pub(super) fn stop_recording(&mut self) {
+        let Some(recorder) = self.recorder.take() else { return };
+        let path = recorder.finish();
+        if path.frames.is_empty() {
+            log::info!("camera path: no frame was drawn while recording; nothing written");
+            return;
+        }
+        match path.save_new(std::path::Path::new(".")) {
+            Ok(file) => log::info!("camera path: {} frames written to {}", path.frames.len(), file.display()),
+            Err(e) => log::error!("camera path not saved: {e:#}"),
+        }
     }
 }
 

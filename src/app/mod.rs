@@ -2,6 +2,7 @@
 //! only turns events into camera moves and settings, and hands frames to the renderer.
 
 pub mod drop;
+mod error_view;
 mod events;
 mod governor;
 pub mod input;
@@ -108,7 +109,11 @@ impl ApplicationHandler for App {
         };
         match viewer.window_event(event) {
             Ok(Flow::Continue) => {}
-            Ok(Flow::Exit) => event_loop.exit(),
+            Ok(Flow::Exit) => {
+                // A flight being recorded is kept, however the viewer is left.
+                viewer.stop_recording();
+                event_loop.exit();
+            }
             Err(e) => {
                 self.error = Some(e);
                 event_loop.exit();
@@ -177,6 +182,10 @@ struct Viewer {
     governor: Option<governor::Governor>,
     /// The 3D view's targets at the governor's render scale, made when the scale changes.
     scaled: Option<crate::render::record::upscale::ScaledTarget>,
+    /// The camera path being recorded (`R`), saved when it stops.
+    recorder: Option<crate::scene::path::PathRecorder>,
+    /// The FLIP map against the truth (`T`).
+    error_view: error_view::ErrorView,
 }
 
 impl Viewer {
@@ -233,6 +242,8 @@ impl Viewer {
             paused: false,
             governor: governor::Governor::new(args.frame_target_ms),
             scaled: None,
+            recorder: None,
+            error_view: error_view::ErrorView::new(),
             vt: VtChoice { current: vt, default: vt.unwrap_or_default() },
             gpu,
             scene,
@@ -266,6 +277,10 @@ impl Viewer {
             }
             PanelAction::LoadPath(path) => {
                 self.load_path(std::path::Path::new(&path));
+                return;
+            }
+            PanelAction::ToggleErrorView => {
+                self.error_view.toggle();
                 return;
             }
             PanelAction::LoadModel(name) => spec.model = ModelChoice::parse(&name),
@@ -322,6 +337,7 @@ impl Viewer {
         self.scene = scene;
         self.fallback_for = None;
         self.panel.error = None;
+        self.error_view.forget();
         true
     }
 }

@@ -13,6 +13,9 @@ impl Viewer {
         // The panel's frame time is the whole frame's; only the camera's step is capped.
         self.panel.push_frame_time(frame_ms);
         self.input.fly(&mut self.camera, self.panel.speed, dt);
+        if let Some(r) = &mut self.recorder {
+            r.record(&self.camera);
+        }
         if now - self.last_shader_poll > SHADER_POLL {
             self.last_shader_poll = now;
             self.renderer.reload_shaders_if_changed(&self.gpu);
@@ -23,6 +26,7 @@ impl Viewer {
         let Some(frame) = self.surface.acquire(&self.gpu, self.schedule.frames())? else {
             return Ok(Flow::Continue);
         };
+        self.update_error_view()?;
         // The panel runs before the scene is drawn so that this frame already shows its edits.
         let mut ui = self.run_panel(now);
         let last = self.schedule.is_last();
@@ -60,6 +64,19 @@ impl Viewer {
         if !self.paused && g.observe(frame_ms, &self.settings, kind) {
             log::info!("governor: {} after a frame of {frame_ms:.0} ms", g.describe(&self.settings));
         }
+    }
+
+    /// The error view follows the camera, and makes its map once the camera has stopped.
+    fn update_error_view(&mut self) -> Result<()> {
+        let size = (self.surface.config.width, self.surface.config.height);
+        let view = (self.camera, self.drawn_settings(), size);
+        let frame = super::error_view::Frame {
+            gpu: &self.gpu,
+            renderer: &mut self.renderer,
+            scene: &mut self.gpu_scene,
+            ctx: &self.overlay.ctx,
+        };
+        self.error_view.update(view, frame)
     }
 
     /// The settings this frame draws with: the user's, coarsened by the governor.
@@ -113,10 +130,17 @@ impl Viewer {
             governor: governor.as_deref(),
             governed,
             drawn_pixels: self.drawn_settings().adaptive.pixels,
+            recording: self.recorder.as_ref().map(|r| r.frames()),
+            error_flip: self.error_view.current().map(|(_, mean)| mean),
+            error_view: self.error_view.on,
         };
         let mut actions = Vec::new();
         let (panel, settings, camera) = (&mut self.panel, &mut self.settings, &mut self.camera);
+        let error_map = self.error_view.current();
         let full = self.overlay.ctx.run_ui(raw_input, |ui| {
+            if let Some((map, mean)) = error_map {
+                super::error_view::paint(ui, map, mean);
+            }
             if panel.visible {
                 actions = ui::panel(ui, panel, settings, camera, &info);
             }

@@ -29,6 +29,8 @@ pub enum PanelAction {
     VirtualTextures(bool),
     /// A model, material folder, page file or image to load (`app::drop::scene_with_path`).
     LoadPath(String),
+    /// The error view (`T`) on or off.
+    ToggleErrorView,
 }
 
 /// How many of this run's loaded paths the panel lists.
@@ -127,6 +129,12 @@ pub struct PanelInfo<'a> {
     pub governed: bool,
     /// The pixels a segment adaptive tessellation drew with (the governor's, where it chose).
     pub drawn_pixels: f32,
+    /// While a camera path is recorded (`R`): its frames so far.
+    pub recording: Option<usize>,
+    /// The error view's mean FLIP over the model against the truth, while its map shows.
+    pub error_flip: Option<f32>,
+    /// Whether the error view is on (its map shows once the camera stops).
+    pub error_view: bool,
 }
 
 pub fn panel(
@@ -146,7 +154,14 @@ pub fn panel(
                 technique_section(ui, settings);
                 governor_row(ui, state, info);
             });
-            section(ui, "Compare", false, |ui| compare_section(ui, &mut state.compare));
+            section(ui, "Compare", false, |ui| {
+                compare_section(ui, &mut state.compare);
+                let mut on = info.error_view;
+                let label = "Error view (T): FLIP against displacement at level 64";
+                if ui.checkbox(&mut on, label).changed() {
+                    actions.push(PanelAction::ToggleErrorView);
+                }
+            });
             section(ui, "Scene", true, |ui| scene_section(ui, state, info, &mut actions));
             section(ui, "Lights", false, |ui| light_section(ui, settings));
             section(ui, "Camera", false, |ui| camera_section(ui, state, camera, &mut actions));
@@ -191,6 +206,12 @@ pub fn status_line(state: &PanelState, settings: &RenderSettings, info: &PanelIn
     let bias = info.vt.iter().map(|v| v.lod_bias).fold(0.0, f32::max);
     if bias > 0.0 {
         parts.push(format!("LOD bias {bias}"));
+    }
+    if let Some(flip) = info.error_flip {
+        parts.push(format!("FLIP {flip:.4} against the truth"));
+    }
+    if let Some(n) = info.recording {
+        parts.push(format!("recording path, {n} frames (R stops)"));
     }
     parts.join(" · ")
 }
@@ -441,6 +462,9 @@ mod tests {
             governor: None,
             governed: false,
             drawn_pixels: 0.75,
+            recording: None,
+            error_flip: None,
+            error_view: false,
         }
     }
 
@@ -461,5 +485,9 @@ mod tests {
         let choice = "adaptive 16.0 px a segment, scale 0.25 (target 100 ms)";
         let governed = PanelInfo { governor: Some(choice), governed: true, ..info };
         assert!(status_line(&state, &settings, &governed).ends_with(&format!(" · governor: {choice}")));
+        let recording = PanelInfo { recording: Some(12), ..info_with(&[], 5120) };
+        assert!(status_line(&state, &settings, &recording).ends_with(" · recording path, 12 frames (R stops)"));
+        let error = PanelInfo { error_flip: Some(0.0123), ..info_with(&[], 5120) };
+        assert!(status_line(&state, &settings, &error).ends_with(" · FLIP 0.0123 against the truth"));
     }
 }

@@ -7,10 +7,10 @@
 use anyhow::Result;
 use serde::Serialize;
 
-use super::quality::flip_over_model;
 use super::{BenchOptions, Bencher, significant};
 use crate::assets::models::BuiltinModel;
 use crate::gpu::{GpuContext, ReadbackImage};
+use crate::quality::flip_over_model;
 use crate::render::{GpuScene, GpuTimes, Offscreen};
 use crate::scene::camera::Camera;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
@@ -102,7 +102,8 @@ pub(super) fn run(args: &BenchOptions, bench: &mut Bencher, reference: &Offscree
         rows.extend(model_rows(bench, reference, model)?);
     }
     let flatness = super::flatness::flatness(bench)?;
-    let fly_through = super::fly_through::fly(bench, if args.quick { 8 } else { 48 })?;
+    let cameras = super::fly_through::fly_through_cameras(args.quick.then_some(8))?;
+    let fly_through = super::fly_through::fly(bench, &cameras, SurfaceDetail::Displacement)?;
     let (width, height) = (bench.offscreen.targets.width, bench.offscreen.targets.height);
     let (frames, runs, msaa) = (bench.frames, bench.runs, bench.renderer.samples);
     Ok(AdaptiveReport {

@@ -5,8 +5,8 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::Bencher;
-use super::quality::flip_over_model;
 use crate::assets::models::BuiltinModel;
+use crate::quality::flip_over_model;
 use crate::render::materials::virtual_texture::VtConfig;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail, TessMode};

@@ -1,6 +1,8 @@
 //! `tessera bench --adaptive`'s fly-through over the default scene: the terrain in its
 //! procedural material, displaced adaptively and streamed through the virtual texture, from
-//! high above down to skimming the ground, frame by frame.
+//! high above down to skimming the ground, frame by frame. Its path is the bundled one
+//! (`assets/paths/fly-through.json`, made here), and `bench --path` flies any other path and
+//! technique over the same scene.
 
 use std::time::Instant;
 
@@ -12,6 +14,7 @@ use crate::assets::models::BuiltinModel;
 use crate::render::FrameExtras;
 use crate::render::materials::virtual_texture::VtConfig;
 use crate::scene::camera::Camera;
+use crate::scene::path::{CameraPath, PathFrame};
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, SurfaceDetail, TessMode};
 use crate::vt::procedural_terrain::{self, ProceduralTerrain};
@@ -32,6 +35,8 @@ pub struct FlightFrame {
 #[derive(Serialize, Debug, Clone)]
 pub struct Flight {
     pub material: String,
+    /// The technique flown (its name in `techniques::info`).
+    pub technique: String,
     pub frames: Vec<FlightFrame>,
     pub median_ms: f64,
     pub max_ms: f64,
@@ -84,9 +89,32 @@ fn flight_camera(terrain: &ProceduralTerrain, i: u32, n: u32) -> (Camera, f32) {
     (Camera::looking_at(eye, target, 50f32.to_radians()), eye.y - ground(terrain, p.x, p.z))
 }
 
-/// The fly-through, `frames` frames, each timed on its own (the virtual texture streams as it
+/// The bundled path's frame rate: the fly-through's frames are this far apart in time.
+const PATH_FPS: f32 = 24.0;
+/// Frames in the bundled path.
+pub const PATH_FRAMES: u32 = 48;
+
+/// The bundled fly-through as a path: `frames` poses of `flight_camera`, at [`PATH_FPS`].
+pub fn fly_through_path(frames: u32) -> Result<CameraPath> {
+    let shape = ProceduralTerrain::new(procedural_terrain::DEFAULT_SIZE, 1)?;
+    let frames = (0..frames).map(|i| PathFrame::of(i as f32 / PATH_FPS, &flight_camera(&shape, i, frames).0));
+    Ok(CameraPath { frames: frames.collect() })
+}
+
+/// The cameras of the bundled fly-through: all of them, or `count` spread evenly over it
+/// (its first and last included).
+pub fn fly_through_cameras(count: Option<usize>) -> Result<Vec<Camera>> {
+    let all = CameraPath::load(crate::scene::path::BUNDLED_FLY_THROUGH)?.cameras(None);
+    Ok(match count {
+        Some(n) if n < all.len() => (0..n).map(|k| all[k * (all.len() - 1) / (n - 1).max(1)]).collect(),
+        _ => all,
+    })
+}
+
+/// A flight over the default scene along `cameras`, `detail` drawn (adaptive displacement
+/// is the default scene's), each frame timed on its own (the virtual texture streams as it
 /// would in the window: nothing waits for pages).
-pub(super) fn fly(bench: &mut Bencher, frames: u32) -> Result<Flight> {
+pub(super) fn fly(bench: &mut Bencher, cameras: &[Camera], detail: SurfaceDetail) -> Result<Flight> {
     let gpu = bench.gpu;
     let spec = SceneSpec {
         model: ModelChoice::Builtin(BuiltinModel::Terrain),
@@ -96,29 +124,24 @@ pub(super) fn fly(bench: &mut Bencher, frames: u32) -> Result<Flight> {
     let scene = Scene::load(&spec)?;
     let mut paged = bench.renderer.upload_scene_virtual(gpu, &scene, VtConfig::default())?;
     let shape = ProceduralTerrain::new(procedural_terrain::DEFAULT_SIZE, 1)?;
-    let settings = terrain_settings();
+    let settings = RenderSettings { detail, ..terrain_settings() };
     let (targets, view) = (&bench.offscreen.targets, &bench.offscreen.view);
     let mut out = Vec::new();
     let mut faults_before = 0;
-    for i in 0..frames {
-        let (camera, clearance) = flight_camera(&shape, i, frames);
+    for camera in cameras {
         let start = Instant::now();
-        let stats = bench.renderer.draw_frame(
-            gpu,
-            &mut paged,
-            (targets, view),
-            (&camera, &settings),
-            FrameExtras::default(),
-        )?;
+        let stats =
+            bench.renderer.draw_frame(gpu, &mut paged, (targets, view), (camera, &settings), FrameExtras::default())?;
         let adaptive = bench.renderer.adaptive_stats(gpu, &mut paged).or(stats.adaptive);
         let ms = start.elapsed().as_secs_f64() * 1000.0;
         let faults = paged.virtual_materials[0].stats().faults_total;
+        let p = camera.position;
         out.push(FlightFrame {
             ms,
             triangles: adaptive.map_or(stats.triangles, |a| a.triangles),
             faults: faults - faults_before,
             patches_flat: adaptive.map_or(0, |a| a.patches_flat),
-            clearance,
+            clearance: p.y - ground(&shape, p.x, p.z),
         });
         faults_before = faults;
     }
@@ -132,6 +155,7 @@ pub(super) fn fly(bench: &mut Bencher, frames: u32) -> Result<Flight> {
     latencies.sort_unstable();
     Ok(Flight {
         material: vm.name.clone(),
+        technique: crate::render::pipelines::techniques::info(detail).name.to_string(),
         median_ms,
         max_ms: ms.iter().copied().fold(0.0, f64::max),
         frames_over_3x_median: ms.iter().filter(|&&m| m > 3.0 * median_ms).count(),
@@ -157,10 +181,11 @@ fn terrain_settings() -> RenderSettings {
 /// The fly-through's table as Markdown.
 pub fn markdown(f: &Flight) -> String {
     let mut out = format!(
-        "\nFly-through over the terrain in the {} (the default scene), {} frames from high above to {:.3} units over the ground: \
+        "\nFlight over the terrain in the {} (the default scene), {}, {} frames, the last {:.3} units over the ground: \
          median {} ms a frame, slowest {} ms ({} frames over 3× the median), triangles median {} / most {}, {} page faults, \
          fault latency p50 {} / p95 {} frames.\n\n| frame | clearance | ms | triangles | faults | patches flat |\n|---:|---:|---:|---:|---:|---:|\n",
         f.material,
+        f.technique,
         f.frames.len(),
         f.frames.last().map_or(0.0, |l| l.clearance),
         super::significant(f.median_ms),
@@ -196,5 +221,25 @@ mod tests {
         let clearances: Vec<f32> = (0..n).map(|i| flight_camera(&shape, i, n).1).collect();
         assert!(clearances.iter().all(|&c| c > 0.02), "{clearances:?}");
         assert!(clearances[0] > 1.0 && clearances[n as usize - 1] < 0.05, "{clearances:?}");
+    }
+
+    /// The bundled path is the fly-through's; `TESSERA_UPDATE_BUNDLED_PATH=1` writes it again.
+    #[test]
+    fn the_bundled_path_is_the_fly_through() {
+        let made = fly_through_path(PATH_FRAMES).unwrap();
+        let file = crate::scene::path::bundled_fly_through();
+        if std::env::var_os("TESSERA_UPDATE_BUNDLED_PATH").is_some() {
+            std::fs::write(&file, made.to_json()).unwrap();
+        }
+        let bundled = CameraPath::load(crate::scene::path::BUNDLED_FLY_THROUGH).unwrap();
+        assert_eq!(bundled.frames.len(), made.frames.len());
+        for (a, b) in bundled.frames.iter().zip(&made.frames) {
+            let (ca, cb) = (a.camera(), b.camera());
+            let near = (ca.position - cb.position).length() + (ca.forward - cb.forward).length();
+            assert!(near < 1e-5 && a.time == b.time, "{a:?} against {b:?}: run with TESSERA_UPDATE_BUNDLED_PATH=1");
+        }
+        let eight = fly_through_cameras(Some(8)).unwrap();
+        assert_eq!(eight.len(), 8);
+        assert_eq!(eight[7].position, made.frames[47].camera().position);
     }
 }

@@ -7,7 +7,6 @@ pub mod adaptive;
 pub mod cpu_time;
 pub mod flatness;
 pub mod fly_through;
-pub mod quality;
 pub mod report;
 pub mod techniques;
 pub mod vt;
@@ -25,6 +24,7 @@ use crate::render::materials::virtual_texture::VtConfig;
 use crate::render::record::raw::RawPass;
 use crate::render::{FrameExtras, GpuScene, Offscreen, Renderer, RendererConfig};
 use crate::scene::camera::Camera;
+use crate::scene::path::CameraPath;
 use crate::scene::{ModelChoice, Scene, SceneSpec};
 use crate::settings::{RenderSettings, Shading, SurfaceDetail, TessMode};
 
@@ -68,6 +68,10 @@ pub struct BenchOptions {
     pub plot: Option<PathBuf>,
     /// Instead of one mode: every mode in turn, written into this folder (`report::run`).
     pub report: Option<PathBuf>,
+    /// Instead of Table 7.1, a flight over the default scene along this camera path (a file,
+    /// or `scene::path::BUNDLED_FLY_THROUGH`), drawn with `path_technique`.
+    pub path: Option<String>,
+    pub path_technique: SurfaceDetail,
 }
 
 impl Default for BenchOptions {
@@ -91,6 +95,8 @@ impl Default for BenchOptions {
             techniques: false,
             plot: None,
             report: None,
+            path: None,
+            path_technique: SurfaceDetail::Displacement,
         }
     }
 }
@@ -298,6 +304,12 @@ fn run_mode(args: &BenchOptions) -> Result<ModeOutput> {
         let report = adaptive::run(args, &mut bench, &reference)?;
         return ModeOutput::of(adaptive::markdown(&report), &report);
     }
+    if let Some(path) = &args.path {
+        let cameras = CameraPath::load(path)?.cameras(None);
+        eprintln!("tessera bench --path {path} on {}: {width}×{height}, {} frames", gpu.adapter_name(), cameras.len());
+        let flight = fly_through::fly(&mut bench, &cameras, args.path_technique)?;
+        return ModeOutput::of(fly_through::markdown(&flight), &flight);
+    }
     if args.techniques {
         let reference = against_truth("--techniques", &bench);
         let report = techniques::run(args, &mut bench, &reference)?;
@@ -340,12 +352,7 @@ fn percentile(sorted: &[u32], p: f64) -> u32 {
 
 /// Displacement at uniform level 64: the geometric truth of the quality columns.
 fn truth_settings() -> RenderSettings {
-    RenderSettings {
-        detail: SurfaceDetail::Displacement,
-        tess_mode: TessMode::Uniform,
-        tess_level: 64,
-        ..Default::default()
-    }
+    crate::quality::truth_settings(&RenderSettings::default())
 }
 
 /// What the quality columns of a report at `width`×`height` compare with.

@@ -8,10 +8,10 @@
 use anyhow::Result;
 use serde::Serialize;
 
-use super::quality::flip_over_model;
 use super::{BenchOptions, Bencher, significant};
 use crate::assets::models::BuiltinModel;
 use crate::chart::{Scatter, ScatterPoint, ScatterSeries};
+use crate::quality::flip_over_model;
 use crate::render::Offscreen;
 use crate::render::pipelines::techniques;
 use crate::scene::camera::Camera;

@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::values::ShadingArg;
+use super::values::{ShadingArg, parse_technique};
 use crate::assets::models::BuiltinModel;
+use crate::settings::SurfaceDetail;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
@@ -72,6 +73,14 @@ pub struct BenchArgs {
     /// per mode). An existing folder needs --force.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["adaptive", "techniques", "json", "plot"])]
     pub report: Option<PathBuf>,
+    /// Instead of Table 7.1: fly the default scene (the terrain through the virtual texture)
+    /// along this camera path, `fly-through` (the bundled one, which --adaptive times) or a
+    /// JSON file the viewer recorded (`R`), and time each frame.
+    #[arg(long, value_name = "fly-through|FILE.json", conflicts_with_all = ["adaptive", "techniques", "report", "vt", "models", "shading"])]
+    pub path: Option<String>,
+    /// With --path: the technique flown (default: displacement, the default scene's).
+    #[arg(long, value_parser = parse_technique, value_name = "NAME", requires = "path")]
+    pub technique: Option<SurfaceDetail>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -112,6 +121,8 @@ impl BenchArgs {
             techniques: self.techniques,
             report: self.report.clone(),
             plot: self.plot.clone(),
+            path: self.path.clone(),
+            path_technique: self.technique.unwrap_or(SurfaceDetail::Displacement),
         }
     }
 }

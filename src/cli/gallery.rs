@@ -10,6 +10,9 @@ use crate::settings::RenderSettings;
 
 /// The gallery's field of view.
 const GALLERY_FOV_DEG: f32 = 38.0;
+/// The cube's view in the gallery, from near its side and just above its top: both faces
+/// grazed, where the techniques differ most (head-on, their small cells look alike).
+const GRAZING_VIEW: ([f32; 3], [f32; 3]) = ([2.6, 1.2, 0.8], [0.0, 0.5, 0.0]);
 
 #[derive(Args, Debug, Clone)]
 pub struct GalleryArgs {
@@ -55,7 +58,13 @@ impl GalleryArgs {
             compare: None,
         };
         // Narrower than the viewer's 50°, so that the model fills its small cell.
-        let mut camera = model.default_camera();
+        let mut camera = match model {
+            ModelChoice::Builtin(crate::assets::models::BuiltinModel::Cube) => {
+                let (eye, target) = GRAZING_VIEW;
+                crate::scene::camera::Camera::looking_at(eye.into(), target.into(), 50f32.to_radians())
+            }
+            _ => model.default_camera(),
+        };
         camera.set_fov_deg(GALLERY_FOV_DEG);
         crate::gallery::GalleryOptions { setup, camera, out: self.out.clone(), force: self.force }
     }

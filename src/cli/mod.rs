@@ -121,7 +121,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         None => crate::app::run(cli.view.options()),
         Some(Command::View(args)) => crate::app::run(args.options()),
-        Some(Command::Render(args)) => args.options().and_then(|o| crate::headless::run_render(&o)).map(|_| ()),
+        Some(Command::Render(args)) => args.run(),
         Some(Command::Bench(args)) => crate::bench::run(&args.options()).map(|_| ()),
         Some(Command::Bake(args)) => crate::bake::run(&args.options()),
         Some(Command::Soak(args)) => args.run(),

@@ -5,6 +5,7 @@ pub mod camera;
 pub mod gltf_model;
 pub mod material;
 pub mod mesh;
+pub mod path;
 pub mod texture_set;
 
 use std::path::PathBuf;

@@ -93,7 +93,7 @@ impl Harness {
 
 /// Mean FLIP error over the pixels where `mask` is set.
 pub fn flip_mean_masked(reference: &ReadbackImage, test: &ReadbackImage, mask: &[bool]) -> f64 {
-    f64::from(tessera::bench::quality::flip_mean_masked(reference, test, mask))
+    f64::from(tessera::quality::flip_mean_masked(reference, test, mask))
 }
 
 pub fn output_dir() -> PathBuf {
@@ -151,7 +151,7 @@ pub fn flip_over_model(reference: &ReadbackImage, test: &ReadbackImage, backgrou
         reference.covered(background).iter().any(|m| *m) || test.covered(background).iter().any(|m| *m),
         "neither image shows the model"
     );
-    f64::from(tessera::bench::quality::flip_over_model(reference, test, background))
+    f64::from(tessera::quality::flip_over_model(reference, test, background))
 }
 
 /// Pixels that differ from the clear colour.
