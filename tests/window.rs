@@ -432,7 +432,9 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     // T shows the FLIP map against the truth once the camera is still, in the magma scale
     // (purple where the bricks differ a little; the bricks themselves are red and grey), and
     // its mean in the log.
-    let magma = |img: &image::RgbImage| img.pixels().filter(|p| p.0[2] > p.0[1] + 40 && p.0[0] > p.0[1]).count();
+    let magma = |img: &image::RgbImage| {
+        img.pixels().filter(|p| u16::from(p.0[2]) > u16::from(p.0[1]) + 40 && p.0[0] > p.0[1]).count()
+    };
     let before = magma(&s.screenshot("before the error view"));
     xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "t"]).expect("T");
     s.wait_log("error view: mean FLIP", 1);

@@ -37,8 +37,8 @@ pub struct Frame<'a> {
 }
 
 impl ErrorView {
-    pub fn new() -> Self {
-        Self { on: false, last: None, still_since: Instant::now(), map: None }
+    pub fn new(on: bool) -> Self {
+        Self { on, last: None, still_since: Instant::now(), map: None }
     }
 
     pub fn toggle(&mut self) {
@@ -61,15 +61,15 @@ impl ErrorView {
     }
 
     /// Follows the view; once it has been still for [`STILL`] and its map is missing, draws
-    /// the frame and the truth offscreen and makes the map.
-    pub fn update(&mut self, view: Made, frame: Frame) -> Result<()> {
+    /// the frame and the truth offscreen and makes the map, and says so.
+    pub fn update(&mut self, view: Made, frame: Frame) -> Result<bool> {
         if self.last.as_ref() != Some(&view) {
             self.last = Some(view);
             self.still_since = Instant::now();
         }
         let made = self.map.as_ref().is_some_and(|m| m.1 == view);
         if !self.on || made || self.still_since.elapsed() < STILL {
-            return Ok(());
+            return Ok(false);
         }
         let (camera, settings, (width, height)) = view;
         log::info!("error view: drawing the truth at {}×{}", 2 * width, 2 * height);
@@ -91,7 +91,7 @@ impl ErrorView {
             started.elapsed().as_secs_f64()
         );
         self.map = Some((texture, view, errors.mean));
-        Ok(())
+        Ok(true)
     }
 }
 

@@ -55,6 +55,8 @@ pub struct ViewerOptions {
     pub force: bool,
     /// Start with the panel hidden.
     pub no_panel: bool,
+    /// Start with the error view on.
+    pub error_view: bool,
     /// The frame-time governor's target in milliseconds; 0: off.
     pub frame_target_ms: f32,
 }
@@ -243,7 +245,7 @@ impl Viewer {
             governor: governor::Governor::new(args.frame_target_ms),
             scaled: None,
             recorder: None,
-            error_view: error_view::ErrorView::new(),
+            error_view: error_view::ErrorView::new(args.error_view),
             vt: VtChoice { current: vt, default: vt.unwrap_or_default() },
             gpu,
             scene,

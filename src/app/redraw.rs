@@ -76,7 +76,11 @@ impl Viewer {
             scene: &mut self.gpu_scene,
             ctx: &self.overlay.ctx,
         };
-        self.error_view.update(view, frame)
+        if self.error_view.update(view, frame)? {
+            // The truth's time is not a frame's: the governor does not see it.
+            self.last_frame = Instant::now();
+        }
+        Ok(())
     }
 
     /// The settings this frame draws with: the user's, coarsened by the governor.

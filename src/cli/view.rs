@@ -22,6 +22,10 @@ pub struct ViewArgs {
     /// Start with the panel hidden (F1 toggles it).
     #[arg(long)]
     pub no_panel: bool,
+    /// Start with the error view on (T toggles it): the FLIP map against the geometric truth,
+    /// once the camera stops.
+    #[arg(long)]
+    pub error_view: bool,
     /// Keep the frame time near this many milliseconds: frames over it coarsen adaptive
     /// tessellation (pixels a segment up to 16, then its triangle budget), and the detail
     /// comes back as frames have room; 0 turns it off.
@@ -41,6 +45,7 @@ impl ViewArgs {
             screenshot: self.screenshot.clone(),
             force: self.force,
             no_panel: self.no_panel,
+            error_view: self.error_view,
             frame_target_ms: self.frame_target_ms,
         }
     }
