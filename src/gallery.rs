@@ -71,10 +71,9 @@ pub fn run(args: &GalleryOptions) -> Result<Vec<GalleryCell>> {
     );
     let mut cells = Vec::new();
     for (row, model) in lighting::all().enumerate() {
-        let truth_settings = crate::quality::truth_settings(&RenderSettings { lighting: model, ..setup.settings });
-        reference.settle(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &truth_settings, 64)?;
-        let truth = reference.render(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &truth_settings)?.0.half();
-        let background = truth.pixel(0, 0);
+        let lit = RenderSettings { lighting: model, ..setup.settings };
+        let (truth, background) =
+            crate::quality::draw_truth(&gpu, &mut renderer, &mut gpu_scene, &reference, &args.camera, &lit, 64)?;
         for (column, detail) in SurfaceDetail::ALL.into_iter().enumerate() {
             let settings = RenderSettings { lighting: model, detail, ..setup.settings };
             offscreen.settle(&gpu, &mut renderer, &mut gpu_scene, &args.camera, &settings, 64)?;

@@ -241,12 +241,12 @@ impl<'a> Session<'a> {
     fn draw_truth(&mut self, camera: &Camera) -> Result<crate::gpu::ReadbackImage> {
         let (width, height) = (self.setup.width, self.setup.height);
         let reference = Offscreen::try_new(&self.gpu, &self.renderer, 2 * width, 2 * height)?;
-        let settings = crate::quality::truth_settings(&self.setup.settings);
-        let (gpu, renderer, gpu_scene) = (&self.gpu, &mut self.renderer, &mut self.gpu_scene);
-        reference.settle(gpu, renderer, gpu_scene, camera, &settings, SETTLE_FRAMES)?;
-        let (image, _) = reference.render(gpu, renderer, gpu_scene, camera, &settings)?;
+        let (gpu, renderer, gpu_scene, settings) =
+            (&self.gpu, &mut self.renderer, &mut self.gpu_scene, &self.setup.settings);
+        let (truth, _) =
+            crate::quality::draw_truth(gpu, renderer, gpu_scene, &reference, camera, settings, SETTLE_FRAMES)?;
         self.gpu.check_errors()?;
-        Ok(image.half())
+        Ok(truth)
     }
 
     fn stats(&self, drawn: &Drawn, elapsed: f64) -> RenderStats {

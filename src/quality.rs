@@ -4,7 +4,11 @@
 //! uniform level 64, drawn at twice the size and box-filtered down (`bench --techniques`,
 //! `render --flip-against truth`).
 
-use crate::gpu::ReadbackImage;
+use anyhow::Result;
+
+use crate::gpu::{GpuContext, ReadbackImage};
+use crate::render::{GpuScene, Offscreen, Renderer};
+use crate::scene::camera::Camera;
 use crate::settings::{RenderSettings, Shading, SurfaceDetail, TessMode};
 
 /// The truth's settings for a frame of `settings`: its scene, lights and displace ratio, with
@@ -17,6 +21,27 @@ pub fn truth_settings(settings: &RenderSettings) -> RenderSettings {
         shading: Shading::Forward,
         ..*settings
     }
+}
+
+/// The truth of a frame of `settings` from `camera`: drawn into `reference` (twice the frame's
+/// size), after up to `settle` frames for the virtual textures, and box-filtered down; with
+/// its top-left pixel, taken as the background the comparisons leave out.
+pub fn draw_truth(
+    gpu: &GpuContext,
+    renderer: &mut Renderer,
+    scene: &mut GpuScene,
+    reference: &Offscreen,
+    camera: &Camera,
+    settings: &RenderSettings,
+    settle: u32,
+) -> Result<(ReadbackImage, [u8; 4])> {
+    let settings = truth_settings(settings);
+    if settle > 0 {
+        reference.settle(gpu, renderer, scene, camera, &settings, settle)?;
+    }
+    let truth = reference.render(gpu, renderer, scene, camera, &settings)?.0.half();
+    let background = truth.pixel(0, 0);
+    Ok((truth, background))
 }
 
 /// A frame's FLIP against a reference: the mean over the model's pixels, and the per-pixel

@@ -16,6 +16,19 @@ use crate::settings::RenderSettings;
 /// How long the camera must stay put before the truth is drawn.
 const STILL: Duration = Duration::from_millis(400);
 
+/// The colour scale's steps, from the magma table the map is coloured with: made once, not
+/// in every frame that draws the legend.
+static LEGEND: std::sync::LazyLock<Vec<egui::Color32>> = std::sync::LazyLock::new(|| {
+    let lut = nv_flip::magma_lut().to_vec();
+    let steps = 32;
+    (0..steps)
+        .map(|k| {
+            let i = (k * 255 / (steps - 1)) * 3;
+            egui::Color32::from_rgb(lut[i], lut[i + 1], lut[i + 2])
+        })
+        .collect()
+});
+
 /// What a map was made from: a view, its settings and the frame's size.
 type Made = (Camera, RenderSettings, (u32, u32));
 
@@ -78,10 +91,10 @@ impl ErrorView {
         let here = Offscreen::try_new(gpu, renderer, width, height)?;
         let (image, _) = here.render(gpu, renderer, scene, &camera, &settings)?;
         let twice = Offscreen::try_new(gpu, renderer, 2 * width, 2 * height)?;
-        let truth_settings = crate::quality::truth_settings(&settings);
-        let truth = twice.render(gpu, renderer, scene, &camera, &truth_settings)?.0.half();
+        // No settling: the viewer's own frames stream the pages.
+        let (truth, background) = crate::quality::draw_truth(gpu, renderer, scene, &twice, &camera, &settings, 0)?;
         gpu.check_errors()?;
-        let errors = crate::quality::error_map(&truth, &image, truth.pixel(0, 0));
+        let errors = crate::quality::error_map(&truth, &image, background);
         let size = [width as usize, height as usize];
         let picture = egui::ColorImage::from_rgba_unmultiplied(size, &errors.map.rgba);
         let texture = frame.ctx.load_texture("FLIP map", picture, egui::TextureOptions::LINEAR);
@@ -107,14 +120,11 @@ pub fn paint(ui: &egui::Ui, map: &egui::TextureHandle, mean: f32) {
             egui::Frame::popup(ui.style()).show(ui, |ui| {
                 ui.label(format!("FLIP against the truth: {mean:.4} mean over the model"));
                 let (rect, _) = ui.allocate_exact_size(egui::vec2(220.0, 12.0), egui::Sense::hover());
-                let lut = nv_flip::magma_lut().to_vec();
-                let steps = 32;
-                for k in 0..steps {
-                    let i = (k * 255 / (steps - 1)) * 3;
-                    let x = |k: usize| rect.left() + rect.width() * k as f32 / steps as f32;
+                let x = |k: usize| rect.left() + rect.width() * k as f32 / LEGEND.len() as f32;
+                for (k, &colour) in LEGEND.iter().enumerate() {
                     let cell =
                         egui::Rect::from_min_max(egui::pos2(x(k), rect.top()), egui::pos2(x(k + 1), rect.bottom()));
-                    ui.painter().rect_filled(cell, 0.0, egui::Color32::from_rgb(lut[i], lut[i + 1], lut[i + 2]));
+                    ui.painter().rect_filled(cell, 0.0, colour);
                 }
                 ui.horizontal(|ui| {
                     ui.small("0: the same");

@@ -179,11 +179,8 @@ impl Bencher<'_> {
     /// box-filtered down, which averages out the aliasing of relief finer than a pixel; and
     /// the clear colour, which the comparison leaves out.
     fn truth(&mut self, reference: &Offscreen, scene: &mut GpuScene) -> Result<(crate::gpu::ReadbackImage, [u8; 4])> {
-        let (image, _) =
-            reference.render(self.gpu, &mut self.renderer, scene, &Camera::default(), &truth_settings())?;
-        let truth = image.half();
-        let background = truth.pixel(0, 0);
-        Ok((truth, background))
+        let (renderer, camera) = (&mut self.renderer, &Camera::default());
+        crate::quality::draw_truth(self.gpu, renderer, scene, reference, camera, &RenderSettings::default(), 0)
     }
 
     /// Mean milliseconds per frame over the runs, each run timed from its first submission to
