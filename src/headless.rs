@@ -190,7 +190,7 @@ impl<'a> Session<'a> {
     fn new(setup: &'a SceneSetup) -> Result<Self> {
         let scene = Scene::load(&setup.spec)?;
         check_scene_fits(&scene, Some(setup.settings.detail), setup.vt.is_some())?;
-        let gpu = GpuContext::headless()?;
+        let gpu = GpuContext::headless_on(setup.backend)?;
         // Before any pipeline or target exists: a frame too large for the adapter or the memory
         // budget is one error line, not a validation error or an allocation failure.
         crate::render::record::targets::check_frame_size(

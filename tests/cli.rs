@@ -251,6 +251,28 @@ fn render_stats(name: &str, args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap()
 }
 
+/// `--backend` picks the adapter's backend, which the stats name; with `--backend vulkan` and
+/// no Vulkan driver, GL is not tried instead.
+#[test]
+fn backend_picks_gl_or_vulkan() {
+    for (backend, named) in [("gl", "(Gl)"), ("vulkan", "(Vulkan)")] {
+        let json = render_stats(
+            &format!("backend-{backend}"),
+            &["--backend", backend, "--model", "cube", "--width", "64", "--height", "48"],
+        );
+        assert!(json["adapter"].as_str().unwrap().ends_with(named), "--backend {backend}: {json}");
+    }
+    let out = temp("backend-no-vulkan.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .args(["render", "--backend", "vulkan", "--out", out.to_str().unwrap()])
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(own_error_lines(&o).len(), 1, "{}", stderr(&o));
+}
+
 #[test]
 fn render_stats_report_the_settled_virtual_texture() {
     let json = render_stats(
@@ -788,6 +810,7 @@ fn render_takes_a_background_a_camera_and_culling_of_its_own() {
     assert_bad_input(&["render", "--out", path, "--camera", "0,0,0", "--look-at", "0,0,0"], &["--camera", "--look-at"]);
     assert_bad_input(&["render", "--out", path, "--cull", "front"], &["--cull", "front"]);
     assert_bad_input(&["render", "--out", path, "--shading", "deferred"], &["--shading", "deferred"]);
+    assert_bad_input(&["render", "--out", path, "--backend", "metal"], &["--backend", "metal"]);
 }
 
 #[test]

@@ -22,7 +22,12 @@ const HEADER: &str =
     "| bracket | file | metric | pass ≤ | fail ≥ | correct (worst) | broken (least) | broken picture |";
 
 /// Tests that render frames but assert a property of one frame, not that two match.
-const NOT_A_MATCH: [(&str, &str, &str); 16] = [
+const NOT_A_MATCH: [(&str, &str, &str); 17] = [
+    (
+        "gl_backend.rs",
+        "gl_takes_the_forward_path_and_says_why",
+        "asked for the visibility buffer, GL names the fallback and draws the forward frame to the pixel",
+    ),
     (
         "frames.rs",
         "back_face_culling_hides_the_inside",

@@ -201,10 +201,9 @@ impl Viewer {
             .with_title("tessera")
             .with_inner_size(winit::dpi::PhysicalSize::new(args.setup.width, args.setup.height));
         let window = Arc::new(event_loop.create_window(attrs).context("cannot create the window")?);
-        let (gpu, surface) = match Self::gpu_for_window(&window, false) {
-            Err(_) if std::env::var_os("WGPU_BACKEND").is_none() => Self::gpu_for_window(&window, true)?,
-            r => r?,
-        };
+        let (gpu, surface) = GpuContext::first_that_serves(args.setup.backend, |backends| {
+            Self::gpu_for_window(&window, Box::new(event_loop.owned_display_handle()), backends)
+        })?;
         let surface = WindowSurface::new(window.clone(), surface, &gpu, args.setup.renderer.msaa, faults)?;
         let (scene_format, format) = (surface.scene_format, surface.config.format);
         let renderer = Renderer::new(&gpu, args.setup.renderer_config(scene_format))?;
@@ -221,6 +220,7 @@ impl Viewer {
             if surface.copyable { "copy the presented frame" } else { "draw their frame offscreen" }
         );
         gpu.check_errors()?;
+        let workarounds = renderer.workarounds.iter().cloned().chain(surface.workaround.clone()).collect();
         Ok(Self {
             window,
             surface,
@@ -240,7 +240,7 @@ impl Viewer {
             fallback: None,
             fallback_for: None,
             schedule: Schedule::new(args.frames, args.screenshot.clone()),
-            facts: PanelFacts::new(&gpu, &scene),
+            facts: PanelFacts::new(&gpu, &scene, workarounds),
             paused: false,
             governor: governor::Governor::new(args.frame_target_ms),
             scaled: None,
@@ -252,8 +252,12 @@ impl Viewer {
         })
     }
 
-    fn gpu_for_window(window: &Arc<Window>, gl: bool) -> Result<(GpuContext, wgpu::Surface<'static>)> {
-        let instance = GpuContext::instance(gl);
+    fn gpu_for_window(
+        window: &Arc<Window>,
+        display: Box<dyn wgpu::wgt::WgpuHasDisplayHandle>,
+        backends: wgpu::Backends,
+    ) -> Result<(GpuContext, wgpu::Surface<'static>)> {
+        let instance = GpuContext::instance(backends, Some(display));
         let surface = instance.create_surface(window.clone()).context("cannot create a GPU surface for the window")?;
         let gpu = GpuContext::with_instance(instance, Some(&surface))?;
         Ok((gpu, surface))

@@ -119,6 +119,7 @@ impl Viewer {
         let governed = self.governor.as_ref().is_some_and(|g| g.coarsened(&self.settings));
         let info = PanelInfo {
             adapter: &self.facts.adapter,
+            workarounds: &self.facts.workarounds,
             stats: self.last_stats,
             gpu_times: self.renderer.gpu_times,
             msaa: self.renderer.samples,
@@ -261,16 +262,18 @@ pub(super) struct PanelFrame {
 /// What the panel shows that changes only with the scene.
 pub(super) struct PanelFacts {
     adapter: String,
+    /// What the renderer and the surface do for want of the adapter's features.
+    workarounds: Vec<String>,
     bundled_materials: Vec<String>,
     /// The scene's warnings, made when it loads.
     pub(super) notes: Vec<String>,
 }
 
 impl PanelFacts {
-    pub(super) fn new(gpu: &GpuContext, scene: &Scene) -> Self {
+    pub(super) fn new(gpu: &GpuContext, scene: &Scene, workarounds: Vec<String>) -> Self {
         let mut bundled_materials = crate::assets::bundled_material_names();
         bundled_materials.push(crate::scene::DEFAULT_SCENE_MATERIAL.to_string());
         bundled_materials.push(crate::scene::DEFAULT_TERRAIN_MATERIAL.to_string());
-        Self { adapter: gpu.adapter_name(), bundled_materials, notes: scene.notes() }
+        Self { adapter: gpu.adapter_name(), workarounds, bundled_materials, notes: scene.notes() }
     }
 }

@@ -100,6 +100,8 @@ pub struct WindowSurface {
     pub scene_format: wgpu::TextureFormat,
     /// Its textures can be copied from, so a screenshot copies the frame the window shows.
     pub copyable: bool,
+    /// What the surface does for want of a feature, in words, for the panel.
+    pub workaround: Option<String>,
     /// The surface no longer matches the window: configure it after this frame's present.
     reconfigure_after_present: bool,
     /// Faults still to inject, by frame (`FAULTS_VAR`).
@@ -139,6 +141,15 @@ impl WindowSurface {
                 (f, f)
             }
         };
+        let workaround = (scene_format == format).then(|| {
+            let w = if format.is_srgb() {
+                format!("no surface view formats: the panel blends in {format:?}, not in gamma space")
+            } else {
+                format!("no sRGB surface format: the scene is written to {format:?} without sRGB encoding")
+            };
+            log::warn!("on {}: {w}", gpu.adapter_name());
+            w
+        });
         let size = window.inner_size();
         let copyable = caps.usages.contains(wgpu::TextureUsages::COPY_SRC) && !faults.uncopyable;
         let copy = if copyable { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() };
@@ -162,6 +173,7 @@ impl WindowSurface {
             config,
             scene_format,
             copyable,
+            workaround,
             reconfigure_after_present: false,
             faults: faults.at,
             presented: (0, 0),

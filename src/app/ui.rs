@@ -106,6 +106,8 @@ impl CompareState {
 /// What the panel shows but does not edit.
 pub struct PanelInfo<'a> {
     pub adapter: &'a str,
+    /// What the renderer and the surface do for want of the adapter's features.
+    pub workarounds: &'a [String],
     pub stats: crate::render::FrameStats,
     pub gpu_times: crate::render::GpuTimes,
     pub msaa: u32,
@@ -447,6 +449,7 @@ mod tests {
         let stats = crate::render::FrameStats { triangles, ..Default::default() };
         PanelInfo {
             adapter: "test",
+            workarounds: &[],
             stats,
             gpu_times: Default::default(),
             msaa: 4,

@@ -56,6 +56,7 @@ impl GalleryArgs {
             height: self.cell_height,
             renderer: crate::render::RendererConfig::new(crate::render::HEADLESS_FORMAT),
             compare: None,
+            backend: crate::gpu::Backend::Auto,
         };
         // Narrower than the viewer's 50°, so that the model fills its small cell.
         let mut camera = match model {

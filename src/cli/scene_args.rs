@@ -88,6 +88,11 @@ pub struct SceneArgs {
     /// Draw the wireframe.
     #[arg(long)]
     pub wireframe: bool,
+    /// The wgpu backend: vulkan, gl (OpenGL; on Linux through EGL), or auto (WGPU_BACKEND
+    /// where it is set, else Vulkan, Metal or DX12, and OpenGL where none of them has an
+    /// adapter).
+    #[arg(long, default_value = "auto", value_name = "auto|vulkan|gl", value_parser = parse_backend)]
+    pub backend: crate::gpu::Backend,
     /// MSAA samples wanted (the largest supported count up to this is used).
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub msaa: u32,
@@ -303,6 +308,7 @@ impl SceneArgs {
                 .compare
                 .as_ref()
                 .map(|sides| crate::render::record::compare::SplitChoice { right: sides[1], divider: self.divider }),
+            backend: self.backend,
         }
     }
 }

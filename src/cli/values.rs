@@ -193,6 +193,11 @@ pub(super) fn parse_displace(s: &str) -> Result<f32, String> {
     parse_in(s, -10.0, 10.0)
 }
 
+pub(super) fn parse_backend(s: &str) -> Result<crate::gpu::Backend, String> {
+    crate::gpu::Backend::parse(s)
+        .ok_or_else(|| format!("'{s}' is not a backend ({})", crate::gpu::Backend::NAMES.join(", ")))
+}
+
 pub(super) fn parse_model(s: &str) -> Result<String, String> {
     if s.trim().is_empty() {
         Err("the model is empty: name a bundled model, an OBJ or a glTF file".into())

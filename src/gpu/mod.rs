@@ -1,14 +1,16 @@
 //! The GPU context: instance, adapter, device and queue, with every uncaptured wgpu error
 //! recorded so that tests (and the CLI) can fail on it instead of only logging it.
 
+mod backend;
 pub mod layout;
 mod readback;
 
+pub use backend::Backend;
 pub use readback::{PendingReadback, ReadbackImage, read_buffer, read_texture_rgba8};
 
 use std::sync::{Arc, Mutex};
 
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
 
 /// Optional features tessera uses when the adapter has them; everything works without them.
 const WANTED_FEATURES: wgpu::Features = wgpu::Features::POLYGON_MODE_LINE
@@ -25,22 +27,40 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
-    /// A context without a surface, for `render`, `bench` and the tests.
+    /// A context without a surface, for `render`, `bench` and the tests, on the backend
+    /// [`Backend::Auto`] finds.
     pub fn headless() -> Result<Self> {
-        match Self::with_instance(Self::instance(false), None) {
-            Err(_) if std::env::var_os("WGPU_BACKEND").is_none() => Self::with_instance(Self::instance(true), None),
-            r => r,
-        }
+        Self::headless_on(Backend::Auto)
     }
 
-    /// An instance on the primary backends (Vulkan, Metal, DX12), or on OpenGL when `gl` is
-    /// set. `WGPU_BACKEND` overrides both. GL is only tried when no primary adapter exists,
-    /// because probing EGL prints driver noise on machines that have Vulkan.
-    pub fn instance(gl: bool) -> wgpu::Instance {
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        if std::env::var_os("WGPU_BACKEND").is_none() {
-            desc.backends = if gl { wgpu::Backends::GL } else { wgpu::Backends::PRIMARY };
+    /// A context without a surface on `backend`.
+    pub fn headless_on(backend: Backend) -> Result<Self> {
+        Self::first_that_serves(backend, |backends| Self::with_instance(Self::instance(backends, None), None))
+    }
+
+    /// The first of `backend`'s tries that `open` makes a context of, or the last one's error.
+    pub fn first_that_serves<T>(backend: Backend, mut open: impl FnMut(wgpu::Backends) -> Result<T>) -> Result<T> {
+        let mut last = None;
+        for backends in backend.tries() {
+            match open(backends) {
+                Ok(t) => return Ok(t),
+                Err(e) => last = Some(e),
+            }
         }
+        Err(last.unwrap_or_else(|| anyhow!("no backend to try")))
+    }
+
+    /// An instance on `backends`, with `WGPU_*` flags from the environment; `display` is the
+    /// window system's connection, which GL needs in order to present.
+    pub fn instance(
+        backends: wgpu::Backends,
+        display: Option<Box<dyn wgpu::wgt::WgpuHasDisplayHandle>>,
+    ) -> wgpu::Instance {
+        let mut desc = match display {
+            Some(display) => wgpu::InstanceDescriptor::new_with_display_handle_from_env(display),
+            None => wgpu::InstanceDescriptor::new_without_display_handle_from_env(),
+        };
+        desc.backends = backends;
         wgpu::Instance::new(desc)
     }
 
@@ -58,6 +78,10 @@ impl GpuContext {
                  lavapipe (Debian: mesa-vulkan-drivers)"
             )
         })?;
+        if let Some(what) = backend::missing(&adapter.get_downlevel_capabilities()) {
+            let info = adapter.get_info();
+            bail!("the GPU adapter {} ({:?}) lacks {what}", info.name, info.backend);
+        }
         let features = adapter.features() & WANTED_FEATURES;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("tessera"),

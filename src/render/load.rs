@@ -26,6 +26,8 @@ pub struct SceneSetup {
     pub renderer: RendererConfig,
     /// Compare mode's right side and divider, where the frame starts split.
     pub compare: Option<super::record::compare::SplitChoice>,
+    /// The wgpu backend to draw with.
+    pub backend: crate::gpu::Backend,
 }
 
 impl SceneSetup {

@@ -41,8 +41,7 @@ impl Offscreen {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
-            // The plain twin of an sRGB format, for overlays that blend in gamma space (egui).
-            view_formats: &[renderer.color_format.remove_srgb_suffix()],
+            view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let targets = renderer.frame_targets(&gpu.device, width, height);

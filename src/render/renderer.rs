@@ -136,6 +136,29 @@ pub struct Renderer {
     pub(in crate::render) profiler: Option<wgpu_profiler::GpuProfiler>,
     /// The newest GPU times the profiler has delivered (they arrive a few frames late).
     pub gpu_times: GpuTimes,
+    /// What this adapter lacks and the renderer does instead, in words, for the panel (the
+    /// log says each once, when the renderer is made).
+    pub workarounds: Vec<String>,
+}
+
+/// The workarounds of [`Renderer::workarounds`] that the adapter's features and formats call for.
+fn workarounds(
+    config: &RendererConfig,
+    samples: u32,
+    wireframe: WireframeMode,
+    feedback: feedback::FeedbackSource,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    if samples < config.msaa {
+        out.push(format!("{}× MSAA is not supported on {:?}: {samples}×", config.msaa, config.color_format));
+    }
+    if wireframe == WireframeMode::LineList && !config.force_line_list_wireframe {
+        out.push("no line polygon mode: the wireframe is drawn as a line list".to_string());
+    }
+    if feedback != config.feedback {
+        out.push("no storage writes from fragment shaders: page requests come from a separate pass".to_string());
+    }
+    out
 }
 
 impl Renderer {
@@ -198,9 +221,16 @@ impl Renderer {
             upscale,
             adaptive_refused: std::cell::Cell::new(false),
             last_adaptive: std::cell::Cell::new(None),
+            workarounds: workarounds(&config, samples, wireframe_mode, feedback_source),
             profiler,
             gpu_times: GpuTimes::default(),
         };
+        if renderer.profiler.is_none() && config.gpu_timers {
+            renderer.workarounds.push("no timestamp queries: GPU times are not measured".to_string());
+        }
+        for w in &renderer.workarounds {
+            log::warn!("on {}: {w}", gpu.adapter_name());
+        }
         renderer.shader_stamp = renderer.shader_stamp_now();
         log::info!(
             "renderer: {:?}, {}× MSAA, wireframe by {:?}, GPU timers {}, page requests from {}",

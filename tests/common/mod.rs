@@ -35,7 +35,13 @@ impl Harness {
     }
 
     pub fn with_config(edit: impl FnOnce(&mut RendererConfig)) -> Self {
-        let gpu = GpuContext::headless().expect("a GPU adapter (install mesa-vulkan-drivers for lavapipe)");
+        Self::on(tessera::gpu::Backend::Auto, edit)
+    }
+
+    /// A harness on `backend`'s adapter.
+    pub fn on(backend: tessera::gpu::Backend, edit: impl FnOnce(&mut RendererConfig)) -> Self {
+        let gpu = GpuContext::headless_on(backend)
+            .unwrap_or_else(|e| panic!("a GPU adapter on {backend} (install mesa-vulkan-drivers for lavapipe): {e}"));
         let mut config = RendererConfig::new(wgpu::TextureFormat::Rgba8UnormSrgb);
         if let Some(dir) = std::env::var_os(SHADER_DIR_ENV) {
             config.shaders = tessera::render::ShaderSource::from_dir(dir);

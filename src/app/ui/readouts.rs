@@ -54,6 +54,9 @@ pub(super) fn stats_section(ui: &mut egui::Ui, state: &PanelState, info: &PanelI
     }
     ui.label(format!("MSAA {}×, wireframe by {}", info.msaa, info.wireframe_by));
     ui.label(format!("GPU: {}", info.adapter));
+    for w in info.workarounds {
+        ui.colored_label(Color32::from_rgb(255, 190, 90), w);
+    }
     ui.small("F1 panel, F12 screenshot, Esc quit");
 }
 

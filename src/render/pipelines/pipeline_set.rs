@@ -283,9 +283,13 @@ impl PipelineSet {
 
     /// Every technique's shader in `composition`, composed and validated.
     fn compose(b: &PipelineBuild, composition: Composition) -> Result<Vec<(SurfaceDetail, String)>> {
+        let gl = b.device.adapter_info().backend == wgpu::Backend::Gl;
         SurfaceDetail::ALL
             .into_iter()
-            .map(|detail| Ok((detail, b.shaders.load_composed(techniques::info(detail).file, composition)?)))
+            .map(|detail| {
+                let source = b.shaders.load_composed(techniques::info(detail).file, composition)?;
+                Ok((detail, if gl { super::shaders::one_sampler_per_texture(source) } else { source }))
+            })
             .collect()
     }
 

@@ -308,6 +308,17 @@ pub fn validate_wgsl(name: &str, source: &str) -> Result<naga::Module> {
     Ok(module)
 }
 
+/// The probes' trilinear sampler (`probed` in material_direct.wgsl) replaced by the
+/// material's. GL's shader translation pairs each texture with one sampler, and refuses a
+/// module whose textures meet two; the probes serve only the visibility buffer's shading,
+/// which GL does not have, so on GL the replaced lookup is never reached.
+pub fn one_sampler_per_texture(source: String) -> String {
+    source.replace(PROBE_TAP, &PROBE_TAP.replace("probe_sampler", "material_sampler"))
+}
+
+/// The probes' lookup, as material_direct.wgsl writes it.
+pub const PROBE_TAP: &str = "textureSampleLevel(map, probe_sampler,";
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -330,6 +341,21 @@ mod tests {
             assert!(with.contains("page_requests[") && !validate(&with), "{file}: needs early depth tests");
             assert!(!without.contains(MAIN_PASS_REQUESTS) && !without.contains("page_requests["), "{file}");
             assert!(validate(&without), "{file} without the main pass's requests");
+        }
+    }
+
+    /// GL's sources lose the probes' own sampler: the lookup it replaces is in every direct
+    /// technique's source once, and the result still validates.
+    #[test]
+    fn on_gl_the_probes_take_the_material_sampler() {
+        let direct = Composition { material: MaterialVariant::Direct, ..Default::default() };
+        for detail in SurfaceDetail::ALL {
+            let file = crate::render::pipelines::techniques::info(detail).file;
+            let text = ShaderSource::default().load_composed(file, direct).unwrap();
+            assert_eq!(text.matches(PROBE_TAP).count(), 1, "{file}");
+            let gl = one_sampler_per_texture(text);
+            assert!(!gl.contains(PROBE_TAP) && gl.matches("probe_sampler").count() == 1, "{file}: {PROBE_TAP}");
+            validate_wgsl(file, &gl).unwrap();
         }
     }
 

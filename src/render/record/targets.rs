@@ -95,9 +95,13 @@ impl FrameTargets {
         let (width, height) = (width.max(1), height.max(1));
         let size = (width, height, samples);
         let make = |label, format, usage| attachment(device, label, size, format, usage);
-        // The visibility buffer's shading pass reads the depth.
-        let depth =
-            make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING);
+        // The visibility buffer's shading pass reads the depth, where the backend lets it.
+        let readable = if visibility::reads_depth(device) {
+            wgpu::TextureUsages::TEXTURE_BINDING
+        } else {
+            wgpu::TextureUsages::empty()
+        };
+        let depth = make("depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT | readable);
         let msaa = (samples > 1).then(|| make("msaa colour", color_format, wgpu::TextureUsages::RENDER_ATTACHMENT));
         Self { width, height, depth, msaa, visibility: std::cell::OnceCell::new() }
     }

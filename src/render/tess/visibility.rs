@@ -33,6 +33,9 @@ pub enum Fallback {
     Samples(u32),
     /// The visibility targets of this frame size would pass the targets' memory budget.
     Memory,
+    /// The backend's shader translator cannot read a depth texture's samples (naga's GLSL
+    /// output has no `textureLoad` of depth), and the shading pass reads the depth target.
+    DepthLoad,
 }
 
 impl Fallback {
@@ -42,6 +45,7 @@ impl Fallback {
             Fallback::Samples(1) => "it needs MSAA (--msaa 2 or more)".to_string(),
             Fallback::Samples(n) => format!("this adapter cannot draw its targets at {n}× MSAA"),
             Fallback::Memory => "its targets would pass the frame's memory budget".to_string(),
+            Fallback::DepthLoad => "this backend's shaders cannot read the depth target's samples".to_string(),
         }
     }
 }
@@ -52,6 +56,7 @@ pub struct VisibilityPass {
     pub layout: wgpu::BindGroupLayout,
     samples: u32,
     samples_supported: bool,
+    depth_load: bool,
     said: Cell<Option<Fallback>>,
 }
 
@@ -78,7 +83,8 @@ impl VisibilityPass {
             |format| gpu.adapter.get_texture_format_features(format).flags.sample_count_supported(samples);
         let samples_supported =
             (2..=MAX_SAMPLES).contains(&samples) && multisampled(SURFACE_FORMAT) && multisampled(DETAIL_FORMAT);
-        Self { layout, samples, samples_supported, said: Cell::new(None) }
+        let depth_load = reads_depth(&gpu.device);
+        Self { layout, samples, samples_supported, depth_load, said: Cell::new(None) }
     }
 
     /// The sample count the visibility targets are made at (the renderer's).
@@ -108,6 +114,8 @@ impl VisibilityPass {
         }
         let fallback = if settings.wireframe {
             Some(Fallback::Wireframe)
+        } else if !self.depth_load {
+            Some(Fallback::DepthLoad)
         } else if !self.samples_supported {
             Some(Fallback::Samples(self.samples))
         } else if pixels * u64::from(self.samples) * SAMPLE_BYTES > budget / 2 {
@@ -123,6 +131,14 @@ impl VisibilityPass {
         }
         (fallback.is_none(), fallback)
     }
+}
+
+/// Whether the shading pass can read the depth target on `device`'s backend. Where it cannot
+/// (GL), the depth target is not made sampleable either: wgpu's GL backend leaves a frame
+/// buffer with a multisampled depth texture (rather than a renderbuffer) incomplete, and the
+/// frame blank.
+pub fn reads_depth(device: &wgpu::Device) -> bool {
+    device.adapter_info().backend != wgpu::Backend::Gl
 }
 
 /// Whether the frame's triangles would each cover [`AUTO_VISIBILITY_PIXELS`] or fewer were
