@@ -485,3 +485,152 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
         text.matches("surface lost").count()
     );
 }
+
+/// A viewer started in a folder of its own on a new X server (with openbox), its log at
+/// RUST_LOG `log_filter`; returns the session once its window exists, and the children to kill.
+fn start_viewer(slot: u32, name: &str, args: &[&str], env: &[(&str, &str)], log_filter: &str) -> (Session, Kill) {
+    let (display, mut children) = x_server(slot, true);
+    let dir = std::env::temp_dir().join(format!("tessera-window-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let log_path = dir.join("viewer.log");
+    let viewer = Command::new(env!("CARGO_BIN_EXE_tessera"))
+        .arg("view")
+        .args(args)
+        .current_dir(&dir)
+        .env("DISPLAY", &display)
+        .env("RUST_LOG", log_filter)
+        .envs(env.iter().copied())
+        .env_remove("WAYLAND_DISPLAY")
+        .stderr(std::fs::File::create(&log_path).unwrap())
+        .spawn()
+        .unwrap();
+    children.0.push(viewer);
+    let mut window = None;
+    wait_for(Duration::from_secs(60), "the viewer's window", || {
+        window = xdotool(&display, &["search", "--name", "^tessera$"]).and_then(|w| w.lines().next().map(String::from));
+        window.is_some()
+    });
+    (Session { display, window: window.unwrap(), dir, log: log_path, shots: 0 }, children)
+}
+
+/// Presses Esc and waits for the viewer to quit cleanly.
+fn quit(s: &Session, children: &mut Kill) -> String {
+    xdotool(&s.display, &["windowactivate", "--sync", &s.window, "key", "Escape"]).expect("Esc");
+    let viewer = children.0.last_mut().unwrap();
+    let mut status = None;
+    wait_for(Duration::from_secs(30), "the viewer to quit on Esc", || {
+        status = viewer.try_wait().unwrap();
+        status.is_some()
+    });
+    let text = log(&s.log);
+    assert!(status.unwrap().success(), "viewer failed ({status:?}):\n{text}");
+    assert!(!text.contains("panicked") && !text.contains("ERROR"), "{text}");
+    text
+}
+
+/// Under frames slowed to a second each (`TESSERA_SLOW_FRAMES`), a 0.3 s press of W moves the
+/// camera by 0.3 s of flight, and a tap of a number key or F1 acts at once. Were the camera
+/// moved by the frames a key was down for, a press between two frames would move it not at
+/// all, and one across a frame by a whole frame's time.
+#[test]
+fn input_is_taken_by_its_events_times_under_slow_frames() {
+    let args = ["--width", "480", "--height", "320", "--model", "cube", "--material", "bricks"];
+    let (s, mut children) =
+        start_viewer(2, "input", &[&args[..], &NO_GOVERNOR].concat(), &[("TESSERA_SLOW_FRAMES", "1000ms")], "info");
+    let key = |keys: &[&str]| {
+        let mut all = vec!["windowactivate", "--sync", &s.window];
+        all.extend_from_slice(keys);
+        xdotool(&s.display, &all).unwrap_or_else(|| panic!("xdotool {keys:?}"));
+    };
+    key(&["key", "r"]);
+    s.wait_log("recording the camera path", 1);
+    // A frame records the camera before W goes down, and another after it is up.
+    std::thread::sleep(Duration::from_millis(2500));
+    let start = Instant::now();
+    // One xdotool, so that no process start lengthens the press.
+    key(&["keydown", "w", "sleep", "0.3", "keyup", "w"]);
+    eprintln!("W held for about {:.3} s", start.elapsed().as_secs_f32());
+    std::thread::sleep(Duration::from_millis(2500));
+    key(&["key", "r"]);
+    s.wait_log("written to ./tessera-path-0001.json", 1);
+    let path = tessera::scene::path::CameraPath::load(s.dir.join("tessera-path-0001.json").to_str().unwrap())
+        .expect("the recorded path loads");
+    let (first, last) = (path.frames[0].camera(), path.frames[path.frames.len() - 1].camera());
+    let moved = (last.position - first.position).length();
+    let wanted = 0.3 * tessera::app::input::DEFAULT_SPEED;
+    eprintln!("moved {moved:.4} for {wanted:.4} ({} frames recorded)", path.frames.len());
+    assert!((moved - wanted).abs() <= 0.1 * wanted, "a 0.3 s press moved the camera {moved}, not {wanted} ± 10 %");
+
+    // Keys that act once: each within a frame of its press, however slow the frames.
+    for (k, said) in [("2", "technique: normal-map"), ("F1", "panel: hidden")] {
+        let pressed = Instant::now();
+        key(&["key", k]);
+        s.wait_log(said, 1);
+        assert!(pressed.elapsed() < Duration::from_millis(1500), "{k} took {:?}", pressed.elapsed());
+    }
+    let pressed = Instant::now();
+    quit(&s, &mut children);
+    assert!(pressed.elapsed() < Duration::from_secs(5), "Esc took {:?}", pressed.elapsed());
+}
+
+/// The governor under a scene made slow on purpose: the sphere's adaptive displacement, each
+/// frame taking at least 8 µs a triangle, about 3× the 400 ms target at the user's 0.75 pixels
+/// a segment. Within 3 s of frames (from the first the governor judges) a frame is within
+/// 1.25× the target, by coarser segments, and the frames after it stay about there (the
+/// governor settles just under 1.25×, so noise may take a frame over and back).
+#[test]
+fn the_governor_reaches_its_target_within_three_seconds_of_frames() {
+    let args = [
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--model",
+        "sphere",
+        "--technique",
+        "displacement",
+        "--vt",
+        "off",
+        "--no-panel",
+        "--frame-target-ms",
+        "400",
+    ];
+    let env = [("TESSERA_SLOW_FRAMES", "8us/triangle")];
+    let (s, mut children) = start_viewer(3, "governor", &args, &env, "info,tessera::app::redraw=debug");
+    let times = |text: &str| -> Vec<f32> {
+        let ms = |l: &str| l.split("frame time ").nth(1)?.split(" ms").next()?.parse().ok();
+        text.lines().filter_map(ms).collect()
+    };
+    // The first two: the time before the first frame, and the first frame, which pays for
+    // its pipelines and which the governor does not judge.
+    wait_for(Duration::from_secs(90), "12 frames", || times(&log(&s.log)).len() >= 14);
+    let text = quit(&s, &mut children);
+    let frames = &times(&text)[2..];
+    let within = |ms: f32| ms <= 1.25 * 400.0;
+    let at = frames.iter().position(|&ms| within(ms)).unwrap_or_else(|| panic!("never within the target: {frames:?}"));
+    let took: f32 = frames[..at].iter().sum();
+    eprintln!("within the target after {took:.0} ms of frames: {frames:?}");
+    assert!(frames[0] > 2.0 * 400.0, "the scene is not slow to begin with: {frames:?}");
+    assert!(took < 3000.0, "within the target only after {took} ms of frames: {frames:?}");
+    let mut after: Vec<f32> = frames[at..].iter().take(8).copied().collect();
+    after.sort_by(f32::total_cmp);
+    assert!(
+        within(after[after.len() / 2]) && after[after.len() - 1] <= 1.5 * 400.0,
+        "slow again after settling: {frames:?}"
+    );
+    assert!(text.contains("governor: adaptive"), "the governor did not coarsen the segments:\n{text}");
+}
+
+/// The viewer on wgpu's GL backend: the window shows the frame, and the log names the GL
+/// adapter and what it does for want of surface view formats.
+#[test]
+fn the_viewer_draws_through_gl() {
+    let args = ["--backend", "gl", "--width", "480", "--height", "320", "--model", "cube", "--material", "bricks"];
+    let (s, mut children) =
+        start_viewer(4, "gl", &[&args[..], &NO_GOVERNOR].concat(), &[], "info,tessera::app::surface=debug");
+    s.check_window("on GL", (480, 320));
+    let text = quit(&s, &mut children);
+    assert!(text.contains("(Gl, Cpu)") || text.contains("(Gl,"), "not on GL:\n{text}");
+    assert!(text.contains("no surface view formats"), "{text}");
+}

@@ -30,7 +30,7 @@ impl Viewer {
                     }
                     // Releases always count, so a key let go over the panel does not stick.
                     if !pressed || !egui_wants {
-                        self.input.key(code, pressed);
+                        self.input.key(code, pressed, Instant::now());
                     }
                 }
             }

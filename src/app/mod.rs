@@ -11,6 +11,7 @@ mod redraw;
 
 use redraw::PanelFacts;
 mod schedule;
+mod slow;
 mod surface;
 pub mod ui;
 
@@ -42,6 +43,8 @@ use surface::WindowSurface;
 use ui::{PanelAction, PanelInfo, PanelState};
 
 const SHADER_POLL: Duration = Duration::from_millis(500);
+/// How often a frame in flight is looked at, to be presented once its work is done.
+const IN_FLIGHT_POLL: Duration = Duration::from_millis(2);
 
 /// What the viewer opens with.
 #[derive(Clone, Debug)]
@@ -125,20 +128,25 @@ impl ApplicationHandler for App {
 
     fn new_events(&mut self, _event_loop: &ActiveEventLoop, cause: winit::event::StartCause) {
         // While paused, the timer set below wakes the loop to look at the window again.
-        if let (Some(v), winit::event::StartCause::ResumeTimeReached { .. }) = (&self.viewer, cause) {
+        if let (Some(v), winit::event::StartCause::ResumeTimeReached { .. }) = (&self.viewer, cause)
+            && v.paused
+        {
             v.window.request_redraw();
         }
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        let Some(v) = &self.viewer else { return };
+        let Some(v) = &mut self.viewer else { return };
         if v.paused {
             // A minimised window is looked at ten times a second, not redrawn in a busy loop
             // (and never asked for a surface texture, which can block while it is unmapped).
             event_loop.set_control_flow(winit::event_loop::ControlFlow::wait_duration(PAUSED_POLL));
-        } else {
+        } else if v.surface.try_present(&v.gpu) {
             event_loop.set_control_flow(winit::event_loop::ControlFlow::Wait);
             v.window.request_redraw();
+        } else {
+            // The frame in flight is looked at again soon; events wake the loop before that.
+            event_loop.set_control_flow(winit::event_loop::ControlFlow::wait_duration(IN_FLIGHT_POLL));
         }
     }
 }
@@ -264,7 +272,7 @@ impl Viewer {
     }
 
     fn resize(&mut self, width: u32, height: u32) {
-        if !self.surface.resize(&self.gpu.device, width, height) {
+        if !self.surface.resize(&self.gpu, width, height) {
             return;
         }
         self.targets = self.renderer.frame_targets(&self.gpu.device, width, height);

@@ -5,14 +5,17 @@ use super::*;
 
 impl Viewer {
     pub(super) fn redraw(&mut self) -> Result<Flow> {
+        // The next frame begins once the last one is presented.
+        if !self.surface.try_present(&self.gpu) {
+            return Ok(Flow::Continue);
+        }
         let now = Instant::now();
         let frame_ms = (now - self.last_frame).as_secs_f32() * 1000.0;
-        let dt = (frame_ms / 1000.0).min(0.25);
         self.last_frame = now;
+        log::debug!("frame time {frame_ms:.1} ms, {} triangles", self.last_stats.triangles);
         self.govern(frame_ms);
-        // The panel's frame time is the whole frame's; only the camera's step is capped.
         self.panel.push_frame_time(frame_ms);
-        self.input.fly(&mut self.camera, self.panel.speed, dt);
+        self.input.fly(&mut self.camera, self.panel.speed, now);
         if let Some(r) = &mut self.recorder {
             r.record(&self.camera);
         }
@@ -39,6 +42,7 @@ impl Viewer {
             self.apply(a);
         }
         if last {
+            self.surface.finish(&self.gpu);
             self.gpu.check_errors()?;
             let ms = self.panel.mean_frame_ms();
             let gpu = self.renderer.gpu_times.describe();
@@ -244,7 +248,7 @@ impl Viewer {
         };
         self.note_fallback();
         if offscreen.is_none() {
-            self.surface.present(&self.gpu, frame);
+            self.surface.present_when_done(&self.gpu, frame, (self.last_frame, self.last_stats.triangles));
         }
         readback.map(|r| r.finish(&self.gpu.device)).transpose()
     }

@@ -2,6 +2,8 @@
 //! date or is lost.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use winit::window::Window;
@@ -28,6 +30,8 @@ pub struct SurfaceFaults {
     pub at: Vec<(u64, SurfaceFault)>,
     /// Screenshots take the path of a surface that cannot be copied from.
     pub uncopyable: bool,
+    /// Frames are presented no sooner than this (`TESSERA_SLOW_FRAMES`).
+    pub slow: super::slow::SlowFrames,
 }
 
 /// `outdated@5,lost@10,uncopyable` → the faults.
@@ -92,6 +96,9 @@ impl SurfaceAction {
 
 /// The window's surface, kept configured to the window's size.
 pub struct WindowSurface {
+    /// The frame submitted and not yet presented. First, so that it is dropped before the
+    /// surface it came from, which refuses to go while a texture of its is held.
+    in_flight: Option<InFlight>,
     window: Arc<Window>,
     surface: wgpu::Surface<'static>,
     pub config: wgpu::SurfaceConfiguration,
@@ -109,6 +116,18 @@ pub struct WindowSurface {
     /// The size of the last frame presented, logged when it changes: the window shows a frame
     /// of its new size only from then on (the window test waits for it).
     presented: (u32, u32),
+    /// How slow frames are made on purpose.
+    slow: super::slow::SlowFrames,
+}
+
+/// A frame whose work was submitted, presented once the work is done (and not before its
+/// time, where frames are slowed on purpose). Until then the event loop goes on, so input is
+/// taken as it comes however slow the frame: a software adapter's present would otherwise
+/// wait for the frame's work on the event loop's thread.
+struct InFlight {
+    frame: wgpu::SurfaceTexture,
+    done: Arc<AtomicBool>,
+    not_before: Instant,
 }
 
 impl WindowSurface {
@@ -177,24 +196,28 @@ impl WindowSurface {
             reconfigure_after_present: false,
             faults: faults.at,
             presented: (0, 0),
+            in_flight: None,
+            slow: faults.slow,
         })
     }
 
     /// Configures the surface for a new window size; false when nothing changed. Minimised
     /// windows report 0×0: the old configuration stays until they come back.
-    pub fn resize(&mut self, device: &wgpu::Device, width: u32, height: u32) -> bool {
+    pub fn resize(&mut self, gpu: &GpuContext, width: u32, height: u32) -> bool {
         if width == 0 || height == 0 || (width, height) == (self.config.width, self.config.height) {
             return false;
         }
+        self.finish(gpu);
         self.config.width = width;
         self.config.height = height;
-        self.surface.configure(device, &self.config);
+        self.surface.configure(&gpu.device, &self.config);
         true
     }
 
     /// The surface's next texture, or `None` for a frame to skip, after mending the surface
     /// where it has gone out of date or been lost.
     pub fn acquire(&mut self, gpu: &GpuContext, frame: u64) -> Result<Option<wgpu::SurfaceTexture>> {
+        self.finish(gpu);
         let action = match self.faults.iter().position(|&(at, _)| at <= frame) {
             Some(i) => {
                 let (_, fault) = self.faults.remove(i);
@@ -231,7 +254,47 @@ impl WindowSurface {
     }
 
     /// Presents `frame`, and configures the surface again where it no longer matched.
-    pub fn present(&mut self, gpu: &GpuContext, frame: wgpu::SurfaceTexture) {
+    /// Presents `frame`, begun at `started` and drawing `triangles`, once the work submitted
+    /// so far is done (and, where frames are slowed, their time has passed since `started`);
+    /// [`try_present`](Self::try_present) looks.
+    pub fn present_when_done(
+        &mut self,
+        gpu: &GpuContext,
+        frame: wgpu::SurfaceTexture,
+        (started, triangles): (Instant, u64),
+    ) {
+        self.finish(gpu);
+        let not_before = started + self.slow.least(triangles);
+        let done = Arc::new(AtomicBool::new(false));
+        let flag = done.clone();
+        gpu.queue.on_submitted_work_done(move || flag.store(true, Ordering::Release));
+        self.in_flight = Some(InFlight { frame, done, not_before });
+        self.try_present(gpu);
+    }
+
+    /// Presents the frame in flight if its work is done and its time has come; whether no
+    /// frame is left in flight.
+    pub fn try_present(&mut self, gpu: &GpuContext) -> bool {
+        let Some(f) = &self.in_flight else { return true };
+        let _ = gpu.device.poll(wgpu::PollType::Poll);
+        if !f.done.load(Ordering::Acquire) || Instant::now() < f.not_before {
+            return false;
+        }
+        let f = self.in_flight.take().expect("looked at above");
+        self.present(gpu, f.frame);
+        true
+    }
+
+    /// Waits for the frame in flight and presents it: before the surface is configured again
+    /// or asked for another frame, which a frame still held would refuse.
+    pub fn finish(&mut self, gpu: &GpuContext) {
+        let Some(f) = self.in_flight.take() else { return };
+        let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+        std::thread::sleep(f.not_before.saturating_duration_since(Instant::now()));
+        self.present(gpu, f.frame);
+    }
+
+    fn present(&mut self, gpu: &GpuContext, frame: wgpu::SurfaceTexture) {
         self.window.pre_present_notify();
         let size = (frame.texture.width(), frame.texture.height());
         gpu.queue.present(frame);
@@ -246,11 +309,12 @@ impl WindowSurface {
 
 /// The faults `FAULTS_VAR` asks for; none when it is not set.
 pub fn faults_from_env() -> Result<SurfaceFaults> {
-    match std::env::var(FAULTS_VAR) {
-        Ok(text) => parse_faults(&text),
-        Err(std::env::VarError::NotPresent) => Ok(SurfaceFaults::default()),
+    let faults = match std::env::var(FAULTS_VAR) {
+        Ok(text) => parse_faults(&text)?,
+        Err(std::env::VarError::NotPresent) => SurfaceFaults::default(),
         Err(e) => bail!("{FAULTS_VAR}: {e}"),
-    }
+    };
+    Ok(SurfaceFaults { slow: super::slow::from_env()?, ..faults })
 }
 
 #[cfg(test)]

@@ -31,6 +31,11 @@ impl Offscreen {
     }
 
     pub fn new(gpu: &GpuContext, renderer: &Renderer, width: u32, height: u32) -> Self {
+        // The plain twin of an sRGB format, for the viewer's panel, which blends in gamma space
+        // (egui), where the adapter lets a texture be viewed in another format (GL does not).
+        let plain = [renderer.color_format.remove_srgb_suffix()];
+        let view_formats_ok =
+            gpu.adapter.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::VIEW_FORMATS);
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),
             size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
@@ -41,7 +46,7 @@ impl Offscreen {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
+            view_formats: if view_formats_ok { &plain } else { &[] },
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         let targets = renderer.frame_targets(&gpu.device, width, height);
