@@ -543,6 +543,17 @@ fn input_is_taken_by_its_events_times_under_slow_frames() {
         all.extend_from_slice(keys);
         xdotool(&s.display, &all).unwrap_or_else(|| panic!("xdotool {keys:?}"));
     };
+    // After a frame more (which records the camera after the last move), R stops recording:
+    // path N's first and last cameras.
+    let stop = |n: u32| {
+        std::thread::sleep(Duration::from_millis(2500));
+        key(&["key", "r"]);
+        let name = format!("tessera-path-{n:04}.json");
+        s.wait_log(&format!("written to ./{name}"), 1);
+        let path = tessera::scene::path::CameraPath::load(s.dir.join(&name).to_str().unwrap())
+            .expect("the recorded path loads");
+        (path.frames[0].camera(), path.frames[path.frames.len() - 1].camera())
+    };
     key(&["key", "r"]);
     s.wait_log("recording the camera path", 1);
     // A frame records the camera before W goes down, and another after it is up.
@@ -551,16 +562,29 @@ fn input_is_taken_by_its_events_times_under_slow_frames() {
     // One xdotool, so that no process start lengthens the press.
     key(&["keydown", "w", "sleep", "0.3", "keyup", "w"]);
     eprintln!("W held for about {:.3} s", start.elapsed().as_secs_f32());
-    std::thread::sleep(Duration::from_millis(2500));
-    key(&["key", "r"]);
-    s.wait_log("written to ./tessera-path-0001.json", 1);
-    let path = tessera::scene::path::CameraPath::load(s.dir.join("tessera-path-0001.json").to_str().unwrap())
-        .expect("the recorded path loads");
-    let (first, last) = (path.frames[0].camera(), path.frames[path.frames.len() - 1].camera());
+    let (first, last) = stop(1);
     let moved = (last.position - first.position).length();
     let wanted = 0.3 * tessera::app::input::DEFAULT_SPEED;
-    eprintln!("moved {moved:.4} for {wanted:.4} ({} frames recorded)", path.frames.len());
+    eprintln!("moved {moved:.4} for {wanted:.4}");
     assert!((moved - wanted).abs() <= 0.1 * wanted, "a 0.3 s press moved the camera {moved}, not {wanted} ± 10 %");
+
+    // A right-button drag of 70 pixels right of the panel, in steps over about 0.7 s (across
+    // frames), turns the camera by 70 pixels' worth (the thesis' 1/70 radian a pixel).
+    key(&["key", "r"]);
+    s.wait_log("recording the camera path", 2);
+    std::thread::sleep(Duration::from_millis(2500));
+    let w = s.window.clone();
+    let mut drag = vec!["mousemove", "--window", &w, "380", "160", "mousedown", "3"];
+    for _ in 0..7 {
+        drag.extend(["sleep", "0.1", "mousemove_relative", "--", "10", "0"]);
+    }
+    drag.extend(["sleep", "0.1", "mouseup", "3"]);
+    xdotool(&s.display, &drag).expect("drag");
+    let (first, last) = stop(2);
+    let flat = |v: glam::Vec3| glam::Vec3::new(v.x, 0.0, v.z).normalize();
+    let turned = flat(first.forward).angle_between(flat(last.forward));
+    eprintln!("a 70-pixel drag turned the camera {turned:.4} rad");
+    assert!((turned - 1.0).abs() < 0.02, "a 70-pixel drag turned the camera {turned} rad, not 1");
 
     // Keys that act once: each within a frame of its press, however slow the frames.
     for (k, said) in [("2", "technique: normal-map"), ("F1", "panel: hidden")] {

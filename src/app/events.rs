@@ -35,13 +35,13 @@ impl Viewer {
                 }
             }
             WindowEvent::MouseInput { state, button: MouseButton::Right, .. } => {
-                let on = state == ElementState::Pressed && !egui_wants;
+                let on = state == ElementState::Pressed && !self.pointer_on_ui();
                 if on != self.input.looking {
                     self.input.set_looking(on);
                 }
             }
             WindowEvent::MouseInput { state, button: MouseButton::Left, .. } => {
-                let grab = state == ElementState::Pressed && !egui_wants && self.panel.compare.on;
+                let grab = state == ElementState::Pressed && !self.pointer_on_ui() && self.panel.compare.on;
                 if self.dragging_divider && !grab {
                     log::info!("compare divider: {:.2}", self.panel.compare.choice.divider);
                 }
@@ -49,11 +49,11 @@ impl Viewer {
                 self.drag_divider();
             }
             WindowEvent::CursorMoved { position, .. } => {
-                self.cursor_x = position.x;
+                self.cursor = (position.x, position.y);
                 self.drag_divider();
                 self.input.cursor(&mut self.camera, position.x, position.y);
             }
-            WindowEvent::MouseWheel { delta, .. } if !egui_wants => {
+            WindowEvent::MouseWheel { delta, .. } if !self.pointer_on_ui() => {
                 let steps = match delta {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
@@ -67,11 +67,22 @@ impl Viewer {
         Ok(Flow::Continue)
     }
 
+    /// Whether the cursor is on the panel or on one of egui's popups, where the mouse's
+    /// buttons and wheel are the panel's. Judged from where the cursor is now, not from where
+    /// egui last saw it: under a slow frame, that is a frame old.
+    fn pointer_on_ui(&self) -> bool {
+        let (x, y) = (self.cursor.0 as f32, self.cursor.1 as f32);
+        let ppp = self.overlay.ctx.pixels_per_point();
+        let popup = self.overlay.ctx.layer_id_at(egui::pos2(x / ppp, y / ppp));
+        self.panel.area.is_some_and(|a| a.contains(egui::pos2(x, y)))
+            || popup.is_some_and(|l| l.order != egui::Order::Background)
+    }
+
     /// While the left button is held in compare mode, the divider follows the cursor.
     pub(super) fn drag_divider(&mut self) {
         if self.dragging_divider {
             let width = f64::from(self.surface.config.width.max(1));
-            self.panel.compare.choice.divider = (self.cursor_x / width).clamp(0.0, 1.0) as f32;
+            self.panel.compare.choice.divider = (self.cursor.0 / width).clamp(0.0, 1.0) as f32;
         }
     }
 

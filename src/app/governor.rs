@@ -3,7 +3,8 @@
 //! segment (up to [`MAX_PIXELS`]), then its triangle budget where the frame fills it (down to
 //! [`MIN_BUDGET_SHARE`] of the user's), then the 3D view's render scale (down to
 //! [`MIN_SCALE`]; the panel stays at full resolution). A frame over [`SLOW`] × the target
-//! coarsens at once, by the step its time calls for; only [`FAST_FRAMES`] frames in a row under
+//! coarsens at once, by the step its time calls for (for the segments, as far as the last
+//! step's frame showed the time to answer their length); only [`FAST_FRAMES`] frames in a row under
 //! [`FAST`] × the target refine, one small step in the reverse order, so that a step never
 //! undoes the one before (the refining step costs less than the gap between the two bounds).
 //! The user's own settings are the finest it goes back to.
@@ -56,12 +57,31 @@ pub struct Governor {
     /// Frames still to pass before one is judged: the first after a change pays for what the
     /// change rebuilt.
     skip: u32,
+    /// How the frame time answers a segment's length: time ∝ pixels^-response. Twice for
+    /// triangles that fill the view (their count goes with the square); less where many
+    /// patches sit at their least level, as the next frame after a coarsening measures.
+    response: f32,
+    /// The last coarsening of the segments: the frame's time over the target before it, and
+    /// its step; the next judged frame measures `response` from it.
+    last_coarsening: Option<(f32, f32)>,
 }
+
+/// The least and most `response` a frame may measure: noise is not taken for a scene whose
+/// time ignores its triangles, or one that falls faster than their count.
+const RESPONSE: (f32, f32) = (0.75, 2.0);
 
 impl Governor {
     /// A governor for `target_ms` a frame; `None` for 0 (off).
     pub fn new(target_ms: f32) -> Option<Self> {
-        (target_ms > 0.0).then_some(Self { target_ms, hold: false, choice: None, fast_frames: 0, skip: 1 })
+        (target_ms > 0.0).then_some(Self {
+            target_ms,
+            hold: false,
+            choice: None,
+            fast_frames: 0,
+            skip: 1,
+            response: RESPONSE.1,
+            last_coarsening: None,
+        })
     }
 
     fn choice_or_user(&self, user: &RenderSettings) -> Choice {
@@ -94,6 +114,11 @@ impl Governor {
             return false;
         }
         let ratio = frame_ms / self.target_ms;
+        if let Some((before, step)) = self.last_coarsening.take()
+            && ratio > 0.0
+        {
+            self.response = ((before / ratio).ln() / step.ln()).clamp(RESPONSE.0, RESPONSE.1);
+        }
         let mut c = self.choice(user);
         let before = c;
         if ratio > SLOW {
@@ -101,7 +126,11 @@ impl Governor {
             // Triangles go with the square of a segment's length, and the frame with them.
             let step = ratio.sqrt().clamp(1.15, 2.0);
             if kind.adaptive && c.pixels < MAX_PIXELS {
-                c.pixels = (c.pixels * step).min(MAX_PIXELS);
+                // The step that brings the frame to the target, as the last step answered.
+                let step = ratio.powf(1.0 / self.response).clamp(1.15, 2.0);
+                let pixels = (c.pixels * step).min(MAX_PIXELS);
+                self.last_coarsening = (pixels > c.pixels * 1.01).then_some((ratio, pixels / c.pixels));
+                c.pixels = pixels;
             } else if kind.adaptive && kind.budget_full && c.budget_share > MIN_BUDGET_SHARE {
                 c.budget_share = (c.budget_share / (step * step)).max(MIN_BUDGET_SHARE);
             } else {

@@ -41,11 +41,13 @@ impl FlyInput {
         self.held.clear();
         self.pending.clear();
         self.looking = false;
+        self.last_cursor = None;
     }
 
+    /// The right button went down or up. The cursor's last position stays: the drag's first
+    /// motion turns from where the button went down.
     pub fn set_looking(&mut self, on: bool) {
         self.looking = on;
-        self.last_cursor = None;
     }
 
     /// A cursor position; while the right button is held, the motion since the last one looks.
@@ -134,6 +136,23 @@ mod tests {
         // Shift for part of the hold: that part four times as far.
         let fast = [(0.0, KeyCode::KeyW, true), (0.5, KeyCode::ShiftLeft, true), (0.75, KeyCode::KeyW, false)];
         assert!((distance(&fast, &[1.0]) - (0.5 + 0.25 * FAST_FACTOR)).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_drag_turns_by_every_pixel_dragged() {
+        let mut camera = Camera::default();
+        let before = camera.forward;
+        let mut input = FlyInput::default();
+        input.cursor(&mut camera, 200.0, 160.0);
+        input.set_looking(true);
+        for i in 1..=7 {
+            input.cursor(&mut camera, 200.0 + 10.0 * f64::from(i), 160.0);
+        }
+        input.set_looking(false);
+        input.cursor(&mut camera, 300.0, 160.0);
+        let flat = |v: Vec3| Vec3::new(v.x, 0.0, v.z).normalize();
+        let turned = flat(before).angle_between(flat(camera.forward));
+        assert!((turned - 70.0 * crate::scene::camera::LOOK_RADIANS_PER_PIXEL).abs() < 1e-4, "{turned}");
     }
 
     #[test]

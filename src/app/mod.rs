@@ -176,7 +176,8 @@ struct Viewer {
     last_shader_poll: Instant,
     last_stats: FrameStats,
     /// The cursor's last column, in physical pixels.
-    cursor_x: f64,
+    /// The cursor's last position in the window, in physical pixels.
+    cursor: (f64, f64),
     /// The left button grabbed compare mode's divider.
     dragging_divider: bool,
     /// The technique's fallback on this scene, as last logged (`GpuScene::fallback_note`), and
@@ -243,7 +244,7 @@ impl Viewer {
             last_frame: Instant::now(),
             last_shader_poll: Instant::now(),
             last_stats: FrameStats::default(),
-            cursor_x: 0.0,
+            cursor: (0.0, 0.0),
             dragging_divider: false,
             fallback: None,
             fallback_for: None,

@@ -152,6 +152,8 @@ impl Viewer {
             }
             if panel.visible {
                 actions = ui::panel(ui, panel, settings, camera, &info);
+            } else {
+                panel.area = None;
             }
         });
         self.overlay.state.handle_platform_output(&self.window, full.platform_output);

@@ -253,7 +253,6 @@ impl WindowSurface {
         })
     }
 
-    /// Presents `frame`, and configures the surface again where it no longer matched.
     /// Presents `frame`, begun at `started` and drawing `triangles`, once the work submitted
     /// so far is done (and, where frames are slowed, their time has passed since `started`);
     /// [`try_present`](Self::try_present) looks.
@@ -294,6 +293,7 @@ impl WindowSurface {
         self.present(gpu, f.frame);
     }
 
+    /// Presents `frame`, and configures the surface again where it no longer matched.
     fn present(&mut self, gpu: &GpuContext, frame: wgpu::SurfaceTexture) {
         self.window.pre_present_notify();
         let size = (frame.texture.width(), frame.texture.height());

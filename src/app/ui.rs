@@ -50,6 +50,8 @@ pub struct PanelState {
     pub recent: Vec<String>,
     /// Keep the frame-time governor's choice as it is.
     pub hold_governor: bool,
+    /// Where the panel was drawn last, in physical pixels; `None` while it is hidden.
+    pub area: Option<egui::Rect>,
 }
 
 impl PanelState {
@@ -57,7 +59,7 @@ impl PanelState {
         let frame_times = VecDeque::with_capacity(HISTORY);
         let (path, recent) = (String::new(), Vec::new());
         let compare = CompareState::new(compare);
-        Self { visible, compare, frame_times, speed, error: None, path, recent, hold_governor: false }
+        Self { visible, compare, frame_times, speed, error: None, path, recent, hold_governor: false, area: None }
     }
 
     /// Puts `path` first in the list of this run's paths.
@@ -147,7 +149,7 @@ pub fn panel(
     info: &PanelInfo,
 ) -> Vec<PanelAction> {
     let mut actions = Vec::new();
-    egui::Panel::left("tessera-panel").resizable(false).default_size(250.0).show(ui, |ui| {
+    let shown = egui::Panel::left("tessera-panel").resizable(false).default_size(250.0).show(ui, |ui| {
         // Above the scrolled sections, so that it stays in sight however far they scroll.
         ui.strong(status_line(state, settings, info));
         ui.separator();
@@ -175,6 +177,7 @@ pub fn panel(
             }
         });
     });
+    state.area = Some(shown.response.rect * ui.ctx().pixels_per_point());
     actions
 }
 

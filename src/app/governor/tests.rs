@@ -7,11 +7,13 @@ struct SlowScene {
     fixed_ms: f32,
     ms_per_triangle: f32,
     wanted_at_1px: f32,
+    /// Triangles go as pixels a segment to the minus this: 2 where they fill the view.
+    falloff: f32,
 }
 
 impl SlowScene {
     fn triangles(&self, s: &RenderSettings) -> f32 {
-        (self.wanted_at_1px / (s.adaptive.pixels * s.adaptive.pixels)).min(s.adaptive.budget as f32)
+        (self.wanted_at_1px / s.adaptive.pixels.powf(self.falloff)).min(s.adaptive.budget as f32)
     }
 
     fn frame_ms(&self, s: &RenderSettings, scale: f32) -> f32 {
@@ -40,7 +42,7 @@ fn settled(ms: f32, target: f32) -> bool {
 fn a_slow_scene_comes_within_the_target_in_under_three_seconds_of_frames() {
     let user = RenderSettings::default();
     // Four times the 100 ms target at the user's 0.75 px a segment.
-    let scene = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.0005, wanted_at_1px: 430_000.0 };
+    let scene = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.0005, wanted_at_1px: 430_000.0, falloff: 2.0 };
     assert!(scene.frame_ms(&user, 1.0) > 3.5 * 100.0);
     let mut g = Governor::new(100.0).unwrap();
     let frames = run(&mut g, &scene, &user, 60);
@@ -58,7 +60,7 @@ fn a_slow_scene_comes_within_the_target_in_under_three_seconds_of_frames() {
 #[test]
 fn under_noise_a_refining_step_never_makes_a_frame_slow_and_nothing_swings_back_and_forth() {
     let user = RenderSettings::default();
-    let slow = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.0005, wanted_at_1px: 430_000.0 };
+    let slow = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.0005, wanted_at_1px: 430_000.0, falloff: 2.0 };
     let mut g = Governor::new(100.0).unwrap();
     run(&mut g, &slow, &user, 40);
     // The same view made cheaper, so that the choice runs at half the target: room to refine.
@@ -79,7 +81,7 @@ fn under_noise_a_refining_step_never_makes_a_frame_slow_and_nothing_swings_back_
 #[test]
 fn it_comes_back_to_the_user_s_settings_when_there_is_room_and_never_finer() {
     let user = RenderSettings::default();
-    let slow = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.0005, wanted_at_1px: 430_000.0 };
+    let slow = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.0005, wanted_at_1px: 430_000.0, falloff: 2.0 };
     let mut g = Governor::new(100.0).unwrap();
     run(&mut g, &slow, &user, 40);
     assert!(g.choice(&user).pixels > 1.5 * user.adaptive.pixels, "{:?}", g.choice(&user));
@@ -96,7 +98,7 @@ fn it_comes_back_to_the_user_s_settings_when_there_is_room_and_never_finer() {
 fn past_the_coarsest_segment_it_lowers_the_budget_and_holding_keeps_the_choice() {
     let user = RenderSettings::default();
     // Slow at any segment length: the triangles it wants fill any budget.
-    let scene = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.001, wanted_at_1px: 1e12 };
+    let scene = SlowScene { fixed_ms: 20.0, ms_per_triangle: 0.001, wanted_at_1px: 1e12, falloff: 2.0 };
     let mut g = Governor::new(100.0).unwrap();
     let frames = run(&mut g, &scene, &user, 60);
     let c = frames.last().unwrap().1;
@@ -114,7 +116,7 @@ fn past_the_coarsest_segment_it_lowers_the_budget_and_holding_keeps_the_choice()
 fn where_triangles_are_not_the_cost_it_lowers_the_render_scale_and_not_the_budget() {
     let user = RenderSettings::default();
     // A frame that costs 800 ms of fill whatever the tessellation: only the scale helps.
-    let scene = SlowScene { fixed_ms: 800.0, ms_per_triangle: 0.0, wanted_at_1px: 1000.0 };
+    let scene = SlowScene { fixed_ms: 800.0, ms_per_triangle: 0.0, wanted_at_1px: 1000.0, falloff: 2.0 };
     let mut g = Governor::new(100.0).unwrap();
     let frames = run(&mut g, &scene, &user, 60);
     let c = frames.last().unwrap().1;
@@ -141,4 +143,19 @@ fn a_frame_without_adaptive_tessellation_goes_straight_to_the_render_scale() {
 #[test]
 fn a_target_of_zero_is_no_governor() {
     assert!(Governor::new(0.0).is_none());
+}
+
+/// Triangles that fall only as the segment's length (many patches at their least level, as
+/// the sphere's at 320×240): the first step, which assumes the square, falls short; the next
+/// takes the measured answer and lands near the target, well under the slow bar.
+#[test]
+fn a_scene_that_answers_less_than_the_square_is_met_in_two_steps() {
+    let user = RenderSettings::default();
+    let scene = SlowScene { fixed_ms: 5.0, ms_per_triangle: 0.0075, wanted_at_1px: 125_000.0, falloff: 1.08 };
+    let mut g = Governor::new(400.0).unwrap();
+    let frames = run(&mut g, &scene, &user, 12);
+    let at = frames.iter().position(|(ms, _)| settled(*ms, 400.0)).expect("never within the target");
+    let coarsenings = frames[..at].windows(2).filter(|w| w[0].1 != w[1].1).count();
+    assert!(coarsenings <= 2, "{coarsenings} steps: {frames:?}");
+    assert!(frames[at..].iter().all(|(ms, _)| *ms < 1.1 * 400.0), "{frames:?}");
 }
