@@ -4,9 +4,10 @@
 //! [`MIN_BUDGET_SHARE`] of the user's), then the 3D view's render scale (down to
 //! [`MIN_SCALE`]; the panel stays at full resolution). A frame over [`SLOW`] × the target
 //! coarsens at once, by the step its time calls for (for the segments, as far as the last
-//! step's frame showed the time to answer their length); only [`FAST_FRAMES`] frames in a row under
-//! [`FAST`] × the target refine, one small step in the reverse order, so that a step never
-//! undoes the one before (the refining step costs less than the gap between the two bounds).
+//! step's frame showed the time to answer their length); only [`FAST_FRAMES`] frames in a
+//! row under [`FAST`] × the target refine, one small step in the reverse order, so that a
+//! step never undoes the one before (the refining step costs less than the gap between the
+//! two bounds).
 //! The user's own settings are the finest it goes back to.
 
 use crate::settings::RenderSettings;
