@@ -337,10 +337,7 @@ impl Session {
 #[test]
 fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     let (display, mut children) = x_server(1, true);
-    let dir = std::env::temp_dir().join(format!("tessera-window-ops-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let log_path = dir.join("viewer.log");
+    let dir = test_dir("ops");
     // An XSETTINGS daemon at 96 dpi (Xft/DPI is in 1024ths), whose settings change later.
     let xsettings = dir.join("xsettingsd.conf");
     std::fs::write(&xsettings, "Xft/DPI 98304\n").unwrap();
@@ -355,25 +352,11 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     children.0.push(daemon);
     // It says so once it owns the settings selection, which the viewer must find at start.
     wait_for(Duration::from_secs(10), "xsettingsd", || log(&daemon_log).contains("Took ownership"));
-    let viewer = Command::new(env!("CARGO_BIN_EXE_tessera"))
-        .args(["view", "--width", "480", "--height", "320", "--model", "cube", "--material", "bricks"])
-        .args(NO_GOVERNOR)
-        .current_dir(&dir)
-        .env("DISPLAY", &display)
-        .env("RUST_LOG", "info,tessera::app::surface=debug")
-        // The surface goes out of date, then is lost, in the first frames.
-        .env("TESSERA_SURFACE_FAULTS", "outdated@10,lost@20")
-        .env_remove("WAYLAND_DISPLAY")
-        .stderr(std::fs::File::create(&log_path).unwrap())
-        .spawn()
-        .unwrap();
-    children.0.push(viewer);
-    let mut window = None;
-    wait_for(Duration::from_secs(60), "the viewer's window", || {
-        window = xdotool(&display, &["search", "--name", "^tessera$"]).and_then(|w| w.lines().next().map(String::from));
-        window.is_some()
-    });
-    let mut s = Session { display: display.clone(), window: window.unwrap(), dir, log: log_path, shots: 0 };
+    let args = ["--width", "480", "--height", "320", "--model", "cube", "--material", "bricks"];
+    // The surface goes out of date, then is lost, in the first frames.
+    let faults = [("TESSERA_SURFACE_FAULTS", "outdated@10,lost@20")];
+    let filter = "info,tessera::app::surface=debug";
+    let mut s = launch((&display, &mut children), dir, &[&args[..], &NO_GOVERNOR].concat(), &faults, filter);
     // Out of date: configured again; lost: created again. Frames go on after both (and every
     // later step is presented through the surface made again).
     s.wait_log("surface out of date: configured again", 1);
@@ -469,16 +452,7 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     s.screenshot_at((2 * last.0, 2 * last.1), "after the scale factor changed");
     s.check_window("after the scale factor changed", (2 * last.0, 2 * last.1));
 
-    xdotool(&display, &["windowactivate", "--sync", &s.window, "key", "Escape"]).expect("Esc");
-    let viewer = children.0.last_mut().unwrap();
-    let mut status = None;
-    wait_for(Duration::from_secs(20), "the viewer to quit on Esc", || {
-        status = viewer.try_wait().unwrap();
-        status.is_some()
-    });
-    let text = log(&s.log);
-    assert!(status.unwrap().success(), "viewer failed ({status:?}):\n{text}");
-    assert!(!text.contains("panicked") && !text.contains("ERROR"), "{text}");
+    let text = quit(&s, &mut children);
     eprintln!(
         "surface configured again {} times, created again {} times",
         text.matches("surface out of date").count(),
@@ -486,19 +460,29 @@ fn the_window_survives_minimising_resize_bursts_and_a_scale_change() {
     );
 }
 
-/// A viewer started in a folder of its own on a new X server (with openbox), its log at
-/// RUST_LOG `log_filter`; returns the session once its window exists, and the children to kill.
-fn start_viewer(slot: u32, name: &str, args: &[&str], env: &[(&str, &str)], log_filter: &str) -> (Session, Kill) {
-    let (display, mut children) = x_server(slot, true);
+/// A folder of the test's own, `tessera-window-NAME-PID`, emptied.
+fn test_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tessera-window-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A viewer started in `dir` on `display` (one of `children`, killed with them), its log at
+/// RUST_LOG `log_filter`; returns the session once its window exists.
+fn launch(
+    (display, children): (&str, &mut Kill),
+    dir: PathBuf,
+    args: &[&str],
+    env: &[(&str, &str)],
+    log_filter: &str,
+) -> Session {
     let log_path = dir.join("viewer.log");
     let viewer = Command::new(env!("CARGO_BIN_EXE_tessera"))
         .arg("view")
         .args(args)
         .current_dir(&dir)
-        .env("DISPLAY", &display)
+        .env("DISPLAY", display)
         .env("RUST_LOG", log_filter)
         .envs(env.iter().copied())
         .env_remove("WAYLAND_DISPLAY")
@@ -508,10 +492,18 @@ fn start_viewer(slot: u32, name: &str, args: &[&str], env: &[(&str, &str)], log_
     children.0.push(viewer);
     let mut window = None;
     wait_for(Duration::from_secs(60), "the viewer's window", || {
-        window = xdotool(&display, &["search", "--name", "^tessera$"]).and_then(|w| w.lines().next().map(String::from));
+        window = xdotool(display, &["search", "--name", "^tessera$"]).and_then(|w| w.lines().next().map(String::from));
         window.is_some()
     });
-    (Session { display, window: window.unwrap(), dir, log: log_path, shots: 0 }, children)
+    Session { display: display.to_string(), window: window.unwrap(), dir, log: log_path, shots: 0 }
+}
+
+/// [`launch`] on a new X server (with openbox) in a folder of its own; returns the session and
+/// the children to kill.
+fn start_viewer(slot: u32, name: &str, args: &[&str], env: &[(&str, &str)], log_filter: &str) -> (Session, Kill) {
+    let (display, mut children) = x_server(slot, true);
+    let s = launch((&display, &mut children), test_dir(name), args, env, log_filter);
+    (s, children)
 }
 
 /// Presses Esc and waits for the viewer to quit cleanly.
@@ -519,7 +511,7 @@ fn quit(s: &Session, children: &mut Kill) -> String {
     xdotool(&s.display, &["windowactivate", "--sync", &s.window, "key", "Escape"]).expect("Esc");
     let viewer = children.0.last_mut().unwrap();
     let mut status = None;
-    wait_for(Duration::from_secs(30), "the viewer to quit on Esc", || {
+    wait_for(Duration::from_secs(20), "the viewer to quit on Esc", || {
         status = viewer.try_wait().unwrap();
         status.is_some()
     });

@@ -147,8 +147,12 @@ fn workarounds(
     samples: u32,
     wireframe: WireframeMode,
     feedback: feedback::FeedbackSource,
+    timed: bool,
 ) -> Vec<String> {
     let mut out = Vec::new();
+    if config.gpu_timers && !timed {
+        out.push("no timestamp queries: GPU times are not measured".to_string());
+    }
     if samples < config.msaa {
         out.push(format!("{}× MSAA is not supported on {:?}: {samples}×", config.msaa, config.color_format));
     }
@@ -221,13 +225,10 @@ impl Renderer {
             upscale,
             adaptive_refused: std::cell::Cell::new(false),
             last_adaptive: std::cell::Cell::new(None),
-            workarounds: workarounds(&config, samples, wireframe_mode, feedback_source),
+            workarounds: workarounds(&config, samples, wireframe_mode, feedback_source, profiler.is_some()),
             profiler,
             gpu_times: GpuTimes::default(),
         };
-        if renderer.profiler.is_none() && config.gpu_timers {
-            renderer.workarounds.push("no timestamp queries: GPU times are not measured".to_string());
-        }
         for w in &renderer.workarounds {
             log::warn!("on {}: {w}", gpu.adapter_name());
         }
